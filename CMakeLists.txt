@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(rigidlift VERSION 0.1.0 LANGUAGES CXX)
+
+# rigidlift: flight firmware for n quadrotors rigidly fixed to one payload
+# (Chen, Shan, Liu 2022). Module dependency arrows, which must never point the
+# other way: firmware -> drivers -> hal -> control, and control -> Eigen only.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+# RelWithDebInfo defaults to -O2; the firmware's release build is -O3 with debug info.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
+
+option(RIGIDLIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RIGIDLIFT_BUILD_TESTS "Build the unit tests" ON)
+option(RIGIDLIFT_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(RIGIDLIFT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(control)
+add_subdirectory(hal)
+add_subdirectory(drivers)
+add_subdirectory(firmware)
+
+if(RIGIDLIFT_BUILD_TESTS)
+  enable_testing()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
+  add_subdirectory(tests)
+endif()
+
+if(RIGIDLIFT_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(tests/bench)
+endif()

@@ -1,0 +1,14 @@
+# firmware/: one vehicle's application: configuration, roles, modes, protocol,
+# rate groups. apps/ holds the composition roots (the only mains).
+add_library(rigidlift_firmware STATIC
+  config_error.cpp
+  toml_fields.cpp
+  board_config.cpp
+  team_report.cpp
+)
+target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus
+                      nlohmann_json::nlohmann_json)
+
+add_executable(rigidlift-inspect apps/inspect_main.cpp)
+target_link_libraries(rigidlift-inspect PRIVATE rigidlift_firmware CLI11::CLI11)

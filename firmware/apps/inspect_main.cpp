@@ -1,0 +1,30 @@
+// rigidlift-inspect BOARD.toml: print the team model and allocation as JSON.
+// Exit 0 on success, 2 on a bad board file (message on stderr).
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "firmware/board_config.hpp"
+#include "firmware/config_error.hpp"
+#include "firmware/team_report.hpp"
+
+int main(int argc, char** argv) {
+    using namespace rigidlift::firmware;
+    CLI::App app{"Print a team file's model, allocation and stability report as JSON"};
+    std::string board;
+    app.add_option("board", board, "team file (board/*.toml)")->required();
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? 0 : kExitBadInput;
+    }
+    try {
+        const BoardConfig config = loadBoardConfig(board);
+        std::cout << teamReport(config).dump(2) << "\n";
+        return 0;
+    } catch (const ConfigError& e) {
+        std::cerr << "rigidlift-inspect: " << e.what() << "\n";
+        return kExitBadInput;
+    }
+}

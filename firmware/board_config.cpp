@@ -1,0 +1,131 @@
+#include "firmware/board_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "firmware/config_error.hpp"
+#include "firmware/toml_fields.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+toml::table parseToml(std::string_view text, const std::string& source_name) {
+    try {
+        return toml::parse(text, source_name);
+    } catch (const toml::parse_error& e) {
+        throw ConfigError(source_name, "", "TOML syntax error: " + std::string(e.description()),
+                          static_cast<int>(e.source().begin.line), static_cast<int>(e.source().begin.column));
+    }
+}
+
+void readVehicle(TomlFields& v, VehicleEntry& out) {
+    out.id = static_cast<int>(v.integer("id", 1, 65535));
+    out.role = v.string("role", {"leader", "follower"}) == "leader" ? Role::kLeader : Role::kFollower;
+    out.position = v.vector<3>("position");
+    // Mounting angles: |roll|, |pitch| < pi/2 keeps the thrust axis upward-ish; yaw any.
+    out.attitude = v.vector<3>("attitude", Range::closed(-M_PI, M_PI));
+    if (std::abs(out.attitude.x()) >= M_PI_2 || std::abs(out.attitude.y()) >= M_PI_2) {
+        v.fail("attitude", "roll and pitch must be inside (-pi/2, pi/2): a vehicle mounted on its side or upside down cannot lift");
+    }
+    out.weight = v.vector<4>("weight", Range::positive());
+}
+
+}  // namespace
+
+const VehicleEntry* BoardConfig::findVehicle(int id) const {
+    for (int i = 0; i < vehicle_count; ++i) {
+        if (vehicles[i].id == id) return &vehicles[i];
+    }
+    return nullptr;
+}
+
+BoardConfig parseBoardConfig(std::string_view text, const std::string& source_name) {
+    const toml::table root_table = parseToml(text, source_name);
+    TomlFields root(root_table, source_name, "");
+    BoardConfig cfg;
+    cfg.file = source_name;
+
+    const std::int64_t schema = root.integer("schema", 0, 1000000);
+    if (schema != kBoardSchema) {
+        root.fail("schema", "unsupported schema " + std::to_string(schema) + " (this firmware reads schema " +
+                                std::to_string(kBoardSchema) + ")");
+    }
+    cfg.name = root.string("name");
+    if (cfg.name.empty()) root.fail("name", "must not be empty");
+
+    control::TeamDescription& team = cfg.team;
+    if (auto env = root.optionalTable("environment")) {
+        team.gravity = env->number("gravity", 9.81, Range::positive());
+        env->finish();
+    }
+
+    TomlFields payload = root.table("payload");
+    team.payload_mass = payload.number("mass", Range::positive());
+    team.payload_inertia = payload.inertia("inertia");
+    team.payload_center = payload.vector<3>("center", control::Vec3::Zero(), Range{});
+    payload.finish();
+
+    TomlFields airframe = root.table("airframe");
+    team.airframe_mass = airframe.number("mass", Range::positive());
+    team.airframe_inertia = airframe.inertia("inertia");
+    team.max_thrust = airframe.number("max_thrust", Range::positive());
+    airframe.finish();
+
+    TomlFields control_table = root.table("control");
+    cfg.allocation.epsilon = control_table.number("epsilon", Range::positive());
+    cfg.allocation.delta = control_table.number("delta", Range::positive());
+    control_table.finish();
+
+    std::vector<TomlFields> vehicles = root.tableArray("vehicle");
+    if (vehicles.empty()) root.fail("vehicle", "the team needs at least 1 [[vehicle]] (got none)");
+    if (static_cast<int>(vehicles.size()) > control::kMaxVehicles) {
+        root.fail("vehicle", "at most " + std::to_string(control::kMaxVehicles) +
+                                 " vehicles are supported (got " + std::to_string(vehicles.size()) + ")");
+    }
+    std::set<int> ids;
+    int leaders = 0;
+    for (std::size_t k = 0; k < vehicles.size(); ++k) {
+        VehicleEntry& entry = cfg.vehicles[k];
+        readVehicle(vehicles[k], entry);
+        if (!ids.insert(entry.id).second) {
+            vehicles[k].fail("id", "duplicate vehicle id " + std::to_string(entry.id));
+        }
+        if (entry.role == Role::kLeader) {
+            ++leaders;
+            cfg.leader_index = static_cast<int>(k);
+            if (leaders > 1) vehicles[k].fail("role", "more than one vehicle has role \"leader\"");
+        }
+        vehicles[k].finish();
+    }
+    if (leaders == 0) root.fail("vehicle", "no vehicle has role \"leader\" (exactly one must)");
+    cfg.vehicle_count = static_cast<int>(vehicles.size());
+    root.finish();
+
+    team.vehicle_count = cfg.vehicle_count;
+    for (int i = 0; i < cfg.vehicle_count; ++i) {
+        team.vehicles[i].position_design = cfg.vehicles[i].position;
+        team.vehicles[i].rotation = control::rotationFromRollPitchYaw(cfg.vehicles[i].attitude);
+        team.vehicles[i].weight = cfg.vehicles[i].weight;
+    }
+    return cfg;
+}
+
+BoardConfig loadBoardConfig(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw ConfigError(path, "", "cannot open file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return parseBoardConfig(text.str(), path);
+}
+
+control::InputVector allocationWeights(const BoardConfig& config) {
+    control::InputVector w = control::InputVector::Ones();
+    for (int i = 0; i < config.vehicle_count; ++i) {
+        w.segment<control::kInputsPerVehicle>(control::kInputsPerVehicle * i) = config.vehicles[i].weight;
+    }
+    return w;
+}
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,47 @@
+// The team file (board/*.toml, schema 1): one file describes the whole team.
+// Loading validates every key; see the README's board reference.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "control/allocation.hpp"
+#include "control/team_model.hpp"
+
+namespace rigidlift::firmware {
+
+inline constexpr std::int64_t kBoardSchema = 1;
+
+enum class Role { kLeader, kFollower };
+
+struct VehicleEntry {
+    int id = 0;                           // unique positive integer
+    Role role = Role::kFollower;
+    control::Vec3 position = control::Vec3::Zero();  // CoM in the design frame, m
+    control::Vec3 attitude = control::Vec3::Zero();  // roll, pitch, yaw of R_i, rad (eq. 21)
+    control::Vec4 weight = control::Vec4::Ones();    // diagonal of w_i (eq. 22)
+};
+
+struct BoardConfig {
+    std::string file;  // where it was loaded from, for messages
+    std::string name;
+    control::TeamDescription team;      // physics, for control/
+    control::AllocationParams allocation;
+    std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
+    int vehicle_count = 0;
+    int leader_index = 0;  // index into vehicles of the one leader
+
+    const VehicleEntry* findVehicle(int id) const;
+};
+
+// Parse a team file. Throws ConfigError naming file, key and reason.
+BoardConfig loadBoardConfig(const std::string& path);
+// Same, from text already in memory; `source_name` stands in for the file name.
+BoardConfig parseBoardConfig(std::string_view text, const std::string& source_name);
+
+// The stacked diagonal of W (eq. 22) in file order, for control::computeAllocation.
+control::InputVector allocationWeights(const BoardConfig& config);
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,65 @@
+#include "firmware/team_report.hpp"
+
+#include "control/allocation.hpp"
+#include "control/team_model.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+template <typename Derived>
+nlohmann::json rows(const Eigen::MatrixBase<Derived>& m) {
+    nlohmann::json out = nlohmann::json::array();
+    for (int r = 0; r < m.rows(); ++r) {
+        nlohmann::json row = nlohmann::json::array();
+        for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+        out.push_back(row);
+    }
+    return out;
+}
+
+template <typename Derived>
+nlohmann::json flat(const Eigen::MatrixBase<Derived>& v) {
+    nlohmann::json out = nlohmann::json::array();
+    for (int k = 0; k < v.size(); ++k) out.push_back(v(k));
+    return out;
+}
+
+}  // namespace
+
+nlohmann::json teamReport(const BoardConfig& config) {
+    using namespace control;
+    const TeamModel model = buildTeamModel(config.team);
+    const Allocation alloc =
+        computeAllocation(model.effectiveness, allocationWeights(config), model.vehicle_count, config.allocation);
+    const int m = kInputsPerVehicle * model.vehicle_count;
+
+    Wrench hover = Wrench::Zero();
+    hover(2) = model.mass * config.team.gravity;
+    InputVector u;
+    allocate(alloc, hover, u);
+
+    nlohmann::json axes = nlohmann::json::array();
+    const unsigned mask = directForceAxes(alloc);
+    const char* names[3] = {"x", "y", "z"};
+    for (int k = 0; k < 3; ++k) {
+        if (mask & (1u << k)) axes.push_back(names[k]);
+    }
+
+    nlohmann::json j;
+    j["name"] = config.name;
+    j["vehicles"] = model.vehicle_count;
+    j["mass"] = model.mass;
+    j["com"] = flat(model.com_design);
+    j["inertia"] = rows(model.inertia);
+    j["effectiveness"] = rows(model.effectiveness.leftCols(m));
+    j["gram_det"] = alloc.gram_det;
+    j["gram_rank"] = alloc.gram_rank;
+    j["allocation_mode"] = alloc.mode == AllocationMode::kExact ? "exact" : "damped";
+    j["allocation"] = rows(alloc.matrix.topRows(m));
+    j["hover_u"] = flat(u.head(m));
+    j["lift_margin"] = liftMargin(config.team, model);
+    j["direct_force_axes"] = axes;
+    return j;
+}
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,22 @@
+# One CppUTest executable per top-level module, each registered with ctest.
+# Test sources are globbed per module folder so that adding a test file needs
+# no CMake edit.
+function(rigidlift_add_test_suite name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp ${sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} PkgConfig::CPPUTEST)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             RIGIDLIFT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  add_test(NAME ${name} COMMAND ${name} -c)
+endfunction()
+
+rigidlift_add_test_suite(control_tests control rigidlift_control)
+rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware)
+rigidlift_add_test_suite(hal_tests hal rigidlift_hal)
+rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
+# The firmware tests run rigidlift-inspect as a real process.
+add_dependencies(firmware_tests rigidlift-inspect)
+
+# Architecture: the include arrows of docs/architecture (control -> nothing of ours, ...).
+add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT_SOURCE_DIR})
