@@ -34,8 +34,8 @@ Allocation computeAllocation(const EffectivenessMatrix& effectiveness, const Inp
     const double damping = out.mode == AllocationMode::kExact ? 0.0 : params.delta;
     Vec6 inverse_eigenvalues;
     for (int k = 0; k < 6; ++k) inverse_eigenvalues(k) = 1.0 / (out.gram_eigenvalues(k) + damping);
-    const Mat6 gram_inverse =
-        out.gram_eigenvectors * inverse_eigenvalues.asDiagonal() * out.gram_eigenvectors.transpose();
+    const Mat6 gram_inverse = out.gram_eigenvectors * inverse_eigenvalues.asDiagonal() *
+                              out.gram_eigenvectors.transpose();
     out.matrix.noalias() = winv_at * gram_inverse;
     return out;
 }

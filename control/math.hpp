@@ -37,7 +37,9 @@ inline Mat3 skew(const Vec3& z) {
 }
 
 // The inverse of skew(): the vee map used by e_R in eq. 19.
-inline Vec3 vee(const Mat3& m) { return Vec3(m(2, 1), m(0, 2), m(1, 0)); }
+inline Vec3 vee(const Mat3& m) {
+    return Vec3(m(2, 1), m(0, 2), m(1, 0));
+}
 
 // R = Rz(yaw) Ry(pitch) Rx(roll), written out as eq. 21 (and eqs. 7 and 15).
 inline Mat3 rotationFromRollPitchYaw(double roll, double pitch, double yaw) {

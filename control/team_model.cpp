@@ -20,7 +20,8 @@ TeamModel buildTeamModel(const TeamDescription& team) {
     // m = m_p + n m_q (Section 2) and the CoM C as the mass-weighted mean.
     model.mass = team.payload_mass + n * team.airframe_mass;
     Vec3 first_moment = team.payload_mass * team.payload_center;
-    for (int i = 0; i < n; ++i) first_moment += team.airframe_mass * team.vehicles[i].position_design;
+    for (int i = 0; i < n; ++i)
+        first_moment += team.airframe_mass * team.vehicles[i].position_design;
     model.com_design = first_moment / model.mass;
 
     // eq. A.2: J'_p = J_p - m_p r_p^x r_p^x, with r_p from C to the payload CoM.
@@ -37,7 +38,8 @@ TeamModel buildTeamModel(const TeamDescription& team) {
         const Mat3 rx = skew(ri);
         model.inertia += v.rotation * team.airframe_inertia * v.rotation.transpose() -
                          team.airframe_mass * rx * rx;
-        model.effectiveness.block<6, 4>(0, kInputsPerVehicle * i) = vehicleEffectiveness(v.rotation, ri);
+        model.effectiveness.block<6, 4>(0, kInputsPerVehicle * i) =
+            vehicleEffectiveness(v.rotation, ri);
     }
     // Symmetrise against round-off so eigen-solvers see an exactly symmetric J.
     model.inertia = 0.5 * (model.inertia + model.inertia.transpose()).eval();

@@ -32,12 +32,12 @@ struct TeamDescription {
 // the system body axes xyz, as the paper's equations require.
 struct TeamModel {
     int vehicle_count = 0;
-    double mass = 0.0;                          // m = m_p + n m_q
-    Vec3 com_design = Vec3::Zero();             // C in the design frame
-    Mat3 inertia = Mat3::Zero();                // J (eq. A.3)
-    Vec3 payload_offset = Vec3::Zero();         // r_p: C -> C_1 (eq. A.2)
-    std::array<Vec3, kMaxVehicles> offsets{};   // r_i: C -> vehicle i CoM
-    std::array<Mat3, kMaxVehicles> rotations{};  // R_i
+    double mass = 0.0;                                                // m = m_p + n m_q
+    Vec3 com_design = Vec3::Zero();                                   // C in the design frame
+    Mat3 inertia = Mat3::Zero();                                      // J (eq. A.3)
+    Vec3 payload_offset = Vec3::Zero();                               // r_p: C -> C_1 (eq. A.2)
+    std::array<Vec3, kMaxVehicles> offsets{};                         // r_i: C -> vehicle i CoM
+    std::array<Mat3, kMaxVehicles> rotations{};                       // R_i
     EffectivenessMatrix effectiveness = EffectivenessMatrix::Zero();  // A (eq. 5), zero past 4n
 };
 

@@ -16,18 +16,22 @@ toml::table parseToml(std::string_view text, const std::string& source_name) {
         return toml::parse(text, source_name);
     } catch (const toml::parse_error& e) {
         throw ConfigError(source_name, "", "TOML syntax error: " + std::string(e.description()),
-                          static_cast<int>(e.source().begin.line), static_cast<int>(e.source().begin.column));
+                          static_cast<int>(e.source().begin.line),
+                          static_cast<int>(e.source().begin.column));
     }
 }
 
 void readVehicle(TomlFields& v, VehicleEntry& out) {
     out.id = static_cast<int>(v.integer("id", 1, 65535));
-    out.role = v.string("role", {"leader", "follower"}) == "leader" ? Role::kLeader : Role::kFollower;
+    out.role =
+        v.string("role", {"leader", "follower"}) == "leader" ? Role::kLeader : Role::kFollower;
     out.position = v.vector<3>("position");
     // Mounting angles: |roll|, |pitch| < pi/2 keeps the thrust axis upward-ish; yaw any.
     out.attitude = v.vector<3>("attitude", Range::closed(-M_PI, M_PI));
     if (std::abs(out.attitude.x()) >= M_PI_2 || std::abs(out.attitude.y()) >= M_PI_2) {
-        v.fail("attitude", "roll and pitch must be inside (-pi/2, pi/2): a vehicle mounted on its side or upside down cannot lift");
+        v.fail("attitude",
+               "roll and pitch must be inside (-pi/2, pi/2): a vehicle mounted on its side or "
+               "upside down cannot lift");
     }
     out.weight = v.vector<4>("weight", Range::positive());
 }
@@ -49,8 +53,9 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
     const std::int64_t schema = root.integer("schema", 0, 1000000);
     if (schema != kBoardSchema) {
-        root.fail("schema", "unsupported schema " + std::to_string(schema) + " (this firmware reads schema " +
-                                std::to_string(kBoardSchema) + ")");
+        root.fail("schema", "unsupported schema " + std::to_string(schema) +
+                                " (this firmware reads schema " + std::to_string(kBoardSchema) +
+                                ")");
     }
     cfg.name = root.string("name");
     if (cfg.name.empty()) root.fail("name", "must not be empty");
@@ -82,7 +87,8 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     if (vehicles.empty()) root.fail("vehicle", "the team needs at least 1 [[vehicle]] (got none)");
     if (static_cast<int>(vehicles.size()) > control::kMaxVehicles) {
         root.fail("vehicle", "at most " + std::to_string(control::kMaxVehicles) +
-                                 " vehicles are supported (got " + std::to_string(vehicles.size()) + ")");
+                                 " vehicles are supported (got " + std::to_string(vehicles.size()) +
+                                 ")");
     }
     std::set<int> ids;
     int leaders = 0;
@@ -123,7 +129,8 @@ BoardConfig loadBoardConfig(const std::string& path) {
 control::InputVector allocationWeights(const BoardConfig& config) {
     control::InputVector w = control::InputVector::Ones();
     for (int i = 0; i < config.vehicle_count; ++i) {
-        w.segment<control::kInputsPerVehicle>(control::kInputsPerVehicle * i) = config.vehicles[i].weight;
+        w.segment<control::kInputsPerVehicle>(control::kInputsPerVehicle * i) =
+            config.vehicles[i].weight;
     }
     return w;
 }

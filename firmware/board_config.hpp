@@ -17,7 +17,7 @@ inline constexpr std::int64_t kBoardSchema = 1;
 enum class Role { kLeader, kFollower };
 
 struct VehicleEntry {
-    int id = 0;                           // unique positive integer
+    int id = 0;  // unique positive integer
     Role role = Role::kFollower;
     control::Vec3 position = control::Vec3::Zero();  // CoM in the design frame, m
     control::Vec3 attitude = control::Vec3::Zero();  // roll, pitch, yaw of R_i, rad (eq. 21)
@@ -27,7 +27,7 @@ struct VehicleEntry {
 struct BoardConfig {
     std::string file;  // where it was loaded from, for messages
     std::string name;
-    control::TeamDescription team;      // physics, for control/
+    control::TeamDescription team;  // physics, for control/
     control::AllocationParams allocation;
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;

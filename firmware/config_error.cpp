@@ -12,7 +12,8 @@ std::string format(const std::string& file, const std::string& key, const std::s
 
 }  // namespace
 
-ConfigError::ConfigError(std::string file, std::string key, std::string reason, int line, int column)
+ConfigError::ConfigError(std::string file, std::string key, std::string reason, int line,
+                         int column)
     : std::runtime_error(format(file, key, reason, line, column)),
       file_(std::move(file)),
       key_(std::move(key)),

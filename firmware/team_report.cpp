@@ -29,8 +29,8 @@ nlohmann::json flat(const Eigen::MatrixBase<Derived>& v) {
 nlohmann::json teamReport(const BoardConfig& config) {
     using namespace control;
     const TeamModel model = buildTeamModel(config.team);
-    const Allocation alloc =
-        computeAllocation(model.effectiveness, allocationWeights(config), model.vehicle_count, config.allocation);
+    const Allocation alloc = computeAllocation(model.effectiveness, allocationWeights(config),
+                                               model.vehicle_count, config.allocation);
     const int m = kInputsPerVehicle * model.vehicle_count;
 
     Wrench hover = Wrench::Zero();

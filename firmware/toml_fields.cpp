@@ -1,5 +1,6 @@
 #include "firmware/toml_fields.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -10,17 +11,42 @@ namespace {
 
 std::string typeName(const toml::node& node) {
     switch (node.type()) {
-        case toml::node_type::table: return "a table";
-        case toml::node_type::array: return "an array";
-        case toml::node_type::string: return "a string";
-        case toml::node_type::integer: return "an integer";
-        case toml::node_type::floating_point: return "a number";
-        case toml::node_type::boolean: return "a boolean";
+        case toml::node_type::table:
+            return "a table";
+        case toml::node_type::array:
+            return "an array";
+        case toml::node_type::string:
+            return "a string";
+        case toml::node_type::integer:
+            return "an integer";
+        case toml::node_type::floating_point:
+            return "a number";
+        case toml::node_type::boolean:
+            return "a boolean";
         case toml::node_type::date:
         case toml::node_type::time:
-        case toml::node_type::date_time: return "a date/time";
-        default: return "nothing";
+        case toml::node_type::date_time:
+            return "a date/time";
+        default:
+            return "nothing";
     }
+}
+
+// Levenshtein distance, to suggest the misspelt key next to a missing one.
+std::size_t editDistance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t above = row[j];
+            row[j] =
+                std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diagonal = above;
+        }
+    }
+    return row[b.size()];
 }
 
 std::string formatNumber(double v) {
@@ -44,7 +70,8 @@ std::string Range::describe() const {
         if (low == 0.0) return low_inclusive ? "must be >= 0" : "must be > 0";
         return std::string(low_inclusive ? "must be >= " : "must be > ") + formatNumber(low);
     }
-    if (!has_low && has_high) return std::string(high_inclusive ? "must be <= " : "must be < ") + formatNumber(high);
+    if (!has_low && has_high)
+        return std::string(high_inclusive ? "must be <= " : "must be < ") + formatNumber(high);
     return std::string("must be in ") + (low_inclusive ? "[" : "(") + formatNumber(low) + ", " +
            formatNumber(high) + (high_inclusive ? "]" : ")");
 }
@@ -63,13 +90,23 @@ void TomlFields::fail(const std::string& key, const std::string& reason) const {
                       static_cast<int>(where.begin.line), static_cast<int>(where.begin.column));
 }
 
-bool TomlFields::has(const std::string& key) const { return table_->get(key) != nullptr; }
+bool TomlFields::has(const std::string& key) const {
+    return table_->get(key) != nullptr;
+}
 
 const toml::node& TomlFields::require(const std::string& key) {
     const toml::node* node = table_->get(key);
     if (node == nullptr) {
         const toml::source_region where = table_->source();
-        throw ConfigError(file_, keyPath(key), "missing required key", static_cast<int>(where.begin.line),
+        std::string reason = "missing required key";
+        for (const auto& [present, unused] : *table_) {
+            const std::string name(present.str());
+            if (used_.count(name) == 0 && editDistance(name, key) <= 2) {
+                reason += " (found \"" + name + "\": misspelt?)";
+                break;
+            }
+        }
+        throw ConfigError(file_, keyPath(key), reason, static_cast<int>(where.begin.line),
                           static_cast<int>(where.begin.column));
     }
     used_.insert(key);
@@ -144,7 +181,9 @@ bool TomlFields::boolean(const std::string& key) {
 std::vector<double> TomlFields::numbers(const std::string& key, std::size_t count, Range range) {
     const toml::node& node = require(key);
     const toml::array* array = node.as_array();
-    if (array == nullptr) fail(key, "expected an array of " + std::to_string(count) + " numbers, got " + typeName(node));
+    if (array == nullptr)
+        fail(key,
+             "expected an array of " + std::to_string(count) + " numbers, got " + typeName(node));
     if (array->size() != count) {
         fail(key, "expected an array of " + std::to_string(count) + " numbers, got " +
                       std::to_string(array->size()) + " elements");
@@ -153,7 +192,8 @@ std::vector<double> TomlFields::numbers(const std::string& key, std::size_t coun
     out.reserve(count);
     for (std::size_t k = 0; k < count; ++k) {
         const toml::node& element = *array->get(k);
-        out.push_back(toNumber(element, keyPath(key) + "[" + std::to_string(k) + "]", range, element.source()));
+        out.push_back(toNumber(element, keyPath(key) + "[" + std::to_string(k) + "]", range,
+                               element.source()));
     }
     return out;
 }
@@ -161,7 +201,8 @@ std::vector<double> TomlFields::numbers(const std::string& key, std::size_t coun
 control::Mat3 TomlFields::inertia(const std::string& key) {
     const toml::node& node = require(key);
     const toml::array* array = node.as_array();
-    if (array == nullptr) fail(key, "expected 3 numbers (diagonal) or a 3x3 matrix, got " + typeName(node));
+    if (array == nullptr)
+        fail(key, "expected 3 numbers (diagonal) or a 3x3 matrix, got " + typeName(node));
     control::Mat3 j = control::Mat3::Zero();
     if (array->size() == 3 && array->get(0)->is_array()) {
         for (std::size_t r = 0; r < 3; ++r) {
@@ -185,15 +226,18 @@ control::Mat3 TomlFields::inertia(const std::string& key) {
                 toNumber(e, keyPath(key) + "[" + std::to_string(k) + "]", Range{}, e.source());
         }
     } else {
-        fail(key, "expected 3 numbers (diagonal) or a 3x3 matrix, got " + std::to_string(array->size()) +
-                      " elements");
+        fail(key, "expected 3 numbers (diagonal) or a 3x3 matrix, got " +
+                      std::to_string(array->size()) + " elements");
     }
     // Symmetric to a relative 1e-9: values typed by hand are symmetric exactly or not at all.
     const double scale = j.cwiseAbs().maxCoeff();
-    if ((j - j.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) fail(key, "inertia matrix is not symmetric");
-    const double lambda_min = Eigen::SelfAdjointEigenSolver<control::Mat3>(j).eigenvalues().minCoeff();
+    if ((j - j.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+        fail(key, "inertia matrix is not symmetric");
+    const double lambda_min =
+        Eigen::SelfAdjointEigenSolver<control::Mat3>(j).eigenvalues().minCoeff();
     if (!(lambda_min > 0.0)) {
-        fail(key, "inertia matrix is not positive definite (smallest eigenvalue " + formatNumber(lambda_min) + ")");
+        fail(key, "inertia matrix is not positive definite (smallest eigenvalue " +
+                      formatNumber(lambda_min) + ")");
     }
     return j;
 }

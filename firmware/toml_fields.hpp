@@ -33,7 +33,7 @@ struct Range {
 };
 
 class TomlFields {
-public:
+  public:
     // `path` is this table's dotted key prefix ("" for the root).
     TomlFields(const toml::table& table, std::string file, std::string path);
 
@@ -49,8 +49,8 @@ public:
     template <int N>
     Eigen::Matrix<double, N, 1> vector(const std::string& key, Range range = {});
     template <int N>
-    Eigen::Matrix<double, N, 1> vector(const std::string& key, const Eigen::Matrix<double, N, 1>& fallback,
-                                       Range range);
+    Eigen::Matrix<double, N, 1> vector(const std::string& key,
+                                       const Eigen::Matrix<double, N, 1>& fallback, Range range);
     // 3 numbers (the diagonal) or 3 rows of 3; must be symmetric positive definite.
     control::Mat3 inertia(const std::string& key);
 
@@ -67,7 +67,7 @@ public:
     const std::string& file() const { return file_; }
     std::string keyPath(const std::string& key) const;
 
-private:
+  private:
     const toml::node& require(const std::string& key);
     double toNumber(const toml::node& node, const std::string& key_path, const Range& range,
                     const toml::source_region& where) const;

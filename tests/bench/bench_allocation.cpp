@@ -22,7 +22,8 @@ TeamDescription ringTeam(int n) {
     for (int i = 0; i < n; ++i) {
         const double a = 2 * M_PI * i / n;
         t.vehicles[i].position_design = Vec3(0.6 * std::cos(a), 0.6 * std::sin(a), 0.0);
-        t.vehicles[i].rotation = rotationFromRollPitchYaw((i % 2 ? 0.1 : -0.1), 0.05 * std::cos(a), a);
+        t.vehicles[i].rotation =
+            rotationFromRollPitchYaw((i % 2 ? 0.1 : -0.1), 0.05 * std::cos(a), a);
         t.vehicles[i].weight = Vec4(0.5, 10.0, 1.0, 1.0);
     }
     return t;
@@ -37,7 +38,8 @@ InputVector weights(const TeamDescription& t) {
 void BM_AllocatePerTick(benchmark::State& state) {
     const TeamDescription t = ringTeam(static_cast<int>(state.range(0)));
     const TeamModel model = buildTeamModel(t);
-    const Allocation alloc = computeAllocation(model.effectiveness, weights(t), t.vehicle_count, {});
+    const Allocation alloc =
+        computeAllocation(model.effectiveness, weights(t), t.vehicle_count, {});
     Wrench w;
     w << 0.1, 0.2, 30.0, 0.01, -0.02, 0.005;
     InputVector u;

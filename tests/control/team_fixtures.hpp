@@ -9,7 +9,8 @@ using control::TeamDescription;
 using control::Vec3;
 using control::Vec4;
 
-inline void addVehicle(TeamDescription& t, const Vec3& position, const Vec3& rpy, const Vec4& weight) {
+inline void addVehicle(TeamDescription& t, const Vec3& position, const Vec3& rpy,
+                       const Vec4& weight) {
     control::VehicleMount& v = t.vehicles[t.vehicle_count++];
     v.position_design = position;
     v.rotation = control::rotationFromRollPitchYaw(rpy);

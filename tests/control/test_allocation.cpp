@@ -27,7 +27,9 @@ Built build(const TeamDescription& t, AllocationParams p = {}) {
     return b;
 }
 
-Eigen::MatrixXd usedA(const Built& b) { return b.model.effectiveness.leftCols(4 * b.model.vehicle_count); }
+Eigen::MatrixXd usedA(const Built& b) {
+    return b.model.effectiveness.leftCols(4 * b.model.vehicle_count);
+}
 
 // A deterministic pseudo-random wrench (no RNG state shared between tests).
 Wrench sampleWrench(int k) {
@@ -151,9 +153,8 @@ TEST(Allocation, ParallelPlanesAgreeWithEquationThirtyFour) {
         Eigen::Matrix4d ahat;
         const double c = std::cos(yaws[i]), s = std::sin(yaws[i]);
         ahat << 1, 0, 0, 0, ys[i], c, -s, 0, -xs[i], s, c, 0, 0, 0, 0, 1;  // eq. 29
-        const Vec4 expected =
-            Vec4(1 / w1, 1 / w2, 1 / w2, 1 / w2).asDiagonal() * ahat.transpose() *
-            d.cwiseInverse().asDiagonal() * wrench.tail<4>();
+        const Vec4 expected = Vec4(1 / w1, 1 / w2, 1 / w2, 1 / w2).asDiagonal() * ahat.transpose() *
+                              d.cwiseInverse().asDiagonal() * wrench.tail<4>();
         // delta = 1e-9 against eigenvalues >= 2: relative deviation <= 1e-9 / 2.
         DOUBLES_EQUAL(0.0, (u.segment<4>(4 * i) - expected).norm(), 1e-8 * expected.norm());
     }

@@ -14,7 +14,9 @@ namespace {
 
 // Point-mass parallel-axis term in its textbook form m (|r|^2 I - r r^T): an
 // independent check on the paper's -m r^x r^x.
-Mat3 parallelAxis(double m, const Vec3& r) { return m * (r.squaredNorm() * Mat3::Identity() - r * r.transpose()); }
+Mat3 parallelAxis(double m, const Vec3& r) {
+    return m * (r.squaredNorm() * Mat3::Identity() - r * r.transpose());
+}
 
 }  // namespace
 
@@ -84,9 +86,10 @@ TEST(TeamModel, EffectivenessColumnsFollowEquationsSixAndSeven) {
     const Mat3 r = rotationFromRollPitchYaw(phi, theta, psi);
     const Vec3 offset(0.3, -0.4, 0.05);
     const auto a = vehicleEffectiveness(r, offset);
-    const Vec3 thrust_axis(std::sin(psi) * std::sin(phi) + std::cos(psi) * std::sin(theta) * std::cos(phi),
-                           -std::cos(psi) * std::sin(phi) + std::sin(psi) * std::sin(theta) * std::cos(phi),
-                           std::cos(theta) * std::cos(phi));
+    const Vec3 thrust_axis(
+        std::sin(psi) * std::sin(phi) + std::cos(psi) * std::sin(theta) * std::cos(phi),
+        -std::cos(psi) * std::sin(phi) + std::sin(psi) * std::sin(theta) * std::cos(phi),
+        std::cos(theta) * std::cos(phi));
     DOUBLES_EQUAL(0.0, (a.block<3, 1>(0, 0) - thrust_axis).norm(), 1e-15);
     DOUBLES_EQUAL(0.0, (a.block<3, 1>(3, 0) - offset.cross(thrust_axis)).norm(), 1e-15);
     DOUBLES_EQUAL(0.0, (a.block<3, 3>(3, 1) - r).norm(), 1e-15);

@@ -1,0 +1,209 @@
+// Board (team) file loading: the shipped boards load, and every bad input of
+// the foundation issue is rejected with a message naming file, key and reason.
+#include <cmath>
+#include <string>
+
+#include "board_text.hpp"
+#include "firmware/board_config.hpp"
+#include "firmware/config_error.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+
+namespace {
+
+// Parses `text` and returns the ConfigError's message ("" when it loaded).
+std::string errorOf(const std::string& text) {
+    try {
+        parseBoardConfig(text, "unit.toml");
+    } catch (const ConfigError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+void expectRejected(const std::string& text, const std::string& key, const std::string& reason) {
+    const std::string message = errorOf(text);
+    const std::string context = "message was: '" + message + "'";
+    CHECK_TEXT(message.rfind("unit.toml:", 0) == 0, context.c_str());  // names the file (and line)
+    CHECK_TEXT(message.find(" " + key + ": ") != std::string::npos, context.c_str());
+    CHECK_TEXT(message.find(reason) != std::string::npos, context.c_str());
+}
+
+}  // namespace
+
+TEST_GROUP(BoardConfig){};
+
+TEST(BoardConfig, ValidTextLoadsEveryKey) {
+    const BoardConfig c = parseBoardConfig(test::kValidBoard, "unit.toml");
+    STRCMP_EQUAL("unit", c.name.c_str());
+    CHECK_EQUAL(2, c.vehicle_count);
+    CHECK_EQUAL(0, c.leader_index);
+    CHECK(c.vehicles[1].role == Role::kFollower);
+    CHECK_EQUAL(2, c.vehicles[1].id);
+    DOUBLES_EQUAL(0.453, c.team.payload_mass, 0.0);
+    DOUBLES_EQUAL(0.00006, c.team.payload_inertia(1, 1), 0.0);
+    DOUBLES_EQUAL(26.0, c.team.max_thrust, 0.0);
+    DOUBLES_EQUAL(1e-9, c.allocation.delta, 0.0);
+    DOUBLES_EQUAL(10.0, c.vehicles[0].weight(1), 0.0);
+    // R_i from roll -0.102: its thrust axis is (0, sin 0.102, cos 0.102).
+    DOUBLES_EQUAL(std::sin(0.102), c.team.vehicles[0].rotation(1, 2), 1e-15);
+    CHECK(c.findVehicle(2) == &c.vehicles[1]);
+    CHECK(c.findVehicle(3) == nullptr);
+}
+
+TEST(BoardConfig, ShippedBoardsLoad) {
+    const BoardConfig pair = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    CHECK_EQUAL(2, pair.vehicle_count);
+    const BoardConfig four = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/paper-x4.toml");
+    CHECK_EQUAL(4, four.vehicle_count);
+}
+
+TEST(BoardConfig, OptionalKeysTakeTheirDocumentedDefaults) {
+    std::string text = test::boardWith("[environment]\ngravity = 9.81\n", "");
+    text = text.replace(text.find("center = [0.0, 0.0, 0.0]\n"), 25, "");
+    const BoardConfig c = parseBoardConfig(text, "unit.toml");
+    DOUBLES_EQUAL(9.81, c.team.gravity, 0.0);
+    DOUBLES_EQUAL(0.0, c.team.payload_center.norm(), 0.0);
+}
+
+TEST(BoardConfig, InertiaAcceptsFullSymmetricMatrix) {
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("inertia = [0.0561, 0.00006, 0.0561]",
+                        "inertia = [[0.0561, 0.001, 0.0], [0.001, 0.0561, 0.0], [0.0, 0.0, 0.06]]"),
+        "unit.toml");
+    DOUBLES_EQUAL(0.001, c.team.payload_inertia(0, 1), 0.0);
+    DOUBLES_EQUAL(0.06, c.team.payload_inertia(2, 2), 0.0);
+}
+
+TEST(BoardConfig, UnknownKeysAreRejected) {
+    expectRejected(test::boardWith("name = \"unit\"", "name = \"unit\"\ncolour = \"red\""),
+                   "colour", "unknown key");
+    expectRejected(test::boardWith("max_thrust = 26.0", "max_thrust = 26.0\nmax_thrust_typo = 1"),
+                   "airframe.max_thrust_typo", "unknown key");
+    expectRejected(test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]\n[[vehicle]]",
+                                   "weight = [0.5, 10.0, 1.0, 1.0]\nwieght = 1\n[[vehicle]]"),
+                   "vehicle[1].wieght", "unknown key");
+    // A misspelt table is missing under its real name; the message points at the typo.
+    expectRejected(test::boardWith("[control]", "[controls]"), "control",
+                   "missing required key (found \"controls\": misspelt?)");
+}
+
+TEST(BoardConfig, WrongTypesAreRejected) {
+    expectRejected(test::boardWith("mass = 0.453", "mass = \"heavy\""), "payload.mass",
+                   "expected a number, got a string");
+    expectRejected(test::boardWith("id = 2", "id = 2.5"), "vehicle[2].id", "expected an integer");
+    expectRejected(test::boardWith("role = \"follower\"", "role = \"wingman\""), "vehicle[2].role",
+                   "must be one of \"leader\", \"follower\"");
+    expectRejected(test::boardWith("name = \"unit\"", "name = 3"), "name",
+                   "expected a string, got an integer");
+    const std::string no_env_table = test::boardWith("[environment]\ngravity = 9.81\n", "");
+    expectRejected(no_env_table.substr(0, no_env_table.find("[payload]")) + "environment = 1\n" +
+                       no_env_table.substr(no_env_table.find("[payload]")),
+                   "environment", "expected a table, got an integer");
+    expectRejected(test::boardWith("position = [-0.022, -0.56, 0.001]", "position = \"here\""),
+                   "vehicle[2].position", "expected an array of 3 numbers, got a string");
+}
+
+TEST(BoardConfig, WrongArrayLengthsAreRejected) {
+    expectRejected(test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]", "weight = [0.5, 10.0, 1.0]"),
+                   "vehicle[1].weight", "expected an array of 4 numbers, got 3 elements");
+    expectRejected(test::boardWith("center = [0.0, 0.0, 0.0]", "center = [0.0, 0.0]"),
+                   "payload.center", "expected an array of 3 numbers, got 2 elements");
+    expectRejected(test::boardWith("inertia = [0.01, 0.0082, 0.0148]", "inertia = [0.01, 0.0082]"),
+                   "airframe.inertia",
+                   "expected 3 numbers (diagonal) or a 3x3 matrix, got 2 elements");
+    expectRejected(test::boardWith("inertia = [0.01, 0.0082, 0.0148]",
+                                   "inertia = [[0.01, 0, 0], [0, 0.0082], [0, 0, 0.0148]]"),
+                   "airframe.inertia[1]", "expected a row of 3 numbers");
+}
+
+TEST(BoardConfig, NonFiniteNumbersAreRejected) {
+    expectRejected(test::boardWith("mass = 1.121", "mass = nan"), "airframe.mass",
+                   "must be finite");
+    expectRejected(
+        test::boardWith("position = [0.022, 0.56, -0.001]", "position = [0.022, inf, -0.001]"),
+        "vehicle[1].position[1]", "must be finite");
+    expectRejected(test::boardWith("gravity = 9.81", "gravity = -inf"), "environment.gravity",
+                   "must be finite");
+}
+
+TEST(BoardConfig, NonPositiveMassesAndWeightsAreRejected) {
+    expectRejected(test::boardWith("mass = 0.453", "mass = 0.0"), "payload.mass",
+                   "must be > 0 (got 0)");
+    expectRejected(test::boardWith("mass = 1.121", "mass = -1.121"), "airframe.mass",
+                   "must be > 0");
+    expectRejected(test::boardWith("max_thrust = 26.0", "max_thrust = 0"), "airframe.max_thrust",
+                   "must be > 0");
+    expectRejected(
+        test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]", "weight = [0.5, 0.0, 1.0, 1.0]"),
+        "vehicle[1].weight[1]", "must be > 0 (got 0)");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = -1e-9"), "control.delta",
+                   "must be > 0");
+}
+
+TEST(BoardConfig, InertiaMustBeSymmetricPositiveDefinite) {
+    expectRejected(
+        test::boardWith("inertia = [0.0561, 0.00006, 0.0561]",
+                        "inertia = [[0.0561, 0.001, 0.0], [0.0, 0.0561, 0.0], [0.0, 0.0, 0.06]]"),
+        "payload.inertia", "not symmetric");
+    expectRejected(test::boardWith("inertia = [0.0561, 0.00006, 0.0561]",
+                                   "inertia = [0.0561, -0.00006, 0.0561]"),
+                   "payload.inertia", "not positive definite");
+    // Symmetric but indefinite: eigenvalues of [[1,2],[2,1]] are 3 and -1.
+    expectRejected(test::boardWith("inertia = [0.01, 0.0082, 0.0148]",
+                                   "inertia = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"),
+                   "airframe.inertia", "not positive definite");
+}
+
+TEST(BoardConfig, VehicleIdsAndRolesAreChecked) {
+    expectRejected(test::boardWith("id = 2", "id = 1"), "vehicle[2].id", "duplicate vehicle id 1");
+    expectRejected(test::boardWith("id = 2", "id = 0"), "vehicle[2].id",
+                   "must be in [1, 65535] (got 0)");
+    expectRejected(test::boardWith("role = \"leader\"", "role = \"follower\""), "vehicle",
+                   "no vehicle has role \"leader\"");
+    expectRejected(test::boardWith("role = \"follower\"", "role = \"leader\""), "vehicle[2].role",
+                   "more than one vehicle has role \"leader\"");
+}
+
+TEST(BoardConfig, VehicleCountIsBetweenOneAndTheCompileTimeMaximum) {
+    const std::string header = std::string(test::kValidBoard)
+                                   .substr(0, std::string(test::kValidBoard).find("[[vehicle]]"));
+    expectRejected(header, "vehicle", "at least 1 [[vehicle]]");
+    std::string nine = header + test::vehicleBlock(1, "leader");
+    for (int id = 2; id <= control::kMaxVehicles + 1; ++id)
+        nine += test::vehicleBlock(id, "follower");
+    expectRejected(nine, "vehicle", "at most 8 vehicles are supported (got 9)");
+    std::string eight = header + test::vehicleBlock(1, "leader");
+    for (int id = 2; id <= control::kMaxVehicles; ++id) eight += test::vehicleBlock(id, "follower");
+    CHECK_EQUAL(control::kMaxVehicles, parseBoardConfig(eight, "unit.toml").vehicle_count);
+}
+
+TEST(BoardConfig, MountingMustLeaveTheThrustAxisUp) {
+    expectRejected(test::boardWith("attitude = [-0.102, 0.0, 0.0]", "attitude = [1.6, 0.0, 0.0]"),
+                   "vehicle[1].attitude", "roll and pitch must be inside (-pi/2, pi/2)");
+}
+
+TEST(BoardConfig, MissingKeysSchemaAndSyntaxAreReported) {
+    expectRejected(test::boardWith("max_thrust = 26.0\n", ""), "airframe.max_thrust",
+                   "missing required key");
+    expectRejected(test::boardWith("schema = 1", "schema = 2"), "schema", "unsupported schema 2");
+    const std::string syntax = errorOf(test::boardWith("mass = 0.453", "mass = = 0.453"));
+    CHECK_TEXT(syntax.rfind("unit.toml:6:", 0) == 0, syntax.c_str());  // line 6 of the text
+    CHECK_TEXT(syntax.find("TOML syntax error") != std::string::npos, syntax.c_str());
+    try {
+        loadBoardConfig("/nonexistent/board.toml");
+        FAIL("a missing file must be rejected");
+    } catch (const ConfigError& e) {
+        STRCMP_EQUAL("/nonexistent/board.toml: cannot open file", e.what());
+    }
+}
+
+TEST(BoardConfig, ErrorsCarryTheSourceLine) {
+    // The bad weight is on line 21 of kValidBoard (1-based), column 10.
+    const std::string m =
+        errorOf(test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]", "weight = [0.5, 10.0, 1.0]"));
+    CHECK_TEXT(m.rfind("unit.toml:21:10: vehicle[1].weight: ", 0) == 0, m.c_str());
+}

@@ -1,0 +1,110 @@
+// rigidlift-inspect as a real process: JSON on stdout with exit 0 for the
+// shipped boards; a message on stderr with exit 2 for a bad one.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "board_text.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+namespace {
+
+struct Run {
+    int status = -1;
+    std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+Run inspect(const std::string& board) {
+    const std::string dir =
+        std::string("/tmp/rigidlift-inspect-test-") + std::to_string(::getpid());
+    std::system(("mkdir -p " + dir).c_str());
+    const std::string cmd = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-inspect '" + board +
+                            "' >" + dir + "/out 2>" + dir + "/err";
+    const int raw = std::system(cmd.c_str());
+    Run r;
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = slurp(dir + "/out");
+    r.err = slurp(dir + "/err");
+    std::system(("rm -rf " + dir).c_str());
+    return r;
+}
+
+}  // namespace
+
+TEST_GROUP(InspectTool){};
+
+TEST(InspectTool, QdronePairReport) {
+    const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    CHECK_EQUAL(0, r.status);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    CHECK_EQUAL(2, j["vehicles"].get<int>());
+    DOUBLES_EQUAL(2.695, j["mass"].get<double>(), 1e-12);  // 0.453 + 2 * 1.121 (Table 1)
+    CHECK_EQUAL(3u, j["com"].size());
+    CHECK_EQUAL(3u, j["inertia"].size());
+    CHECK_EQUAL(6u, j["effectiveness"].size());
+    CHECK_EQUAL(8u, j["effectiveness"][0].size());
+    CHECK_EQUAL(8u, j["allocation"].size());
+    CHECK_EQUAL(6u, j["allocation"][0].size());
+    CHECK_EQUAL(5, j["gram_rank"].get<int>());  // body x force unreachable (Section 4)
+    STRCMP_EQUAL("damped", j["allocation_mode"].get<std::string>().c_str());
+    CHECK(j["gram_det"].get<double>() < 1e-6);
+    CHECK(j["direct_force_axes"] == nlohmann::json::array({"y", "z"}));
+    // Section 2's check: (cos 0.102 + cos 0.107) 26 / (2.695 * 9.81) = 1.95613.
+    DOUBLES_EQUAL(1.956134, j["lift_margin"].get<double>(), 1e-6);
+    // Hover: the two thrusts carry m g through their cosines, each about half.
+    const auto& u = j["hover_u"];
+    CHECK_EQUAL(8u, u.size());
+    const double lift = u[0].get<double>() * std::cos(0.102) + u[4].get<double>() * std::cos(0.107);
+    DOUBLES_EQUAL(2.695 * 9.81, lift, 1e-6);
+    DOUBLES_EQUAL(2.695 * 9.81 / 2, u[0].get<double>(), 0.5);
+}
+
+TEST(InspectTool, PaperFourReport) {
+    const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/paper-x4.toml");
+    CHECK_EQUAL(0, r.status);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    CHECK_EQUAL(4, j["vehicles"].get<int>());
+    STRCMP_EQUAL("exact", j["allocation_mode"].get<std::string>().c_str());
+    CHECK_EQUAL(6, j["gram_rank"].get<int>());
+    DOUBLES_EQUAL(0.0374148, j["gram_det"].get<double>(), 1e-6);  // see test_allocation.cpp
+    CHECK(j["direct_force_axes"] == nlohmann::json::array({"x", "y", "z"}));
+    CHECK_EQUAL(16u, j["hover_u"].size());
+}
+
+TEST(InspectTool, BadBoardExitsTwoWithTheKeyNamed) {
+    const std::string path = "/tmp/rigidlift-bad-board-" + std::to_string(::getpid()) + ".toml";
+    {
+        std::ofstream f(path);
+        f << rigidlift::test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]",
+                                        "weight = [0.5, -10.0, 1.0, 1.0]");
+    }
+    const Run r = inspect(path);
+    std::remove(path.c_str());
+    CHECK_EQUAL(2, r.status);
+    CHECK(r.out.empty());
+    CHECK_TEXT(r.err.find(path + ":21:") != std::string::npos, r.err.c_str());
+    CHECK_TEXT(r.err.find("vehicle[1].weight[1]: must be > 0 (got -10)") != std::string::npos,
+               r.err.c_str());
+}
+
+TEST(InspectTool, MissingArgumentExitsTwo) {
+    const int raw = std::system(
+        (std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-inspect >/dev/null 2>&1").c_str());
+    CHECK_EQUAL(2, WEXITSTATUS(raw));
+}
