@@ -1,0 +1,23 @@
+"""Formats Google Benchmark JSON (scripts/bench) as one table: median and cv per benchmark."""
+import json
+import sys
+
+data = json.load(open(sys.argv[1]))
+rows = {}
+for b in data["benchmarks"]:
+    if b.get("run_type") != "aggregate":
+        continue
+    name = b["run_name"]
+    rows.setdefault(name, {})[b["aggregate_name"]] = b
+ctx = data["context"]
+print(f"# {ctx.get('host_name', '?')}: {ctx['num_cpus']} CPUs at {ctx['mhz_per_cpu']} MHz, "
+      f"Google Benchmark library build: {ctx.get('library_build_type', '?')} (Debian's; ours is release)")
+print(f"| {'benchmark':<44} | {'median':>12} | {'cv':>6} |")
+print(f"|{'-' * 46}|{'-' * 14}|{'-' * 8}|")
+for name, agg in rows.items():
+    med = agg["median"]
+    unit = med.get("time_unit", "ns")
+    cv = agg.get("cv", {}).get("cpu_time", 0.0)
+    label = med.get("label", "")
+    extra = f"  {label}" if label else ""
+    print(f"| {name:<44} | {med['cpu_time']:>9.1f} {unit:<2} | {100 * cv:>5.1f}% |{extra}")
