@@ -6,6 +6,7 @@ add_library(rigidlift_firmware STATIC
   board_config.cpp
   team_report.cpp
   modes.cpp
+  parameters.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus

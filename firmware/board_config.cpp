@@ -76,12 +76,23 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     team.airframe_mass = airframe.number("mass", Range::positive());
     team.airframe_inertia = airframe.inertia("inertia");
     team.max_thrust = airframe.number("max_thrust", Range::positive());
+    readParameters(airframe, "airframe", cfg);
     airframe.finish();
 
     TomlFields control_table = root.table("control");
     cfg.allocation.epsilon = control_table.number("epsilon", Range::positive());
     cfg.allocation.delta = control_table.number("delta", Range::positive());
+    readParameters(control_table, "control", cfg);
     control_table.finish();
+
+    if (auto timeouts = root.optionalTable("timeouts")) {
+        readParameters(*timeouts, "timeouts", cfg);
+        timeouts->finish();
+    } else {
+        const toml::table empty;
+        TomlFields none(empty, source_name, "timeouts");
+        readParameters(none, "timeouts", cfg);
+    }
 
     std::vector<TomlFields> vehicles = root.tableArray("vehicle");
     if (vehicles.empty()) root.fail("vehicle", "the team needs at least 1 [[vehicle]] (got none)");
@@ -110,6 +121,18 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     root.finish();
 
     team.vehicle_count = cfg.vehicle_count;
+    if (cfg.gains.max_force < 0) cfg.gains.max_force = 0.9 * cfg.vehicle_count * team.max_thrust;
+    for (int k = 0; k < 4; ++k) {
+        const double spin = cfg.rotors.rotor_spin(k);
+        if (spin != 1.0 && spin != -1.0) {
+            throw ConfigError(source_name, "airframe.rotor_spin[" + std::to_string(k) + "]",
+                              "must be +1 (counter-clockwise) or -1 (clockwise)");
+        }
+    }
+    if (cfg.rotors.rotor_spin.sum() != 0.0) {
+        throw ConfigError(source_name, "airframe.rotor_spin", "an X quadrotor needs two rotors of each direction");
+    }
+    cfg.text = std::string(text);
     for (int i = 0; i < cfg.vehicle_count; ++i) {
         team.vehicles[i].position_design = cfg.vehicles[i].position;
         team.vehicles[i].rotation = control::rotationFromRollPitchYaw(cfg.vehicles[i].attitude);

@@ -1,6 +1,8 @@
 // Board (team) file loading: the shipped boards load, and every bad input of
 // the foundation issue is rejected with a message naming file, key and reason.
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "board_text.hpp"
@@ -202,8 +204,52 @@ TEST(BoardConfig, MissingKeysSchemaAndSyntaxAreReported) {
 }
 
 TEST(BoardConfig, ErrorsCarryTheSourceLine) {
-    // The bad weight is on line 21 of kValidBoard (1-based), column 10.
+    // The bad weight's line in kValidBoard (1-based), column 10 where the array starts.
     const std::string m =
         errorOf(test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]", "weight = [0.5, 10.0, 1.0]"));
-    CHECK_TEXT(m.rfind("unit.toml:21:10: vehicle[1].weight: ", 0) == 0, m.c_str());
+    const std::string where =
+        "unit.toml:" + std::to_string(test::lineOf("weight = [0.5")) + ":10: vehicle[1].weight: ";
+    CHECK_TEXT(m.rfind(where, 0) == 0, m.c_str());
+}
+
+TEST(BoardConfig, ParametersOfTheSettingsTableAreRead) {
+    const BoardConfig c = parseBoardConfig(test::kValidBoard, "unit.toml");
+    DOUBLES_EQUAL(1.5, c.gains.w0, 0.0);  // Table 2
+    DOUBLES_EQUAL(5.56, c.gains.kp.y(), 0.0);
+    DOUBLES_EQUAL(2.8, c.gains.ki.z(), 0.0);
+    DOUBLES_EQUAL(23.3, c.gains.kd.z(), 0.0);
+    DOUBLES_EQUAL(0.0005, c.gains.gamma, 0.0);
+    DOUBLES_EQUAL(3.9, c.gains.k_r, 0.0);
+    DOUBLES_EQUAL(1.3, c.gains.k_omega, 0.0);
+    DOUBLES_EQUAL(0.9 * 2 * 26.0, c.gains.max_force, 1e-12);  // documented default
+    DOUBLES_EQUAL(-M_PI / 4, c.rotors.rotor_azimuth(0), 0.0);  // PX4 quad-X: rotor 1 front-right
+    DOUBLES_EQUAL(-1.0, c.rotors.rotor_spin(2), 0.0);           // rotor 3 clockwise
+    DOUBLES_EQUAL(0.02, c.timeouts.command, 0.0);
+}
+
+TEST(BoardConfig, ParameterRangesAndShapesAreChecked) {
+    expectRejected(test::boardWith("w0 = 1.5", "w0 = 0"), "control.w0", "must be > 0 (got 0)");
+    expectRejected(test::boardWith("kp = [6.9, 5.56, 35.0]", "kp = [6.9, 5.56]"), "control.kp",
+                   "expected an array of 3 numbers, got 2 elements");
+    expectRejected(test::boardWith("max_tilt = 0.6", "max_tilt = 2.0"), "control.max_tilt", "must be in (0, 1.5708)");
+    expectRejected(test::boardWith("thrust_model_factor = 0.3", "thrust_model_factor = 1.5"),
+                   "airframe.thrust_model_factor", "must be in [0, 1]");
+    expectRejected(test::boardWith("gamma = 0.0005\n", ""), "control.gamma", "missing required key");
+    expectRejected(test::boardWith("k_r = 3.9", "k_r = nan"), "control.k_r", "must be finite");
+    expectRejected(test::boardWith("thrust_model_factor = 0.3", "thrust_model_factor = 0.3\nrotor_spin = [1, 1, 1, -1]"),
+                   "airframe.rotor_spin", "two rotors of each direction");
+    expectRejected(test::boardWith("thrust_model_factor = 0.3", "thrust_model_factor = 0.3\nrotor_spin = [1, 0.5, -1, -1]"),
+                   "airframe.rotor_spin[1]", "must be +1 (counter-clockwise) or -1 (clockwise)");
+    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocap = -1\n[[vehicle]]"), "timeouts.mocap", "must be > 0");
+    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocapp = 1\n[[vehicle]]"), "timeouts.mocapp", "unknown key");
+}
+
+TEST(BoardConfig, ReadmeDocumentsEveryParameter) {
+    std::ifstream in(RIGIDLIFT_SOURCE_DIR "/README.md");
+    std::stringstream readme;
+    readme << in.rdbuf();
+    for (const ParamSpec& p : parameterTable()) {
+        const std::string key = std::string("`") + p.table + "." + p.key + "`";
+        CHECK_TEXT(readme.str().find(key) != std::string::npos, (key + " is missing from README.md").c_str());
+    }
 }

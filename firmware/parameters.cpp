@@ -1,0 +1,136 @@
+#include "firmware/parameters.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "firmware/board_config.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+// PX4's quad-X in a z-up body frame (x forward, y left): 1 front-right CCW,
+// 2 rear-left CCW, 3 front-left CW, 4 rear-right CW.
+constexpr double kQuadXAzimuth[4] = {-M_PI / 4, 3 * M_PI / 4, M_PI / 4, -3 * M_PI / 4};
+constexpr double kQuadXSpin[4] = {1.0, 1.0, -1.0, -1.0};
+
+#define RL_FIELD(expr) [](BoardConfig& c) -> double* { return expr; }
+
+constexpr Range kPositive{0.0, 1e300, false, true};
+constexpr Range kNonNegative{0.0, 1e300, true, true};
+
+const ParamSpec kParams[] = {
+    // Table 2 of the paper: required, no defaults.
+    {"control", "w0", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr, "boot",
+     "ESO bandwidth w0 (eq. 9); Table 2: 1.5", RL_FIELD(&c.gains.w0)},
+    {"control", "kp", ParamShape::kVec3, "N/m", kPositive, true, 0, nullptr, "boot",
+     "K_p of eq. 13, x y z; Table 2: 6.9, 5.56, 35", RL_FIELD(c.gains.kp.data())},
+    {"control", "ki", ParamShape::kVec3, "N/(m s)", kPositive, true, 0, nullptr, "boot",
+     "K_i of eq. 13, x y z; Table 2: 0.492, 0.588, 2.8", RL_FIELD(c.gains.ki.data())},
+    {"control", "kd", ParamShape::kVec3, "N s/m", kPositive, true, 0, nullptr, "boot",
+     "K_d of eq. 13, x y z; Table 2: 10.8, 7.87, 23.3", RL_FIELD(c.gains.kd.data())},
+    {"control", "gamma", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr, "boot",
+     "Gamma of the disturbance observer (eq. 16); Table 2: 0.0005", RL_FIELD(&c.gains.gamma)},
+    {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr, "boot",
+     "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r)},
+    {"control", "k_omega", ParamShape::kScalar, "N m s/rad", kPositive, true, 0, nullptr, "boot",
+     "k_Omega of eq. 19; Table 2: 1.3", RL_FIELD(&c.gains.k_omega)},
+    {"control", "max_tilt", ParamShape::kScalar, "rad", Range{0.0, M_PI / 2, false, false}, true, 0, nullptr,
+     "boot", "largest tilt of R_d from the world z axis (eq. 15 is clamped to it)", RL_FIELD(&c.gains.max_tilt)},
+    {"control", "integral_limit", ParamShape::kScalar, "N", kNonNegative, true, 0, nullptr, "boot",
+     "clamp on each axis of K_i * integral in eq. 13 (anti-windup; the paper has none)",
+     RL_FIELD(&c.gains.integral_limit)},
+    {"control", "max_force", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr, "boot",
+     "limit on |f_d|; default 90 % of n * max_thrust", RL_FIELD(&c.gains.max_force)},
+    {"control", "estimator_kp", ParamShape::kScalar, "1/s", kPositive, false, 1.0, nullptr, "boot",
+     "attitude estimator: accelerometer/yaw correction gain", RL_FIELD(&c.gains.estimator_kp)},
+    {"control", "estimator_ki", ParamShape::kScalar, "1/s^2", kNonNegative, false, 0.02, nullptr, "boot",
+     "attitude estimator: gyro-bias integral gain", RL_FIELD(&c.gains.estimator_ki)},
+    {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr, "boot",
+     "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
+     RL_FIELD(&c.gains.accel_rejection)},
+    // The X airframe.
+    {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
+     "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length)},
+    {"airframe", "yaw_moment_per_thrust", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
+     "rotor reaction torque per newton of its thrust", RL_FIELD(&c.rotors.yaw_moment_per_thrust)},
+    {"airframe", "thrust_model_factor", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, true, 0, nullptr,
+     "boot", "k of rotor thrust = (max_thrust/4)((1-k)c + k c^2) (PX4 THR_MDL_FAC)",
+     RL_FIELD(&c.rotors.thrust_model_factor)},
+    {"airframe", "rotor_azimuth", ParamShape::kVec4, "rad", Range{-M_PI, M_PI, true, true}, false, 0, kQuadXAzimuth,
+     "boot", "rotors 1-4: angle from body +x, counter-clockwise; default PX4 quad-X (-45, 135, 45, -135 deg)",
+     RL_FIELD(c.rotors.rotor_azimuth.data())},
+    {"airframe", "rotor_spin", ParamShape::kVec4, "-", Range{-1.0, 1.0, true, true}, false, 0, kQuadXSpin, "boot",
+     "rotors 1-4: +1 counter-clockwise seen from above, -1 clockwise; default 1, 1, -1, -1",
+     RL_FIELD(c.rotors.rotor_spin.data())},
+    {"airframe", "idle_command", ParamShape::kScalar, "-", Range{0.0, 0.3, true, true}, false, 0.05, nullptr, "boot",
+     "normalised rotor command while armed on the ground", RL_FIELD(&c.rotors.idle_command)},
+    // Timeouts and failsafe timing.
+    {"timeouts", "mocap", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
+     "leader: motion capture older than this is lost (10 frames at 100 Hz)", RL_FIELD(&c.timeouts.mocap)},
+    {"timeouts", "follower", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
+     "leader: a follower whose health reports stop this long is lost", RL_FIELD(&c.timeouts.follower)},
+    {"timeouts", "command", ParamShape::kScalar, "s", kPositive, false, 0.02, nullptr, "boot",
+     "follower: leader commands older than this are lost (20 ticks at 1 kHz)", RL_FIELD(&c.timeouts.command)},
+    {"timeouts", "command_hold", ParamShape::kScalar, "s", kPositive, false, 2.0, nullptr, "boot",
+     "follower: after losing commands it ramps its thrust down over this time, torques zero, then stops",
+     RL_FIELD(&c.timeouts.command_hold)},
+    {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3, nullptr,
+     "boot", "descent speed of a landing (commanded or failsafe)", RL_FIELD(&c.timeouts.land_speed)},
+    {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr, "boot",
+     "after SIGTERM in flight: longest wait for touch-down before exiting", RL_FIELD(&c.timeouts.shutdown_landing)},
+};
+
+#undef RL_FIELD
+
+int widthOf(ParamShape shape) { return shape == ParamShape::kScalar ? 1 : shape == ParamShape::kVec3 ? 3 : 4; }
+
+}  // namespace
+
+std::span<const ParamSpec> parameterTable() noexcept { return kParams; }
+
+void readParameters(TomlFields& fields, const char* table_name, BoardConfig& config) {
+    for (const ParamSpec& p : kParams) {
+        if (std::strcmp(p.table, table_name) != 0) continue;
+        double* target = p.field(config);
+        const int n = widthOf(p.shape);
+        const bool present = fields.has(p.key);
+        if (!present && p.required) {
+            fields.number(p.key);  // throws "missing required key" with the location and a typo hint
+        }
+        if (!present) {
+            for (int k = 0; k < n; ++k) target[k] = p.default_vector ? p.default_vector[k] : p.default_value;
+            continue;
+        }
+        if (p.shape == ParamShape::kScalar) {
+            target[0] = fields.number(p.key, p.range);
+        } else if (p.shape == ParamShape::kVec3) {
+            const control::Vec3 v = fields.vector<3>(p.key, p.range);
+            for (int k = 0; k < 3; ++k) target[k] = v(k);
+        } else {
+            const control::Vec4 v = fields.vector<4>(p.key, p.range);
+            for (int k = 0; k < 4; ++k) target[k] = v(k);
+        }
+    }
+}
+
+std::string parameterReferenceMarkdown() {
+    std::ostringstream s;
+    s << "| key | unit | range | default | takes effect | meaning |\n|---|---|---|---|---|---|\n";
+    for (const ParamSpec& p : kParams) {
+        s << "| `" << p.table << "." << p.key << "` | " << p.unit << " | " << p.range.describe().substr(8) << " | ";
+        if (p.required) {
+            s << "required";
+        } else if (p.default_vector) {
+            for (int k = 0; k < widthOf(p.shape); ++k) s << (k ? ", " : "") << p.default_vector[k];
+        } else if (p.default_value < 0) {
+            s << "see meaning";
+        } else {
+            s << p.default_value;
+        }
+        s << " | " << p.takes_effect << " | " << p.description << " |\n";
+    }
+    return s.str();
+}
+
+}  // namespace rigidlift::firmware
