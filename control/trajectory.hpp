@@ -31,7 +31,7 @@ struct ReferenceSample {
 inline constexpr int kMaxSetpoints = 64;
 
 class Trajectory {
-public:
+  public:
     // Starts at rest at `start_position`, `start_yaw` at t = 0.
     Trajectory(const Vec3& start_position, double start_yaw) noexcept;
 
@@ -42,7 +42,7 @@ public:
     // The reference at time t (s); holds the last setpoint after the end.
     ReferenceSample sample(double t) const noexcept;
 
-private:
+  private:
     Setpoint start_;
     std::array<Setpoint, kMaxSetpoints> setpoints_{};
     int count_ = 0;

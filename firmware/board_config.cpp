@@ -130,7 +130,8 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
         }
     }
     if (cfg.rotors.rotor_spin.sum() != 0.0) {
-        throw ConfigError(source_name, "airframe.rotor_spin", "an X quadrotor needs two rotors of each direction");
+        throw ConfigError(source_name, "airframe.rotor_spin",
+                          "an X quadrotor needs two rotors of each direction");
     }
     cfg.text = std::string(text);
     for (int i = 0; i < cfg.vehicle_count; ++i) {

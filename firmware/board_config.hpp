@@ -30,10 +30,10 @@ struct BoardConfig {
     std::string name;
     control::TeamDescription team;  // physics, for control/
     control::AllocationParams allocation;
-    ControlGains gains;   // [control], Table 2 and the loops' limits
-    RotorLayout rotors;   // [airframe], the X layout for the mixer
-    Timeouts timeouts;    // [timeouts]
-    std::string text;     // the file's bytes, for the team-file hash the links carry
+    ControlGains gains;  // [control], Table 2 and the loops' limits
+    RotorLayout rotors;  // [airframe], the X layout for the mixer
+    Timeouts timeouts;   // [timeouts]
+    std::string text;    // the file's bytes, for the team-file hash the links carry
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;
     int leader_index = 0;  // index into vehicles of the one leader

@@ -20,10 +20,12 @@ Mode nextMode(Mode current, const ModeConditions& c, GroundCommandKind command) 
     if (command == GroundCommandKind::kKill) return Mode::kDisarmed;
     switch (current) {
         case Mode::kDisarmed:
-            return command == GroundCommandKind::kArm && preArmFailures(c) == 0 ? Mode::kArmed : Mode::kDisarmed;
+            return command == GroundCommandKind::kArm && preArmFailures(c) == 0 ? Mode::kArmed
+                                                                                : Mode::kDisarmed;
         case Mode::kArmed:
             // Still on the ground: losing a pre-arm condition simply disarms.
-            if (command == GroundCommandKind::kDisarm || preArmFailures(c) != 0) return Mode::kDisarmed;
+            if (command == GroundCommandKind::kDisarm || preArmFailures(c) != 0)
+                return Mode::kDisarmed;
             return command == GroundCommandKind::kTakeoff ? Mode::kFlying : Mode::kArmed;
         case Mode::kFlying:
             if (inFlightFailures(c) != 0) return Mode::kFailsafe;
@@ -34,7 +36,8 @@ Mode nextMode(Mode current, const ModeConditions& c, GroundCommandKind command) 
             if (inFlightFailures(c) != 0) return Mode::kFailsafe;
             return Mode::kLanding;
         case Mode::kFailsafe:
-            // Latched until on the ground: a fault that clears mid-descent does not resume the mission.
+            // Latched until on the ground: a fault that clears mid-descent does not resume the
+            // mission.
             return c.landed ? Mode::kDisarmed : Mode::kFailsafe;
     }
     return Mode::kDisarmed;
@@ -42,11 +45,16 @@ Mode nextMode(Mode current, const ModeConditions& c, GroundCommandKind command) 
 
 const char* modeName(Mode mode) noexcept {
     switch (mode) {
-        case Mode::kDisarmed: return "disarmed";
-        case Mode::kArmed: return "armed";
-        case Mode::kFlying: return "flying";
-        case Mode::kLanding: return "landing";
-        case Mode::kFailsafe: return "failsafe";
+        case Mode::kDisarmed:
+            return "disarmed";
+        case Mode::kArmed:
+            return "armed";
+        case Mode::kFlying:
+            return "flying";
+        case Mode::kLanding:
+            return "landing";
+        case Mode::kFailsafe:
+            return "failsafe";
     }
     return "unknown";
 }

@@ -14,7 +14,13 @@
 
 namespace rigidlift::firmware {
 
-enum class Mode : std::uint8_t { kDisarmed = 0, kArmed = 1, kFlying = 2, kLanding = 3, kFailsafe = 4 };
+enum class Mode : std::uint8_t {
+    kDisarmed = 0,
+    kArmed = 1,
+    kFlying = 2,
+    kLanding = 3,
+    kFailsafe = 4
+};
 
 enum class GroundCommandKind : std::uint8_t {
     kNone = 0,
@@ -50,7 +56,9 @@ Mode nextMode(Mode current, const ModeConditions& conditions, GroundCommandKind 
 
 const char* modeName(Mode mode) noexcept;
 // True in the modes whose rotors spin.
-inline bool motorsEnabled(Mode mode) noexcept { return mode != Mode::kDisarmed; }
+inline bool motorsEnabled(Mode mode) noexcept {
+    return mode != Mode::kDisarmed;
+}
 // True in the modes in which the controllers close the loops.
 inline bool airborneMode(Mode mode) noexcept {
     return mode == Mode::kFlying || mode == Mode::kLanding || mode == Mode::kFailsafe;

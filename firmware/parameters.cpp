@@ -35,8 +35,9 @@ const ParamSpec kParams[] = {
      "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r)},
     {"control", "k_omega", ParamShape::kScalar, "N m s/rad", kPositive, true, 0, nullptr, "boot",
      "k_Omega of eq. 19; Table 2: 1.3", RL_FIELD(&c.gains.k_omega)},
-    {"control", "max_tilt", ParamShape::kScalar, "rad", Range{0.0, M_PI / 2, false, false}, true, 0, nullptr,
-     "boot", "largest tilt of R_d from the world z axis (eq. 15 is clamped to it)", RL_FIELD(&c.gains.max_tilt)},
+    {"control", "max_tilt", ParamShape::kScalar, "rad", Range{0.0, M_PI / 2, false, false}, true, 0,
+     nullptr, "boot", "largest tilt of R_d from the world z axis (eq. 15 is clamped to it)",
+     RL_FIELD(&c.gains.max_tilt)},
     {"control", "integral_limit", ParamShape::kScalar, "N", kNonNegative, true, 0, nullptr, "boot",
      "clamp on each axis of K_i * integral in eq. 13 (anti-windup; the paper has none)",
      RL_FIELD(&c.gains.integral_limit)},
@@ -44,50 +45,65 @@ const ParamSpec kParams[] = {
      "limit on |f_d|; default 90 % of n * max_thrust", RL_FIELD(&c.gains.max_force)},
     {"control", "estimator_kp", ParamShape::kScalar, "1/s", kPositive, false, 1.0, nullptr, "boot",
      "attitude estimator: accelerometer/yaw correction gain", RL_FIELD(&c.gains.estimator_kp)},
-    {"control", "estimator_ki", ParamShape::kScalar, "1/s^2", kNonNegative, false, 0.02, nullptr, "boot",
-     "attitude estimator: gyro-bias integral gain", RL_FIELD(&c.gains.estimator_ki)},
-    {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr, "boot",
-     "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
+    {"control", "estimator_ki", ParamShape::kScalar, "1/s^2", kNonNegative, false, 0.02, nullptr,
+     "boot", "attitude estimator: gyro-bias integral gain", RL_FIELD(&c.gains.estimator_ki)},
+    {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr,
+     "boot", "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
      RL_FIELD(&c.gains.accel_rejection)},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
      "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length)},
-    {"airframe", "yaw_moment_per_thrust", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
-     "rotor reaction torque per newton of its thrust", RL_FIELD(&c.rotors.yaw_moment_per_thrust)},
-    {"airframe", "thrust_model_factor", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, true, 0, nullptr,
-     "boot", "k of rotor thrust = (max_thrust/4)((1-k)c + k c^2) (PX4 THR_MDL_FAC)",
+    {"airframe", "yaw_moment_per_thrust", ParamShape::kScalar, "m", kPositive, true, 0, nullptr,
+     "boot", "rotor reaction torque per newton of its thrust",
+     RL_FIELD(&c.rotors.yaw_moment_per_thrust)},
+    {"airframe", "thrust_model_factor", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, true,
+     0, nullptr, "boot", "k of rotor thrust = (max_thrust/4)((1-k)c + k c^2) (PX4 THR_MDL_FAC)",
      RL_FIELD(&c.rotors.thrust_model_factor)},
-    {"airframe", "rotor_azimuth", ParamShape::kVec4, "rad", Range{-M_PI, M_PI, true, true}, false, 0, kQuadXAzimuth,
-     "boot", "rotors 1-4: angle from body +x, counter-clockwise; default PX4 quad-X (-45, 135, 45, -135 deg)",
+    {"airframe", "rotor_azimuth", ParamShape::kVec4, "rad", Range{-M_PI, M_PI, true, true}, false,
+     0, kQuadXAzimuth, "boot",
+     "rotors 1-4: angle from body +x, counter-clockwise; default PX4 quad-X (-45, 135, 45, -135 "
+     "deg)",
      RL_FIELD(c.rotors.rotor_azimuth.data())},
-    {"airframe", "rotor_spin", ParamShape::kVec4, "-", Range{-1.0, 1.0, true, true}, false, 0, kQuadXSpin, "boot",
+    {"airframe", "rotor_spin", ParamShape::kVec4, "-", Range{-1.0, 1.0, true, true}, false, 0,
+     kQuadXSpin, "boot",
      "rotors 1-4: +1 counter-clockwise seen from above, -1 clockwise; default 1, 1, -1, -1",
      RL_FIELD(c.rotors.rotor_spin.data())},
-    {"airframe", "idle_command", ParamShape::kScalar, "-", Range{0.0, 0.3, true, true}, false, 0.05, nullptr, "boot",
-     "normalised rotor command while armed on the ground", RL_FIELD(&c.rotors.idle_command)},
+    {"airframe", "idle_command", ParamShape::kScalar, "-", Range{0.0, 0.3, true, true}, false, 0.05,
+     nullptr, "boot", "normalised rotor command while armed on the ground",
+     RL_FIELD(&c.rotors.idle_command)},
     // Timeouts and failsafe timing.
     {"timeouts", "mocap", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
-     "leader: motion capture older than this is lost (10 frames at 100 Hz)", RL_FIELD(&c.timeouts.mocap)},
+     "leader: motion capture older than this is lost (10 frames at 100 Hz)",
+     RL_FIELD(&c.timeouts.mocap)},
     {"timeouts", "follower", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
-     "leader: a follower whose health reports stop this long is lost", RL_FIELD(&c.timeouts.follower)},
+     "leader: a follower whose health reports stop this long is lost",
+     RL_FIELD(&c.timeouts.follower)},
     {"timeouts", "command", ParamShape::kScalar, "s", kPositive, false, 0.02, nullptr, "boot",
-     "follower: leader commands older than this are lost (20 ticks at 1 kHz)", RL_FIELD(&c.timeouts.command)},
+     "follower: leader commands older than this are lost (20 ticks at 1 kHz)",
+     RL_FIELD(&c.timeouts.command)},
     {"timeouts", "command_hold", ParamShape::kScalar, "s", kPositive, false, 2.0, nullptr, "boot",
-     "follower: after losing commands it ramps its thrust down over this time, torques zero, then stops",
+     "follower: after losing commands it ramps its thrust down over this time, torques zero, then "
+     "stops",
      RL_FIELD(&c.timeouts.command_hold)},
-    {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3, nullptr,
-     "boot", "descent speed of a landing (commanded or failsafe)", RL_FIELD(&c.timeouts.land_speed)},
-    {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr, "boot",
-     "after SIGTERM in flight: longest wait for touch-down before exiting", RL_FIELD(&c.timeouts.shutdown_landing)},
+    {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3,
+     nullptr, "boot", "descent speed of a landing (commanded or failsafe)",
+     RL_FIELD(&c.timeouts.land_speed)},
+    {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr,
+     "boot", "after SIGTERM in flight: longest wait for touch-down before exiting",
+     RL_FIELD(&c.timeouts.shutdown_landing)},
 };
 
 #undef RL_FIELD
 
-int widthOf(ParamShape shape) { return shape == ParamShape::kScalar ? 1 : shape == ParamShape::kVec3 ? 3 : 4; }
+int widthOf(ParamShape shape) {
+    return shape == ParamShape::kScalar ? 1 : shape == ParamShape::kVec3 ? 3 : 4;
+}
 
 }  // namespace
 
-std::span<const ParamSpec> parameterTable() noexcept { return kParams; }
+std::span<const ParamSpec> parameterTable() noexcept {
+    return kParams;
+}
 
 void readParameters(TomlFields& fields, const char* table_name, BoardConfig& config) {
     for (const ParamSpec& p : kParams) {
@@ -96,10 +112,12 @@ void readParameters(TomlFields& fields, const char* table_name, BoardConfig& con
         const int n = widthOf(p.shape);
         const bool present = fields.has(p.key);
         if (!present && p.required) {
-            fields.number(p.key);  // throws "missing required key" with the location and a typo hint
+            fields.number(
+                p.key);  // throws "missing required key" with the location and a typo hint
         }
         if (!present) {
-            for (int k = 0; k < n; ++k) target[k] = p.default_vector ? p.default_vector[k] : p.default_value;
+            for (int k = 0; k < n; ++k)
+                target[k] = p.default_vector ? p.default_vector[k] : p.default_value;
             continue;
         }
         if (p.shape == ParamShape::kScalar) {
@@ -118,7 +136,8 @@ std::string parameterReferenceMarkdown() {
     std::ostringstream s;
     s << "| key | unit | range | default | takes effect | meaning |\n|---|---|---|---|---|---|\n";
     for (const ParamSpec& p : kParams) {
-        s << "| `" << p.table << "." << p.key << "` | " << p.unit << " | " << p.range.describe().substr(8) << " | ";
+        s << "| `" << p.table << "." << p.key << "` | " << p.unit << " | "
+          << p.range.describe().substr(8) << " | ";
         if (p.required) {
             s << "required";
         } else if (p.default_vector) {

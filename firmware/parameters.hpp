@@ -16,18 +16,18 @@ struct BoardConfig;
 
 // The numbers of Table 2 and the loops around them.
 struct ControlGains {
-    double w0 = 0.0;                          // ESO bandwidth, eq. 9
+    double w0 = 0.0;                           // ESO bandwidth, eq. 9
     control::Vec3 kp = control::Vec3::Zero();  // eq. 13
     control::Vec3 ki = control::Vec3::Zero();
     control::Vec3 kd = control::Vec3::Zero();
-    double gamma = 0.0;    // Gamma, eq. 16
-    double k_r = 0.0;      // eq. 19
-    double k_omega = 0.0;  // eq. 19
+    double gamma = 0.0;           // Gamma, eq. 16
+    double k_r = 0.0;             // eq. 19
+    double k_omega = 0.0;         // eq. 19
     double max_tilt = 0.0;        // rad, limit on R_d's tilt from the world z axis
     double integral_limit = 0.0;  // N, clamp on K_i * integral in eq. 13 (anti-windup)
     double max_force = 0.0;       // N, limit on |f_d|
-    double estimator_kp = 0.0;    // attitude estimator: accelerometer correction gain, rad/s per rad
-    double estimator_ki = 0.0;    // attitude estimator: gyro-bias integral gain
+    double estimator_kp = 0.0;  // attitude estimator: accelerometer correction gain, rad/s per rad
+    double estimator_ki = 0.0;  // attitude estimator: gyro-bias integral gain
     double accel_rejection = 0.0;  // m/s^2: accelerometer ignored when | |a| - g | exceeds this
 };
 
@@ -36,8 +36,10 @@ struct RotorLayout {
     double arm_length = 0.0;             // m, vehicle centre to rotor axis
     double yaw_moment_per_thrust = 0.0;  // m, rotor reaction torque per newton of thrust
     double thrust_model_factor = 0.0;    // PX4 THR_MDL_FAC: T = (Tmax/4)((1-k)c + k c^2)
-    control::Vec4 rotor_azimuth = control::Vec4::Zero();  // rad from body +x, counter-clockwise (z up)
-    control::Vec4 rotor_spin = control::Vec4::Zero();     // +1 counter-clockwise seen from above, -1 clockwise
+    control::Vec4 rotor_azimuth =
+        control::Vec4::Zero();  // rad from body +x, counter-clockwise (z up)
+    control::Vec4 rotor_spin =
+        control::Vec4::Zero();  // +1 counter-clockwise seen from above, -1 clockwise
     double idle_command = 0.0;  // normalised command of every rotor while armed on the ground
 };
 
@@ -46,8 +48,9 @@ struct Timeouts {
     double mocap = 0.0;     // s: leader, motion capture older than this is lost
     double follower = 0.0;  // s: leader, a follower not heard from for this long is lost
     double command = 0.0;   // s: follower, leader commands older than this are lost
-    double command_hold = 0.0;  // s: follower, after the timeout it descends for this long, then stops
-    double land_speed = 0.0;    // m/s: descent speed of a commanded landing
+    double command_hold =
+        0.0;  // s: follower, after the timeout it descends for this long, then stops
+    double land_speed = 0.0;        // m/s: descent speed of a commanded landing
     double shutdown_landing = 0.0;  // s: after SIGTERM, the longest wait for touch-down before exit
 };
 
@@ -62,7 +65,7 @@ struct ParamSpec {
     bool required;
     double default_value;  // used when !required and the key is absent (every element for vectors)
     const double* default_vector;  // element defaults for vectors, or nullptr
-    const char* takes_effect;       // "boot" (a reboot or reload applies it) or "next tick"
+    const char* takes_effect;      // "boot" (a reboot or reload applies it) or "next tick"
     const char* description;
     double* (*field)(BoardConfig&);  // where the value lives
 };

@@ -1,6 +1,7 @@
 #include "firmware/team_report.hpp"
 
 #include "control/allocation.hpp"
+#include "control/stability.hpp"
 #include "control/team_model.hpp"
 
 namespace rigidlift::firmware {
@@ -59,6 +60,28 @@ nlohmann::json teamReport(const BoardConfig& config) {
     j["hover_u"] = flat(u.head(m));
     j["lift_margin"] = liftMargin(config.team, model);
     j["direct_force_axes"] = axes;
+
+    // Theorem 4: the position error is bounded when eq. 14's poles are all in
+    // the left half-plane; how fast it settles is set by the slowest one.
+    const ControlGains& g = config.gains;
+    const auto poles = positionPoles(g.kp, g.ki, g.kd, model.mass);
+    nlohmann::json position_poles = nlohmann::json::array();
+    bool stable = true;
+    for (const AxisPoles& axis : poles) {
+        nlohmann::json list = nlohmann::json::array();
+        for (const auto& p : axis) {
+            list.push_back({p.real(), p.imag()});
+            stable = stable && p.real() < 0.0;
+        }
+        position_poles.push_back(list);
+    }
+    j["position_poles"] = position_poles;
+    j["position_stable"] = stable;
+    j["position_time_constant_s"] = slowestTimeConstant(poles);
+    j["eso_time_constant_s"] = 1.0 / g.w0;  // eq. 12: triple pole at -w0
+    const auto attitude = attitudeLinearPoles(g.k_r, g.k_omega, model.inertia);
+    j["attitude_time_constant_s"] = slowestAttitudeTimeConstant(attitude);
+    j["disturbance_observer_time_constant_s"] = 1.0 / g.gamma;  // eqs. 17-18: double pole at -Gamma
     return j;
 }
 

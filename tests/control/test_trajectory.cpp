@@ -58,7 +58,8 @@ TEST(Trajectory, RejectsTimesThatDoNotIncreaseAndOverflow) {
     CHECK_FALSE(tr.add({0.0, Vec3::Zero(), 0.0, SetpointShape::kStep}));
     CHECK(tr.add({1.0, Vec3::Zero(), 0.0, SetpointShape::kStep}));
     CHECK_FALSE(tr.add({1.0, Vec3::Zero(), 0.0, SetpointShape::kStep}));
-    for (int k = 1; k < kMaxSetpoints; ++k) CHECK(tr.add({1.0 + k, Vec3::Zero(), 0.0, SetpointShape::kStep}));
+    for (int k = 1; k < kMaxSetpoints; ++k)
+        CHECK(tr.add({1.0 + k, Vec3::Zero(), 0.0, SetpointShape::kStep}));
     CHECK_FALSE(tr.add({1000.0, Vec3::Zero(), 0.0, SetpointShape::kStep}));
     CHECK_EQUAL(kMaxSetpoints, tr.size());
 }

@@ -221,9 +221,9 @@ TEST(BoardConfig, ParametersOfTheSettingsTableAreRead) {
     DOUBLES_EQUAL(0.0005, c.gains.gamma, 0.0);
     DOUBLES_EQUAL(3.9, c.gains.k_r, 0.0);
     DOUBLES_EQUAL(1.3, c.gains.k_omega, 0.0);
-    DOUBLES_EQUAL(0.9 * 2 * 26.0, c.gains.max_force, 1e-12);  // documented default
+    DOUBLES_EQUAL(0.9 * 2 * 26.0, c.gains.max_force, 1e-12);   // documented default
     DOUBLES_EQUAL(-M_PI / 4, c.rotors.rotor_azimuth(0), 0.0);  // PX4 quad-X: rotor 1 front-right
-    DOUBLES_EQUAL(-1.0, c.rotors.rotor_spin(2), 0.0);           // rotor 3 clockwise
+    DOUBLES_EQUAL(-1.0, c.rotors.rotor_spin(2), 0.0);          // rotor 3 clockwise
     DOUBLES_EQUAL(0.02, c.timeouts.command, 0.0);
 }
 
@@ -231,17 +231,23 @@ TEST(BoardConfig, ParameterRangesAndShapesAreChecked) {
     expectRejected(test::boardWith("w0 = 1.5", "w0 = 0"), "control.w0", "must be > 0 (got 0)");
     expectRejected(test::boardWith("kp = [6.9, 5.56, 35.0]", "kp = [6.9, 5.56]"), "control.kp",
                    "expected an array of 3 numbers, got 2 elements");
-    expectRejected(test::boardWith("max_tilt = 0.6", "max_tilt = 2.0"), "control.max_tilt", "must be in (0, 1.5708)");
+    expectRejected(test::boardWith("max_tilt = 0.6", "max_tilt = 2.0"), "control.max_tilt",
+                   "must be in (0, 1.5708)");
     expectRejected(test::boardWith("thrust_model_factor = 0.3", "thrust_model_factor = 1.5"),
                    "airframe.thrust_model_factor", "must be in [0, 1]");
-    expectRejected(test::boardWith("gamma = 0.0005\n", ""), "control.gamma", "missing required key");
+    expectRejected(test::boardWith("gamma = 0.0005\n", ""), "control.gamma",
+                   "missing required key");
     expectRejected(test::boardWith("k_r = 3.9", "k_r = nan"), "control.k_r", "must be finite");
-    expectRejected(test::boardWith("thrust_model_factor = 0.3", "thrust_model_factor = 0.3\nrotor_spin = [1, 1, 1, -1]"),
+    expectRejected(test::boardWith("thrust_model_factor = 0.3",
+                                   "thrust_model_factor = 0.3\nrotor_spin = [1, 1, 1, -1]"),
                    "airframe.rotor_spin", "two rotors of each direction");
-    expectRejected(test::boardWith("thrust_model_factor = 0.3", "thrust_model_factor = 0.3\nrotor_spin = [1, 0.5, -1, -1]"),
+    expectRejected(test::boardWith("thrust_model_factor = 0.3",
+                                   "thrust_model_factor = 0.3\nrotor_spin = [1, 0.5, -1, -1]"),
                    "airframe.rotor_spin[1]", "must be +1 (counter-clockwise) or -1 (clockwise)");
-    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocap = -1\n[[vehicle]]"), "timeouts.mocap", "must be > 0");
-    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocapp = 1\n[[vehicle]]"), "timeouts.mocapp", "unknown key");
+    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocap = -1\n[[vehicle]]"),
+                   "timeouts.mocap", "must be > 0");
+    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocapp = 1\n[[vehicle]]"),
+                   "timeouts.mocapp", "unknown key");
 }
 
 TEST(BoardConfig, ReadmeDocumentsEveryParameter) {
@@ -250,6 +256,7 @@ TEST(BoardConfig, ReadmeDocumentsEveryParameter) {
     readme << in.rdbuf();
     for (const ParamSpec& p : parameterTable()) {
         const std::string key = std::string("`") + p.table + "." + p.key + "`";
-        CHECK_TEXT(readme.str().find(key) != std::string::npos, (key + " is missing from README.md").c_str());
+        CHECK_TEXT(readme.str().find(key) != std::string::npos,
+                   (key + " is missing from README.md").c_str());
     }
 }

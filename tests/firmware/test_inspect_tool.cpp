@@ -98,7 +98,9 @@ TEST(InspectTool, BadBoardExitsTwoWithTheKeyNamed) {
     std::remove(path.c_str());
     CHECK_EQUAL(2, r.status);
     CHECK(r.out.empty());
-    CHECK_TEXT(r.err.find(path + ":" + std::to_string(rigidlift::test::lineOf("weight = [0.5")) + ":") != std::string::npos, r.err.c_str());
+    CHECK_TEXT(r.err.find(path + ":" + std::to_string(rigidlift::test::lineOf("weight = [0.5")) +
+                          ":") != std::string::npos,
+               r.err.c_str());
     CHECK_TEXT(r.err.find("vehicle[1].weight[1]: must be > 0 (got -10)") != std::string::npos,
                r.err.c_str());
 }

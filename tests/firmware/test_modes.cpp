@@ -17,10 +17,11 @@ ModeConditions fromBits(unsigned bits) {
     return c;
 }
 
-constexpr Mode kModes[] = {Mode::kDisarmed, Mode::kArmed, Mode::kFlying, Mode::kLanding, Mode::kFailsafe};
-constexpr GroundCommandKind kCommands[] = {GroundCommandKind::kNone,  GroundCommandKind::kArm,
+constexpr Mode kModes[] = {Mode::kDisarmed, Mode::kArmed, Mode::kFlying, Mode::kLanding,
+                           Mode::kFailsafe};
+constexpr GroundCommandKind kCommands[] = {GroundCommandKind::kNone,    GroundCommandKind::kArm,
                                            GroundCommandKind::kTakeoff, GroundCommandKind::kLand,
-                                           GroundCommandKind::kDisarm, GroundCommandKind::kKill};
+                                           GroundCommandKind::kDisarm,  GroundCommandKind::kKill};
 
 }  // namespace
 
@@ -31,7 +32,8 @@ TEST(Modes, EveryCombinationObeysTheSafetyRules) {
     for (Mode m : kModes) {
         for (unsigned bits = 0; bits < 32; ++bits) {
             const ModeConditions c = fromBits(bits);
-            const bool all_ok = c.imu_healthy && c.mocap_fresh && c.estimator_converged && c.followers_ok;
+            const bool all_ok =
+                c.imu_healthy && c.mocap_fresh && c.estimator_converged && c.followers_ok;
             const bool flight_ok = c.imu_healthy && c.mocap_fresh && c.followers_ok;
             for (GroundCommandKind cmd : kCommands) {
                 const Mode next = nextMode(m, c, cmd);
@@ -46,16 +48,20 @@ TEST(Modes, EveryCombinationObeysTheSafetyRules) {
                 if (next == Mode::kFlying && m != Mode::kFlying) {
                     CHECK(m == Mode::kArmed && cmd == GroundCommandKind::kTakeoff && all_ok);
                 }
-                // In the air a failed condition always leads to failsafe (or disarmed when on the ground / killed).
-                if ((m == Mode::kFlying || m == Mode::kLanding) && !flight_ok && cmd != GroundCommandKind::kKill) {
-                    CHECK(next == Mode::kFailsafe || (m == Mode::kLanding && c.landed && next == Mode::kDisarmed));
+                // In the air a failed condition always leads to failsafe (or disarmed when on the
+                // ground / killed).
+                if ((m == Mode::kFlying || m == Mode::kLanding) && !flight_ok &&
+                    cmd != GroundCommandKind::kKill) {
+                    CHECK(next == Mode::kFailsafe ||
+                          (m == Mode::kLanding && c.landed && next == Mode::kDisarmed));
                 }
                 // Failsafe is latched until landed or killed.
                 if (m == Mode::kFailsafe && cmd != GroundCommandKind::kKill) {
                     CHECK(next == (c.landed ? Mode::kDisarmed : Mode::kFailsafe));
                 }
                 // A disarm command never stops the motors in the air.
-                if (airborneMode(m) && cmd == GroundCommandKind::kDisarm) CHECK(next != Mode::kDisarmed || c.landed);
+                if (airborneMode(m) && cmd == GroundCommandKind::kDisarm)
+                    CHECK(next != Mode::kDisarmed || c.landed);
             }
         }
     }

@@ -1,0 +1,57 @@
+#include "control/stability.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+namespace rigidlift::control {
+
+std::array<AxisPoles, 3> positionPoles(const Vec3& kp, const Vec3& ki, const Vec3& kd,
+                                       double mass) {
+    std::array<AxisPoles, 3> out{};
+    for (int axis = 0; axis < 3; ++axis) {
+        Mat3 a;
+        a << 0, 1, 0, 0, 0, 1, -ki(axis) / mass, -(kp(axis) + ki(axis)) / mass, -kd(axis) / mass;
+        Eigen::EigenSolver<Mat3> eig(a, false);
+        for (int k = 0; k < 3; ++k) out[axis][k] = eig.eigenvalues()(k);
+        std::sort(out[axis].begin(), out[axis].end(),
+                  [](const std::complex<double>& p, const std::complex<double>& q) {
+                      return p.real() != q.real() ? p.real() < q.real() : p.imag() < q.imag();
+                  });
+    }
+    return out;
+}
+
+double slowestTimeConstant(const std::array<AxisPoles, 3>& poles) {
+    double slowest = INFINITY;
+    for (const AxisPoles& axis : poles) {
+        for (const auto& p : axis) slowest = std::min(slowest, std::abs(p.real()));
+    }
+    return 1.0 / slowest;
+}
+
+std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
+                                                                       const Mat3& inertia) {
+    const Vec3 lambda = Eigen::SelfAdjointEigenSolver<Mat3>(inertia).eigenvalues();
+    std::array<std::array<std::complex<double>, 2>, 3> out{};
+    for (int k = 0; k < 3; ++k) {
+        // lambda s^2 + k_Omega s + 2 k_R = 0
+        const double a = lambda(k), b = k_omega, c = 2.0 * k_r;
+        const std::complex<double> root = std::sqrt(std::complex<double>(b * b - 4 * a * c, 0.0));
+        out[k][0] = (-b - root) / (2 * a);
+        out[k][1] = (-b + root) / (2 * a);
+    }
+    return out;
+}
+
+double slowestAttitudeTimeConstant(
+    const std::array<std::array<std::complex<double>, 2>, 3>& poles) {
+    double slowest = INFINITY;
+    for (const auto& axis : poles) {
+        for (const auto& p : axis) slowest = std::min(slowest, std::abs(p.real()));
+    }
+    return 1.0 / slowest;
+}
+
+}  // namespace rigidlift::control

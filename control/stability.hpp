@@ -1,0 +1,32 @@
+// What Theorems 4 and 8 still promise for a given set of gains: the poles of
+// the position error dynamics (eq. 14) and the linearised attitude loop, and
+// the slowest time constants of both. Configuration-time only.
+#pragma once
+
+#include <array>
+#include <complex>
+
+#include "control/math.hpp"
+
+namespace rigidlift::control {
+
+// Per axis x, y, z: the three eigenvalues of eq. 14's matrix,
+// [[0, 1, 0], [0, 0, 1], [-Ki/m, -(Kp+Ki)/m, -Kd/m]] (the gains are diagonal,
+// so eq. 14 splits into three 3x3 blocks). Sorted by real part, slowest last.
+using AxisPoles = std::array<std::complex<double>, 3>;
+std::array<AxisPoles, 3> positionPoles(const Vec3& kp, const Vec3& ki, const Vec3& kd, double mass);
+
+// 1 / (smallest |Re| of all poles): the slowest position-error time constant.
+double slowestTimeConstant(const std::array<AxisPoles, 3>& poles);
+
+// Linearised attitude loop of eq. C.2 about e_R = 0: for a small rotation
+// error theta, e_R = (R_d^T R - R^T R_d)^vee ~ 2 theta (the paper's e_R has no
+// 1/2), so along each principal axis of J with moment lambda:
+//   lambda s^2 + k_Omega s + 2 k_R = 0.
+// Returns, per principal axis (ascending lambda), the two roots.
+std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
+                                                                       const Mat3& inertia);
+
+double slowestAttitudeTimeConstant(const std::array<std::array<std::complex<double>, 2>, 3>& poles);
+
+}  // namespace rigidlift::control

@@ -1,0 +1,58 @@
+// The stability report behind rigidlift-inspect (Theorems 4 and 8).
+#include <cmath>
+
+#include "control/stability.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift::control;
+
+TEST_GROUP(Stability){};
+
+TEST(Stability, PositionPolesSolveTheCharacteristicPolynomialOfEq14) {
+    // det(sI - A) = s^3 + (Kd/m) s^2 + ((Kp+Ki)/m) s + Ki/m for each axis.
+    const Vec3 kp(6.9, 5.56, 35), ki(0.492, 0.588, 2.8), kd(10.8, 7.87, 23.3);
+    const double m = 2.695;
+    const auto poles = positionPoles(kp, ki, kd, m);
+    for (int axis = 0; axis < 3; ++axis) {
+        for (const auto& s : poles[axis]) {
+            const std::complex<double> p =
+                s * s * s + (kd(axis) / m) * s * s + ((kp(axis) + ki(axis)) / m) * s + ki(axis) / m;
+            DOUBLES_EQUAL(0.0, std::abs(p), 1e-10);
+            CHECK(s.real() < 0.0);
+        }
+        // Vieta: the product of the roots is -Ki/m.
+        const std::complex<double> product = poles[axis][0] * poles[axis][1] * poles[axis][2];
+        DOUBLES_EQUAL(-ki(axis) / m, product.real(), 1e-12);
+    }
+    // The remark: Table 2's x loop has a slow pole near -0.075 1/s.
+    // For a slow real root s ~ -Ki/(Kp+Ki) = -0.0666 to first order; the exact
+    // roots (numpy.roots of the cubic) are x: -3.1569, -0.7760, -0.074521;
+    // y: -1.4610, -1.3485, -0.11075; z: -6.5183, -2.0496, -0.077769.
+    DOUBLES_EQUAL(-0.074521, poles[0][2].real(), 1e-6);
+    DOUBLES_EQUAL(-3.156892, poles[0][0].real(), 1e-6);
+    DOUBLES_EQUAL(-0.110745, poles[1][2].real(), 1e-6);
+    DOUBLES_EQUAL(-6.518313, poles[2][0].real(), 1e-6);
+    DOUBLES_EQUAL(1.0 / 0.074521, slowestTimeConstant(poles), 1e-3);
+}
+
+TEST(Stability, UnstableGainsAreVisible) {
+    // Routh-Hurwitz for s^3 + a2 s^2 + a1 s + a0 requires a2 a1 > a0: with
+    // Kd tiny and Ki large that fails and a pole crosses into Re > 0.
+    const auto poles = positionPoles(Vec3(1, 1, 1), Vec3(50, 50, 50), Vec3(0.1, 0.1, 0.1), 1.0);
+    CHECK(poles[0][2].real() > 0.0);
+}
+
+TEST(Stability, AttitudeLinearPolesOfTableTwo) {
+    // Principal moment 0.0177 kg m^2 (the pair's y axis, about its length):
+    // 0.0177 s^2 + 1.3 s + 7.8 = 0 -> s = -6.60 and -66.9 1/s (over-damped).
+    // Principal moment 0.79: 0.79 s^2 + 1.3 s + 7.8 -> -0.823 +- 3.03 i (tau 1.22 s).
+    Mat3 j = Vec3(0.7897, 0.0177, 0.7792).asDiagonal();
+    const auto poles = attitudeLinearPoles(3.9, 1.3, j);
+    DOUBLES_EQUAL(-66.9, poles[0][0].real(), 0.1);
+    DOUBLES_EQUAL(-6.60, poles[0][1].real(), 0.02);
+    DOUBLES_EQUAL(-1.3 / (2 * 0.7897), poles[2][0].real(), 1e-9);
+    DOUBLES_EQUAL(std::sqrt(7.8 / 0.7897 - std::pow(1.3 / (2 * 0.7897), 2)),
+                  std::abs(poles[2][0].imag()), 1e-9);
+    DOUBLES_EQUAL(2 * 0.7897 / 1.3, slowestAttitudeTimeConstant(poles), 1e-9);
+}
