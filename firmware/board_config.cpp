@@ -122,6 +122,10 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
     team.vehicle_count = cfg.vehicle_count;
     if (cfg.gains.max_force < 0) cfg.gains.max_force = 0.9 * cfg.vehicle_count * team.max_thrust;
+    if (cfg.gains.disturbance_limit < 0) {
+        const double mass = team.payload_mass + cfg.vehicle_count * team.airframe_mass;
+        cfg.gains.disturbance_limit = 0.25 * mass * team.gravity;
+    }
     for (int k = 0; k < 4; ++k) {
         const double spin = cfg.rotors.rotor_spin(k);
         if (spin != 1.0 && spin != -1.0) {

@@ -26,6 +26,7 @@ struct ControlGains {
     double max_tilt = 0.0;        // rad, limit on R_d's tilt from the world z axis
     double integral_limit = 0.0;  // N, clamp on K_i * integral in eq. 13 (anti-windup)
     double max_force = 0.0;       // N, limit on |f_d|
+    double disturbance_limit = 0.0;  // N, clamp on each axis of m q3-hat (the ESO's disturbance)
     double estimator_kp = 0.0;  // attitude estimator: accelerometer correction gain, rad/s per rad
     double estimator_ki = 0.0;  // attitude estimator: gyro-bias integral gain
     double accel_rejection = 0.0;  // m/s^2: accelerometer ignored when | |a| - g | exceeds this
@@ -46,6 +47,7 @@ struct RotorLayout {
 // Health and failsafe timing, judged by each receiver's own clock.
 struct Timeouts {
     double mocap = 0.0;     // s: leader, motion capture older than this is lost
+    double imu = 0.0;       // s: an IMU silent for this long is unhealthy
     double follower = 0.0;  // s: leader, a follower not heard from for this long is lost
     double command = 0.0;   // s: follower, leader commands older than this are lost
     double command_hold =
