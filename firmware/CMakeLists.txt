@@ -5,6 +5,9 @@ add_library(rigidlift_firmware STATIC
   toml_fields.cpp
   board_config.cpp
   team_report.cpp
+  crc32c.cpp
+  link_protocol.cpp
+  link_receiver.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus

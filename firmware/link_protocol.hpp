@@ -1,0 +1,261 @@
+// The link protocol between the ground station, the leader and its followers
+// (Section 4 of the paper: ground -> leader at 100 Hz, leader -> follower u_i
+// at 1 kHz). Binary, little-endian, versioned; the byte layout of every message
+// is the table in firmware/PROTOCOL.md, which the tests check byte by byte.
+//
+// Everything here runs on the 1 kHz path: no heap, no exceptions, no locks.
+// Fields are written one by one in little-endian order (never a struct copied
+// onto the wire), so the layout does not depend on the compiler's padding or
+// the host's byte order.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <variant>
+
+#include "control/math.hpp"
+#include "hal/clock.hpp"
+
+namespace rigidlift::firmware::link {
+
+// "RLNK" as bytes on the wire (0x52 0x4C 0x4E 0x4B), read as a little-endian u32.
+inline constexpr std::uint32_t kMagic = 0x4B4E4C52u;
+// Bumped on any change of a header or payload layout (PROTOCOL.md, version policy).
+inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::size_t kHeaderSize = 32;
+inline constexpr std::size_t kCrcSize = 4;
+inline constexpr std::size_t kMinMessageSize = kHeaderSize + kCrcSize;
+// Receive buffers are this big. The largest message today is 248 bytes; the
+// rest leaves room for the future authentication tag (up to 255 bytes).
+inline constexpr std::size_t kMaxDatagramSize = 512;
+// Vehicle ids are 1..65535 (team file); 0 names the ground station.
+inline constexpr std::uint16_t kGroundStationId = 0;
+inline constexpr int kMaxFollowers = control::kMaxVehicles;
+
+// Header flag bits (byte 6). Bit 0 is reserved for the authentication tag a
+// later issue adds (libsodium); this version implements no tag, so a message
+// with any flag set, or a non-zero tag length, is rejected as unsupported.
+inline constexpr std::uint8_t kFlagAuthTagFollows = 0x01;
+
+// Message type codes (byte 5). Codes are never reused for a different layout.
+enum class MessageType : std::uint8_t {
+    kGroundToLeader = 1,
+    kGroundCommand = 2,
+    kFollowerCommand = 3,
+    kFollowerHealth = 4,
+    kTelemetry = 5,
+};
+// Type codes index per-type tables directly (slot 0 unused).
+inline constexpr std::size_t kMessageTypeSlots = 6;
+
+// A vehicle's mode as it travels on the wire (leader and follower alike).
+enum class Mode : std::uint8_t {
+    kDisarmed = 0,
+    kArmed = 1,
+    kFlying = 2,
+    kLanding = 3,
+    kFailsafe = 4,
+};
+
+enum class Command : std::uint8_t {
+    kArm = 1,
+    kTakeoff = 2,
+    kLand = 3,
+    kDisarm = 4,
+    kKill = 5,
+};
+
+using Vec3Wire = std::array<double, 3>;
+
+// Ground station -> leader, 100 Hz: the motion-capture sample of the whole
+// system and the reference at the same instant. World frame (West-South-Up).
+struct GroundToLeader {
+    Vec3Wire mocap_position{};       // m, system CoM C
+    double mocap_yaw = 0.0;          // rad
+    hal::Nanoseconds mocap_age = 0;  // ns from the mocap sample to this send, >= 0
+    bool mocap_valid = false;        // false: no fresh sample (tracking lost)
+    Vec3Wire ref_position{};         // m
+    Vec3Wire ref_velocity{};         // m/s
+    Vec3Wire ref_acceleration{};     // m/s^2
+    Vec3Wire ref_jerk{};             // m/s^3, zero where the trajectory does not give it
+    double ref_yaw = 0.0;            // rad
+    double ref_yaw_rate = 0.0;       // rad/s
+};
+
+// Ground station -> leader, on demand. The ground station repeats a command
+// until the telemetry shows its effect; every repetition carries the same
+// command_sequence, so the leader executes each command_sequence once (the
+// header's sequence number differs per datagram and only orders datagrams).
+struct GroundCommand {
+    std::uint32_t command_sequence = 0;
+    Command command = Command::kArm;
+};
+
+// Leader -> follower, 1 kHz: that follower's u_i = [f, tau_x, tau_y, tau_z]
+// (eq. 27) in its own body frame. Sent as float32: a 24-bit significand keeps
+// the relative error under 2^-24 = 6e-8, i.e. under 2e-6 N at a 26 N thrust
+// limit, four orders of magnitude below what an ESC resolves (about 0.01 N
+// for a 2000-step throttle), so nothing is lost and the 1 kHz datagram shrinks.
+struct FollowerCommand {
+    std::uint16_t target_id = 0;  // the follower this u_i is for
+    std::array<double, 4> u{};    // N, N m, N m, N m; |u_k| <= FLT_MAX
+    Mode leader_mode = Mode::kDisarmed;
+    bool motors_enabled = false;  // false: motors stopped (u_i ignored)
+    bool kill = false;            // stop the motors now, latch until disarmed
+};
+
+inline constexpr hal::Nanoseconds kNoCommandYet = -1;
+
+// Follower -> leader, about 100 Hz: what the pre-arm checks and the failsafe
+// logic need to know about that follower. Its protocol version and team hash
+// also travel in every header.
+struct FollowerHealth {
+    Mode mode = Mode::kDisarmed;
+    std::uint8_t protocol_version = kProtocolVersion;  // of the follower's firmware
+    bool imu_healthy = false;
+    bool mixer_saturated = false;
+    std::uint32_t last_command_sequence = 0;       // header sequence of the last accepted command
+    std::uint32_t commands_received = 0;           // accepted FollowerCommands since boot
+    hal::Nanoseconds command_age = kNoCommandYet;  // ns since it, follower's clock; -1 = none
+};
+
+inline constexpr std::uint32_t kNeverHeardMs = 0xFFFFFFFFu;
+
+struct FollowerLinkStatus {
+    std::uint16_t id = 0;  // vehicle id (1..65535) of a used slot
+    bool alive = false;
+    std::uint32_t last_heard_age_ms = kNeverHeardMs;  // saturates below kNeverHeardMs
+};
+
+// Totals over all of the leader's receive links (LinkReceiver counters), and
+// its failed sends.
+struct LinkCounterSummary {
+    std::uint32_t accepted = 0;
+    std::uint32_t duplicates = 0;
+    std::uint32_t out_of_order = 0;
+    std::uint32_t foreign = 0;
+    std::uint32_t malformed = 0;
+    std::uint32_t lost = 0;
+    std::uint32_t send_failures = 0;
+};
+
+struct LoopTiming {
+    std::uint64_t tick_count = 0;  // 1 kHz ticks since boot
+    std::uint32_t deadline_misses = 0;
+    hal::Nanoseconds max_lateness = 0;  // ns, worst wake-up lateness, >= 0
+};
+
+// Leader -> ground station, 10-100 Hz.
+struct Telemetry {
+    Mode mode = Mode::kDisarmed;
+    Vec3Wire position{};              // m, estimated, world frame
+    Vec3Wire velocity{};              // m/s
+    Vec3Wire attitude{};              // roll, pitch, yaw of R (eq. 21), rad
+    Vec3Wire position_error{};        // m, estimate minus reference
+    std::uint8_t follower_count = 0;  // used slots of `followers`, 0..8
+    std::array<FollowerLinkStatus, kMaxFollowers> followers{};
+    LinkCounterSummary links{};
+    LoopTiming timing{};
+};
+
+// Payload sizes in bytes (PROTOCOL.md tables); each type has exactly one.
+inline constexpr std::size_t kGroundToLeaderPayload = 153;
+inline constexpr std::size_t kGroundCommandPayload = 5;
+inline constexpr std::size_t kFollowerCommandPayload = 20;
+inline constexpr std::size_t kFollowerHealthPayload = 20;
+inline constexpr std::size_t kTelemetryPayload = 212;
+
+// 0 for a code that names no message type.
+std::size_t payloadSize(MessageType type) noexcept;
+// Header + payload + CRC of a message of that type (0 for an unknown type).
+std::size_t messageSize(MessageType type) noexcept;
+
+// What the sender puts in the header; type, length, flags and version follow
+// from the message and this build.
+struct SendHeader {
+    std::uint16_t sender_id = 0;
+    std::uint32_t sequence = 0;  // per sender and message type, +1 per send, wraps
+    std::uint64_t team_hash = 0;
+    hal::Nanoseconds timestamp = 0;  // sender's own monotonic clock at send
+};
+
+// Each writes one complete message into the front of `out` and returns its
+// size, or 0 when it does not fit or a field cannot be represented on the wire
+// (non-finite number, |u_k| > FLT_MAX, enum out of range, negative age, more
+// than 8 followers): a peer never receives a message it would have to reject.
+std::size_t encode(const GroundToLeader& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const GroundCommand& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const FollowerCommand& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const FollowerHealth& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const Telemetry& m, const SendHeader& h, std::span<std::uint8_t> out) noexcept;
+
+// Why a datagram was rejected, in the order decode() checks (PROTOCOL.md,
+// acceptance rules).
+enum class DecodeStatus : std::uint8_t {
+    kOk = 0,
+    kTooLong,   // more than kMaxDatagramSize bytes (or did not fit the buffer)
+    kTooShort,  // fewer than header + CRC
+    kBadMagic,
+    kUnsupportedVersion,  // another protocol version (or its byte corrupted)
+    kBadCrc,
+    kUnsupportedFlags,  // a flag bit or the tag length set (no authentication yet)
+    kUnknownType,
+    kLengthMismatch,   // length field vs datagram size vs the type's payload size
+    kForeignTeamHash,  // another team file than the expected one
+    kNonFiniteField,   // NaN or infinity in a number field
+    kFieldOutOfRange,  // enum, boolean, flag bits, count or age out of its range
+    kCount,
+};
+
+const char* toString(DecodeStatus status) noexcept;
+
+// The header as decoded; trustworthy (CRC-checked) from kUnsupportedFlags on.
+struct Header {
+    std::uint8_t version = 0;
+    MessageType type{};
+    std::uint8_t flags = 0;
+    std::uint8_t auth_tag_length = 0;
+    std::uint16_t sender_id = 0;
+    std::uint16_t payload_length = 0;
+    std::uint32_t sequence = 0;
+    std::uint64_t team_hash = 0;
+    hal::Nanoseconds timestamp = 0;
+};
+
+using Message = std::variant<std::monostate, GroundToLeader, GroundCommand, FollowerCommand,
+                             FollowerHealth, Telemetry>;
+
+struct DecodeResult {
+    DecodeStatus status = DecodeStatus::kTooShort;
+    Header header{};
+    Message message{};  // the decoded payload when ok(), else monostate
+    // For kNonFiniteField and kFieldOutOfRange: payload offset of the bad field.
+    std::uint16_t field_offset = 0;
+
+    bool ok() const noexcept { return status == DecodeStatus::kOk; }
+    template <class T>
+    const T* get() const noexcept {
+        return std::get_if<T>(&message);
+    }
+};
+
+// Decodes one datagram. The team hash is not checked.
+DecodeResult decode(std::span<const std::uint8_t> datagram) noexcept;
+// Same, and rejects a message whose team hash is not `expected_team_hash`.
+DecodeResult decode(std::span<const std::uint8_t> datagram,
+                    std::uint64_t expected_team_hash) noexcept;
+
+// FNV-1a 64 (offset basis 0xcbf29ce484222325, prime 0x100000001b3) over the
+// team file's raw bytes: every vehicle hashes the file it booted from, so a
+// changed byte (a retuned gain, but also a comment or a line ending) shows up
+// as a foreign hash. It guards against deployment mistakes, not against an
+// adversary (FNV is not a cryptographic hash; authentication is a later issue).
+std::uint64_t teamFileHash(std::span<const std::uint8_t> file_bytes) noexcept;
+
+}  // namespace rigidlift::firmware::link

@@ -1,0 +1,569 @@
+// Link protocol: CRC-32C and FNV-1a against published vectors, the byte layout
+// against PROTOCOL.md (hand-built vectors), round trips of every message, and
+// every rejection reason of decode().
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "firmware/crc32c.hpp"
+#include "firmware/link_protocol.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift::firmware;
+using namespace rigidlift::firmware::link;
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+std::span<const std::uint8_t> textBytes(const char* text) {
+    return {reinterpret_cast<const std::uint8_t*>(text), std::strlen(text)};
+}
+
+constexpr std::uint64_t kHash = 0x1122334455667788ull;
+
+SendHeader header(std::uint16_t sender = 1, std::uint32_t sequence = 0x01020304u) {
+    return SendHeader{sender, sequence, kHash, 1'234'567'890};
+}
+
+GroundToLeader sampleGroundToLeader() {
+    GroundToLeader m;
+    // Values with long binary expansions, a negative zero and a subnormal: an
+    // exact round trip of these means the full binary64 pattern travelled.
+    m.mocap_position = {0.1, -2.0 / 3.0, 1.0e-300};
+    m.mocap_yaw = -M_PI;
+    m.mocap_age = 4'999'999;
+    m.mocap_valid = true;
+    m.ref_position = {1.0 / 7.0, -0.0, 0.6};
+    m.ref_velocity = {std::numeric_limits<double>::denorm_min(), 0.25, -0.3};
+    m.ref_acceleration = {std::numeric_limits<double>::max(), 1e-3, -9.81};
+    m.ref_jerk = {0.0, -1e10, 3.3};
+    m.ref_yaw = 0.7853981633974483;
+    m.ref_yaw_rate = -0.01;
+    return m;
+}
+
+FollowerCommand sampleFollowerCommand() {
+    FollowerCommand m;
+    m.target_id = 2;
+    m.u = {13.0 / 3.0, 0.1, -0.2 / 7.0, 1e-4};  // none exact in float32
+    m.leader_mode = Mode::kFlying;
+    m.motors_enabled = true;
+    m.kill = false;
+    return m;
+}
+
+FollowerHealth sampleFollowerHealth() {
+    FollowerHealth m;
+    m.mode = Mode::kLanding;
+    m.imu_healthy = true;
+    m.mixer_saturated = true;
+    m.last_command_sequence = 0xFFFFFFFEu;
+    m.commands_received = 123456;
+    m.command_age = 1'500'000;
+    return m;
+}
+
+Telemetry sampleTelemetry() {
+    Telemetry m;
+    m.mode = Mode::kFailsafe;
+    m.position = {0.1, 0.2, 0.3};
+    m.velocity = {-0.4, 0.5, -0.6};
+    m.attitude = {0.01, -0.02, 3.0};
+    m.position_error = {1e-3, -2e-3, 3e-3};
+    m.follower_count = 3;
+    m.followers[0] = {2, true, 1};
+    m.followers[1] = {3, false, kNeverHeardMs};
+    m.followers[2] = {65535, true, 0};
+    m.links = {1, 2, 3, 4, 5, 6, 7};
+    m.timing = {0x0123456789ABCDEFull, 42, 87'000};
+    return m;
+}
+
+template <class T>
+Bytes encoded(const T& m, const SendHeader& h = header()) {
+    Bytes out(kMaxDatagramSize);
+    const std::size_t n = encode(m, h, out);
+    CHECK_TEXT(n > 0, "encode failed");
+    out.resize(n);
+    return out;
+}
+
+// Recomputes the CRC after a deliberate edit, so that the check under test is
+// reached instead of the CRC check.
+void reseal(Bytes& b) {
+    const std::uint32_t crc = crc32c(std::span<const std::uint8_t>(b).first(b.size() - 4));
+    for (int k = 0; k < 4; ++k) b[b.size() - 4 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
+}
+
+void expectStatus(DecodeStatus expected, const Bytes& b) {
+    const DecodeResult r = decode(b);
+    STRCMP_EQUAL(toString(expected), toString(r.status));
+    if (expected != DecodeStatus::kOk) CHECK(std::holds_alternative<std::monostate>(r.message));
+}
+
+// Float32 round to nearest: |x - float(x)| <= 2^-24 |x| for x in the normal range.
+void checkFloat32(double expected, double actual) {
+    DOUBLES_EQUAL(expected, actual, std::ldexp(std::fabs(expected), -24));
+}
+
+void checkVec(const Vec3Wire& a, const Vec3Wire& b) {
+    // Exact: bit patterns, so that -0.0 and 0.0 differ.
+    for (int k = 0; k < 3; ++k)
+        CHECK_EQUAL(std::bit_cast<std::uint64_t>(a[k]), std::bit_cast<std::uint64_t>(b[k]));
+}
+
+}  // namespace
+
+TEST_GROUP(Crc32c){};
+
+TEST(Crc32c, CheckValueOfTheCatalogue) {
+    CHECK_EQUAL(0xE3069283u, crc32c(textBytes("123456789")));
+}
+
+TEST(Crc32c, Rfc3720AppendixB4Vectors) {
+    std::array<std::uint8_t, 32> b{};
+    CHECK_EQUAL(0x8A9136AAu, crc32c(b));
+    b.fill(0xFF);
+    CHECK_EQUAL(0x62A8AB43u, crc32c(b));
+    for (int k = 0; k < 32; ++k) b[k] = static_cast<std::uint8_t>(k);
+    CHECK_EQUAL(0x46DD794Eu, crc32c(b));
+    for (int k = 0; k < 32; ++k) b[k] = static_cast<std::uint8_t>(31 - k);
+    CHECK_EQUAL(0x113FDB5Cu, crc32c(b));
+}
+
+TEST(Crc32c, IncrementalFeedEqualsOneShot) {
+    const auto text = textBytes("123456789");
+    std::uint32_t state = crc32cUpdate(kCrc32cInit, text.first(4));
+    state = crc32cUpdate(state, text.subspan(4));
+    CHECK_EQUAL(0xE3069283u, state ^ kCrc32cFinalXor);
+    CHECK_EQUAL(0u, crc32c({}));  // init and final XOR cancel on no data
+}
+
+TEST_GROUP(TeamFileHash){};
+
+TEST(TeamFileHash, Fnv1a64PublishedVectors) {
+    // Fowler-Noll-Vo reference test vectors for FNV-1a 64.
+    CHECK_EQUAL(0xcbf29ce484222325ull, teamFileHash({}));
+    CHECK_EQUAL(0xaf63dc4c8601ec8cull, teamFileHash(textBytes("a")));
+    CHECK_EQUAL(0x85944171f73967e8ull, teamFileHash(textBytes("foobar")));
+}
+
+TEST(TeamFileHash, OneChangedByteChangesTheHash) {
+    const std::uint64_t lf = teamFileHash(textBytes("mass = 0.453\n"));
+    CHECK(lf != teamFileHash(textBytes("mass = 0.454\n")));
+    CHECK(lf != teamFileHash(textBytes("mass = 0.453\r\n")));
+}
+
+TEST_GROUP(LinkLayout){};
+
+TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
+    FollowerCommand m;
+    m.target_id = 2;
+    m.u = {14.5, 0.25, -0.125, 0.0625};  // exact in float32
+    m.leader_mode = Mode::kFlying;
+    m.motors_enabled = true;
+    // Written out by hand from the header and FollowerCommand tables of PROTOCOL.md;
+    // the CRC computed independently (bitwise CRC-32C in Python).
+    const Bytes expected = {
+        0x52, 0x4C, 0x4E, 0x4B,                          // 0 magic "RLNK"
+        0x01,                                            // 4 version
+        0x03,                                            // 5 type FollowerCommand
+        0x00,                                            // 6 flags
+        0x00,                                            // 7 auth tag length
+        0x01, 0x00,                                      // 8 sender id 1
+        0x14, 0x00,                                      // 10 payload length 20
+        0x04, 0x03, 0x02, 0x01,                          // 12 sequence 0x01020304
+        0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // 16 team hash
+        0xD2, 0x02, 0x96, 0x49, 0x00, 0x00, 0x00, 0x00,  // 24 timestamp 1234567890 ns
+        0x02, 0x00,                                      // +0 target id 2
+        0x02,                                            // +2 mode flying
+        0x01,                                            // +3 flags: motors enabled
+        0x00, 0x00, 0x68, 0x41,                          // +4 f = 14.5f
+        0x00, 0x00, 0x80, 0x3E,                          // +8 tau_x = 0.25f
+        0x00, 0x00, 0x00, 0xBE,                          // +12 tau_y = -0.125f
+        0x00, 0x00, 0x80, 0x3D,                          // +16 tau_z = 0.0625f
+        0x24, 0x70, 0x22, 0x21,                          // CRC-32C 0x21227024
+    };
+    const Bytes actual = encoded(m);
+    CHECK_EQUAL(expected.size(), actual.size());
+    CHECK_EQUAL(messageSize(MessageType::kFollowerCommand), actual.size());
+    for (std::size_t k = 0; k < expected.size(); ++k) {
+        const std::string what = "byte " + std::to_string(k);
+        CHECK_EQUAL_TEXT(expected[k], actual[k], what.c_str());
+    }
+    const DecodeResult r = decode(expected, kHash);
+    CHECK(r.ok());
+    const auto* c = r.get<FollowerCommand>();
+    CHECK(c != nullptr);
+    DOUBLES_EQUAL(-0.125, c->u[2], 0.0);
+}
+
+TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
+    const Bytes expected = {
+        0x52, 0x4C, 0x4E, 0x4B, 0x01, 0x02, 0x00, 0x00,  // magic, version, GroundCommand
+        0x00, 0x00, 0x05, 0x00,                          // sender 0 (ground), length 5
+        0x07, 0x00, 0x00, 0x00,                          // sequence 7
+        0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
+        0x00, 0xF2, 0x05, 0x2A, 0x01, 0x00, 0x00, 0x00,  // timestamp 5 s
+        0x2A, 0x00, 0x00, 0x00,                          // +0 command sequence 42
+        0x05,                                            // +4 command kill
+        0xC8, 0x71, 0xF5, 0x6C,                          // CRC-32C 0x6CF571C8
+    };
+    const Bytes actual = encoded(GroundCommand{42, Command::kKill},
+                                 SendHeader{kGroundStationId, 7, kHash, 5'000'000'000});
+    CHECK(expected == actual);
+}
+
+TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
+    CHECK_EQUAL(189u, messageSize(MessageType::kGroundToLeader));
+    CHECK_EQUAL(41u, messageSize(MessageType::kGroundCommand));
+    CHECK_EQUAL(56u, messageSize(MessageType::kFollowerCommand));
+    CHECK_EQUAL(56u, messageSize(MessageType::kFollowerHealth));
+    CHECK_EQUAL(248u, messageSize(MessageType::kTelemetry));
+    CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(0)));
+}
+
+TEST_GROUP(LinkRoundTrip){};
+
+TEST(LinkRoundTrip, HeaderFieldsTravelExactly) {
+    const SendHeader h{65535, 0xFFFFFFFFu, 0xFEDCBA9876543210ull, -42};  // a clock may be negative
+    const DecodeResult r = decode(encoded(GroundCommand{1, Command::kArm}, h));
+    CHECK(r.ok());
+    CHECK_EQUAL(kProtocolVersion, r.header.version);
+    CHECK(r.header.type == MessageType::kGroundCommand);
+    CHECK_EQUAL(0, r.header.flags);
+    CHECK_EQUAL(65535, r.header.sender_id);
+    CHECK_EQUAL(0xFFFFFFFFu, r.header.sequence);
+    CHECK_EQUAL(0xFEDCBA9876543210ull, r.header.team_hash);
+    CHECK_EQUAL(-42, r.header.timestamp);
+    CHECK_EQUAL(kGroundCommandPayload, r.header.payload_length);
+}
+
+TEST(LinkRoundTrip, GroundToLeaderIsExact) {
+    const GroundToLeader m = sampleGroundToLeader();
+    const DecodeResult r = decode(encoded(m), kHash);
+    CHECK(r.ok());
+    const auto* d = r.get<GroundToLeader>();
+    CHECK(d != nullptr);
+    checkVec(m.mocap_position, d->mocap_position);
+    checkVec({m.mocap_yaw, m.ref_yaw, m.ref_yaw_rate}, {d->mocap_yaw, d->ref_yaw, d->ref_yaw_rate});
+    CHECK_EQUAL(m.mocap_age, d->mocap_age);
+    CHECK(d->mocap_valid);
+    checkVec(m.ref_position, d->ref_position);
+    checkVec(m.ref_velocity, d->ref_velocity);
+    checkVec(m.ref_acceleration, d->ref_acceleration);
+    checkVec(m.ref_jerk, d->ref_jerk);
+    GroundToLeader invalid = m;
+    invalid.mocap_valid = false;
+    CHECK_FALSE(decode(encoded(invalid)).get<GroundToLeader>()->mocap_valid);
+}
+
+TEST(LinkRoundTrip, GroundCommandEveryKind) {
+    for (const Command c :
+         {Command::kArm, Command::kTakeoff, Command::kLand, Command::kDisarm, Command::kKill}) {
+        const DecodeResult r = decode(encoded(GroundCommand{0xDEADBEEFu, c}));
+        CHECK(r.ok());
+        CHECK(r.get<GroundCommand>()->command == c);
+        CHECK_EQUAL(0xDEADBEEFu, r.get<GroundCommand>()->command_sequence);
+    }
+}
+
+TEST(LinkRoundTrip, FollowerCommandWithinFloat32Rounding) {
+    const FollowerCommand m = sampleFollowerCommand();
+    const DecodeResult r = decode(encoded(m));
+    CHECK(r.ok());
+    const auto* d = r.get<FollowerCommand>();
+    CHECK_EQUAL(2, d->target_id);
+    for (int k = 0; k < 4; ++k) checkFloat32(m.u[k], d->u[k]);
+    // The tolerance is not vacuous: 13/3 does change in float32.
+    CHECK(m.u[0] != d->u[0]);
+    CHECK(d->leader_mode == Mode::kFlying);
+    CHECK(d->motors_enabled);
+    CHECK_FALSE(d->kill);
+    FollowerCommand killed = m;
+    killed.kill = true;
+    killed.motors_enabled = false;
+    killed.leader_mode = Mode::kFailsafe;
+    const DecodeResult rk = decode(encoded(killed));
+    const auto* k = rk.get<FollowerCommand>();
+    CHECK(k->kill);
+    CHECK_FALSE(k->motors_enabled);
+    CHECK(k->leader_mode == Mode::kFailsafe);
+}
+
+TEST(LinkRoundTrip, FollowerHealthIsExact) {
+    const FollowerHealth m = sampleFollowerHealth();
+    const DecodeResult r = decode(encoded(m));
+    CHECK(r.ok());
+    const auto* d = r.get<FollowerHealth>();
+    CHECK(d->mode == Mode::kLanding);
+    CHECK_EQUAL(kProtocolVersion, d->protocol_version);
+    CHECK(d->imu_healthy);
+    CHECK(d->mixer_saturated);
+    CHECK_EQUAL(0xFFFFFFFEu, d->last_command_sequence);
+    CHECK_EQUAL(123456u, d->commands_received);
+    CHECK_EQUAL(1'500'000, d->command_age);
+    FollowerHealth fresh;  // never commanded: age -1, flags clear
+    const DecodeResult rf = decode(encoded(fresh));
+    const auto* f = rf.get<FollowerHealth>();
+    CHECK_EQUAL(kNoCommandYet, f->command_age);
+    CHECK_FALSE(f->imu_healthy);
+    CHECK_FALSE(f->mixer_saturated);
+}
+
+TEST(LinkRoundTrip, TelemetryIsExact) {
+    const Telemetry m = sampleTelemetry();
+    const DecodeResult r = decode(encoded(m));
+    CHECK(r.ok());
+    const auto* d = r.get<Telemetry>();
+    CHECK(d->mode == Mode::kFailsafe);
+    checkVec(m.position, d->position);
+    checkVec(m.velocity, d->velocity);
+    checkVec(m.attitude, d->attitude);
+    checkVec(m.position_error, d->position_error);
+    CHECK_EQUAL(3, d->follower_count);
+    for (int k = 0; k < kMaxFollowers; ++k) {
+        CHECK_EQUAL(m.followers[k].id, d->followers[k].id);
+        CHECK_EQUAL(m.followers[k].alive, d->followers[k].alive);
+        CHECK_EQUAL(m.followers[k].last_heard_age_ms, d->followers[k].last_heard_age_ms);
+    }
+    CHECK_EQUAL(1u, d->links.accepted);
+    CHECK_EQUAL(2u, d->links.duplicates);
+    CHECK_EQUAL(3u, d->links.out_of_order);
+    CHECK_EQUAL(4u, d->links.foreign);
+    CHECK_EQUAL(5u, d->links.malformed);
+    CHECK_EQUAL(6u, d->links.lost);
+    CHECK_EQUAL(7u, d->links.send_failures);
+    CHECK_EQUAL(0x0123456789ABCDEFull, d->timing.tick_count);
+    CHECK_EQUAL(42u, d->timing.deadline_misses);
+    CHECK_EQUAL(87'000, d->timing.max_lateness);
+}
+
+TEST(LinkRoundTrip, TelemetryUnusedSlotsAreWrittenAsZeros) {
+    Telemetry m = sampleTelemetry();
+    m.followers[5] = {9, true, 5};  // past follower_count: not sent
+    const Bytes b = encoded(m);
+    for (std::size_t k = 32 + 148 + 8 * 3; k < 32 + 212; ++k) CHECK_EQUAL(0, b[k]);
+    CHECK_EQUAL(0, decode(b).get<Telemetry>()->followers[5].id);
+}
+
+TEST_GROUP(LinkEncode){};
+
+TEST(LinkEncode, ReturnsZeroWhenTheBufferIsTooSmall) {
+    std::array<std::uint8_t, kMaxDatagramSize> out{};
+    const std::size_t need = messageSize(MessageType::kGroundToLeader);
+    for (std::size_t n = 0; n < need; ++n)
+        CHECK_EQUAL(0u, encode(sampleGroundToLeader(), header(), std::span(out).first(n)));
+    CHECK_EQUAL(need, encode(sampleGroundToLeader(), header(), std::span(out).first(need)));
+}
+
+TEST(LinkEncode, RefusesWhatThePeerWouldReject) {
+    std::array<std::uint8_t, kMaxDatagramSize> out{};
+    GroundToLeader g = sampleGroundToLeader();
+    g.ref_jerk[2] = std::numeric_limits<double>::quiet_NaN();
+    CHECK_EQUAL(0u, encode(g, header(), out));
+    g = sampleGroundToLeader();
+    g.mocap_age = -1;
+    CHECK_EQUAL(0u, encode(g, header(), out));
+    FollowerCommand c = sampleFollowerCommand();
+    c.u[0] = 1e39;  // finite in double, beyond float32
+    CHECK_EQUAL(0u, encode(c, header(), out));
+    c.u[0] = static_cast<double>(std::numeric_limits<float>::max());
+    CHECK(encode(c, header(), out) > 0);
+    c.target_id = kGroundStationId;
+    CHECK_EQUAL(0u, encode(c, header(), out));
+    c = sampleFollowerCommand();
+    c.leader_mode = static_cast<Mode>(5);
+    CHECK_EQUAL(0u, encode(c, header(), out));
+    CHECK_EQUAL(0u, encode(GroundCommand{1, static_cast<Command>(0)}, header(), out));
+    Telemetry t = sampleTelemetry();
+    t.follower_count = kMaxFollowers + 1;
+    CHECK_EQUAL(0u, encode(t, header(), out));
+    FollowerHealth h;
+    h.command_age = -2;
+    CHECK_EQUAL(0u, encode(h, header(), out));
+}
+
+TEST_GROUP(LinkReject){};
+
+TEST(LinkReject, EverySingleBitFlipIsRejected) {
+    // CRC-32C detects every 1-bit error; a flip in the magic or version byte is
+    // caught before the CRC by those checks.
+    const std::array<Bytes, 5> messages = {
+        encoded(sampleGroundToLeader()), encoded(GroundCommand{3, Command::kLand}),
+        encoded(sampleFollowerCommand()), encoded(sampleFollowerHealth()),
+        encoded(sampleTelemetry())};
+    for (const Bytes& original : messages) {
+        CHECK(decode(original).ok());
+        for (std::size_t bit = 0; bit < original.size() * 8; ++bit) {
+            Bytes b = original;
+            b[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
+            const DecodeStatus s = decode(b).status;
+            const DecodeStatus want = bit < 32   ? DecodeStatus::kBadMagic
+                                      : bit < 40 ? DecodeStatus::kUnsupportedVersion
+                                                 : DecodeStatus::kBadCrc;
+            const std::string what = "bit " + std::to_string(bit) + ": " + toString(s);
+            CHECK_TEXT(s == want, what.c_str());
+        }
+    }
+}
+
+TEST(LinkReject, EveryTruncationAndExtensionIsRejected) {
+    const Bytes original = encoded(sampleTelemetry());
+    for (std::size_t n = 0; n < original.size(); ++n) {
+        const DecodeStatus s = decode(std::span(original).first(n)).status;
+        const std::string what = "length " + std::to_string(n) + ": " + toString(s);
+        CHECK_TEXT(n < kMinMessageSize ? s == DecodeStatus::kTooShort : s == DecodeStatus::kBadCrc,
+                   what.c_str());
+    }
+    Bytes longer = original;
+    longer.push_back(0);
+    expectStatus(DecodeStatus::kBadCrc, longer);  // the CRC is taken from the last 4 bytes
+    reseal(longer);                               // even with a valid CRC over the longer datagram:
+    expectStatus(DecodeStatus::kLengthMismatch, longer);
+}
+
+TEST(LinkReject, TooLongAndTooShort) {
+    expectStatus(DecodeStatus::kTooLong, Bytes(kMaxDatagramSize + 1, 0));
+    expectStatus(DecodeStatus::kTooShort, Bytes(kMinMessageSize - 1, 0));
+    expectStatus(DecodeStatus::kTooShort, Bytes{});
+}
+
+TEST(LinkReject, BadMagicAndUnsupportedVersion) {
+    Bytes b = encoded(sampleFollowerCommand());
+    b[3] = 'X';
+    reseal(b);
+    expectStatus(DecodeStatus::kBadMagic, b);
+    b = encoded(sampleFollowerCommand());
+    b[4] = 2;  // a newer version: its CRC may sit elsewhere, so it is not checked
+    expectStatus(DecodeStatus::kUnsupportedVersion, b);
+    CHECK_EQUAL(2, decode(b).header.version);
+}
+
+TEST(LinkReject, AuthenticationTagAndUnknownFlagsAreUnsupported) {
+    for (const std::uint8_t flags : {kFlagAuthTagFollows, std::uint8_t{0x80}}) {
+        Bytes b = encoded(sampleFollowerCommand());
+        b[6] = flags;
+        reseal(b);
+        expectStatus(DecodeStatus::kUnsupportedFlags, b);
+    }
+    Bytes b = encoded(sampleFollowerCommand());
+    b[7] = 16;  // a tag length without the flag
+    reseal(b);
+    expectStatus(DecodeStatus::kUnsupportedFlags, b);
+}
+
+TEST(LinkReject, UnknownType) {
+    for (const int type : {0, 6, 255}) {
+        Bytes b = encoded(sampleFollowerCommand());
+        b[5] = static_cast<std::uint8_t>(type);
+        reseal(b);
+        expectStatus(DecodeStatus::kUnknownType, b);
+    }
+}
+
+TEST(LinkReject, LengthMismatch) {
+    // The length field disagrees with the datagram.
+    Bytes b = encoded(sampleFollowerCommand());
+    b[10] = 19;
+    reseal(b);
+    expectStatus(DecodeStatus::kLengthMismatch, b);
+    // Field and datagram agree, but not with the type's payload size: a
+    // FollowerHealth relabelled as GroundCommand.
+    b = encoded(sampleFollowerHealth());
+    b[5] = static_cast<std::uint8_t>(MessageType::kGroundCommand);
+    reseal(b);
+    expectStatus(DecodeStatus::kLengthMismatch, b);
+}
+
+TEST(LinkReject, ForeignTeamHashOnlyWhenChecked) {
+    const Bytes b = encoded(sampleFollowerCommand());
+    CHECK(decode(b).ok());
+    CHECK(decode(b, kHash).ok());
+    const DecodeResult r = decode(b, kHash ^ 1);
+    CHECK(r.status == DecodeStatus::kForeignTeamHash);
+    CHECK_EQUAL(kHash, r.header.team_hash);  // the header is still reported, for counting
+    CHECK_EQUAL(1, r.header.sender_id);
+}
+
+namespace {
+
+// Overwrites `size` payload bytes at `offset` with `value` (little-endian) and reseals.
+template <class T>
+Bytes withPayloadField(const Bytes& original, std::size_t offset, T value) {
+    Bytes b = original;
+    std::uint64_t v = 0;
+    if constexpr (std::is_floating_point_v<T>) {
+        if constexpr (sizeof(T) == 8)
+            v = std::bit_cast<std::uint64_t>(value);
+        else
+            v = std::bit_cast<std::uint32_t>(value);
+    } else {
+        v = static_cast<std::uint64_t>(value);
+    }
+    for (std::size_t k = 0; k < sizeof(T); ++k)
+        b[kHeaderSize + offset + k] = static_cast<std::uint8_t>(v >> (8 * k));
+    reseal(b);
+    return b;
+}
+
+void expectField(DecodeStatus status, std::size_t offset, const Bytes& b) {
+    const DecodeResult r = decode(b);
+    const std::string what =
+        std::string(toString(r.status)) + " at " + std::to_string(r.field_offset);
+    CHECK_TEXT(r.status == status, what.c_str());
+    CHECK_EQUAL_TEXT(offset, r.field_offset, what.c_str());
+}
+
+}  // namespace
+
+TEST(LinkReject, NonFiniteNumbers) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    const Bytes g = encoded(sampleGroundToLeader());
+    expectField(DecodeStatus::kNonFiniteField, 0, withPayloadField(g, 0, nan));
+    expectField(DecodeStatus::kNonFiniteField, 112, withPayloadField(g, 112, -inf));
+    expectField(DecodeStatus::kNonFiniteField, 144, withPayloadField(g, 144, inf));
+    const Bytes c = encoded(sampleFollowerCommand());
+    expectField(DecodeStatus::kNonFiniteField, 4,
+                withPayloadField(c, 4, std::numeric_limits<float>::quiet_NaN()));
+    expectField(DecodeStatus::kNonFiniteField, 16,
+                withPayloadField(c, 16, std::numeric_limits<float>::infinity()));
+    const Bytes t = encoded(sampleTelemetry());
+    expectField(DecodeStatus::kNonFiniteField, 88, withPayloadField(t, 88, nan));
+}
+
+TEST(LinkReject, FieldsOutOfRange) {
+    const Bytes g = encoded(sampleGroundToLeader());
+    expectField(DecodeStatus::kFieldOutOfRange, 152, withPayloadField(g, 152, std::uint8_t{2}));
+    expectField(DecodeStatus::kFieldOutOfRange, 32, withPayloadField(g, 32, std::int64_t{-1}));
+    const Bytes gc = encoded(GroundCommand{1, Command::kArm});
+    expectField(DecodeStatus::kFieldOutOfRange, 4, withPayloadField(gc, 4, std::uint8_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 4, withPayloadField(gc, 4, std::uint8_t{6}));
+    const Bytes c = encoded(sampleFollowerCommand());
+    expectField(DecodeStatus::kFieldOutOfRange, 0, withPayloadField(c, 0, std::uint16_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 2, withPayloadField(c, 2, std::uint8_t{5}));
+    expectField(DecodeStatus::kFieldOutOfRange, 3, withPayloadField(c, 3, std::uint8_t{0x04}));
+    const Bytes h = encoded(sampleFollowerHealth());
+    expectField(DecodeStatus::kFieldOutOfRange, 0, withPayloadField(h, 0, std::uint8_t{255}));
+    expectField(DecodeStatus::kFieldOutOfRange, 1, withPayloadField(h, 1, std::uint8_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 2, withPayloadField(h, 2, std::uint8_t{0x04}));
+    expectField(DecodeStatus::kFieldOutOfRange, 3, withPayloadField(h, 3, std::uint8_t{1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 12, withPayloadField(h, 12, std::int64_t{-2}));
+    const Bytes t = encoded(sampleTelemetry());
+    expectField(DecodeStatus::kFieldOutOfRange, 104, withPayloadField(t, 104, std::int64_t{-1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 144, withPayloadField(t, 144, std::uint8_t{5}));
+    expectField(DecodeStatus::kFieldOutOfRange, 145, withPayloadField(t, 145, std::uint8_t{9}));
+    expectField(DecodeStatus::kFieldOutOfRange, 146, withPayloadField(t, 146, std::uint16_t{1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 148, withPayloadField(t, 148, std::uint16_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 150, withPayloadField(t, 150, std::uint8_t{2}));
+    expectField(DecodeStatus::kFieldOutOfRange, 151, withPayloadField(t, 151, std::uint8_t{1}));
+    // A non-zero byte in an unused follower slot (slot 3 starts at 148 + 24).
+    expectField(DecodeStatus::kFieldOutOfRange, 172 + 4,
+                withPayloadField(t, 172 + 4, std::uint8_t{1}));
+}
