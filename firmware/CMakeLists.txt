@@ -4,9 +4,12 @@ add_library(rigidlift_firmware STATIC
   config_error.cpp
   toml_fields.cpp
   board_config.cpp
+  parameters.cpp
   team_report.cpp
   modes.cpp
-  parameters.cpp
+  crc32c.cpp
+  link_protocol.cpp
+  link_receiver.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus
