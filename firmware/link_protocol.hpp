@@ -16,6 +16,7 @@
 #include <variant>
 
 #include "control/math.hpp"
+#include "firmware/modes.hpp"
 #include "hal/clock.hpp"
 
 namespace rigidlift::firmware::link {
@@ -51,13 +52,8 @@ enum class MessageType : std::uint8_t {
 inline constexpr std::size_t kMessageTypeSlots = 6;
 
 // A vehicle's mode as it travels on the wire (leader and follower alike).
-enum class Mode : std::uint8_t {
-    kDisarmed = 0,
-    kArmed = 1,
-    kFlying = 2,
-    kLanding = 3,
-    kFailsafe = 4,
-};
+// The leader's flight mode on the wire: the firmware's own enum (modes.hpp), one byte.
+using Mode = firmware::Mode;
 
 enum class Command : std::uint8_t {
     kArm = 1,
