@@ -13,7 +13,7 @@ endfunction()
 
 rigidlift_add_test_suite(control_tests control rigidlift_control)
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware)
-rigidlift_add_test_suite(hal_tests hal rigidlift_hal)
+rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
 # The firmware tests run rigidlift-inspect as a real process.
 add_dependencies(firmware_tests rigidlift-inspect)

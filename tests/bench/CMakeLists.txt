@@ -2,5 +2,5 @@
 # executable; scripts/bench runs it on the release build and prints one table.
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(rigidlift-bench ${sources})
-target_link_libraries(rigidlift-bench PRIVATE rigidlift_firmware benchmark::benchmark)
+target_link_libraries(rigidlift-bench PRIVATE rigidlift_firmware rigidlift_hal_host benchmark::benchmark)
 target_include_directories(rigidlift-bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

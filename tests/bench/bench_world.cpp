@@ -1,0 +1,81 @@
+// World cost per 1 kHz lockstep tick: one World::step() plus what the
+// simulator does around it every tick (every vehicle's motor write and IMU
+// read, the mocap tick and read, one follower link datagram each way), for
+// n = 2, 4, 8 vehicles on a ring, tilted alternately, hovering in the air.
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+
+#include "hal/host/lockstep_clock.hpp"
+#include "hal/host/sim_devices.hpp"
+#include "hal/host/world.hpp"
+
+using namespace rigidlift;
+using namespace rigidlift::hal;
+using namespace rigidlift::hal::host;
+
+namespace {
+
+control::TeamDescription ringTeam(int n) {
+    control::TeamDescription t;
+    t.payload_mass = 0.5;
+    t.payload_inertia = Vec3(0.05, 0.05, 0.08).asDiagonal();
+    t.airframe_mass = 1.121;
+    t.airframe_inertia = Vec3(0.01, 0.0082, 0.0148).asDiagonal();
+    t.max_thrust = 26.0;
+    t.vehicle_count = n;
+    for (int i = 0; i < n; ++i) {
+        const double a = 2 * M_PI * i / n;
+        t.vehicles[i].position_design = Vec3(0.6 * std::cos(a), 0.6 * std::sin(a), 0.0);
+        t.vehicles[i].rotation =
+            control::rotationFromRollPitchYaw((i % 2 ? 0.1 : -0.1), 0.05 * std::cos(a), a);
+    }
+    return t;
+}
+
+void BM_WorldStep(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    const SimParams params;
+    const control::TeamDescription team = trueTeam(ringTeam(n), params, 1);
+    LockstepClock clock;
+    World world(team, params, Vec3::Zero(), 0.0);
+    // Devices hold references: built once, in place (setup, not measured).
+    std::array<std::unique_ptr<SimImu>, kMaxVehicles> imus;
+    std::array<std::unique_ptr<SimMotors>, kMaxVehicles> motors;
+    for (int i = 0; i < n; ++i) {
+        imus[i] = std::make_unique<SimImu>(world, i, clock, params, 10 + i);
+        motors[i] = std::make_unique<SimMotors>(world, i);
+    }
+    SimMocap mocap(world, clock, params, 2);
+    SimLinkPair link(clock, followerLinkParams(params), 3);
+    world.setState(Vec3(0, 0, 1e6), Vec3::Zero(), control::Mat3::Identity(), Vec3::Zero());
+
+    // Near-hover commands with a small per-rotor pattern so the body turns.
+    const double hover =
+        world.mass().mass * team.gravity / (n * team.max_thrust);  // per rotor, kf = 0
+    std::array<std::uint8_t, 64> datagram{};
+    std::array<std::uint8_t, 256> rx{};
+    ImuSample sample;
+    MocapSample frame;
+    for (auto _ : state) {
+        for (int i = 0; i < n; ++i)
+            motors[i]->write({hover + 0.01, hover - 0.01, hover, hover}, true);
+        world.step();
+        clock.advance(kNanosecondsPerSecond / 1000);
+        for (int i = 0; i < n; ++i) benchmark::DoNotOptimize(imus[i]->read(sample));
+        mocap.tick();
+        benchmark::DoNotOptimize(mocap.read(frame));
+        link.a().send(datagram);
+        link.b().send(datagram);
+        benchmark::DoNotOptimize(link.b().receive(rx));
+        benchmark::DoNotOptimize(link.a().receive(rx));
+        benchmark::ClobberMemory();
+    }
+    state.counters["vehicles"] = n;
+}
+BENCHMARK(BM_WorldStep)->Arg(2)->Arg(4)->Arg(8);
+
+}  // namespace
