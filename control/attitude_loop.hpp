@@ -1,0 +1,83 @@
+// The 1 kHz attitude loop of Section 3.2: the disturbance observer of eq. 16
+// and the geometric controller of eq. 19, for the whole team as one rigid
+// body (eqs. 3-4) in the system body frame xyz.
+#pragma once
+
+#include "control/math.hpp"
+
+namespace rigidlift::control {
+
+struct AttitudeLoopParams {
+    Mat3 inertia = Mat3::Identity();  // J about C, system body axes (eq. A.3), kg m^2
+    double k_r = 3.9;                 // k_R of eq. 19 (Table 2), N m per unit of e_R
+    double k_omega = 1.3;             // k_Omega of eq. 19 (Table 2), N m s/rad
+    double gamma = 0.0005;         // Gamma of eq. 16 (Table 2), 1/s; error poles at -gamma (double)
+    double dt = 0.001;             // s, the loop period (1 kHz)
+    bool observer_enabled = true;  // false: d2-hat stays zero (plain eq. 19 without the observer)
+};
+
+struct AttitudeLoopInput {
+    Mat3 rotation = Mat3::Identity();                  // R: system body -> inertial (eq. 3)
+    Vec3 angular_velocity = Vec3::Zero();              // Omega, system body frame, rad/s
+    Mat3 rotation_desired = Mat3::Identity();          // R_d (eq. 15)
+    Vec3 angular_velocity_desired = Vec3::Zero();      // Omega_d, in the DESIRED body frame, rad/s
+    Vec3 angular_acceleration_desired = Vec3::Zero();  // Omega_d-dot, desired body frame, rad/s^2
+    // The torque that actually acted on the body over the last period (what
+    // allocation and the mixers achieved after saturation), system body frame,
+    // N m. eq. 16 needs the real input, not the demand, or saturation would be
+    // mistaken for a disturbance.
+    Vec3 applied_torque = Vec3::Zero();
+};
+
+struct AttitudeLoopOutput {
+    Vec3 torque = Vec3::Zero();  // tau of eq. 19, system body frame, N m
+    Vec3 rotation_error =
+        Vec3::Zero();  // e_R = (R_d^T R - R^T R_d)^vee (no 1/2: ||e_R|| = 2 sin Theta)
+    Vec3 rate_error = Vec3::Zero();            // E_Omega = Omega - R^T R_d Omega_d, rad/s
+    Vec3 disturbance_estimate = Vec3::Zero();  // d2-hat: estimate of J^-1 d2, rad/s^2
+    Vec3 disturbance_torque = Vec3::Zero();    // J d2-hat: the same as a torque, N m
+    double attitude_error_angle = 0.0;         // Theta of eq. C.5, angle of R^T R_d, rad in [0, pi]
+    bool fault = false;                        // non-finite input or invalid params: output held
+};
+
+class AttitudeLoop {
+  public:
+    explicit AttitudeLoop(const AttitudeLoopParams& params);
+
+    // Observer state: Omega-hat = angular_velocity, d2-hat = 0; output cleared.
+    void reset(const Vec3& angular_velocity) noexcept;
+
+    AttitudeLoopOutput step(const AttitudeLoopInput& in) noexcept;
+
+    const AttitudeLoopParams& params() const noexcept { return params_; }
+    // False when the inertia is not symmetric positive definite or a gain is
+    // negative / non-finite; step() then only ever returns a faulted zero torque.
+    bool paramsValid() const noexcept { return params_valid_; }
+
+  private:
+    AttitudeLoopParams params_;
+    Mat3 inertia_inverse_ = Mat3::Identity();
+    bool params_valid_ = false;
+    // Exact zero-order-hold discretisation of eq. 16 per axis (see .cpp):
+    // [Omega-hat; d2-hat]_k = phi [Omega-hat; d2-hat]_{k-1} + psi_omega Omega_k + psi_a a_k.
+    double phi_[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
+    double psi_omega_[2] = {0.0, 0.0};
+    double psi_a_[2] = {0.0, 0.0};
+    Vec3 omega_hat_ = Vec3::Zero();
+    Vec3 d2_hat_ = Vec3::Zero();
+    AttitudeLoopOutput last_{};
+};
+
+// Theorem 8: the open interval of mu for which 0 < mu < sqrt(k_R lambda_min(J)/2)
+// and the matrix of eq. 20 (= W_2 of eq. C.12) is positive definite.
+struct MuInterval {
+    double low = 0.0;
+    double high = 0.0;
+    bool valid = false;             // gains positive, J symmetric positive definite
+    double high_determinant = 0.0;  // bound from det(eq. 20) > 0
+    double high_lyapunov = 0.0;     // sqrt(k_R lambda_min(J) / 2), from W_0 of eq. C.8
+};
+
+MuInterval attitudeMuInterval(double k_r, double k_omega, const Mat3& inertia) noexcept;
+
+}  // namespace rigidlift::control
