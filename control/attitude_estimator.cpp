@@ -49,7 +49,7 @@ void AttitudeEstimator::reset(const Mat3& system_rotation, const Vec3& gyro_bias
 }
 
 AttitudeEstimatorOutput AttitudeEstimator::step(const AttitudeEstimatorInput& in) noexcept {
-    const bool finite = in.gyro.allFinite() && in.specific_force.allFinite() &&
+    const bool finite = in.gyro.allFinite() && in.specific_force.allFinite() && in.inertial_acceleration.allFinite() &&
                         std::isfinite(in.dt) && (!in.mocap_valid || std::isfinite(in.mocap_yaw));
     if (!finite || !(in.dt > 0.0) || in.dt > params_.max_dt) {
         AttitudeEstimatorOutput held = last_;
@@ -69,6 +69,9 @@ AttitudeEstimatorOutput AttitudeEstimator::step(const AttitudeEstimatorInput& in
     const Mat3 r_leader = predicted.toRotationMatrix();
     const Vec3 up_in_leader =
         r_leader.transpose() * Vec3::UnitZ();  // v-hat: estimated gravity direction
+    // What the accelerometer should read: a + g z_I, in the leader frame.
+    const Vec3 expected_force_world = in.inertial_acceleration + params_.gravity * Vec3::UnitZ();
+    const Vec3 expected_in_leader = r_leader.transpose() * expected_force_world.normalized();
 
     AttitudeEstimatorOutput out;
 
@@ -81,12 +84,12 @@ AttitudeEstimatorOutput AttitudeEstimator::step(const AttitudeEstimatorInput& in
     Vec3 acc_innovation = Vec3::Zero();
     const double magnitude = in.specific_force.norm();
     out.accel_rejected =
-        !(std::abs(magnitude - params_.gravity) <= params_.accel_reject_threshold) ||
+        !(std::abs(magnitude - expected_force_world.norm()) <= params_.accel_reject_threshold) ||
         !(magnitude > 0.0);
     if (!out.accel_rejected) {
         const Vec3 measured_up = in.specific_force / magnitude;
-        acc_innovation = measured_up.cross(up_in_leader);
-        tilt_error_ = std::atan2(acc_innovation.norm(), measured_up.dot(up_in_leader));
+        acc_innovation = measured_up.cross(expected_in_leader);
+        tilt_error_ = std::atan2(acc_innovation.norm(), measured_up.dot(expected_in_leader));
     }
 
     // Mocap yaw (of the system). The innovation is taken when a sample arrives

@@ -40,6 +40,13 @@ struct AttitudeEstimatorInput {
     // Set valid only on the step a sample arrives (100 Hz in the paper).
     bool mocap_valid = false;
     double mocap_yaw = 0.0;  // rad
+    // The system's inertial acceleration (world frame, m/s^2), when known from
+    // motion capture. A multirotor's accelerometer measures thrust, not
+    // gravity: tilted to accelerate, it still reads "up" along its own z. The
+    // reference direction is therefore R^T (a + g z_I), not R^T z_I; zero here
+    // is the plain filter (the paper's IMU attitude), which drifts toward level
+    // during sustained horizontal acceleration.
+    Vec3 inertial_acceleration = Vec3::Zero();
 };
 
 struct AttitudeEstimatorOutput {

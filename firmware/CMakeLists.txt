@@ -10,6 +10,11 @@ add_library(rigidlift_firmware STATIC
   crc32c.cpp
   link_protocol.cpp
   link_receiver.cpp
+  control_setup.cpp
+  leader.cpp
+  follower.cpp
+  vehicle.cpp
+  ground_station.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus
@@ -17,3 +22,17 @@ target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal 
 
 add_executable(rigidlift-inspect apps/inspect_main.cpp)
 target_link_libraries(rigidlift-inspect PRIVATE rigidlift_firmware CLI11::CLI11)
+
+# Software-in-the-loop: the lockstep simulator around the firmware and the host
+# world. The board build links rigidlift_firmware only and carries no simulator.
+add_library(rigidlift_sil STATIC
+  sil/scenario.cpp
+  sil/sim_overrides.cpp
+  sil/flight_log.cpp
+  sil/lockstep_sim.cpp
+  sil/summary_file.cpp
+)
+target_link_libraries(rigidlift_sil PUBLIC rigidlift_firmware rigidlift_hal_host)
+
+add_executable(rigidlift-sim apps/sim_main.cpp)
+target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil CLI11::CLI11)

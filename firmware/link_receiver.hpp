@@ -104,6 +104,9 @@ class WindowedMinimum {
 class LinkReceiver {
   public:
     explicit LinkReceiver(const ReceiverConfig& config) noexcept;
+    // An unconfigured receiver (peer 0, hash 0), so fixed arrays of them can be
+    // built and configured at boot.
+    LinkReceiver() noexcept : LinkReceiver(ReceiverConfig{}) {}
 
     struct Reception {
         Verdict verdict;

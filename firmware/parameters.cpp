@@ -54,6 +54,10 @@ const ParamSpec kParams[] = {
     {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr,
      "boot", "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
      RL_FIELD(&c.gains.accel_rejection)},
+    {"control", "accel_filter_w0", ParamShape::kScalar, "1/s", kNonNegative, false, 8.0, nullptr, "boot",
+     "attitude estimator: bandwidth of the motion-capture acceleration estimate that compensates the "
+     "accelerometer (a multirotor's accelerometer reads thrust, not gravity); 0 turns it off (the paper's IMU attitude)",
+     RL_FIELD(&c.gains.accel_filter_w0)},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
      "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length)},

@@ -30,6 +30,7 @@ struct ControlGains {
     double estimator_kp = 0.0;  // attitude estimator: accelerometer correction gain, rad/s per rad
     double estimator_ki = 0.0;  // attitude estimator: gyro-bias integral gain
     double accel_rejection = 0.0;  // m/s^2: accelerometer ignored when | |a| - g | exceeds this
+    double accel_filter_w0 = 0.0;  // 1/s: bandwidth of the mocap acceleration estimate (0: none, the paper's IMU attitude)
 };
 
 // The X airframe of each (identical) quadrotor, for its mixer.

@@ -1,6 +1,7 @@
 #include "firmware/team_report.hpp"
 
 #include "control/allocation.hpp"
+#include "control/attitude_loop.hpp"
 #include "control/stability.hpp"
 #include "control/team_model.hpp"
 
@@ -82,6 +83,11 @@ nlohmann::json teamReport(const BoardConfig& config) {
     const auto attitude = attitudeLinearPoles(g.k_r, g.k_omega, model.inertia);
     j["attitude_time_constant_s"] = slowestAttitudeTimeConstant(attitude);
     j["disturbance_observer_time_constant_s"] = 1.0 / g.gamma;  // eqs. 17-18: double pole at -Gamma
+    // Theorem 8: exponential stability (almost global) for mu in this open
+    // interval; its width tells how much margin the gains leave.
+    const MuInterval mu = attitudeMuInterval(g.k_r, g.k_omega, model.inertia);
+    j["attitude_mu_range"] = {mu.low, mu.high};
+    j["attitude_mu_bound"] = mu.high_determinant < mu.high_lyapunov ? "eq. 20 determinant" : "eq. C.8 (W_0)";
     return j;
 }
 

@@ -15,6 +15,16 @@ rigidlift_add_test_suite(control_tests control rigidlift_control)
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
+# Scenario tests: whole flights of the real firmware in the lockstep simulator.
+rigidlift_add_test_suite(sil_tests sil rigidlift_sil)
+add_dependencies(sil_tests rigidlift-sim)
+
+# No heap after initialisation, over a whole simulated flight. Not linked with
+# CppUTest: its leak detector replaces the global operator new.
+add_executable(noheap_tests ${CMAKE_CURRENT_SOURCE_DIR}/noheap/noheap_main.cpp)
+target_link_libraries(noheap_tests PRIVATE rigidlift_sil)
+target_compile_definitions(noheap_tests PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME noheap_tests COMMAND noheap_tests)
 # The firmware tests run rigidlift-inspect as a real process.
 add_dependencies(firmware_tests rigidlift-inspect)
 

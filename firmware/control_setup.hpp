@@ -1,0 +1,32 @@
+// From the team file to the parameters of every control/ module: the one
+// place where board keys meet equations.
+#pragma once
+
+#include "control/allocation.hpp"
+#include "control/attitude_estimator.hpp"
+#include "control/attitude_loop.hpp"
+#include "control/attitude_reference.hpp"
+#include "control/mixer.hpp"
+#include "control/position_loop.hpp"
+#include "control/team_model.hpp"
+#include "firmware/board_config.hpp"
+
+namespace rigidlift::firmware {
+
+inline constexpr double kFastRateHz = 1000.0;  // attitude loop and allocation (Section 4)
+inline constexpr double kSlowRateHz = 100.0;   // position loop, motion capture (Section 4)
+inline constexpr int kTicksPerSlowTick = 10;
+
+struct ControlSetup {
+    control::TeamModel model;
+    control::Allocation allocation;
+    control::PositionLoopParams position;
+    control::AttitudeReferenceParams reference;
+    control::AttitudeLoopParams attitude;
+    control::AttitudeEstimatorParams estimator;
+    control::MixerParams mixer;
+};
+
+ControlSetup makeControlSetup(const BoardConfig& config);
+
+}  // namespace rigidlift::firmware

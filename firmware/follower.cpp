@@ -1,0 +1,142 @@
+#include "firmware/follower.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "firmware/control_setup.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+hal::Nanoseconds seconds(double s) { return static_cast<hal::Nanoseconds>(std::llround(s * 1e9)); }
+
+}  // namespace
+
+const char* followerStateName(FollowerState s) noexcept {
+    switch (s) {
+        case FollowerState::kIdle: return "idle";
+        case FollowerState::kFollowing: return "following";
+        case FollowerState::kCommandLoss: return "command_loss";
+        case FollowerState::kStopped: return "stopped";
+        case FollowerState::kKilled: return "killed";
+    }
+    return "unknown";
+}
+
+FollowerCore::FollowerCore(const BoardConfig& config, int vehicle_id, const VehicleIo& io)
+    : config_(config),
+      io_(io),
+      id_(vehicle_id),
+      team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
+          reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
+      mixer_(makeControlSetup(config).mixer),
+      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id), team_hash_}) {}
+
+void FollowerCore::tick() noexcept {
+    const hal::Nanoseconds now = io_.clock->now();
+    receiveCommands(now);
+    checkImu(now);
+    actuate(now);
+    if (status_.ticks % kTicksPerSlowTick == 0) sendHealth(now);
+    ++status_.ticks;
+}
+
+void FollowerCore::receiveCommands(hal::Nanoseconds now) noexcept {
+    hal::DatagramLink* link = io_.peers[0];
+    if (link == nullptr) return;
+    for (;;) {
+        const int n = link->receive(buffer_);
+        if (n == 0) break;
+        if (n < 0) {
+            rx_.countOversize();
+            continue;
+        }
+        const auto r = rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
+        if (r.verdict != link::Verdict::kAccepted) continue;
+        const auto* c = r.decoded.get<link::FollowerCommand>();
+        if (c == nullptr || c->target_id != id_) continue;  // someone else's command
+        command_ = *c;
+        command_sequence_ = r.decoded.header.sequence;
+        command_time_ = now;
+        command_ever_ = true;
+        ++status_.commands_received;
+    }
+    status_.command_age = command_ever_ ? now - command_time_ : link::kNoCommandYet;
+}
+
+void FollowerCore::checkImu(hal::Nanoseconds now) noexcept {
+    // A follower flies no loop of its own, but the leader's pre-arm check
+    // wants every IMU of the team alive (a dead board is a dead vehicle).
+    hal::ImuSample sample;
+    if (io_.imu != nullptr && io_.imu->read(sample)) {
+        last_imu_ = now;
+        imu_ever_ = true;
+    }
+    status_.imu_healthy = imu_ever_ && now - last_imu_ <= seconds(config_.timeouts.imu);
+}
+
+void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
+    const bool fresh = command_ever_ && status_.command_age <= seconds(config_.timeouts.command);
+    FollowerState& state = status_.state;
+    control::Vec4 u = control::Vec4::Zero();
+    bool enabled = false;
+
+    if (fresh && command_.kill) {
+        state = FollowerState::kKilled;
+    } else if (state == FollowerState::kKilled) {
+        // Latched until the leader says disarmed with its motors off.
+        if (fresh && !command_.motors_enabled && command_.leader_mode == link::Mode::kDisarmed) state = FollowerState::kIdle;
+    } else if (fresh) {
+        state = command_.motors_enabled ? FollowerState::kFollowing : FollowerState::kIdle;
+        for (int j = 0; j < 4; ++j) u(j) = command_.u[j];
+        enabled = command_.motors_enabled;
+    } else if (state == FollowerState::kFollowing) {
+        state = FollowerState::kCommandLoss;
+        loss_started_ = now;
+        loss_start_u_ = status_.u;
+    }
+
+    if (state == FollowerState::kCommandLoss) {
+        const double hold = config_.timeouts.command_hold;
+        const double elapsed = 1e-9 * static_cast<double>(now - loss_started_);
+        const double fraction = std::clamp(1.0 - elapsed / hold, 0.0, 1.0);
+        u = control::Vec4(fraction * loss_start_u_(0), 0.0, 0.0, 0.0);
+        enabled = fraction > 0.0;
+        if (!enabled) state = FollowerState::kStopped;
+    }
+
+    mix_ = mixer_.step(control::MixerInput{u});
+    hal::RotorCommands commands{};
+    for (int k = 0; k < hal::kRotorsPerVehicle; ++k) commands[k] = enabled ? mix_.command(k) : 0.0;
+    io_.motors->write(commands, enabled);
+    status_.u = u;
+    status_.motors_enabled = enabled;
+    status_.saturated = enabled && mix_.saturated;
+}
+
+void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
+    hal::DatagramLink* link = io_.peers[0];
+    if (link == nullptr) return;
+    link::FollowerHealth h;
+    switch (status_.state) {
+        case FollowerState::kFollowing: h.mode = command_.leader_mode; break;
+        case FollowerState::kCommandLoss:
+        case FollowerState::kKilled: h.mode = link::Mode::kFailsafe; break;
+        default: h.mode = link::Mode::kDisarmed; break;
+    }
+    h.protocol_version = link::kProtocolVersion;
+    h.imu_healthy = status_.imu_healthy;
+    h.mixer_saturated = status_.saturated;
+    h.last_command_sequence = command_sequence_;
+    h.commands_received = status_.commands_received;
+    h.command_age = status_.command_age;
+    link::SendHeader header;
+    header.sender_id = static_cast<std::uint16_t>(id_);
+    header.sequence = sequence_[static_cast<std::size_t>(link::MessageType::kFollowerHealth)]++;
+    header.team_hash = team_hash_;
+    header.timestamp = now;
+    const std::size_t size = link::encode(h, header, buffer_);
+    if (size > 0) link->send(std::span<const std::uint8_t>(buffer_.data(), size));
+}
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,85 @@
+#include "firmware/ground_station.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+link::Vec3Wire toWire(const control::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+GroundStation::GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
+                             hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
+                             hal::Nanoseconds start)
+    : clock_(clock),
+      leader_(leader),
+      mocap_(mocap),
+      trajectory_(trajectory),
+      start_(start),
+      team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
+          reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
+      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id), team_hash_}) {}
+
+void GroundStation::command(link::Command c) noexcept {
+    command_ = c;
+    ++command_sequence_;
+    command_repeats_left_ = 20;  // 0.2 s at 100 Hz
+}
+
+control::ReferenceSample GroundStation::reference() const noexcept {
+    return trajectory_.sample(1e-9 * static_cast<double>(clock_.now() - start_));
+}
+
+void GroundStation::tick() noexcept {
+    const hal::Nanoseconds now = clock_.now();
+    MocapFix latest;
+    while (mocap_.poll(latest)) fix_ = latest;
+
+    for (;;) {
+        const int n = leader_.receive(buffer_);
+        if (n == 0) break;
+        if (n < 0) {
+            rx_.countOversize();
+            continue;
+        }
+        const auto r = rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
+        if (r.verdict != link::Verdict::kAccepted) continue;
+        if (const auto* t = r.decoded.get<link::Telemetry>()) {
+            telemetry_ = *t;
+            telemetry_seen_ = true;
+        }
+    }
+
+    if (ticks_++ % 10 != 0) return;  // 100 Hz from here on
+    link::SendHeader h;
+    h.sender_id = link::kGroundStationId;
+    h.team_hash = team_hash_;
+    h.timestamp = now;
+
+    link::GroundToLeader g;
+    g.mocap_valid = fix_.valid && now - fix_.time < hal::kNanosecondsPerSecond;
+    g.mocap_position = toWire(fix_.position);
+    g.mocap_yaw = fix_.yaw;
+    g.mocap_age = g.mocap_valid ? now - fix_.time : 0;
+    const control::ReferenceSample ref = reference();
+    g.ref_position = toWire(ref.position);
+    g.ref_velocity = toWire(ref.velocity);
+    g.ref_acceleration = toWire(ref.acceleration);
+    g.ref_jerk = toWire(ref.jerk);
+    g.ref_yaw = ref.yaw;
+    g.ref_yaw_rate = ref.yaw_rate;
+    h.sequence = sequence_[static_cast<std::size_t>(link::MessageType::kGroundToLeader)]++;
+    std::size_t size = link::encode(g, h, buffer_);
+    if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));
+
+    if (command_repeats_left_ > 0) {
+        --command_repeats_left_;
+        link::GroundCommand c;
+        c.command = command_;
+        c.command_sequence = command_sequence_;
+        h.sequence = sequence_[static_cast<std::size_t>(link::MessageType::kGroundCommand)]++;
+        size = link::encode(c, h, buffer_);
+        if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));
+    }
+}
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,70 @@
+// The workstation side (Section 4): streams motion capture of the whole system
+// and the reference to the leader at 100 Hz, sends arm / take-off / land /
+// disarm / kill, and reads the leader's telemetry. The motion-capture source is
+// behind an interface (the simulator's model today; a NatNet or VRPN client on
+// the rig later).
+#pragma once
+
+#include <cstdint>
+
+#include "control/trajectory.hpp"
+#include "firmware/board_config.hpp"
+#include "firmware/link_protocol.hpp"
+#include "firmware/link_receiver.hpp"
+#include "hal/clock.hpp"
+#include "hal/datagram_link.hpp"
+
+namespace rigidlift::firmware {
+
+struct MocapFix {
+    bool valid = false;
+    hal::Nanoseconds time = 0;  // when the cameras took it, on the ground station's clock
+    control::Vec3 position = control::Vec3::Zero();  // the team's CoM C, world frame
+    double yaw = 0.0;
+};
+
+class MocapSource {
+public:
+    virtual ~MocapSource() = default;
+    // The newest fix, if one arrived since the last call.
+    virtual bool poll(MocapFix& fix) noexcept = 0;
+};
+
+class GroundStation {
+public:
+    // The reference is `trajectory` evaluated at (clock time - start).
+    GroundStation(const BoardConfig& config, const control::Trajectory& trajectory, hal::DatagramLink& leader,
+                  const hal::Clock& clock, MocapSource& mocap, hal::Nanoseconds start);
+
+    // Queue a command; it is repeated with one sequence number for 0.2 s so a
+    // lost datagram does not lose it (the leader runs it once).
+    void command(link::Command c) noexcept;
+
+    // Call at 1 kHz: streams at 100 Hz, repeats commands, reads telemetry.
+    void tick() noexcept;
+
+    bool telemetrySeen() const noexcept { return telemetry_seen_; }
+    const link::Telemetry& telemetry() const noexcept { return telemetry_; }
+    control::ReferenceSample reference() const noexcept;
+    const link::LinkReceiver& receiver() const noexcept { return rx_; }
+
+private:
+    const hal::Clock& clock_;
+    hal::DatagramLink& leader_;
+    MocapSource& mocap_;
+    const control::Trajectory& trajectory_;
+    hal::Nanoseconds start_;
+    std::uint64_t team_hash_;
+    link::LinkReceiver rx_;
+    MocapFix fix_{};
+    std::uint64_t ticks_ = 0;
+    std::uint32_t command_sequence_ = 0;
+    link::Command command_ = link::Command::kArm;
+    int command_repeats_left_ = 0;
+    std::array<std::uint32_t, link::kMessageTypeSlots> sequence_{};
+    std::array<std::uint8_t, link::kMaxDatagramSize> buffer_{};
+    link::Telemetry telemetry_{};
+    bool telemetry_seen_ = false;
+};
+
+}  // namespace rigidlift::firmware

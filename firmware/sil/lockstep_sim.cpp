@@ -1,0 +1,302 @@
+#include "firmware/sil/lockstep_sim.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace rigidlift::firmware::sil {
+namespace {
+
+using control::Vec3;
+using hal::Nanoseconds;
+
+constexpr Nanoseconds kTick = 1'000'000;  // 1 kHz
+// Each board's clock starts somewhere else (seconds since its own boot).
+constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
+constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
+// Beyond this tracking error the run is declared diverged.
+constexpr double kDivergedError = 5.0;
+
+}  // namespace
+
+// Motion capture as the ground station sees it: the simulated cameras' frames
+// re-stamped on the ground station's clock.
+class LockstepSim::MocapAdapter final : public MocapSource {
+public:
+    MocapAdapter(hal::host::SimMocap& mocap, Nanoseconds offset) : mocap_(mocap), offset_(offset) {}
+    bool poll(MocapFix& fix) noexcept override {
+        hal::host::MocapSample s;
+        if (!mocap_.read(s)) return false;
+        fix.valid = true;
+        fix.time = s.time + offset_;
+        fix.position = s.position;
+        fix.yaw = s.yaw;
+        return true;
+    }
+
+private:
+    hal::host::SimMocap& mocap_;
+    Nanoseconds offset_;
+};
+
+LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed)
+    : board_(board), scenario_(scenario), trajectory_(scenario.start_position, scenario.start_yaw) {
+    for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
+    first_setpoint_t_ = scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t;
+    const hal::host::SimParams& p = scenario.sim;
+    const int n = board.vehicle_count;
+    leader_index_ = board.leader_index;
+
+    // The true team: masses, CoM and mountings off the board's nominal values.
+    const control::TeamDescription truth = hal::host::trueTeam(board.team, p, seed);
+    world_ = std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
+    hal::host::RotorGeometry geometry;
+    for (int k = 0; k < 4; ++k) {
+        const double a = board.rotors.rotor_azimuth(k);
+        geometry.positions[k] = board.rotors.arm_length * Vec3(std::cos(a), std::sin(a), 0.0);
+        geometry.spin[k] = board.rotors.rotor_spin(k);
+    }
+    geometry.yaw_moment_per_thrust = board.rotors.yaw_moment_per_thrust;
+    geometry.thrust_model_factor = board.rotors.thrust_model_factor;
+    for (int i = 0; i < n; ++i) world_->setRotorGeometry(i, geometry);
+
+    // The markers define the nominal C; the world integrates about the true one.
+    const control::TeamModel nominal = control::buildTeamModel(board.team);
+    mocap_ = std::make_unique<hal::host::SimMocap>(*world_, clock_, p, seed + 11);
+    mocap_->setMarkerOffset(nominal.com_design - world_->mass().com_design);
+    for (const ScenarioEvent& e : scenario.events) {
+        if (e.kind == EventKind::kMocapDropout) mocap_->setDropout(e.t, e.t + e.duration);
+    }
+    mocap_source_ = std::make_unique<MocapAdapter>(*mocap_, kGroundClockOffset);
+
+    ground_link_ = std::make_unique<hal::host::SimLinkPair>(clock_, hal::host::groundLinkParams(p), seed + 13);
+    for (int i = 0; i < n; ++i) {
+        clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kVehicleClockOffset * (i + 1)));
+        imus_.push_back(std::make_unique<hal::host::SimImu>(*world_, i, *clocks_[i], p, seed + 100 + i));
+        motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
+    }
+    clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kGroundClockOffset));
+
+    follower_slot_of_vehicle_.assign(n, -1);
+    for (int i = 0; i < n; ++i) {
+        if (i == leader_index_) continue;
+        follower_slot_of_vehicle_[i] = static_cast<int>(follower_links_.size());
+        follower_links_.push_back(std::make_unique<hal::host::SimLinkPair>(
+            clock_, hal::host::followerLinkParams(p), seed + 200 + i));
+    }
+    for (int i = 0; i < n; ++i) {
+        VehicleIo io;
+        io.clock = clocks_[i].get();
+        io.imu = imus_[i].get();
+        io.motors = motors_[i].get();
+        if (i == leader_index_) {
+            io.ground = &ground_link_->b();
+            for (std::size_t k = 0; k < follower_links_.size(); ++k) io.peers[k] = &follower_links_[k]->a();
+        } else {
+            io.peers[0] = &follower_links_[follower_slot_of_vehicle_[i]]->b();
+        }
+        vehicles_.push_back(std::make_unique<Vehicle>(board, board.vehicles[i].id, io));
+    }
+    const hal::host::OffsetClock& ground_clock = *clocks_.back();
+    ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock, *mocap_source_,
+                                              ground_clock.now());
+    event_ends_.assign(scenario.events.size(), -1.0);
+    // Section 4: the ground station starts streaming at t = 0 and asks to arm.
+    ground_->command(link::Command::kArm);
+}
+
+LockstepSim::~LockstepSim() = default;
+
+double LockstepSim::time() const noexcept { return hal::toSeconds(clock_.now()); }
+
+const LeaderCore& LockstepSim::leader() const noexcept { return *vehicles_[leader_index_]->leader(); }
+
+void LockstepSim::applyEvents(double t) noexcept {
+    const auto& events = scenario_.events;
+    for (; next_event_ < events.size() && events[next_event_].t <= t; ++next_event_) {
+        const ScenarioEvent& e = events[next_event_];
+        switch (e.kind) {
+            case EventKind::kArm: ground_->command(link::Command::kArm); break;
+            case EventKind::kTakeoff:
+                ground_->command(link::Command::kTakeoff);
+                manual_ = true;
+                break;
+            case EventKind::kLand: ground_->command(link::Command::kLand); break;
+            case EventKind::kDisarm:
+                ground_->command(link::Command::kDisarm);
+                manual_ = true;
+                break;
+            case EventKind::kKill:
+                ground_->command(link::Command::kKill);
+                manual_ = true;
+                break;
+            case EventKind::kMocapDropout: break;  // scheduled in the mocap model
+            case EventKind::kFollowerLinkLoss:
+            case EventKind::kGroundLinkLoss:
+            case EventKind::kImuFault: event_ends_[next_event_] = e.t + e.duration; break;
+        }
+    }
+    // Faults with a duration: on while t is inside [t_event, t_event + duration).
+    bool ground_down = false;
+    std::array<bool, control::kMaxVehicles> follower_down{}, imu_failed{};
+    for (std::size_t k = 0; k < next_event_; ++k) {
+        const ScenarioEvent& e = events[k];
+        if (!(t < event_ends_[k])) continue;
+        int index = 0;
+        for (int i = 0; i < board_.vehicle_count; ++i) {
+            if (board_.vehicles[i].id == e.vehicle) index = i;
+        }
+        if (e.kind == EventKind::kGroundLinkLoss) ground_down = true;
+        if (e.kind == EventKind::kFollowerLinkLoss) follower_down[index] = true;
+        if (e.kind == EventKind::kImuFault) imu_failed[index] = true;
+    }
+    ground_link_->setDown(ground_down);
+    for (int i = 0; i < board_.vehicle_count; ++i) {
+        imus_[i]->setFailed(imu_failed[i]);
+        if (follower_slot_of_vehicle_[i] >= 0) follower_links_[follower_slot_of_vehicle_[i]]->setDown(follower_down[i]);
+    }
+
+    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
+    for (const Disturbance& d : scenario_.disturbances) {
+        if (t >= d.from && t < d.to) {
+            force += d.force;
+            torque += d.torque;
+        }
+    }
+    world_->setDisturbance(force, torque);
+}
+
+void LockstepSim::autoPilot() noexcept {
+    // The simulated operator: arm at t = 0 (repeated every 0.5 s until the
+    // leader reports armed), then take off once armed.
+    if (manual_ || takeoff_sent_) return;
+    const Mode mode = leader().status().mode;
+    if (mode == Mode::kArmed && scenario_.auto_takeoff) {
+        ground_->command(link::Command::kTakeoff);
+        takeoff_sent_ = true;
+    } else if (mode == Mode::kDisarmed && ticks_ % 500 == 0 && ticks_ > 0) {
+        ground_->command(link::Command::kArm);
+    }
+}
+
+void LockstepSim::step() noexcept {
+    const double t = time();
+    applyEvents(t);
+    world_->step();
+    clock_.advance(kTick);
+    mocap_->tick();
+    autoPilot();
+    ground_->tick();
+    for (auto& v : vehicles_) v->tick();
+    ++ticks_;
+}
+
+void LockstepSim::writeHeader(CsvWriter& log, const BoardConfig& board) {
+    for (const char* c : {"t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "xd", "yd", "zd", "yawd",
+                          "fdx", "fdy", "fdz", "mode"}) {
+        log.text(c);
+    }
+    for (int i = 0; i < board.vehicle_count; ++i) {
+        const std::string k = std::to_string(board.vehicles[i].id);
+        for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) log.text((c + k).c_str());
+    }
+    for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix", "iy", "iz",
+                          "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
+        log.text(c);
+    }
+    log.endRow();
+}
+
+void LockstepSim::writeRow(CsvWriter& log) const noexcept {
+    const hal::host::World& w = *world_;
+    const LeaderStatus& s = leader().status();
+    const control::ReferenceSample ref = ground_->reference();
+    const Vec3 rpy = control::rollPitchYawFromRotation(w.rotation());
+    log.number(time());
+    for (int k = 0; k < 3; ++k) log.number(w.position()(k));
+    for (int k = 0; k < 3; ++k) log.number(w.velocity()(k));
+    for (int k = 0; k < 3; ++k) log.number(rpy(k));
+    for (int k = 0; k < 3; ++k) log.number(ref.position(k));
+    log.number(ref.yaw);
+    for (int k = 0; k < 3; ++k) log.number(s.force(k));
+    log.text(modeName(s.mode));
+    for (int i = 0; i < board_.vehicle_count; ++i) {
+        const Vehicle& v = *vehicles_[i];
+        control::Vec4 u = control::Vec4::Zero();
+        bool sat = false;
+        if (const LeaderCore* l = v.leader()) {
+            if (motorsEnabled(l->status().mode)) u = l->ownMixer().achieved;
+            sat = l->status().own_saturated;
+        } else if (const FollowerCore* f = v.follower()) {
+            if (f->status().motors_enabled) u = f->mixer().achieved;
+            sat = f->status().saturated;
+        }
+        for (int k = 0; k < 4; ++k) log.number(u(k));
+        log.integer(sat ? 1 : 0);
+    }
+    const Vec3 est = control::rollPitchYawFromRotation(s.rotation);
+    for (int k = 0; k < 3; ++k) log.number(est(k));
+    log.integer(s.failures);
+    // Controller internals: the ESO's disturbance estimate q3 (eq. 9), the
+    // integral term of eq. 13, the attitude observer's d2-hat (eq. 16) and
+    // the estimator's gyro bias.
+    const LeaderCore& l = leader();
+    for (int k = 0; k < 3; ++k) log.number(l.positionLoop().disturbance_estimate(k));
+    for (int k = 0; k < 3; ++k) log.number(l.positionLoop().integral_term(k));
+    for (int k = 0; k < 3; ++k) log.number(l.attitudeLoop().disturbance_estimate(k));
+    for (int k = 0; k < 3; ++k) log.number(l.estimate().gyro_bias(k));
+    log.endRow();
+}
+
+void LockstepSim::accumulate() noexcept {
+    const double t = time();
+    const Vec3 error = world_->position() - ground_->reference().position;
+    if (!error.allFinite() || error.norm() > kDivergedError) diverged_ = true;
+    if (t >= first_setpoint_t_) {
+        sum_sq_ += error.cwiseProduct(error);
+        max_err_ = max_err_.cwiseMax(error.cwiseAbs());
+        ++window_rows_;
+    }
+    max_tilt_ = std::max(max_tilt_, world_->tilt());
+    bool any = leader().status().own_saturated;
+    for (const auto& v : vehicles_) {
+        if (const FollowerCore* f = v->follower()) any = any || f->status().saturated;
+    }
+    saturated_rows_ += any ? 1 : 0;
+    ++rows_;
+}
+
+SimSummary LockstepSim::run(CsvWriter* log) {
+    const auto wall_start = std::chrono::steady_clock::now();
+    const std::int64_t total_ticks = static_cast<std::int64_t>(std::llround(scenario_.duration * 1000.0));
+    SimSummary out;
+    while (ticks_ < total_ticks) {
+        step();
+        if (ticks_ % 10 == 0) {
+            accumulate();
+            if (log != nullptr) writeRow(*log);
+        }
+        if (world_->crashed()) {
+            out.crashed = true;
+            out.crash_reason = hal::host::crashReasonName(world_->crashReason());
+            break;
+        }
+        if (diverged_) {
+            out.crashed = true;
+            out.crash_reason = "diverged: tracking error above 5 m or not finite";
+            break;
+        }
+    }
+    const auto wall_end = std::chrono::steady_clock::now();
+    out.completed = !out.crashed;
+    out.sim_time_s = time();
+    out.wall_time_s = std::chrono::duration<double>(wall_end - wall_start).count();
+    if (window_rows_ > 0) out.rms_error = (sum_sq_ / window_rows_).cwiseSqrt();
+    out.max_error = max_err_;
+    out.final_error = (world_->position() - ground_->reference().position).cwiseAbs();
+    out.max_tilt_rad = max_tilt_;
+    out.saturated_fraction = rows_ > 0 ? static_cast<double>(saturated_rows_) / rows_ : 0.0;
+    out.rows = rows_;
+    return out;
+}
+
+}  // namespace rigidlift::firmware::sil

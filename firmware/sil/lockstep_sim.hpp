@@ -1,0 +1,103 @@
+// The lockstep simulator: every vehicle's real firmware (Vehicle) flies in the
+// host world on one simulated clock, deterministically for a seed and as fast
+// as the machine allows. Each 1 ms step, in this order:
+//   1. scenario events and disturbances due now
+//   2. the world integrates 1 ms, the clock advances 1 ms
+//   3. motion capture samples the world; the ground station streams
+//   4. every vehicle's firmware runs one 1 kHz tick (its IMU read, links, motors)
+//   5. every 10 ms a log row
+// Each vehicle and the ground station sees its own clock (the simulated time
+// plus an offset), because boards' clocks are never synchronised.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "control/trajectory.hpp"
+#include "firmware/board_config.hpp"
+#include "firmware/ground_station.hpp"
+#include "firmware/sil/flight_log.hpp"
+#include "firmware/sil/scenario.hpp"
+#include "firmware/vehicle.hpp"
+#include "hal/host/lockstep_clock.hpp"
+#include "hal/host/offset_clock.hpp"
+#include "hal/host/sim_devices.hpp"
+#include "hal/host/world.hpp"
+
+namespace rigidlift::firmware::sil {
+
+struct SimSummary {
+    bool completed = false;
+    bool crashed = false;
+    std::string crash_reason;
+    double sim_time_s = 0.0;
+    double wall_time_s = 0.0;
+    control::Vec3 rms_error = control::Vec3::Zero();    // m, from the first setpoint's time on
+    control::Vec3 max_error = control::Vec3::Zero();    // m, same window
+    control::Vec3 final_error = control::Vec3::Zero();  // m, absolute, last row
+    double max_tilt_rad = 0.0;
+    double saturated_fraction = 0.0;  // of logged rows with any mixer saturated
+    int rows = 0;
+};
+
+class LockstepSim {
+public:
+    LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed);
+    ~LockstepSim();
+
+    // Runs to the scenario's end or a crash; writes log rows when `log` is set.
+    SimSummary run(CsvWriter* log);
+
+    // Step-wise access, for tests.
+    void step() noexcept;
+    double time() const noexcept;
+    const hal::host::World& world() const noexcept { return *world_; }
+    const Vehicle& vehicle(int index) const noexcept { return *vehicles_[index]; }
+    const LeaderCore& leader() const noexcept;
+    const GroundStation& groundStation() const noexcept { return *ground_; }
+    static void writeHeader(CsvWriter& log, const BoardConfig& board);
+    void writeRow(CsvWriter& log) const noexcept;
+
+private:
+    class MocapAdapter;
+
+    void applyEvents(double t) noexcept;
+    void autoPilot() noexcept;
+    void accumulate() noexcept;
+
+    const BoardConfig& board_;
+    const Scenario& scenario_;
+    control::Trajectory trajectory_;
+    hal::host::LockstepClock clock_;
+    std::unique_ptr<hal::host::World> world_;
+    std::unique_ptr<hal::host::SimMocap> mocap_;
+    std::unique_ptr<MocapAdapter> mocap_source_;
+    std::unique_ptr<hal::host::SimLinkPair> ground_link_;
+    std::vector<std::unique_ptr<hal::host::SimLinkPair>> follower_links_;  // by follower slot
+    std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;          // per vehicle, then ground
+    std::vector<std::unique_ptr<hal::host::SimImu>> imus_;
+    std::vector<std::unique_ptr<hal::host::SimMotors>> motors_;
+    std::vector<std::unique_ptr<Vehicle>> vehicles_;
+    std::unique_ptr<GroundStation> ground_;
+    int leader_index_ = 0;
+    std::vector<int> follower_slot_of_vehicle_;  // team index -> follower link slot, -1 for the leader
+
+    std::size_t next_event_ = 0;
+    std::vector<double> event_ends_;  // per event: when its fault ends (or -1)
+    bool takeoff_sent_ = false;
+    bool manual_ = false;  // an arm/takeoff/disarm/kill event took over from the auto-pilot
+    std::int64_t ticks_ = 0;
+
+    // Summary accumulators.
+    double first_setpoint_t_ = 0.0;
+    control::Vec3 sum_sq_ = control::Vec3::Zero();
+    control::Vec3 max_err_ = control::Vec3::Zero();
+    int window_rows_ = 0;
+    int rows_ = 0;
+    int saturated_rows_ = 0;
+    double max_tilt_ = 0.0;
+    bool diverged_ = false;
+};
+
+}  // namespace rigidlift::firmware::sil

@@ -1,0 +1,26 @@
+// The scenario's [sim] table: every world default of hal/host's SimParams,
+// overridable by name, each with its unit and range (see the README).
+#pragma once
+
+#include <span>
+
+#include "firmware/toml_fields.hpp"
+#include "hal/host/world.hpp"
+
+namespace rigidlift::firmware::sil {
+
+struct SimParamSpec {
+    const char* key;
+    const char* unit;
+    Range range;
+    double hal::host::SimParams::*field;
+    const char* description;
+};
+
+std::span<const SimParamSpec> simParameterTable() noexcept;
+
+// Reads every key present in `sim` into `params` (range-checked); unknown keys
+// are left for the caller's finish() to reject.
+void applySimOverrides(TomlFields& sim, hal::host::SimParams& params);
+
+}  // namespace rigidlift::firmware::sil

@@ -1,0 +1,59 @@
+// No heap after initialisation: counts every operator new over a whole
+// simulated flight (take-off, hover, landing) of the qdrone pair, after the
+// simulator and every vehicle's firmware have been built. Zero is the only
+// passing figure. Not linked with CppUTest, whose leak detector replaces the
+// global operator new itself.
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+#include "firmware/board_config.hpp"
+#include "firmware/sil/lockstep_sim.hpp"
+#include "firmware/sil/scenario.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t size) {
+    if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+    throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+int main() {
+    using namespace rigidlift::firmware;
+    const BoardConfig board = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair-tuned.toml");
+    std::vector<int> ids = {1, 2};
+    const sil::Scenario scenario = sil::loadScenario(RIGIDLIFT_SOURCE_DIR "/board/scenarios/hover.toml", ids);
+    sil::LockstepSim sim(board, scenario, 1);
+    sil::CsvWriter log("/dev/null");
+    sil::LockstepSim::writeHeader(log, board);
+
+    // The whole flight, the log writer included: 30 s = 30000 ticks.
+    g_counting = true;
+    const long steps = 30000;
+    for (long k = 0; k < steps; ++k) {
+        sim.step();
+        if (k % 10 == 9) sim.writeRow(log);
+    }
+    g_counting = false;
+
+    const Mode mode = sim.leader().status().mode;
+    std::printf("noheap: %ld ticks, %ld heap allocations after initialisation, final mode %s\n", steps,
+                g_allocations.load(), modeName(mode));
+    if (g_allocations.load() != 0) return 1;
+    // The flight must really have happened, or the zero proves nothing.
+    if (sim.world().touchdownCount() < 1 || mode != Mode::kDisarmed) {
+        std::printf("noheap: the team did not take off, hover and land\n");
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,121 @@
+// Scenario files: what loads, and every bad input rejected with file, key and reason,
+// by the parser and by rigidlift-sim (exit status 2).
+#include <cstdio>
+#include <string>
+
+#include "firmware/config_error.hpp"
+#include "sim_run.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+
+namespace {
+
+const char* kScenario = R"(schema = 1
+name = "unit"
+duration = 10.0
+seed = 3
+[start]
+position = [0.0, 0.0, 0.0]
+yaw = 0.0
+[[setpoint]]
+t = 4.0
+position = [0.0, 0.0, 0.6]
+yaw = 0.0
+shape = "minjerk"
+[sim]
+motor_time_constant = 0.03
+follower_latency = 0.005
+[[disturbance]]
+from = 5.0
+to = 6.0
+force = [0.5, 0.0, 0.0]
+[[event]]
+t = 7.0
+kind = "follower_link_loss"
+duration = 0.5
+vehicle = 2
+)";
+
+std::string with(const std::string& from, const std::string& to) {
+    std::string s = kScenario;
+    const auto at = s.find(from);
+    if (at == std::string::npos) return "<<test bug: '" + from + "' not found>>";
+    return s.replace(at, from.size(), to);
+}
+
+std::string errorOf(const std::string& text) {
+    try {
+        sil::parseScenario(text, "unit.toml", {1, 2});
+    } catch (const ConfigError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+void expectRejected(const std::string& text, const std::string& key, const std::string& reason) {
+    const std::string m = errorOf(text);
+    CHECK_TEXT(m.rfind("unit.toml:", 0) == 0, m.c_str());
+    CHECK_TEXT(m.find(" " + key + ": ") != std::string::npos, m.c_str());
+    CHECK_TEXT(m.find(reason) != std::string::npos, m.c_str());
+}
+
+}  // namespace
+
+TEST_GROUP(ScenarioFile){};
+
+TEST(ScenarioFile, LoadsEveryPart) {
+    const sil::Scenario s = sil::parseScenario(kScenario, "unit.toml", {1, 2});
+    STRCMP_EQUAL("unit", s.name.c_str());
+    DOUBLES_EQUAL(10.0, s.duration, 0.0);
+    CHECK_EQUAL(3u, s.seed);
+    CHECK_EQUAL(1u, s.setpoints.size());
+    CHECK(s.setpoints[0].shape == control::SetpointShape::kMinJerk);
+    DOUBLES_EQUAL(0.03, s.sim.motor_time_constant, 0.0);
+    DOUBLES_EQUAL(0.005, s.sim.follower_latency, 0.0);
+    DOUBLES_EQUAL(0.002, hal::host::SimParams{}.follower_latency, 0.0);  // the issue's default
+    DOUBLES_EQUAL(0.5, s.disturbances[0].force.x(), 0.0);
+    CHECK(s.events[0].kind == sil::EventKind::kFollowerLinkLoss);
+    CHECK_EQUAL(2, s.events[0].vehicle);
+}
+
+TEST(ScenarioFile, BadInputsNameTheKey) {
+    expectRejected(with("seed = 3", "seed = 3\ncolour = 1"), "colour", "unknown key");
+    expectRejected(with("motor_time_constant = 0.03", "motor_time_konstant = 0.03"), "sim.motor_time_konstant",
+                   "unknown key");
+    expectRejected(with("follower_latency = 0.005", "follower_latency = -0.005"), "sim.follower_latency", "must be >= 0");
+    expectRejected(with("duration = 10.0", "duration = 0.0"), "duration", "must be in (0, 86400]");
+    expectRejected(with("shape = \"minjerk\"", "shape = \"cubic\""), "setpoint[1].shape",
+                   "must be one of \"step\", \"linear\", \"minjerk\"");
+    expectRejected(with("t = 4.0", "t = 0.0"), "setpoint[1].t", "setpoint times must increase");
+    expectRejected(with("kind = \"follower_link_loss\"", "kind = \"meteor\""), "event[1].kind", "must be one of");
+    expectRejected(with("vehicle = 2", "vehicle = 9"), "event[1].vehicle", "no vehicle with id 9 in the board file");
+    expectRejected(with("duration = 0.5\n", ""), "event[1].duration", "missing required key");
+    expectRejected(with("to = 6.0", "to = 4.0"), "disturbance[1].to", "must be after `from`");
+    expectRejected(with("position = [0.0, 0.0, 0.6]", "position = [0.0, 0.6]"), "setpoint[1].position",
+                   "expected an array of 3 numbers, got 2 elements");
+    expectRejected(with("yaw = 0.0\n[[setpoint]]", "yaw = nan\n[[setpoint]]"), "start.yaw", "must be finite");
+    expectRejected(with("schema = 1", "schema = 5"), "schema", "unsupported schema 5");
+}
+
+TEST(ScenarioFile, SimulatorExitsTwoOnABadScenario) {
+    const std::string path = "/tmp/rigidlift-bad-scenario-" + std::to_string(::getpid()) + ".toml";
+    {
+        std::ofstream f(path);
+        f << with("kind = \"follower_link_loss\"", "kind = \"meteor\"");
+    }
+    const auto r = test::runSim("--board " + test::source("board/qdrone-pair.toml") + " --scenario " + path +
+                                    " --out /tmp/rigidlift-bad-scenario-out",
+                                "bad");
+    std::remove(path.c_str());
+    CHECK_EQUAL(2, r.status);
+    CHECK_TEXT(r.err.find(path + ":") != std::string::npos, r.err.c_str());
+    CHECK_TEXT(r.err.find("event[1].kind: must be one of") != std::string::npos, r.err.c_str());
+    const auto missing = test::runSim("--board " + test::source("board/qdrone-pair.toml") +
+                                          " --scenario /nonexistent.toml --out /tmp/x",
+                                      "missing");
+    CHECK_EQUAL(2, missing.status);
+    CHECK_TEXT(missing.err.find("/nonexistent.toml: cannot open file") != std::string::npos, missing.err.c_str());
+}
