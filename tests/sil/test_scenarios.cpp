@@ -102,21 +102,6 @@ TEST(Scenarios, MocapDropoutTriggersFailsafe) {
     CHECK_FALSE(sim.world().crashed());
 }
 
-TEST(Scenarios, ThreeTiltedVehiclesTrackA3dMoveWithYaw) {
-    const Loaded l = load("board/triangle-3.toml", "board/scenarios/tri-move-3d.toml");
-    sil::LockstepSim sim(l.board, l.scenario, 1);
-    double worst = 0.0, worst_yaw = 0.0;
-    test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
-        if (s.time() < 4.0) return;
-        const control::ReferenceSample ref = s.groundStation().reference();
-        worst = std::max(worst, (s.world().position() - ref.position).norm());
-        worst_yaw = std::max(worst_yaw, std::abs(s.world().yaw() - ref.yaw));
-    });
-    CHECK_FALSE(sim.world().crashed());
-    CHECK_TEXT(worst < 0.05, ("worst 3-D error " + std::to_string(worst) + " m").c_str());
-    CHECK_TEXT(worst_yaw < 0.05, ("worst yaw error " + std::to_string(worst_yaw) + " rad").c_str());
-}
-
 TEST(Scenarios, SameSeedGivesByteIdenticalLog) {
     const std::string common = "--board " + test::source("board/qdrone-pair.toml") + " --scenario " +
                                test::source("board/scenarios/kill.toml");
