@@ -49,8 +49,9 @@ void AttitudeEstimator::reset(const Mat3& system_rotation, const Vec3& gyro_bias
 }
 
 AttitudeEstimatorOutput AttitudeEstimator::step(const AttitudeEstimatorInput& in) noexcept {
-    const bool finite = in.gyro.allFinite() && in.specific_force.allFinite() && in.inertial_acceleration.allFinite() &&
-                        std::isfinite(in.dt) && (!in.mocap_valid || std::isfinite(in.mocap_yaw));
+    const bool finite = in.gyro.allFinite() && in.specific_force.allFinite() &&
+                        in.inertial_acceleration.allFinite() && std::isfinite(in.dt) &&
+                        (!in.mocap_valid || std::isfinite(in.mocap_yaw));
     if (!finite || !(in.dt > 0.0) || in.dt > params_.max_dt) {
         AttitudeEstimatorOutput held = last_;
         held.fault = true;

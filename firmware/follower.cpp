@@ -8,17 +8,24 @@
 namespace rigidlift::firmware {
 namespace {
 
-hal::Nanoseconds seconds(double s) { return static_cast<hal::Nanoseconds>(std::llround(s * 1e9)); }
+hal::Nanoseconds seconds(double s) {
+    return static_cast<hal::Nanoseconds>(std::llround(s * 1e9));
+}
 
 }  // namespace
 
 const char* followerStateName(FollowerState s) noexcept {
     switch (s) {
-        case FollowerState::kIdle: return "idle";
-        case FollowerState::kFollowing: return "following";
-        case FollowerState::kCommandLoss: return "command_loss";
-        case FollowerState::kStopped: return "stopped";
-        case FollowerState::kKilled: return "killed";
+        case FollowerState::kIdle:
+            return "idle";
+        case FollowerState::kFollowing:
+            return "following";
+        case FollowerState::kCommandLoss:
+            return "command_loss";
+        case FollowerState::kStopped:
+            return "stopped";
+        case FollowerState::kKilled:
+            return "killed";
     }
     return "unknown";
 }
@@ -30,7 +37,8 @@ FollowerCore::FollowerCore(const BoardConfig& config, int vehicle_id, const Vehi
       team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
           reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
       mixer_(makeControlSetup(config).mixer),
-      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id), team_hash_}) {}
+      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
+                               team_hash_}) {}
 
 void FollowerCore::tick() noexcept {
     const hal::Nanoseconds now = io_.clock->now();
@@ -85,7 +93,8 @@ void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
         state = FollowerState::kKilled;
     } else if (state == FollowerState::kKilled) {
         // Latched until the leader says disarmed with its motors off.
-        if (fresh && !command_.motors_enabled && command_.leader_mode == link::Mode::kDisarmed) state = FollowerState::kIdle;
+        if (fresh && !command_.motors_enabled && command_.leader_mode == link::Mode::kDisarmed)
+            state = FollowerState::kIdle;
     } else if (fresh) {
         state = command_.motors_enabled ? FollowerState::kFollowing : FollowerState::kIdle;
         for (int j = 0; j < 4; ++j) u(j) = command_.u[j];
@@ -119,10 +128,16 @@ void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
     if (link == nullptr) return;
     link::FollowerHealth h;
     switch (status_.state) {
-        case FollowerState::kFollowing: h.mode = command_.leader_mode; break;
+        case FollowerState::kFollowing:
+            h.mode = command_.leader_mode;
+            break;
         case FollowerState::kCommandLoss:
-        case FollowerState::kKilled: h.mode = link::Mode::kFailsafe; break;
-        default: h.mode = link::Mode::kDisarmed; break;
+        case FollowerState::kKilled:
+            h.mode = link::Mode::kFailsafe;
+            break;
+        default:
+            h.mode = link::Mode::kDisarmed;
+            break;
     }
     h.protocol_version = link::kProtocolVersion;
     h.imu_healthy = status_.imu_healthy;

@@ -47,7 +47,7 @@ struct FollowerStatus {
 };
 
 class FollowerCore {
-public:
+  public:
     FollowerCore(const BoardConfig& config, int vehicle_id, const VehicleIo& io);
 
     void tick() noexcept;
@@ -56,7 +56,7 @@ public:
     const control::MixerOutput& mixer() const noexcept { return mix_; }
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
 
-private:
+  private:
     void receiveCommands(hal::Nanoseconds now) noexcept;
     void checkImu(hal::Nanoseconds now) noexcept;
     void actuate(hal::Nanoseconds now) noexcept;

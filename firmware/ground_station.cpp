@@ -3,7 +3,9 @@
 namespace rigidlift::firmware {
 namespace {
 
-link::Vec3Wire toWire(const control::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+link::Vec3Wire toWire(const control::Vec3& v) {
+    return {v.x(), v.y(), v.z()};
+}
 
 }  // namespace
 
@@ -17,7 +19,8 @@ GroundStation::GroundStation(const BoardConfig& config, const control::Trajector
       start_(start),
       team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
           reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
-      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id), team_hash_}) {}
+      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
+                               team_hash_}) {}
 
 void GroundStation::command(link::Command c) noexcept {
     command_ = c;

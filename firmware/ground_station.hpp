@@ -24,17 +24,18 @@ struct MocapFix {
 };
 
 class MocapSource {
-public:
+  public:
     virtual ~MocapSource() = default;
     // The newest fix, if one arrived since the last call.
     virtual bool poll(MocapFix& fix) noexcept = 0;
 };
 
 class GroundStation {
-public:
+  public:
     // The reference is `trajectory` evaluated at (clock time - start).
-    GroundStation(const BoardConfig& config, const control::Trajectory& trajectory, hal::DatagramLink& leader,
-                  const hal::Clock& clock, MocapSource& mocap, hal::Nanoseconds start);
+    GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
+                  hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
+                  hal::Nanoseconds start);
 
     // Queue a command; it is repeated with one sequence number for 0.2 s so a
     // lost datagram does not lose it (the leader runs it once).
@@ -48,7 +49,7 @@ public:
     control::ReferenceSample reference() const noexcept;
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
 
-private:
+  private:
     const hal::Clock& clock_;
     hal::DatagramLink& leader_;
     MocapSource& mocap_;

@@ -9,34 +9,53 @@ namespace {
 using control::Vec3;
 using control::Vec4;
 
-hal::Nanoseconds seconds(double s) { return static_cast<hal::Nanoseconds>(std::llround(s * 1e9)); }
+hal::Nanoseconds seconds(double s) {
+    return static_cast<hal::Nanoseconds>(std::llround(s * 1e9));
+}
 
-link::Mode wireMode(Mode m) { return static_cast<link::Mode>(static_cast<std::uint8_t>(m)); }
+link::Mode wireMode(Mode m) {
+    return static_cast<link::Mode>(static_cast<std::uint8_t>(m));
+}
 
 GroundCommandKind fromWire(link::Command c) {
     switch (c) {
-        case link::Command::kArm: return GroundCommandKind::kArm;
-        case link::Command::kTakeoff: return GroundCommandKind::kTakeoff;
-        case link::Command::kLand: return GroundCommandKind::kLand;
-        case link::Command::kDisarm: return GroundCommandKind::kDisarm;
-        case link::Command::kKill: return GroundCommandKind::kKill;
+        case link::Command::kArm:
+            return GroundCommandKind::kArm;
+        case link::Command::kTakeoff:
+            return GroundCommandKind::kTakeoff;
+        case link::Command::kLand:
+            return GroundCommandKind::kLand;
+        case link::Command::kDisarm:
+            return GroundCommandKind::kDisarm;
+        case link::Command::kKill:
+            return GroundCommandKind::kKill;
     }
     return GroundCommandKind::kNone;
 }
 
-Vec3 fromWire(const link::Vec3Wire& v) { return Vec3(v[0], v[1], v[2]); }
-link::Vec3Wire toWire(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+Vec3 fromWire(const link::Vec3Wire& v) {
+    return Vec3(v[0], v[1], v[2]);
+}
+link::Vec3Wire toWire(const Vec3& v) {
+    return {v.x(), v.y(), v.z()};
+}
 
 // A command cannot be lost to the 100 Hz slot: the most safety-relevant wins
 // when two arrive between slots.
 int priority(GroundCommandKind k) {
     switch (k) {
-        case GroundCommandKind::kKill: return 5;
-        case GroundCommandKind::kLand: return 4;
-        case GroundCommandKind::kDisarm: return 3;
-        case GroundCommandKind::kTakeoff: return 2;
-        case GroundCommandKind::kArm: return 1;
-        case GroundCommandKind::kNone: return 0;
+        case GroundCommandKind::kKill:
+            return 5;
+        case GroundCommandKind::kLand:
+            return 4;
+        case GroundCommandKind::kDisarm:
+            return 3;
+        case GroundCommandKind::kTakeoff:
+            return 2;
+        case GroundCommandKind::kArm:
+            return 1;
+        case GroundCommandKind::kNone:
+            return 0;
     }
     return 0;
 }
@@ -52,7 +71,8 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
       own_id_(config.vehicles[config.leader_index].id),
       own_index_(config.leader_index),
       position_loop_(setup_.position),
-      kinematic_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0, 1.0 / kSlowRateHz),
+      kinematic_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0,
+                 1.0 / kSlowRateHz),
       estimator_(setup_.estimator),
       attitude_loop_(setup_.attitude),
       own_mixer_(setup_.mixer),
@@ -90,7 +110,8 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                 ground_rx_.countOversize();
                 continue;
             }
-            const auto r = ground_rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
+            const auto r =
+                ground_rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
             if (r.verdict != link::Verdict::kAccepted) continue;
             if (const auto* g = r.decoded.get<link::GroundToLeader>()) {
                 ground_ = *g;
@@ -125,7 +146,8 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                 follower_rx_[k].countOversize();
                 continue;
             }
-            const auto r = follower_rx_[k].receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
+            const auto r =
+                follower_rx_[k].receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
             if (r.verdict != link::Verdict::kAccepted) continue;
             if (const auto* h = r.decoded.get<link::FollowerHealth>()) {
                 followers_[k].health = *h;
@@ -138,9 +160,11 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     bool follower_saturated = false;
     for (int k = 0; k < follower_count_; ++k) {
         const FollowerLink& f = followers_[k];
-        const bool alive = f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth, now,
-                                                             seconds(config_.timeouts.follower));
-        ok = ok && alive && f.health.protocol_version == link::kProtocolVersion && f.health.imu_healthy;
+        const bool alive =
+            f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth, now,
+                                              seconds(config_.timeouts.follower));
+        ok = ok && alive && f.health.protocol_version == link::kProtocolVersion &&
+             f.health.imu_healthy;
         follower_saturated = follower_saturated || (alive && f.health.mixer_saturated);
     }
     status_.followers_ok = ok;
@@ -153,7 +177,8 @@ void LeaderCore::estimateAttitude(hal::Nanoseconds now) noexcept {
     const bool fresh = io_.imu->read(sample);
     if (fresh) {
         double dt = 1.0 / kFastRateHz;
-        if (imu_ever_) dt = std::clamp(1e-9 * static_cast<double>(sample.time - imu_.time), 1e-5, 0.05);
+        if (imu_ever_)
+            dt = std::clamp(1e-9 * static_cast<double>(sample.time - imu_.time), 1e-5, 0.05);
         if (!imu_ever_ && mocap_ever_) {
             // First sample with a yaw to go on: start from the accelerometer's
             // gravity direction (the team rests level-ish) and the mocap yaw,
@@ -178,7 +203,8 @@ void LeaderCore::estimateAttitude(hal::Nanoseconds now) noexcept {
         imu_ = sample;
         last_imu_ = now;
     }
-    status_.imu_healthy = imu_ever_ && now - last_imu_ <= seconds(config_.timeouts.imu) && !estimate_.fault;
+    status_.imu_healthy =
+        imu_ever_ && now - last_imu_ <= seconds(config_.timeouts.imu) && !estimate_.fault;
     status_.estimator_converged = imu_ever_ && estimate_.converged;
     status_.rotation = estimate_.rotation;
 }
@@ -217,7 +243,8 @@ void LeaderCore::enterMode(Mode next) noexcept {
             }
             low_since_ = -1;
             break;
-        case Mode::kDisarmed: break;
+        case Mode::kDisarmed:
+            break;
     }
 }
 
@@ -230,7 +257,8 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
         const control::ReferenceSample ref = descentReference();
         const double height = status_.position.z() - ground_height_;
         if (status_.mocap_fresh) {
-            low = ref.velocity.z() == 0.0 && height < 0.05 && std::abs(position_.velocity_estimate.z()) < 0.1;
+            low = ref.velocity.z() == 0.0 && height < 0.05 &&
+                  std::abs(position_.velocity_estimate.z()) < 0.1;
         } else {
             const double elapsed = 1e-9 * static_cast<double>(now - descent_started_);
             const double fall = descent_start_.z() - ground_height_;
@@ -247,7 +275,8 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
         }
         kinematic_.correct(status_.position);
         // While it rests on the ground the team cannot accelerate.
-        inertial_acceleration_ = airborneMode(status_.mode) ? kinematic_.disturbance() : Vec3::Zero();
+        inertial_acceleration_ =
+            airborneMode(status_.mode) ? kinematic_.disturbance() : Vec3::Zero();
     } else {
         inertial_acceleration_ = Vec3::Zero();
     }
@@ -264,8 +293,9 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
     c.landed = status_.landed;
     const GroundCommandKind command = pending_command_;
     pending_command_ = GroundCommandKind::kNone;
-    status_.failures = status_.mode == Mode::kDisarmed || status_.mode == Mode::kArmed ? preArmFailures(c)
-                                                                                        : inFlightFailures(c);
+    status_.failures = status_.mode == Mode::kDisarmed || status_.mode == Mode::kArmed
+                           ? preArmFailures(c)
+                           : inFlightFailures(c);
     const Mode next = nextMode(status_.mode, c, command);
     if (command == GroundCommandKind::kKill) kill_latched_ = true;
     if (next != status_.mode) enterMode(next);
@@ -370,7 +400,8 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
     const bool enabled = motorsEnabled(status_.mode);
     own_mix_ = own_mixer_.step(control::MixerInput{status_.u.segment<4>(4 * own_index_)});
     hal::RotorCommands commands{};
-    for (int k = 0; k < hal::kRotorsPerVehicle; ++k) commands[k] = enabled ? own_mix_.command(k) : 0.0;
+    for (int k = 0; k < hal::kRotorsPerVehicle; ++k)
+        commands[k] = enabled ? own_mix_.command(k) : 0.0;
     io_.motors->write(commands, enabled);
     status_.own_saturated = enabled && own_mix_.saturated;
 
@@ -392,7 +423,8 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
         cmd.leader_mode = wireMode(status_.mode);
         cmd.motors_enabled = enabled;
         cmd.kill = kill_latched_ && status_.mode == Mode::kDisarmed;
-        const std::size_t size = link::encode(cmd, header(link::MessageType::kFollowerCommand, now), buffer_);
+        const std::size_t size =
+            link::encode(cmd, header(link::MessageType::kFollowerCommand, now), buffer_);
         if (size > 0) io_.peers[k]->send(std::span<const std::uint8_t>(buffer_.data(), size));
     }
 }
@@ -412,7 +444,8 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
         const hal::Nanoseconds age = follower_rx_[k].age(link::MessageType::kFollowerHealth, now);
         s.alive = followers_[k].heard && age <= seconds(config_.timeouts.follower);
         s.last_heard_age_ms = followers_[k].heard
-                                  ? static_cast<std::uint32_t>(std::min<hal::Nanoseconds>(age / 1'000'000, 0xFFFFFFFEll))
+                                  ? static_cast<std::uint32_t>(
+                                        std::min<hal::Nanoseconds>(age / 1'000'000, 0xFFFFFFFEll))
                                   : link::kNeverHeardMs;
     }
     const link::LinkCounters& g = ground_rx_.counters();

@@ -35,13 +35,13 @@ struct FollowerLink {
 // What the leader did this tick, for logs and telemetry (read-only).
 struct LeaderStatus {
     Mode mode = Mode::kDisarmed;
-    std::uint8_t failures = 0;  // FailureBits of the last mode update
-    control::Vec3 position = control::Vec3::Zero();  // latest motion capture of C, world
-    control::Vec3 velocity = control::Vec3::Zero();  // ESO estimate
-    control::Mat3 rotation = control::Mat3::Identity();  // estimated R
-    control::ReferenceSample reference{};  // what the position loop tracked
-    control::Vec3 force = control::Vec3::Zero();  // f_d
-    control::Wrench wrench = control::Wrench::Zero();  // [f; tau] allocated
+    std::uint8_t failures = 0;                              // FailureBits of the last mode update
+    control::Vec3 position = control::Vec3::Zero();         // latest motion capture of C, world
+    control::Vec3 velocity = control::Vec3::Zero();         // ESO estimate
+    control::Mat3 rotation = control::Mat3::Identity();     // estimated R
+    control::ReferenceSample reference{};                   // what the position loop tracked
+    control::Vec3 force = control::Vec3::Zero();            // f_d
+    control::Wrench wrench = control::Wrench::Zero();       // [f; tau] allocated
     control::InputVector u = control::InputVector::Zero();  // allocated u, file order
     bool own_saturated = false;
     bool any_saturated = false;
@@ -54,7 +54,7 @@ struct LeaderStatus {
 };
 
 class LeaderCore {
-public:
+  public:
     LeaderCore(const BoardConfig& config, const VehicleIo& io);
 
     // One 1 kHz tick: runs the task table above. No heap, no blocking, no lock.
@@ -70,7 +70,7 @@ public:
     int followerCount() const noexcept { return follower_count_; }
     const FollowerLink& follower(int k) const noexcept { return followers_[k]; }
 
-private:
+  private:
     void receiveLinks(hal::Nanoseconds now) noexcept;
     void estimateAttitude(hal::Nanoseconds now) noexcept;
     void updateModeAndPosition(hal::Nanoseconds now) noexcept;

@@ -43,8 +43,10 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.gains.integral_limit)},
     {"control", "max_force", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr, "boot",
      "limit on |f_d|; default 90 % of n * max_thrust", RL_FIELD(&c.gains.max_force)},
-    {"control", "disturbance_limit", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr, "boot",
-     "clamp on each axis of m q3-hat, the ESO's disturbance estimate (it would otherwise learn the ground "
+    {"control", "disturbance_limit", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr,
+     "boot",
+     "clamp on each axis of m q3-hat, the ESO's disturbance estimate (it would otherwise learn the "
+     "ground "
      "reaction before take-off); default 25 % of m g",
      RL_FIELD(&c.gains.disturbance_limit)},
     {"control", "estimator_kp", ParamShape::kScalar, "1/s", kPositive, false, 1.0, nullptr, "boot",
@@ -54,9 +56,12 @@ const ParamSpec kParams[] = {
     {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr,
      "boot", "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
      RL_FIELD(&c.gains.accel_rejection)},
-    {"control", "accel_filter_w0", ParamShape::kScalar, "1/s", kNonNegative, false, 8.0, nullptr, "boot",
-     "attitude estimator: bandwidth of the motion-capture acceleration estimate that compensates the "
-     "accelerometer (a multirotor's accelerometer reads thrust, not gravity); 0 turns it off (the paper's IMU attitude)",
+    {"control", "accel_filter_w0", ParamShape::kScalar, "1/s", kNonNegative, false, 8.0, nullptr,
+     "boot",
+     "attitude estimator: bandwidth of the motion-capture acceleration estimate that compensates "
+     "the "
+     "accelerometer (a multirotor's accelerometer reads thrust, not gravity); 0 turns it off (the "
+     "paper's IMU attitude)",
      RL_FIELD(&c.gains.accel_filter_w0)},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
@@ -84,7 +89,8 @@ const ParamSpec kParams[] = {
      "leader: motion capture older than this is lost (10 frames at 100 Hz)",
      RL_FIELD(&c.timeouts.mocap)},
     {"timeouts", "imu", ParamShape::kScalar, "s", kPositive, false, 0.01, nullptr, "boot",
-     "an IMU that delivers no sample for this long is unhealthy (10 samples at 1 kHz)", RL_FIELD(&c.timeouts.imu)},
+     "an IMU that delivers no sample for this long is unhealthy (10 samples at 1 kHz)",
+     RL_FIELD(&c.timeouts.imu)},
     {"timeouts", "follower", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
      "leader: a follower whose health reports stop this long is lost",
      RL_FIELD(&c.timeouts.follower)},

@@ -20,17 +20,18 @@ struct ControlGains {
     control::Vec3 kp = control::Vec3::Zero();  // eq. 13
     control::Vec3 ki = control::Vec3::Zero();
     control::Vec3 kd = control::Vec3::Zero();
-    double gamma = 0.0;           // Gamma, eq. 16
-    double k_r = 0.0;             // eq. 19
-    double k_omega = 0.0;         // eq. 19
-    double max_tilt = 0.0;        // rad, limit on R_d's tilt from the world z axis
-    double integral_limit = 0.0;  // N, clamp on K_i * integral in eq. 13 (anti-windup)
-    double max_force = 0.0;       // N, limit on |f_d|
+    double gamma = 0.0;              // Gamma, eq. 16
+    double k_r = 0.0;                // eq. 19
+    double k_omega = 0.0;            // eq. 19
+    double max_tilt = 0.0;           // rad, limit on R_d's tilt from the world z axis
+    double integral_limit = 0.0;     // N, clamp on K_i * integral in eq. 13 (anti-windup)
+    double max_force = 0.0;          // N, limit on |f_d|
     double disturbance_limit = 0.0;  // N, clamp on each axis of m q3-hat (the ESO's disturbance)
     double estimator_kp = 0.0;  // attitude estimator: accelerometer correction gain, rad/s per rad
     double estimator_ki = 0.0;  // attitude estimator: gyro-bias integral gain
     double accel_rejection = 0.0;  // m/s^2: accelerometer ignored when | |a| - g | exceeds this
-    double accel_filter_w0 = 0.0;  // 1/s: bandwidth of the mocap acceleration estimate (0: none, the paper's IMU attitude)
+    double accel_filter_w0 = 0.0;  // 1/s: bandwidth of the mocap acceleration estimate (0: none,
+                                   // the paper's IMU attitude)
 };
 
 // The X airframe of each (identical) quadrotor, for its mixer.

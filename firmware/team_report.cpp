@@ -87,7 +87,8 @@ nlohmann::json teamReport(const BoardConfig& config) {
     // interval; its width tells how much margin the gains leave.
     const MuInterval mu = attitudeMuInterval(g.k_r, g.k_omega, model.inertia);
     j["attitude_mu_range"] = {mu.low, mu.high};
-    j["attitude_mu_bound"] = mu.high_determinant < mu.high_lyapunov ? "eq. 20 determinant" : "eq. C.8 (W_0)";
+    j["attitude_mu_bound"] =
+        mu.high_determinant < mu.high_lyapunov ? "eq. 20 determinant" : "eq. C.8 (W_0)";
     return j;
 }
 

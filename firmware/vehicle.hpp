@@ -13,7 +13,7 @@
 namespace rigidlift::firmware {
 
 class Vehicle {
-public:
+  public:
     // Throws ConfigError when `vehicle_id` is not in the team file (boot time).
     Vehicle(const BoardConfig& config, int vehicle_id, const VehicleIo& io);
 
@@ -24,7 +24,7 @@ public:
     const LeaderCore* leader() const noexcept { return leader_ ? &*leader_ : nullptr; }
     const FollowerCore* follower() const noexcept { return follower_ ? &*follower_ : nullptr; }
 
-private:
+  private:
     int id_;
     Role role_;
     std::optional<LeaderCore> leader_;

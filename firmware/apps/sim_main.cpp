@@ -22,9 +22,11 @@ int main(int argc, char** argv) {
     std::string board_path, scenario_path, out_dir;
     std::int64_t seed = -1;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
-    app.add_option("--scenario", scenario_path, "scenario file (board/scenarios/*.toml)")->required();
+    app.add_option("--scenario", scenario_path, "scenario file (board/scenarios/*.toml)")
+        ->required();
     app.add_option("--out", out_dir, "output directory (log.csv, summary.json)")->required();
-    app.add_option("--seed", seed, "random seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
+    app.add_option("--seed", seed, "random seed (default: the scenario's)")
+        ->check(CLI::NonNegativeNumber);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -36,9 +38,11 @@ int main(int argc, char** argv) {
         std::vector<int> ids;
         for (int i = 0; i < board.vehicle_count; ++i) ids.push_back(board.vehicles[i].id);
         const sil::Scenario scenario = sil::loadScenario(scenario_path, ids);
-        const std::uint64_t used_seed = seed >= 0 ? static_cast<std::uint64_t>(seed) : scenario.seed;
+        const std::uint64_t used_seed =
+            seed >= 0 ? static_cast<std::uint64_t>(seed) : scenario.seed;
         if (::mkdir(out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
-            std::cerr << "rigidlift-sim: " << out_dir << ": cannot create directory: " << std::strerror(errno) << "\n";
+            std::cerr << "rigidlift-sim: " << out_dir
+                      << ": cannot create directory: " << std::strerror(errno) << "\n";
             return kExitBadInput;
         }
         sil::CsvWriter log(out_dir + "/log.csv");
@@ -56,8 +60,9 @@ int main(int argc, char** argv) {
         }
         std::cout << j.dump(2) << "\n";
         if (summary.crashed) {
-            std::cerr << "rigidlift-sim: " << scenario.name << ": crashed at t = " << summary.sim_time_s
-                      << " s: " << summary.crash_reason << "\n";
+            std::cerr << "rigidlift-sim: " << scenario.name
+                      << ": crashed at t = " << summary.sim_time_s << " s: " << summary.crash_reason
+                      << "\n";
             return 1;
         }
         return 0;

@@ -13,7 +13,9 @@ CsvWriter::CsvWriter(const std::string& path) {
     if (file_ != nullptr) std::setvbuf(file_, buffer_.data(), _IOFBF, buffer_.size());
 }
 
-CsvWriter::~CsvWriter() { close(); }
+CsvWriter::~CsvWriter() {
+    close();
+}
 
 void CsvWriter::put(const char* s, std::size_t n) noexcept {
     if (file_ != nullptr && std::fwrite(s, 1, n, file_) != n) error_ = true;

@@ -9,7 +9,7 @@
 namespace rigidlift::firmware::sil {
 
 class CsvWriter {
-public:
+  public:
     // Opens `path` for writing; ok() tells whether it worked.
     explicit CsvWriter(const std::string& path);
     ~CsvWriter();
@@ -18,13 +18,13 @@ public:
 
     bool ok() const noexcept { return file_ != nullptr; }
     void text(const char* s) noexcept;
-    void number(double v) noexcept;   // shortest round-trip form, "nan" for NaN
+    void number(double v) noexcept;  // shortest round-trip form, "nan" for NaN
     void integer(long long v) noexcept;
     void endRow() noexcept;
     // Flushes and fsyncs; returns false on any write error so far.
     bool close() noexcept;
 
-private:
+  private:
     void separator() noexcept;
     void put(const char* s, std::size_t n) noexcept;
 

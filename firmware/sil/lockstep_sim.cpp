@@ -21,7 +21,7 @@ constexpr double kDivergedError = 5.0;
 // Motion capture as the ground station sees it: the simulated cameras' frames
 // re-stamped on the ground station's clock.
 class LockstepSim::MocapAdapter final : public MocapSource {
-public:
+  public:
     MocapAdapter(hal::host::SimMocap& mocap, Nanoseconds offset) : mocap_(mocap), offset_(offset) {}
     bool poll(MocapFix& fix) noexcept override {
         hal::host::MocapSample s;
@@ -33,7 +33,7 @@ public:
         return true;
     }
 
-private:
+  private:
     hal::host::SimMocap& mocap_;
     Nanoseconds offset_;
 };
@@ -48,7 +48,8 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
 
     // The true team: masses, CoM and mountings off the board's nominal values.
     const control::TeamDescription truth = hal::host::trueTeam(board.team, p, seed);
-    world_ = std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
+    world_ =
+        std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
     hal::host::RotorGeometry geometry;
     for (int k = 0; k < 4; ++k) {
         const double a = board.rotors.rotor_azimuth(k);
@@ -68,10 +69,13 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     }
     mocap_source_ = std::make_unique<MocapAdapter>(*mocap_, kGroundClockOffset);
 
-    ground_link_ = std::make_unique<hal::host::SimLinkPair>(clock_, hal::host::groundLinkParams(p), seed + 13);
+    ground_link_ =
+        std::make_unique<hal::host::SimLinkPair>(clock_, hal::host::groundLinkParams(p), seed + 13);
     for (int i = 0; i < n; ++i) {
-        clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kVehicleClockOffset * (i + 1)));
-        imus_.push_back(std::make_unique<hal::host::SimImu>(*world_, i, *clocks_[i], p, seed + 100 + i));
+        clocks_.push_back(
+            std::make_unique<hal::host::OffsetClock>(clock_, kVehicleClockOffset * (i + 1)));
+        imus_.push_back(
+            std::make_unique<hal::host::SimImu>(*world_, i, *clocks_[i], p, seed + 100 + i));
         motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
     }
     clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kGroundClockOffset));
@@ -90,15 +94,16 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
         io.motors = motors_[i].get();
         if (i == leader_index_) {
             io.ground = &ground_link_->b();
-            for (std::size_t k = 0; k < follower_links_.size(); ++k) io.peers[k] = &follower_links_[k]->a();
+            for (std::size_t k = 0; k < follower_links_.size(); ++k)
+                io.peers[k] = &follower_links_[k]->a();
         } else {
             io.peers[0] = &follower_links_[follower_slot_of_vehicle_[i]]->b();
         }
         vehicles_.push_back(std::make_unique<Vehicle>(board, board.vehicles[i].id, io));
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
-    ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock, *mocap_source_,
-                                              ground_clock.now());
+    ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
+                                              *mocap_source_, ground_clock.now());
     event_ends_.assign(scenario.events.size(), -1.0);
     // Section 4: the ground station starts streaming at t = 0 and asks to arm.
     ground_->command(link::Command::kArm);
@@ -106,21 +111,29 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
 
 LockstepSim::~LockstepSim() = default;
 
-double LockstepSim::time() const noexcept { return hal::toSeconds(clock_.now()); }
+double LockstepSim::time() const noexcept {
+    return hal::toSeconds(clock_.now());
+}
 
-const LeaderCore& LockstepSim::leader() const noexcept { return *vehicles_[leader_index_]->leader(); }
+const LeaderCore& LockstepSim::leader() const noexcept {
+    return *vehicles_[leader_index_]->leader();
+}
 
 void LockstepSim::applyEvents(double t) noexcept {
     const auto& events = scenario_.events;
     for (; next_event_ < events.size() && events[next_event_].t <= t; ++next_event_) {
         const ScenarioEvent& e = events[next_event_];
         switch (e.kind) {
-            case EventKind::kArm: ground_->command(link::Command::kArm); break;
+            case EventKind::kArm:
+                ground_->command(link::Command::kArm);
+                break;
             case EventKind::kTakeoff:
                 ground_->command(link::Command::kTakeoff);
                 manual_ = true;
                 break;
-            case EventKind::kLand: ground_->command(link::Command::kLand); break;
+            case EventKind::kLand:
+                ground_->command(link::Command::kLand);
+                break;
             case EventKind::kDisarm:
                 ground_->command(link::Command::kDisarm);
                 manual_ = true;
@@ -129,10 +142,13 @@ void LockstepSim::applyEvents(double t) noexcept {
                 ground_->command(link::Command::kKill);
                 manual_ = true;
                 break;
-            case EventKind::kMocapDropout: break;  // scheduled in the mocap model
+            case EventKind::kMocapDropout:
+                break;  // scheduled in the mocap model
             case EventKind::kFollowerLinkLoss:
             case EventKind::kGroundLinkLoss:
-            case EventKind::kImuFault: event_ends_[next_event_] = e.t + e.duration; break;
+            case EventKind::kImuFault:
+                event_ends_[next_event_] = e.t + e.duration;
+                break;
         }
     }
     // Faults with a duration: on while t is inside [t_event, t_event + duration).
@@ -152,7 +168,8 @@ void LockstepSim::applyEvents(double t) noexcept {
     ground_link_->setDown(ground_down);
     for (int i = 0; i < board_.vehicle_count; ++i) {
         imus_[i]->setFailed(imu_failed[i]);
-        if (follower_slot_of_vehicle_[i] >= 0) follower_links_[follower_slot_of_vehicle_[i]]->setDown(follower_down[i]);
+        if (follower_slot_of_vehicle_[i] >= 0)
+            follower_links_[follower_slot_of_vehicle_[i]]->setDown(follower_down[i]);
     }
 
     Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
@@ -191,16 +208,16 @@ void LockstepSim::step() noexcept {
 }
 
 void LockstepSim::writeHeader(CsvWriter& log, const BoardConfig& board) {
-    for (const char* c : {"t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "xd", "yd", "zd", "yawd",
-                          "fdx", "fdy", "fdz", "mode"}) {
+    for (const char* c : {"t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "xd", "yd",
+                          "zd", "yawd", "fdx", "fdy", "fdz", "mode"}) {
         log.text(c);
     }
     for (int i = 0; i < board.vehicle_count; ++i) {
         const std::string k = std::to_string(board.vehicles[i].id);
         for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) log.text((c + k).c_str());
     }
-    for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix", "iy", "iz",
-                          "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
+    for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix",
+                          "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
         log.text(c);
     }
     log.endRow();
@@ -267,7 +284,8 @@ void LockstepSim::accumulate() noexcept {
 
 SimSummary LockstepSim::run(CsvWriter* log) {
     const auto wall_start = std::chrono::steady_clock::now();
-    const std::int64_t total_ticks = static_cast<std::int64_t>(std::llround(scenario_.duration * 1000.0));
+    const std::int64_t total_ticks =
+        static_cast<std::int64_t>(std::llround(scenario_.duration * 1000.0));
     SimSummary out;
     while (ticks_ < total_ticks) {
         step();

@@ -42,7 +42,7 @@ struct SimSummary {
 };
 
 class LockstepSim {
-public:
+  public:
     LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed);
     ~LockstepSim();
 
@@ -59,7 +59,7 @@ public:
     static void writeHeader(CsvWriter& log, const BoardConfig& board);
     void writeRow(CsvWriter& log) const noexcept;
 
-private:
+  private:
     class MocapAdapter;
 
     void applyEvents(double t) noexcept;
@@ -75,13 +75,14 @@ private:
     std::unique_ptr<MocapAdapter> mocap_source_;
     std::unique_ptr<hal::host::SimLinkPair> ground_link_;
     std::vector<std::unique_ptr<hal::host::SimLinkPair>> follower_links_;  // by follower slot
-    std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;          // per vehicle, then ground
+    std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground
     std::vector<std::unique_ptr<hal::host::SimImu>> imus_;
     std::vector<std::unique_ptr<hal::host::SimMotors>> motors_;
     std::vector<std::unique_ptr<Vehicle>> vehicles_;
     std::unique_ptr<GroundStation> ground_;
     int leader_index_ = 0;
-    std::vector<int> follower_slot_of_vehicle_;  // team index -> follower link slot, -1 for the leader
+    std::vector<int>
+        follower_slot_of_vehicle_;  // team index -> follower link slot, -1 for the leader
 
     std::size_t next_event_ = 0;
     std::vector<double> event_ends_;  // per event: when its fault ends (or -1)

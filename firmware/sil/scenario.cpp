@@ -35,7 +35,8 @@ toml::table parseToml(const std::string& text, const std::string& source_name) {
         return toml::parse(text, source_name);
     } catch (const toml::parse_error& e) {
         throw ConfigError(source_name, "", "TOML syntax error: " + std::string(e.description()),
-                          static_cast<int>(e.source().begin.line), static_cast<int>(e.source().begin.column));
+                          static_cast<int>(e.source().begin.line),
+                          static_cast<int>(e.source().begin.column));
     }
 }
 
@@ -48,13 +49,16 @@ const char* eventKindName(EventKind kind) noexcept {
     return "unknown";
 }
 
-Scenario parseScenario(const std::string& text, const std::string& source_name, const std::vector<int>& vehicle_ids) {
+Scenario parseScenario(const std::string& text, const std::string& source_name,
+                       const std::vector<int>& vehicle_ids) {
     const toml::table root_table = parseToml(text, source_name);
     TomlFields root(root_table, source_name, "");
     Scenario s;
     s.file = source_name;
     const std::int64_t schema = root.integer("schema", 0, 1000000);
-    if (schema != 1) root.fail("schema", "unsupported schema " + std::to_string(schema) + " (this simulator reads schema 1)");
+    if (schema != 1)
+        root.fail("schema", "unsupported schema " + std::to_string(schema) +
+                                " (this simulator reads schema 1)");
     s.name = root.string("name");
     s.duration = root.number("duration", Range::leftOpen(0.0, 24 * 3600.0));
     s.seed = root.has("seed") ? static_cast<std::uint64_t>(root.integer("seed", 0, INT64_MAX)) : 1;
@@ -70,18 +74,20 @@ Scenario parseScenario(const std::string& text, const std::string& source_name, 
         control::Setpoint p;
         p.t = sp.number("t", Range::nonNegative());
         if (!(p.t > previous_t)) {
-            sp.fail("t", "setpoint times must increase (previous " + std::to_string(previous_t) + ")");
+            sp.fail("t",
+                    "setpoint times must increase (previous " + std::to_string(previous_t) + ")");
         }
         previous_t = p.t;
         p.position = sp.vector<3>("position");
         p.yaw = sp.number("yaw", Range::closed(-4 * M_PI, 4 * M_PI));
         const std::string shape = sp.string("shape", {"step", "linear", "minjerk"});
-        p.shape = shape == "step" ? control::SetpointShape::kStep
+        p.shape = shape == "step"     ? control::SetpointShape::kStep
                   : shape == "linear" ? control::SetpointShape::kLinear
                                       : control::SetpointShape::kMinJerk;
         sp.finish();
         if (static_cast<int>(s.setpoints.size()) >= control::kMaxSetpoints) {
-            sp.fail("", "at most " + std::to_string(control::kMaxSetpoints) + " setpoints are supported");
+            sp.fail("", "at most " + std::to_string(control::kMaxSetpoints) +
+                            " setpoints are supported");
         }
         s.setpoints.push_back(p);
     }
@@ -120,11 +126,14 @@ Scenario parseScenario(const std::string& text, const std::string& source_name, 
         }
         if (spec->per_vehicle) {
             event.vehicle = static_cast<int>(ev.integer("vehicle", 1, 65535));
-            if (std::find(vehicle_ids.begin(), vehicle_ids.end(), event.vehicle) == vehicle_ids.end()) {
-                ev.fail("vehicle", "no vehicle with id " + std::to_string(event.vehicle) + " in the board file");
+            if (std::find(vehicle_ids.begin(), vehicle_ids.end(), event.vehicle) ==
+                vehicle_ids.end()) {
+                ev.fail("vehicle", "no vehicle with id " + std::to_string(event.vehicle) +
+                                       " in the board file");
             }
         } else if (ev.has("vehicle")) {
-            ev.fail("vehicle", "event \"" + kind + "\" concerns the whole team and takes no vehicle");
+            ev.fail("vehicle",
+                    "event \"" + kind + "\" concerns the whole team and takes no vehicle");
         }
         ev.finish();
         s.events.push_back(event);

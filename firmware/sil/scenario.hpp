@@ -55,6 +55,7 @@ const char* eventKindName(EventKind kind) noexcept;
 // Throws ConfigError naming file, key and reason. `vehicle_ids` are the
 // board's ids, so per-vehicle events can be checked against the team.
 Scenario loadScenario(const std::string& path, const std::vector<int>& vehicle_ids);
-Scenario parseScenario(const std::string& text, const std::string& source_name, const std::vector<int>& vehicle_ids);
+Scenario parseScenario(const std::string& text, const std::string& source_name,
+                       const std::vector<int>& vehicle_ids);
 
 }  // namespace rigidlift::firmware::sil

@@ -9,37 +9,52 @@ constexpr Range kNonNeg{0.0, 1e300, true, true};
 constexpr Range kProbability{0.0, 1.0, true, true};
 
 const SimParamSpec kSimParams[] = {
-    {"physics_step", "s", Range{1e-5, 0.001, true, true}, &P::physics_step, "world integration step (<= the 1 kHz tick)"},
-    {"motor_time_constant", "s", kNonNeg, &P::motor_time_constant, "first-order lag of each rotor's thrust"},
-    {"crash_touchdown_speed", "m/s", kPos, &P::crash_touchdown_speed, "touching down faster is a crash"},
+    {"physics_step", "s", Range{1e-5, 0.001, true, true}, &P::physics_step,
+     "world integration step (<= the 1 kHz tick)"},
+    {"motor_time_constant", "s", kNonNeg, &P::motor_time_constant,
+     "first-order lag of each rotor's thrust"},
+    {"crash_touchdown_speed", "m/s", kPos, &P::crash_touchdown_speed,
+     "touching down faster is a crash"},
     {"crash_tilt", "rad", kPos, &P::crash_tilt, "touching down more tilted is a crash"},
-    {"mass_error", "-", Range{-0.5, 0.5, true, true}, &P::mass_error, "true masses and inertias relative to nominal"},
-    {"com_error", "m", Range{0.0, 0.5, true, true}, &P::com_error, "true total CoM off the nominal one"},
-    {"mounting_error", "rad", Range{0.0, 0.5, true, true}, &P::mounting_error, "true mounting angles off nominal, each"},
+    {"mass_error", "-", Range{-0.5, 0.5, true, true}, &P::mass_error,
+     "true masses and inertias relative to nominal"},
+    {"com_error", "m", Range{0.0, 0.5, true, true}, &P::com_error,
+     "true total CoM off the nominal one"},
+    {"mounting_error", "rad", Range{0.0, 0.5, true, true}, &P::mounting_error,
+     "true mounting angles off nominal, each"},
     {"follower_latency", "s", kNonNeg, &P::follower_latency, "leader <-> follower link latency"},
     {"follower_jitter", "s", kNonNeg, &P::follower_jitter, "uniform +- jitter on it"},
-    {"follower_loss", "-", kProbability, &P::follower_loss, "probability a leader <-> follower datagram is lost"},
+    {"follower_loss", "-", kProbability, &P::follower_loss,
+     "probability a leader <-> follower datagram is lost"},
     {"ground_latency", "s", kNonNeg, &P::ground_latency, "ground station <-> leader link latency"},
     {"ground_jitter", "s", kNonNeg, &P::ground_jitter, "uniform +- jitter on it"},
-    {"ground_loss", "-", kProbability, &P::ground_loss, "probability a ground <-> leader datagram is lost"},
-    {"mocap_rate", "Hz", Range{1.0, 1000.0, true, true}, &P::mocap_rate, "motion-capture frame rate"},
+    {"ground_loss", "-", kProbability, &P::ground_loss,
+     "probability a ground <-> leader datagram is lost"},
+    {"mocap_rate", "Hz", Range{1.0, 1000.0, true, true}, &P::mocap_rate,
+     "motion-capture frame rate"},
     {"mocap_latency", "s", kNonNeg, &P::mocap_latency, "motion-capture latency"},
-    {"mocap_position_noise", "m", kNonNeg, &P::mocap_position_noise, "1-sigma position noise per axis"},
+    {"mocap_position_noise", "m", kNonNeg, &P::mocap_position_noise,
+     "1-sigma position noise per axis"},
     {"mocap_yaw_noise", "rad", kNonNeg, &P::mocap_yaw_noise, "1-sigma yaw noise"},
-    {"gyro_noise_density", "rad/s/sqrt(Hz)", kNonNeg, &P::gyro_noise_density, "gyro white noise (BMI160: 0.007 deg/s/sqrt(Hz))"},
-    {"accel_noise_density", "m/s^2/sqrt(Hz)", kNonNeg, &P::accel_noise_density, "accelerometer white noise (BMI160: 180 ug/sqrt(Hz))"},
+    {"gyro_noise_density", "rad/s/sqrt(Hz)", kNonNeg, &P::gyro_noise_density,
+     "gyro white noise (BMI160: 0.007 deg/s/sqrt(Hz))"},
+    {"accel_noise_density", "m/s^2/sqrt(Hz)", kNonNeg, &P::accel_noise_density,
+     "accelerometer white noise (BMI160: 180 ug/sqrt(Hz))"},
     {"gyro_bias", "rad/s", kNonNeg, &P::gyro_bias, "constant gyro bias per axis, random sign"},
 };
 
 }  // namespace
 
-std::span<const SimParamSpec> simParameterTable() noexcept { return kSimParams; }
+std::span<const SimParamSpec> simParameterTable() noexcept {
+    return kSimParams;
+}
 
 void applySimOverrides(TomlFields& sim, hal::host::SimParams& params) {
     for (const SimParamSpec& s : kSimParams) {
         if (sim.has(s.key)) params.*(s.field) = sim.number(s.key, s.range);
     }
-    if (sim.has("physics_substeps")) params.physics_substeps = static_cast<int>(sim.integer("physics_substeps", 1, 100));
+    if (sim.has("physics_substeps"))
+        params.physics_substeps = static_cast<int>(sim.integer("physics_substeps", 1, 100));
 }
 
 }  // namespace rigidlift::firmware::sil

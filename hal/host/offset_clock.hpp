@@ -8,11 +8,11 @@
 namespace rigidlift::hal::host {
 
 class OffsetClock final : public Clock {
-public:
+  public:
     OffsetClock(const Clock& base, Nanoseconds offset) : base_(base), offset_(offset) {}
     Nanoseconds now() const noexcept override { return base_.now() + offset_; }
 
-private:
+  private:
     const Clock& base_;
     Nanoseconds offset_;
 };

@@ -4,8 +4,8 @@
 // passing figure. Not linked with CppUTest, whose leak detector replaces the
 // global operator new itself.
 #include <atomic>
-#include <cstdio>
 #include <cstddef>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 
@@ -19,7 +19,8 @@ std::atomic<bool> g_counting{false};
 }  // namespace
 
 void* countedAlloc(std::size_t size, std::size_t alignment) {
-    if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (g_counting.load(std::memory_order_relaxed))
+        g_allocations.fetch_add(1, std::memory_order_relaxed);
     if (size == 0) size = 1;
     if (alignment <= alignof(std::max_align_t)) return std::malloc(size);
     return std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
@@ -31,38 +32,71 @@ void* operator new(std::size_t n) {
     if (void* p = countedAlloc(n, 0)) return p;
     throw std::bad_alloc();
 }
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return countedAlloc(n, 0); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return countedAlloc(n, 0); }
+void* operator new[](std::size_t n) {
+    return operator new(n);
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+    return countedAlloc(n, 0);
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+    return countedAlloc(n, 0);
+}
 void* operator new(std::size_t n, std::align_val_t a) {
     if (void* p = countedAlloc(n, static_cast<std::size_t>(a))) return p;
     throw std::bad_alloc();
 }
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a) {
+    return operator new(n, a);
+}
 void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
     return countedAlloc(n, static_cast<std::size_t>(a));
 }
 void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
     return countedAlloc(n, static_cast<std::size_t>(a));
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, const std::nothrow_t&) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::align_val_t) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept {
+    std::free(p);
+}
 
 int main() {
     using namespace rigidlift::firmware;
     const BoardConfig board = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair-tuned.toml");
     std::vector<int> ids = {1, 2};
-    const sil::Scenario scenario = sil::loadScenario(RIGIDLIFT_SOURCE_DIR "/board/scenarios/hover.toml", ids);
+    const sil::Scenario scenario =
+        sil::loadScenario(RIGIDLIFT_SOURCE_DIR "/board/scenarios/hover.toml", ids);
     sil::LockstepSim sim(board, scenario, 1);
     sil::CsvWriter log("/dev/null");
     sil::LockstepSim::writeHeader(log, board);
@@ -77,8 +111,8 @@ int main() {
     g_counting = false;
 
     const Mode mode = sim.leader().status().mode;
-    std::printf("noheap: %ld ticks, %ld heap allocations after initialisation, final mode %s\n", steps,
-                g_allocations.load(), modeName(mode));
+    std::printf("noheap: %ld ticks, %ld heap allocations after initialisation, final mode %s\n",
+                steps, g_allocations.load(), modeName(mode));
     if (g_allocations.load() != 0) return 1;
     // The flight must really have happened, or the zero proves nothing.
     if (sim.world().touchdownCount() < 1 || mode != Mode::kDisarmed) {

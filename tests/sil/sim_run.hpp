@@ -18,7 +18,9 @@
 
 namespace rigidlift::test {
 
-inline std::string source(const std::string& relative) { return std::string(RIGIDLIFT_SOURCE_DIR) + "/" + relative; }
+inline std::string source(const std::string& relative) {
+    return std::string(RIGIDLIFT_SOURCE_DIR) + "/" + relative;
+}
 
 inline std::vector<int> idsOf(const firmware::BoardConfig& b) {
     std::vector<int> ids;
@@ -51,8 +53,8 @@ inline std::string slurp(const std::string& path) {
 inline ProcessResult runSim(const std::string& args, const std::string& tag) {
     const std::string dir = "/tmp/rigidlift-sil-" + std::to_string(::getpid()) + "-" + tag;
     std::system(("mkdir -p " + dir).c_str());
-    const int raw = std::system((std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-sim " + args + " >" + dir +
-                                 "/stdout 2>" + dir + "/stderr")
+    const int raw = std::system((std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-sim " + args + " >" +
+                                 dir + "/stdout 2>" + dir + "/stderr")
                                     .c_str());
     ProcessResult r;
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "firmware/config_error.hpp"
+#include "firmware/sil/sim_overrides.hpp"
 #include "sim_run.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -83,20 +84,24 @@ TEST(ScenarioFile, LoadsEveryPart) {
 
 TEST(ScenarioFile, BadInputsNameTheKey) {
     expectRejected(with("seed = 3", "seed = 3\ncolour = 1"), "colour", "unknown key");
-    expectRejected(with("motor_time_constant = 0.03", "motor_time_konstant = 0.03"), "sim.motor_time_konstant",
-                   "unknown key");
-    expectRejected(with("follower_latency = 0.005", "follower_latency = -0.005"), "sim.follower_latency", "must be >= 0");
+    expectRejected(with("motor_time_constant = 0.03", "motor_time_konstant = 0.03"),
+                   "sim.motor_time_konstant", "unknown key");
+    expectRejected(with("follower_latency = 0.005", "follower_latency = -0.005"),
+                   "sim.follower_latency", "must be >= 0");
     expectRejected(with("duration = 10.0", "duration = 0.0"), "duration", "must be in (0, 86400]");
     expectRejected(with("shape = \"minjerk\"", "shape = \"cubic\""), "setpoint[1].shape",
                    "must be one of \"step\", \"linear\", \"minjerk\"");
     expectRejected(with("t = 4.0", "t = 0.0"), "setpoint[1].t", "setpoint times must increase");
-    expectRejected(with("kind = \"follower_link_loss\"", "kind = \"meteor\""), "event[1].kind", "must be one of");
-    expectRejected(with("vehicle = 2", "vehicle = 9"), "event[1].vehicle", "no vehicle with id 9 in the board file");
+    expectRejected(with("kind = \"follower_link_loss\"", "kind = \"meteor\""), "event[1].kind",
+                   "must be one of");
+    expectRejected(with("vehicle = 2", "vehicle = 9"), "event[1].vehicle",
+                   "no vehicle with id 9 in the board file");
     expectRejected(with("duration = 0.5\n", ""), "event[1].duration", "missing required key");
     expectRejected(with("to = 6.0", "to = 4.0"), "disturbance[1].to", "must be after `from`");
-    expectRejected(with("position = [0.0, 0.0, 0.6]", "position = [0.0, 0.6]"), "setpoint[1].position",
-                   "expected an array of 3 numbers, got 2 elements");
-    expectRejected(with("yaw = 0.0\n[[setpoint]]", "yaw = nan\n[[setpoint]]"), "start.yaw", "must be finite");
+    expectRejected(with("position = [0.0, 0.0, 0.6]", "position = [0.0, 0.6]"),
+                   "setpoint[1].position", "expected an array of 3 numbers, got 2 elements");
+    expectRejected(with("yaw = 0.0\n[[setpoint]]", "yaw = nan\n[[setpoint]]"), "start.yaw",
+                   "must be finite");
     expectRejected(with("schema = 1", "schema = 5"), "schema", "unsupported schema 5");
 }
 
@@ -106,9 +111,10 @@ TEST(ScenarioFile, SimulatorExitsTwoOnABadScenario) {
         std::ofstream f(path);
         f << with("kind = \"follower_link_loss\"", "kind = \"meteor\"");
     }
-    const auto r = test::runSim("--board " + test::source("board/qdrone-pair.toml") + " --scenario " + path +
-                                    " --out /tmp/rigidlift-bad-scenario-out",
-                                "bad");
+    const auto r =
+        test::runSim("--board " + test::source("board/qdrone-pair.toml") + " --scenario " + path +
+                         " --out /tmp/rigidlift-bad-scenario-out",
+                     "bad");
     std::remove(path.c_str());
     CHECK_EQUAL(2, r.status);
     CHECK_TEXT(r.err.find(path + ":") != std::string::npos, r.err.c_str());
@@ -117,5 +123,17 @@ TEST(ScenarioFile, SimulatorExitsTwoOnABadScenario) {
                                           " --scenario /nonexistent.toml --out /tmp/x",
                                       "missing");
     CHECK_EQUAL(2, missing.status);
-    CHECK_TEXT(missing.err.find("/nonexistent.toml: cannot open file") != std::string::npos, missing.err.c_str());
+    CHECK_TEXT(missing.err.find("/nonexistent.toml: cannot open file") != std::string::npos,
+               missing.err.c_str());
+}
+
+TEST(ScenarioFile, ReadmeNamesEverySimKeyAndEventKind) {
+    const std::string readme = test::slurp(test::source("README.md"));
+    for (const sil::SimParamSpec& p : sil::simParameterTable()) {
+        CHECK_TEXT(readme.find(std::string("`") + p.key + "`") != std::string::npos, p.key);
+    }
+    for (const char* kind : {"arm", "takeoff", "land", "disarm", "kill", "mocap_dropout",
+                             "follower_link_loss", "ground_link_loss", "imu_fault"}) {
+        CHECK_TEXT(readme.find(std::string("`") + kind + "`") != std::string::npos, kind);
+    }
 }

@@ -71,12 +71,14 @@ TEST(Scenarios, KillStopsEveryMotorAtOnce) {
 }
 
 TEST(Scenarios, FollowerLinkLossTriggersFailsafeDescent) {
-    const Loaded l = load("board/qdrone-pair-tuned.toml", "board/scenarios/follower-link-loss.toml");
+    const Loaded l =
+        load("board/qdrone-pair-tuned.toml", "board/scenarios/follower-link-loss.toml");
     sil::LockstepSim sim(l.board, l.scenario, 1);
     double failsafe_at = -1.0, follower_loss_at = -1.0;
     test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
         if (failsafe_at < 0 && s.leader().status().mode == Mode::kFailsafe) failsafe_at = s.time();
-        if (follower_loss_at < 0 && s.vehicle(1).follower()->status().state == FollowerState::kCommandLoss) {
+        if (follower_loss_at < 0 &&
+            s.vehicle(1).follower()->status().state == FollowerState::kCommandLoss) {
             follower_loss_at = s.time();
         }
     });
@@ -103,8 +105,8 @@ TEST(Scenarios, MocapDropoutTriggersFailsafe) {
 }
 
 TEST(Scenarios, SameSeedGivesByteIdenticalLog) {
-    const std::string common = "--board " + test::source("board/qdrone-pair.toml") + " --scenario " +
-                               test::source("board/scenarios/kill.toml");
+    const std::string common = "--board " + test::source("board/qdrone-pair.toml") +
+                               " --scenario " + test::source("board/scenarios/kill.toml");
     const std::string base = "/tmp/rigidlift-det-" + std::to_string(::getpid());
     const auto a = test::runSim(common + " --seed 7 --out " + base + "-a", "a");
     const auto b = test::runSim(common + " --seed 7 --out " + base + "-b", "b");
