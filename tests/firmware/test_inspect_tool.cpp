@@ -75,6 +75,30 @@ TEST(InspectTool, QdronePairReport) {
     DOUBLES_EQUAL(2.695 * 9.81 / 2, u[0].get<double>(), 0.5);
 }
 
+TEST(InspectTool, QdronePairStabilityReport) {
+    const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    CHECK_EQUAL(0, r.status);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    // Eq. 14 with Table 2 and m = 2.695 kg; roots of s^3 + (Kd/m) s^2 + ((Kp+Ki)/m) s + Ki/m
+    // computed independently (numpy.roots): x slowest -0.074521, z fastest -6.518313.
+    CHECK_EQUAL(3u, j["position_poles"].size());
+    CHECK_EQUAL(3u, j["position_poles"][0].size());
+    DOUBLES_EQUAL(-0.074521, j["position_poles"][0][2][0].get<double>(), 1e-6);
+    DOUBLES_EQUAL(0.0, j["position_poles"][0][2][1].get<double>(), 1e-12);
+    DOUBLES_EQUAL(-6.518313, j["position_poles"][2][0][0].get<double>(), 1e-6);
+    CHECK(j["position_stable"].get<bool>());
+    DOUBLES_EQUAL(1.0 / 0.074521, j["position_time_constant_s"].get<double>(), 1e-3);
+    DOUBLES_EQUAL(1.0 / 1.5, j["eso_time_constant_s"].get<double>(), 1e-12);
+    DOUBLES_EQUAL(2000.0, j["disturbance_observer_time_constant_s"].get<double>(), 1e-9);
+    // Theorem 8 for k_R = 3.9, k_Omega = 1.3 and the pair's J (lambda 0.016689, 0.789735):
+    // det(eq. 20) > 0 gives mu < 4 k_R k_O / lmax / (8 k_R / lmax + k_O^2 / lmin^2) = 0.0042045,
+    // below sqrt(k_R lmin / 2) = 0.1804 (tests/control/test_attitude_loop.cpp derives both).
+    DOUBLES_EQUAL(0.0, j["attitude_mu_range"][0].get<double>(), 0.0);
+    DOUBLES_EQUAL(0.0042045, j["attitude_mu_range"][1].get<double>(), 2e-7);
+    // Slowest attitude mode: lambda_max s^2 + k_O s + 2 k_R, Re = -k_O / (2 lambda_max).
+    DOUBLES_EQUAL(2 * 0.789735 / 1.3, j["attitude_time_constant_s"].get<double>(), 1e-4);
+}
+
 TEST(InspectTool, PaperFourReport) {
     const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/paper-x4.toml");
     CHECK_EQUAL(0, r.status);
