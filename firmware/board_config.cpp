@@ -11,16 +11,6 @@
 namespace rigidlift::firmware {
 namespace {
 
-toml::table parseToml(std::string_view text, const std::string& source_name) {
-    try {
-        return toml::parse(text, source_name);
-    } catch (const toml::parse_error& e) {
-        throw ConfigError(source_name, "", "TOML syntax error: " + std::string(e.description()),
-                          static_cast<int>(e.source().begin.line),
-                          static_cast<int>(e.source().begin.column));
-    }
-}
-
 void readVehicle(TomlFields& v, VehicleEntry& out) {
     out.id = static_cast<int>(v.integer("id", 1, 65535));
     out.role =
@@ -46,7 +36,7 @@ const VehicleEntry* BoardConfig::findVehicle(int id) const {
 }
 
 BoardConfig parseBoardConfig(std::string_view text, const std::string& source_name) {
-    const toml::table root_table = parseToml(text, source_name);
+    const toml::table root_table = parseTomlText(text, source_name);
     TomlFields root(root_table, source_name, "");
     BoardConfig cfg;
     cfg.file = source_name;
@@ -147,11 +137,7 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 }
 
 BoardConfig loadBoardConfig(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw ConfigError(path, "", "cannot open file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    return parseBoardConfig(text.str(), path);
+    return parseBoardConfig(readConfigFile(path), path);
 }
 
 control::InputVector allocationWeights(const BoardConfig& config) {

@@ -34,8 +34,7 @@ FollowerCore::FollowerCore(const BoardConfig& config, int vehicle_id, const Vehi
     : config_(config),
       io_(io),
       id_(vehicle_id),
-      team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
-          reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
+      team_hash_(link::teamFileHash(config.text)),
       mixer_(makeControlSetup(config).mixer),
       rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
                                team_hash_}) {}
@@ -52,23 +51,15 @@ void FollowerCore::tick() noexcept {
 void FollowerCore::receiveCommands(hal::Nanoseconds now) noexcept {
     hal::DatagramLink* link = io_.peers[0];
     if (link == nullptr) return;
-    for (;;) {
-        const int n = link->receive(buffer_);
-        if (n == 0) break;
-        if (n < 0) {
-            rx_.countOversize();
-            continue;
-        }
-        const auto r = rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
-        if (r.verdict != link::Verdict::kAccepted) continue;
-        const auto* c = r.decoded.get<link::FollowerCommand>();
-        if (c == nullptr || c->target_id != id_) continue;  // someone else's command
+    link::drain(*link, rx_, buffer_, now, [&](const link::DecodeResult& d) {
+        const auto* c = d.get<link::FollowerCommand>();
+        if (c == nullptr || c->target_id != id_) return;  // someone else's command
         command_ = *c;
-        command_sequence_ = r.decoded.header.sequence;
+        command_sequence_ = d.header.sequence;
         command_time_ = now;
         command_ever_ = true;
         ++status_.commands_received;
-    }
+    });
     status_.command_age = command_ever_ ? now - command_time_ : link::kNoCommandYet;
 }
 

@@ -17,8 +17,7 @@ GroundStation::GroundStation(const BoardConfig& config, const control::Trajector
       mocap_(mocap),
       trajectory_(trajectory),
       start_(start),
-      team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
-          reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
+      team_hash_(link::teamFileHash(config.text)),
       rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
                                team_hash_}) {}
 
@@ -37,20 +36,12 @@ void GroundStation::tick() noexcept {
     MocapFix latest;
     while (mocap_.poll(latest)) fix_ = latest;
 
-    for (;;) {
-        const int n = leader_.receive(buffer_);
-        if (n == 0) break;
-        if (n < 0) {
-            rx_.countOversize();
-            continue;
-        }
-        const auto r = rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
-        if (r.verdict != link::Verdict::kAccepted) continue;
-        if (const auto* t = r.decoded.get<link::Telemetry>()) {
+    link::drain(leader_, rx_, buffer_, now, [&](const link::DecodeResult& d) {
+        if (const auto* t = d.get<link::Telemetry>()) {
             telemetry_ = *t;
             telemetry_seen_ = true;
         }
-    }
+    });
 
     if (ticks_++ % 10 != 0) return;  // 100 Hz from here on
     link::SendHeader h;

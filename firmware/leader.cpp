@@ -66,8 +66,7 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
     : config_(config),
       io_(io),
       setup_(makeControlSetup(config)),
-      team_hash_(link::teamFileHash(std::span<const std::uint8_t>(
-          reinterpret_cast<const std::uint8_t*>(config.text.data()), config.text.size()))),
+      team_hash_(link::teamFileHash(config.text)),
       own_id_(config.vehicles[config.leader_index].id),
       own_index_(config.leader_index),
       position_loop_(setup_.position),
@@ -103,17 +102,8 @@ void LeaderCore::tick() noexcept {
 
 void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     if (io_.ground != nullptr) {
-        for (;;) {
-            const int n = io_.ground->receive(buffer_);
-            if (n == 0) break;
-            if (n < 0) {
-                ground_rx_.countOversize();
-                continue;
-            }
-            const auto r =
-                ground_rx_.receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
-            if (r.verdict != link::Verdict::kAccepted) continue;
-            if (const auto* g = r.decoded.get<link::GroundToLeader>()) {
+        link::drain(*io_.ground, ground_rx_, buffer_, now, [&](const link::DecodeResult& d) {
+            if (const auto* g = d.get<link::GroundToLeader>()) {
                 ground_ = *g;
                 ground_seen_ = true;
                 if (g->mocap_valid) {
@@ -125,7 +115,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                     mocap_received_ = now - g->mocap_age;
                     status_.position = fromWire(g->mocap_position);
                 }
-            } else if (const auto* c = r.decoded.get<link::GroundCommand>()) {
+            } else if (const auto* c = d.get<link::GroundCommand>()) {
                 // The ground station repeats commands; a sequence number runs once.
                 if (!command_seen_ || c->command_sequence != last_command_sequence_) {
                     command_seen_ = true;
@@ -134,26 +124,16 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                     if (priority(kind) >= priority(pending_command_)) pending_command_ = kind;
                 }
             }
-        }
+        });
     }
     for (int k = 0; k < follower_count_; ++k) {
-        hal::DatagramLink* link = io_.peers[k];
-        if (link == nullptr) continue;
-        for (;;) {
-            const int n = link->receive(buffer_);
-            if (n == 0) break;
-            if (n < 0) {
-                follower_rx_[k].countOversize();
-                continue;
-            }
-            const auto r =
-                follower_rx_[k].receive(std::span<const std::uint8_t>(buffer_.data(), n), now);
-            if (r.verdict != link::Verdict::kAccepted) continue;
-            if (const auto* h = r.decoded.get<link::FollowerHealth>()) {
+        if (io_.peers[k] == nullptr) continue;
+        link::drain(*io_.peers[k], follower_rx_[k], buffer_, now, [&](const link::DecodeResult& d) {
+            if (const auto* h = d.get<link::FollowerHealth>()) {
                 followers_[k].health = *h;
                 followers_[k].heard = true;
             }
-        }
+        });
     }
     // Judged by our own clock: how long since each follower was last heard.
     bool ok = true;

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <variant>
 
 #include "control/math.hpp"
@@ -253,5 +254,10 @@ DecodeResult decode(std::span<const std::uint8_t> datagram,
 // as a foreign hash. It guards against deployment mistakes, not against an
 // adversary (FNV is not a cryptographic hash; authentication is a later issue).
 std::uint64_t teamFileHash(std::span<const std::uint8_t> file_bytes) noexcept;
+// The same over a team file's text as loaded (BoardConfig::text).
+inline std::uint64_t teamFileHash(std::string_view text) noexcept {
+    return teamFileHash(std::span<const std::uint8_t>(
+        reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+}
 
 }  // namespace rigidlift::firmware::link

@@ -16,6 +16,7 @@
 
 #include "firmware/link_protocol.hpp"
 #include "hal/clock.hpp"
+#include "hal/datagram_link.hpp"
 
 namespace rigidlift::firmware::link {
 
@@ -159,5 +160,24 @@ class LinkReceiver {
     hal::Nanoseconds max_excess_ = 0;
     double sum_excess_ = 0.0;
 };
+
+// Drains every datagram waiting on `link` through `receiver` (judged at `now`)
+// and calls `on_accepted(const DecodeResult&)` for each one it accepts. The
+// loop every role runs each tick; `buffer` is the caller's fixed buffer.
+template <class OnAccepted>
+void drain(hal::DatagramLink& link, LinkReceiver& receiver, std::span<std::uint8_t> buffer,
+           hal::Nanoseconds now, OnAccepted&& on_accepted) noexcept {
+    for (;;) {
+        const int n = link.receive(buffer);
+        if (n == 0) return;
+        if (n < 0) {
+            receiver.countOversize();
+            continue;
+        }
+        const LinkReceiver::Reception r = receiver.receive(
+            std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)), now);
+        if (r.verdict == Verdict::kAccepted) on_accepted(r.decoded);
+    }
+}
 
 }  // namespace rigidlift::firmware::link

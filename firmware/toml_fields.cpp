@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
@@ -56,6 +57,24 @@ std::string formatNumber(double v) {
 }
 
 }  // namespace
+
+toml::table parseTomlText(std::string_view text, const std::string& source_name) {
+    try {
+        return toml::parse(text, source_name);
+    } catch (const toml::parse_error& e) {
+        throw ConfigError(source_name, "", "TOML syntax error: " + std::string(e.description()),
+                          static_cast<int>(e.source().begin.line),
+                          static_cast<int>(e.source().begin.column));
+    }
+}
+
+std::string readConfigFile(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw ConfigError(path, "", "cannot open file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
 
 bool Range::contains(double v) const {
     const bool above = low_inclusive ? v >= low : v > low;

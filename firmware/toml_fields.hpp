@@ -7,6 +7,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -31,6 +32,11 @@ struct Range {
     bool contains(double v) const;
     std::string describe() const;
 };
+
+// Parses TOML text; a syntax error becomes a ConfigError with file, line and column.
+toml::table parseTomlText(std::string_view text, const std::string& source_name);
+// Reads a whole configuration file; ConfigError "cannot open file" when it cannot.
+std::string readConfigFile(const std::string& path);
 
 class TomlFields {
   public:

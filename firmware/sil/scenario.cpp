@@ -30,16 +30,6 @@ constexpr EventName kEventNames[] = {
     {"imu_fault", EventKind::kImuFault, true, true},
 };
 
-toml::table parseToml(const std::string& text, const std::string& source_name) {
-    try {
-        return toml::parse(text, source_name);
-    } catch (const toml::parse_error& e) {
-        throw ConfigError(source_name, "", "TOML syntax error: " + std::string(e.description()),
-                          static_cast<int>(e.source().begin.line),
-                          static_cast<int>(e.source().begin.column));
-    }
-}
-
 }  // namespace
 
 const char* eventKindName(EventKind kind) noexcept {
@@ -51,7 +41,7 @@ const char* eventKindName(EventKind kind) noexcept {
 
 Scenario parseScenario(const std::string& text, const std::string& source_name,
                        const std::vector<int>& vehicle_ids) {
-    const toml::table root_table = parseToml(text, source_name);
+    const toml::table root_table = parseTomlText(text, source_name);
     TomlFields root(root_table, source_name, "");
     Scenario s;
     s.file = source_name;
@@ -145,11 +135,7 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
 }
 
 Scenario loadScenario(const std::string& path, const std::vector<int>& vehicle_ids) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw ConfigError(path, "", "cannot open file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    return parseScenario(text.str(), path, vehicle_ids);
+    return parseScenario(readConfigFile(path), path, vehicle_ids);
 }
 
 }  // namespace rigidlift::firmware::sil

@@ -148,7 +148,7 @@ TEST_GROUP(TeamFileHash){};
 
 TEST(TeamFileHash, Fnv1a64PublishedVectors) {
     // Fowler-Noll-Vo reference test vectors for FNV-1a 64.
-    CHECK_EQUAL(0xcbf29ce484222325ull, teamFileHash({}));
+    CHECK_EQUAL(0xcbf29ce484222325ull, teamFileHash(std::span<const std::uint8_t>{}));
     CHECK_EQUAL(0xaf63dc4c8601ec8cull, teamFileHash(textBytes("a")));
     CHECK_EQUAL(0x85944171f73967e8ull, teamFileHash(textBytes("foobar")));
 }
