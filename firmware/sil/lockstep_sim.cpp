@@ -38,6 +38,18 @@ private:
     Nanoseconds offset_;
 };
 
+hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors) {
+    hal::host::RotorGeometry geometry;
+    for (int k = 0; k < 4; ++k) {
+        const double a = rotors.rotor_azimuth(k);
+        geometry.positions[k] = rotors.arm_length * Vec3(std::cos(a), std::sin(a), 0.0);
+        geometry.spin[k] = rotors.rotor_spin(k);
+    }
+    geometry.yaw_moment_per_thrust = rotors.yaw_moment_per_thrust;
+    geometry.thrust_model_factor = rotors.thrust_model_factor;
+    return geometry;
+}
+
 LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed)
     : board_(board), scenario_(scenario), trajectory_(scenario.start_position, scenario.start_yaw) {
     for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
@@ -49,14 +61,7 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     // The true team: masses, CoM and mountings off the board's nominal values.
     const control::TeamDescription truth = hal::host::trueTeam(board.team, p, seed);
     world_ = std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
-    hal::host::RotorGeometry geometry;
-    for (int k = 0; k < 4; ++k) {
-        const double a = board.rotors.rotor_azimuth(k);
-        geometry.positions[k] = board.rotors.arm_length * Vec3(std::cos(a), std::sin(a), 0.0);
-        geometry.spin[k] = board.rotors.rotor_spin(k);
-    }
-    geometry.yaw_moment_per_thrust = board.rotors.yaw_moment_per_thrust;
-    geometry.thrust_model_factor = board.rotors.thrust_model_factor;
+    const hal::host::RotorGeometry geometry = rotorGeometry(board.rotors);
     for (int i = 0; i < n; ++i) world_->setRotorGeometry(i, geometry);
 
     // The markers define the nominal C; the world integrates about the true one.

@@ -41,6 +41,10 @@ struct SimSummary {
     int rows = 0;
 };
 
+// The world's rotor layout for the board's [airframe] (the one the mixer
+// assumes), in each vehicle's own body frame.
+hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors);
+
 class LockstepSim {
 public:
     LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed);

@@ -49,6 +49,25 @@ TEST(Scenarios, HoverHoldsWithinOneCentimetre) {
     CHECK(sim.world().onGround());
 }
 
+TEST(Scenarios, TriangleTracksMove3dWithinFiveCentimetres) {
+    // Three vehicles pitched 0.15 rad and yawed 90, -150, -30 deg (the general
+    // case) fly a 3-D move with yaw changes, with the world's default errors
+    // and noise; see the board file for the gains and weights this needs.
+    const Loaded l = load("board/triangle-3.toml", "board/scenarios/tri-move-3d.toml");
+    sil::LockstepSim sim(l.board, l.scenario, 1);
+    double worst = 0.0;
+    bool flying_throughout = true;
+    test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
+        if (s.time() >= 4.0) {
+            worst = std::max(worst, (s.world().position() - s.leader().status().reference.position).norm());
+            flying_throughout = flying_throughout && s.leader().status().mode == Mode::kFlying;
+        }
+    });
+    CHECK_FALSE(sim.world().crashed());
+    CHECK(flying_throughout);
+    CHECK_TEXT(worst < 0.05, ("worst tracking error " + std::to_string(worst) + " m").c_str());
+}
+
 TEST(Scenarios, KillStopsEveryMotorAtOnce) {
     const Loaded l = load("board/qdrone-pair-tuned.toml", "board/scenarios/kill.toml");
     sil::LockstepSim sim(l.board, l.scenario, 1);
