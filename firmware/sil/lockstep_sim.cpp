@@ -50,7 +50,8 @@ hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors) {
     return geometry;
 }
 
-LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed)
+LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed,
+                         const BoardConfig* follower_board)
     : board_(board), scenario_(scenario), trajectory_(scenario.start_position, scenario.start_yaw) {
     for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
     first_setpoint_t_ = scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t;
@@ -104,7 +105,9 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
         } else {
             io.peers[0] = &follower_links_[follower_slot_of_vehicle_[i]]->b();
         }
-        vehicles_.push_back(std::make_unique<Vehicle>(board, board.vehicles[i].id, io));
+        const BoardConfig& own =
+            (i != leader_index_ && follower_board != nullptr) ? *follower_board : board;
+        vehicles_.push_back(std::make_unique<Vehicle>(own, board.vehicles[i].id, io));
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
     ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,

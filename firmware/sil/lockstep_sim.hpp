@@ -47,7 +47,11 @@ hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors);
 
 class LockstepSim {
   public:
-    LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed);
+    // `follower_board`, when set, is the team file the followers boot from
+    // (tests: a follower flashed with another team file must keep the team on
+    // the ground); it must describe the same vehicles.
+    LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed,
+                const BoardConfig* follower_board = nullptr);
     ~LockstepSim();
 
     // Runs to the scenario's end or a crash; writes log rows when `log` is set.

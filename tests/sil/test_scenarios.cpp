@@ -59,7 +59,8 @@ TEST(Scenarios, TriangleTracksMove3dWithinFiveCentimetres) {
     bool flying_throughout = true;
     test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
         if (s.time() >= 4.0) {
-            worst = std::max(worst, (s.world().position() - s.leader().status().reference.position).norm());
+            worst = std::max(
+                worst, (s.world().position() - s.leader().status().reference.position).norm());
             flying_throughout = flying_throughout && s.leader().status().mode == Mode::kFlying;
         }
     });
@@ -136,4 +137,37 @@ TEST(Scenarios, SameSeedGivesByteIdenticalLog) {
     CHECK(la == lb);
     CHECK(la != lc);  // the seed really drives the noise
     std::system(("rm -rf " + base + "-a " + base + "-b " + base + "-c").c_str());
+}
+
+TEST(Scenarios, LeaderImuFaultTriggersFailsafe) {
+    const Loaded l = load("board/qdrone-pair-tuned.toml", "board/scenarios/imu-fault.toml");
+    sil::LockstepSim sim(l.board, l.scenario, 1);
+    double failsafe_at = -1.0;
+    test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
+        if (failsafe_at < 0 && s.leader().status().mode == Mode::kFailsafe) failsafe_at = s.time();
+    });
+    // Silent for timeouts.imu (0.01 s), noticed at the next 100 Hz slot.
+    CHECK(failsafe_at >= 10.01);
+    CHECK_TEXT(failsafe_at <= 10.01 + 0.011, std::to_string(failsafe_at).c_str());
+}
+
+TEST(Scenarios, FollowerWithAnotherTeamFileKeepsTheTeamOnTheGround) {
+    const Loaded l = load("board/qdrone-pair-tuned.toml", "board/scenarios/hover.toml");
+    // The same team with one comment added: another file, so another hash.
+    const BoardConfig other = parseBoardConfig(l.board.text + "\n# edited\n", "other.toml");
+    sil::LockstepSim foreign(l.board, l.scenario, 1, &other);
+    bool ever_armed = false;
+    test::fly(foreign, 5.0, [&](const sil::LockstepSim& s) {
+        ever_armed = ever_armed || s.leader().status().mode != Mode::kDisarmed;
+    });
+    CHECK_FALSE(ever_armed);
+    CHECK(foreign.leader().status().failures & kFailFollowers);
+    CHECK(foreign.leader().followerReceiver(0).counters().foreign_team > 0);  // heard, and dropped
+    // Control: with the same file the team arms within those 5 s.
+    sil::LockstepSim same(l.board, l.scenario, 1);
+    bool armed = false;
+    test::fly(same, 5.0, [&](const sil::LockstepSim& s) {
+        armed = armed || s.leader().status().mode != Mode::kDisarmed;
+    });
+    CHECK(armed);
 }

@@ -33,8 +33,8 @@ double worstWrenchError(const BoardConfig& board) {
     for (int i = 0; i < board.vehicle_count; ++i) world.setRotorGeometry(i, geometry);
 
     const ControlSetup setup = makeControlSetup(board);
-    const Vec4 inputs[] = {Vec4(12.0, 0.0, 0.0, 0.0),  Vec4(12.0, 0.3, 0.0, 0.0),
-                           Vec4(12.0, 0.0, 0.3, 0.0),  Vec4(12.0, 0.0, 0.0, 0.1),
+    const Vec4 inputs[] = {Vec4(12.0, 0.0, 0.0, 0.0), Vec4(12.0, 0.3, 0.0, 0.0),
+                           Vec4(12.0, 0.0, 0.3, 0.0), Vec4(12.0, 0.0, 0.0, 0.1),
                            Vec4(10.0, -0.2, 0.25, -0.08)};
     double worst = 0.0;
     for (int i = 0; i < board.vehicle_count; ++i) {
@@ -46,7 +46,8 @@ double worstWrenchError(const BoardConfig& board) {
             CHECK(((out.achieved - u).cwiseAbs().maxCoeff() < 1e-9));
             hal::RotorCommands commands{};
             for (int k = 0; k < 4; ++k) commands[k] = out.command(k);
-            for (int j = 0; j < board.vehicle_count; ++j) world.setRotorCommands(j, hal::RotorCommands{}, false);
+            for (int j = 0; j < board.vehicle_count; ++j)
+                world.setRotorCommands(j, hal::RotorCommands{}, false);
             world.setRotorCommands(i, commands, true);
             world.settleMotors();
             Vec3 force, torque;
