@@ -171,3 +171,21 @@ TEST(Scenarios, FollowerWithAnotherTeamFileKeepsTheTeamOnTheGround) {
     });
     CHECK(armed);
 }
+
+TEST(Scenarios, FourTiltedVehiclesFlyThe3dMoveWithYaw) {
+    // The quadrangle team of the general case: it must complete the flight
+    // with its yaw following the reference (the position figures, 4.7-5.9 cm
+    // over seeds 1-3, are reported in the README, not bounded here).
+    const Loaded l = load("board/quad-4.toml", "board/scenarios/quad-move-3d.toml");
+    sil::LockstepSim sim(l.board, l.scenario, 1);
+    double worst_yaw = 0.0;
+    test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
+        if (s.time() >= 4.0)
+            worst_yaw =
+                std::max(worst_yaw, std::abs(s.world().yaw() - s.groundStation().reference().yaw));
+    });
+    CHECK_FALSE(sim.world().crashed());
+    CHECK(sim.time() >= l.scenario.duration - 1e-9);
+    // 0.05 rad, the bound the triangle test uses for yaw.
+    CHECK_TEXT(worst_yaw < 0.05, std::to_string(worst_yaw).c_str());
+}
