@@ -11,3 +11,9 @@ file(GLOB rigidlift_hal_host_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 add_library(rigidlift_hal_host STATIC ${rigidlift_hal_host_sources})
 target_include_directories(rigidlift_hal_host PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_hal_host PUBLIC rigidlift_hal)
+
+# The board backend: CLOCK_MONOTONIC, UDP links, the real-time thread. Never
+# includes hal/host (the board build carries no simulator).
+add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/realtime.cpp)
+target_include_directories(rigidlift_hal_linux PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rigidlift_hal_linux PUBLIC rigidlift_hal)

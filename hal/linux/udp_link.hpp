@@ -1,0 +1,64 @@
+// A datagram link over UDP (Wi-Fi on the rig, loopback in the live SIL):
+// IPv4 or IPv6, non-blocking both ways, one fixed peer. Datagrams from any
+// other address are dropped and counted: the link protocol's team hash and
+// sender id are the real check, this only keeps strangers out of the ring.
+#pragma once
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "hal/datagram_link.hpp"
+
+namespace rigidlift::hal::linux_board {
+
+// "HOST:PORT" with HOST an IPv4 literal, or "[IPv6]:PORT". Names are not
+// resolved (no DNS on the flight path). Empty optional and `error` set on a
+// malformed address.
+struct SocketAddress {
+    sockaddr_storage storage{};
+    socklen_t length = 0;
+    int family = 0;
+};
+std::optional<SocketAddress> parseSocketAddress(const std::string& text, std::string& error);
+
+class UdpLink final : public DatagramLink {
+  public:
+    struct Counters {
+        std::uint64_t sent = 0;
+        std::uint64_t send_failures = 0;
+        std::uint64_t received = 0;
+        std::uint64_t oversize = 0;  // larger than the caller's buffer: dropped
+        std::uint64_t foreign = 0;   // from an address other than the peer: dropped
+    };
+
+    // Binds `local` and sends to `peer` (same family). Empty optional and
+    // `error` naming the address and the system's reason on failure.
+    static std::optional<UdpLink> open(const std::string& local, const std::string& peer,
+                                       std::string& error);
+
+    UdpLink(UdpLink&& other) noexcept;
+    UdpLink& operator=(UdpLink&&) = delete;
+    UdpLink(const UdpLink&) = delete;
+    ~UdpLink() override;
+
+    bool send(std::span<const std::uint8_t> datagram) noexcept override;
+    int receive(std::span<std::uint8_t> buffer) noexcept override;
+
+    const Counters& counters() const noexcept { return counters_; }
+    // The port actually bound (useful with port 0).
+    int localPort() const noexcept;
+
+  private:
+    UdpLink(int fd, const SocketAddress& peer) : fd_(fd), peer_(peer) {}
+    bool fromPeer(const sockaddr_storage& from) const noexcept;
+
+    int fd_ = -1;
+    SocketAddress peer_;
+    Counters counters_{};
+};
+
+}  // namespace rigidlift::hal::linux_board
