@@ -23,14 +23,6 @@ std::array<AxisPoles, 3> positionPoles(const Vec3& kp, const Vec3& ki, const Vec
     return out;
 }
 
-double slowestTimeConstant(const std::array<AxisPoles, 3>& poles) {
-    double slowest = INFINITY;
-    for (const AxisPoles& axis : poles) {
-        for (const auto& p : axis) slowest = std::min(slowest, std::abs(p.real()));
-    }
-    return 1.0 / slowest;
-}
-
 std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
                                                                        const Mat3& inertia) {
     const Vec3 lambda = Eigen::SelfAdjointEigenSolver<Mat3>(inertia).eigenvalues();
@@ -43,15 +35,6 @@ std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_
         out[k][1] = (-b + root) / (2 * a);
     }
     return out;
-}
-
-double slowestAttitudeTimeConstant(
-    const std::array<std::array<std::complex<double>, 2>, 3>& poles) {
-    double slowest = INFINITY;
-    for (const auto& axis : poles) {
-        for (const auto& p : axis) slowest = std::min(slowest, std::abs(p.real()));
-    }
-    return 1.0 / slowest;
 }
 
 }  // namespace rigidlift::control

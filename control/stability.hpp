@@ -3,7 +3,9 @@
 // the slowest time constants of both. Configuration-time only.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <complex>
 
 #include "control/math.hpp"
@@ -16,8 +18,17 @@ namespace rigidlift::control {
 using AxisPoles = std::array<std::complex<double>, 3>;
 std::array<AxisPoles, 3> positionPoles(const Vec3& kp, const Vec3& ki, const Vec3& kd, double mass);
 
-// 1 / (smallest |Re| of all poles): the slowest position-error time constant.
-double slowestTimeConstant(const std::array<AxisPoles, 3>& poles);
+// 1 / (smallest |Re| of all poles): the slowest time constant of a set of
+// modes (position axes of eq. 14, or attitude principal axes).
+template <std::size_t Groups, std::size_t Roots>
+double slowestTimeConstant(
+    const std::array<std::array<std::complex<double>, Roots>, Groups>& poles) {
+    double slowest = INFINITY;
+    for (const auto& group : poles) {
+        for (const auto& p : group) slowest = std::min(slowest, std::abs(p.real()));
+    }
+    return 1.0 / slowest;
+}
 
 // Linearised attitude loop of eq. C.2 about e_R = 0: for a small rotation
 // error theta, e_R = (R_d^T R - R^T R_d)^vee ~ 2 theta (the paper's e_R has no
@@ -26,7 +37,5 @@ double slowestTimeConstant(const std::array<AxisPoles, 3>& poles);
 // Returns, per principal axis (ascending lambda), the two roots.
 std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
                                                                        const Mat3& inertia);
-
-double slowestAttitudeTimeConstant(const std::array<std::array<std::complex<double>, 2>, 3>& poles);
 
 }  // namespace rigidlift::control

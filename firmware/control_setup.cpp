@@ -39,16 +39,22 @@ ControlSetup makeControlSetup(const BoardConfig& config) {
     s.estimator.accel_reject_threshold = g.accel_rejection;
     s.estimator.yaw_timeout = config.timeouts.mocap;
 
-    const RotorLayout& r = config.rotors;
-    s.mixer.max_thrust = config.team.max_thrust;
-    s.mixer.arm_length = r.arm_length;
-    s.mixer.yaw_moment_per_thrust = r.yaw_moment_per_thrust;
-    s.mixer.thrust_model_factor = r.thrust_model_factor;
-    for (int k = 0; k < control::kRotors; ++k) {
-        s.mixer.rotor_angle[k] = r.rotor_azimuth(k);
-        s.mixer.rotor_spin[k] = r.rotor_spin(k) > 0 ? 1 : -1;
-    }
+    s.mixer = makeMixerParams(config);
     return s;
+}
+
+control::MixerParams makeMixerParams(const BoardConfig& config) {
+    control::MixerParams m;
+    const RotorLayout& r = config.rotors;
+    m.max_thrust = config.team.max_thrust;
+    m.arm_length = r.arm_length;
+    m.yaw_moment_per_thrust = r.yaw_moment_per_thrust;
+    m.thrust_model_factor = r.thrust_model_factor;
+    for (int k = 0; k < control::kRotors; ++k) {
+        m.rotor_angle[k] = r.rotor_azimuth(k);
+        m.rotor_spin[k] = r.rotor_spin(k) > 0 ? 1 : -1;
+    }
+    return m;
 }
 
 }  // namespace rigidlift::firmware

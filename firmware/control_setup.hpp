@@ -28,5 +28,7 @@ struct ControlSetup {
 };
 
 ControlSetup makeControlSetup(const BoardConfig& config);
+// The mixer's part alone (a follower needs nothing else).
+control::MixerParams makeMixerParams(const BoardConfig& config);
 
 }  // namespace rigidlift::firmware

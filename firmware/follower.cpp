@@ -35,7 +35,8 @@ FollowerCore::FollowerCore(const BoardConfig& config, int vehicle_id, const Vehi
       io_(io),
       id_(vehicle_id),
       team_hash_(link::teamFileHash(config.text)),
-      mixer_(makeControlSetup(config).mixer),
+      stamp_(static_cast<std::uint16_t>(vehicle_id), team_hash_),
+      mixer_(makeMixerParams(config)),
       rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
                                team_hash_}) {}
 
@@ -136,12 +137,8 @@ void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
     h.last_command_sequence = command_sequence_;
     h.commands_received = status_.commands_received;
     h.command_age = status_.command_age;
-    link::SendHeader header;
-    header.sender_id = static_cast<std::uint16_t>(id_);
-    header.sequence = sequence_[static_cast<std::size_t>(link::MessageType::kFollowerHealth)]++;
-    header.team_hash = team_hash_;
-    header.timestamp = now;
-    const std::size_t size = link::encode(h, header, buffer_);
+    const std::size_t size =
+        link::encode(h, stamp_.next(link::MessageType::kFollowerHealth, now), buffer_);
     if (size > 0) link->send(std::span<const std::uint8_t>(buffer_.data(), size));
 }
 

@@ -66,6 +66,7 @@ class FollowerCore {
     VehicleIo io_;
     int id_;
     std::uint64_t team_hash_;
+    link::SenderStamp stamp_;
     control::Mixer mixer_;
     link::LinkReceiver rx_;
 
@@ -79,7 +80,6 @@ class FollowerCore {
     bool imu_ever_ = false;
 
     control::MixerOutput mix_{};
-    std::array<std::uint32_t, link::kMessageTypeSlots> sequence_{};
     std::array<std::uint8_t, link::kMaxDatagramSize> buffer_{};
     FollowerStatus status_{};
 };

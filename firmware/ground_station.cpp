@@ -18,6 +18,7 @@ GroundStation::GroundStation(const BoardConfig& config, const control::Trajector
       trajectory_(trajectory),
       start_(start),
       team_hash_(link::teamFileHash(config.text)),
+      stamp_(link::kGroundStationId, team_hash_),
       rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
                                team_hash_}) {}
 
@@ -44,11 +45,6 @@ void GroundStation::tick() noexcept {
     });
 
     if (ticks_++ % 10 != 0) return;  // 100 Hz from here on
-    link::SendHeader h;
-    h.sender_id = link::kGroundStationId;
-    h.team_hash = team_hash_;
-    h.timestamp = now;
-
     link::GroundToLeader g;
     g.mocap_valid = fix_.valid && now - fix_.time < hal::kNanosecondsPerSecond;
     g.mocap_position = toWire(fix_.position);
@@ -61,8 +57,8 @@ void GroundStation::tick() noexcept {
     g.ref_jerk = toWire(ref.jerk);
     g.ref_yaw = ref.yaw;
     g.ref_yaw_rate = ref.yaw_rate;
-    h.sequence = sequence_[static_cast<std::size_t>(link::MessageType::kGroundToLeader)]++;
-    std::size_t size = link::encode(g, h, buffer_);
+    std::size_t size =
+        link::encode(g, stamp_.next(link::MessageType::kGroundToLeader, now), buffer_);
     if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));
 
     if (command_repeats_left_ > 0) {
@@ -70,8 +66,7 @@ void GroundStation::tick() noexcept {
         link::GroundCommand c;
         c.command = command_;
         c.command_sequence = command_sequence_;
-        h.sequence = sequence_[static_cast<std::size_t>(link::MessageType::kGroundCommand)]++;
-        size = link::encode(c, h, buffer_);
+        size = link::encode(c, stamp_.next(link::MessageType::kGroundCommand, now), buffer_);
         if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));
     }
 }

@@ -56,13 +56,13 @@ class GroundStation {
     const control::Trajectory& trajectory_;
     hal::Nanoseconds start_;
     std::uint64_t team_hash_;
+    link::SenderStamp stamp_;
     link::LinkReceiver rx_;
     MocapFix fix_{};
     std::uint64_t ticks_ = 0;
     std::uint32_t command_sequence_ = 0;
     link::Command command_ = link::Command::kArm;
     int command_repeats_left_ = 0;
-    std::array<std::uint32_t, link::kMessageTypeSlots> sequence_{};
     std::array<std::uint8_t, link::kMaxDatagramSize> buffer_{};
     link::Telemetry telemetry_{};
     bool telemetry_seen_ = false;

@@ -17,22 +17,6 @@ link::Mode wireMode(Mode m) {
     return static_cast<link::Mode>(static_cast<std::uint8_t>(m));
 }
 
-GroundCommandKind fromWire(link::Command c) {
-    switch (c) {
-        case link::Command::kArm:
-            return GroundCommandKind::kArm;
-        case link::Command::kTakeoff:
-            return GroundCommandKind::kTakeoff;
-        case link::Command::kLand:
-            return GroundCommandKind::kLand;
-        case link::Command::kDisarm:
-            return GroundCommandKind::kDisarm;
-        case link::Command::kKill:
-            return GroundCommandKind::kKill;
-    }
-    return GroundCommandKind::kNone;
-}
-
 Vec3 fromWire(const link::Vec3Wire& v) {
     return Vec3(v[0], v[1], v[2]);
 }
@@ -69,6 +53,7 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
       team_hash_(link::teamFileHash(config.text)),
       own_id_(config.vehicles[config.leader_index].id),
       own_index_(config.leader_index),
+      stamp_(static_cast<std::uint16_t>(own_id_), team_hash_),
       position_loop_(setup_.position),
       kinematic_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0,
                  1.0 / kSlowRateHz),
@@ -105,7 +90,6 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
         link::drain(*io_.ground, ground_rx_, buffer_, now, [&](const link::DecodeResult& d) {
             if (const auto* g = d.get<link::GroundToLeader>()) {
                 ground_ = *g;
-                ground_seen_ = true;
                 if (g->mocap_valid) {
                     new_mocap_ = true;
                     mocap_ever_ = true;
@@ -120,7 +104,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                 if (!command_seen_ || c->command_sequence != last_command_sequence_) {
                     command_seen_ = true;
                     last_command_sequence_ = c->command_sequence;
-                    const GroundCommandKind kind = fromWire(c->command);
+                    const GroundCommandKind kind = c->command;
                     if (priority(kind) >= priority(pending_command_)) pending_command_ = kind;
                 }
             }
@@ -189,11 +173,11 @@ void LeaderCore::estimateAttitude(hal::Nanoseconds now) noexcept {
     status_.rotation = estimate_.rotation;
 }
 
-control::ReferenceSample LeaderCore::descentReference() const noexcept {
+control::ReferenceSample LeaderCore::descentReference(hal::Nanoseconds now) const noexcept {
     // Straight down from where the descent began, at land_speed, to the ground
     // height measured at arming; yaw held.
     control::ReferenceSample ref;
-    const double elapsed = 1e-9 * static_cast<double>(io_.clock->now() - descent_started_);
+    const double elapsed = 1e-9 * static_cast<double>(now - descent_started_);
     const double speed = config_.timeouts.land_speed;
     const double z = descent_start_.z() - speed * elapsed;
     ref.position = Vec3(descent_start_.x(), descent_start_.y(), std::max(z, ground_height_));
@@ -202,10 +186,9 @@ control::ReferenceSample LeaderCore::descentReference() const noexcept {
     return ref;
 }
 
-void LeaderCore::enterMode(Mode next) noexcept {
+void LeaderCore::enterMode(Mode next, hal::Nanoseconds now) noexcept {
     const Mode previous = status_.mode;
     status_.mode = next;
-    const hal::Nanoseconds now = io_.clock->now();
     switch (next) {
         case Mode::kArmed:
             ground_height_ = status_.position.z();
@@ -234,7 +217,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
     // capture: once the open-loop descent has had time to reach the ground.
     bool low = false;
     if (status_.mode == Mode::kLanding || status_.mode == Mode::kFailsafe) {
-        const control::ReferenceSample ref = descentReference();
+        const control::ReferenceSample ref = descentReference(now);
         const double height = status_.position.z() - ground_height_;
         if (status_.mocap_fresh) {
             low = ref.velocity.z() == 0.0 && height < 0.05 &&
@@ -278,7 +261,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
                            : inFlightFailures(c);
     const Mode next = nextMode(status_.mode, c, command);
     if (command == GroundCommandKind::kKill) kill_latched_ = true;
-    if (next != status_.mode) enterMode(next);
+    if (next != status_.mode) enterMode(next, now);
 
     if (!airborneMode(status_.mode)) {
         setpoint_ = control::AttitudeSetpoint{};
@@ -296,7 +279,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
         ref.yaw = ground_.ref_yaw;
         ref.yaw_rate = ground_.ref_yaw_rate;
     } else {
-        ref = descentReference();
+        ref = descentReference(now);
     }
     status_.reference = ref;
 
@@ -367,15 +350,6 @@ void LeaderCore::attitudeAndAllocation() noexcept {
     }
 }
 
-link::SendHeader LeaderCore::header(link::MessageType type, hal::Nanoseconds now) noexcept {
-    link::SendHeader h;
-    h.sender_id = static_cast<std::uint16_t>(own_id_);
-    h.sequence = sequence_[static_cast<std::size_t>(type)]++;
-    h.team_hash = team_hash_;
-    h.timestamp = now;
-    return h;
-}
-
 void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
     const bool enabled = motorsEnabled(status_.mode);
     own_mix_ = own_mixer_.step(control::MixerInput{status_.u.segment<4>(4 * own_index_)});
@@ -404,7 +378,7 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
         cmd.motors_enabled = enabled;
         cmd.kill = kill_latched_ && status_.mode == Mode::kDisarmed;
         const std::size_t size =
-            link::encode(cmd, header(link::MessageType::kFollowerCommand, now), buffer_);
+            link::encode(cmd, stamp_.next(link::MessageType::kFollowerCommand, now), buffer_);
         if (size > 0) io_.peers[k]->send(std::span<const std::uint8_t>(buffer_.data(), size));
     }
 }
@@ -436,7 +410,8 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.links.malformed = g.malformed;
     t.links.lost = g.lost;
     t.timing.tick_count = status_.ticks;
-    const std::size_t size = link::encode(t, header(link::MessageType::kTelemetry, now), buffer_);
+    const std::size_t size =
+        link::encode(t, stamp_.next(link::MessageType::kTelemetry, now), buffer_);
     if (size > 0) io_.ground->send(std::span<const std::uint8_t>(buffer_.data(), size));
 }
 

@@ -78,10 +78,9 @@ class LeaderCore {
     void actuate(hal::Nanoseconds now) noexcept;
     void sendTelemetry(hal::Nanoseconds now) noexcept;
 
-    void enterMode(Mode next) noexcept;
-    control::ReferenceSample descentReference() const noexcept;
+    void enterMode(Mode next, hal::Nanoseconds now) noexcept;
+    control::ReferenceSample descentReference(hal::Nanoseconds now) const noexcept;
     control::Vec4 idleInput() const noexcept;
-    link::SendHeader header(link::MessageType type, hal::Nanoseconds now) noexcept;
 
     const BoardConfig& config_;
     VehicleIo io_;
@@ -89,6 +88,7 @@ class LeaderCore {
     std::uint64_t team_hash_;
     int own_id_;
     int own_index_;
+    link::SenderStamp stamp_;
 
     control::PositionLoop position_loop_;
     // Motion capture differentiated twice by an input-free ESO (its q3 is the
@@ -107,7 +107,6 @@ class LeaderCore {
 
     // Latest ground data.
     link::GroundToLeader ground_{};
-    bool ground_seen_ = false;
     bool new_mocap_ = false;
     hal::Nanoseconds mocap_received_ = 0;
     bool mocap_ever_ = false;
@@ -134,7 +133,6 @@ class LeaderCore {
     hal::Nanoseconds low_since_ = -1;
     bool kill_latched_ = false;
 
-    std::array<std::uint32_t, link::kMessageTypeSlots> sequence_{};
     std::array<std::uint8_t, link::kMaxDatagramSize> buffer_{};
     LeaderStatus status_{};
 };

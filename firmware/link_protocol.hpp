@@ -56,13 +56,9 @@ inline constexpr std::size_t kMessageTypeSlots = 6;
 // The leader's flight mode on the wire: the firmware's own enum (modes.hpp), one byte.
 using Mode = firmware::Mode;
 
-enum class Command : std::uint8_t {
-    kArm = 1,
-    kTakeoff = 2,
-    kLand = 3,
-    kDisarm = 4,
-    kKill = 5,
-};
+// Ground-station commands on the wire: the firmware's own enum (modes.hpp),
+// one byte; only kArm..kKill (1..5) are valid on the wire, kNone never is.
+using Command = firmware::GroundCommandKind;
 
 using Vec3Wire = std::array<double, 3>;
 
@@ -176,6 +172,28 @@ struct SendHeader {
     std::uint32_t sequence = 0;  // per sender and message type, +1 per send, wraps
     std::uint64_t team_hash = 0;
     hal::Nanoseconds timestamp = 0;  // sender's own monotonic clock at send
+};
+
+// One sender's stamp for every message it sends: its id, its team-file hash,
+// its own clock, and a sequence number counted per message type.
+class SenderStamp {
+  public:
+    SenderStamp(std::uint16_t sender_id, std::uint64_t team_hash) noexcept
+        : sender_id_(sender_id), team_hash_(team_hash) {}
+
+    SendHeader next(MessageType type, hal::Nanoseconds now) noexcept {
+        SendHeader h;
+        h.sender_id = sender_id_;
+        h.sequence = sequence_[static_cast<std::size_t>(type)]++;
+        h.team_hash = team_hash_;
+        h.timestamp = now;
+        return h;
+    }
+
+  private:
+    std::uint16_t sender_id_;
+    std::uint64_t team_hash_;
+    std::array<std::uint32_t, kMessageTypeSlots> sequence_{};
 };
 
 // Each writes one complete message into the front of `out` and returns its

@@ -81,7 +81,7 @@ nlohmann::json teamReport(const BoardConfig& config) {
     j["position_time_constant_s"] = slowestTimeConstant(poles);
     j["eso_time_constant_s"] = 1.0 / g.w0;  // eq. 12: triple pole at -w0
     const auto attitude = attitudeLinearPoles(g.k_r, g.k_omega, model.inertia);
-    j["attitude_time_constant_s"] = slowestAttitudeTimeConstant(attitude);
+    j["attitude_time_constant_s"] = slowestTimeConstant(attitude);
     j["disturbance_observer_time_constant_s"] = 1.0 / g.gamma;  // eqs. 17-18: double pole at -Gamma
     // Theorem 8: exponential stability (almost global) for mu in this open
     // interval; its width tells how much margin the gains leave.

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "bench/ring_team.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
@@ -19,22 +20,7 @@ using namespace rigidlift::hal::host;
 
 namespace {
 
-control::TeamDescription ringTeam(int n) {
-    control::TeamDescription t;
-    t.payload_mass = 0.5;
-    t.payload_inertia = Vec3(0.05, 0.05, 0.08).asDiagonal();
-    t.airframe_mass = 1.121;
-    t.airframe_inertia = Vec3(0.01, 0.0082, 0.0148).asDiagonal();
-    t.max_thrust = 26.0;
-    t.vehicle_count = n;
-    for (int i = 0; i < n; ++i) {
-        const double a = 2 * M_PI * i / n;
-        t.vehicles[i].position_design = Vec3(0.6 * std::cos(a), 0.6 * std::sin(a), 0.0);
-        t.vehicles[i].rotation =
-            control::rotationFromRollPitchYaw((i % 2 ? 0.1 : -0.1), 0.05 * std::cos(a), a);
-    }
-    return t;
-}
+using bench::ringTeam;
 
 void BM_WorldStep(benchmark::State& state) {
     const int n = static_cast<int>(state.range(0));

@@ -54,5 +54,5 @@ TEST(Stability, AttitudeLinearPolesOfTableTwo) {
     DOUBLES_EQUAL(-1.3 / (2 * 0.7897), poles[2][0].real(), 1e-9);
     DOUBLES_EQUAL(std::sqrt(7.8 / 0.7897 - std::pow(1.3 / (2 * 0.7897), 2)),
                   std::abs(poles[2][0].imag()), 1e-9);
-    DOUBLES_EQUAL(2 * 0.7897 / 1.3, slowestAttitudeTimeConstant(poles), 1e-9);
+    DOUBLES_EQUAL(2 * 0.7897 / 1.3, slowestTimeConstant(poles), 1e-9);
 }

@@ -7,6 +7,7 @@
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
+#include "world_fixtures.hpp"
 
 // CppUTest last: its leak detector redefines `new` for everything after it.
 #include <CppUTest/TestHarness.h>
@@ -20,19 +21,7 @@ namespace {
 
 constexpr Nanoseconds kMs = 1'000'000;
 
-TeamDescription pairTeam(double gravity = 9.81) {
-    TeamDescription t;
-    t.gravity = gravity;
-    t.payload_mass = 1.0;
-    t.payload_inertia = Vec3(0.1, 0.1, 0.2).asDiagonal();
-    t.airframe_mass = 1.0;
-    t.airframe_inertia = Vec3(0.01, 0.01, 0.02).asDiagonal();
-    t.max_thrust = 40.0;
-    t.vehicle_count = 2;
-    t.vehicles[0].position_design = Vec3(0.0, 0.5, 0.0);
-    t.vehicles[1].position_design = Vec3(0.0, -0.5, 0.0);
-    return t;
-}
+using test::pairTeam;
 
 // Mean and standard deviation accumulated in one pass (Welford).
 struct Moments {
