@@ -4,6 +4,7 @@ add_library(rigidlift_firmware STATIC
   config_error.cpp
   toml_fields.cpp
   board_config.cpp
+  network_config.cpp
   parameters.cpp
   team_report.cpp
   modes.cpp
@@ -15,6 +16,7 @@ add_library(rigidlift_firmware STATIC
   follower.cpp
   vehicle.cpp
   ground_station.cpp
+  csv_writer.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus
@@ -28,7 +30,6 @@ target_link_libraries(rigidlift-inspect PRIVATE rigidlift_firmware CLI11::CLI11)
 add_library(rigidlift_sil STATIC
   sil/scenario.cpp
   sil/sim_overrides.cpp
-  sil/flight_log.cpp
   sil/lockstep_sim.cpp
   sil/summary_file.cpp
 )

@@ -104,10 +104,11 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
             cfg.leader_index = static_cast<int>(k);
             if (leaders > 1) vehicles[k].fail("role", "more than one vehicle has role \"leader\"");
         }
-        vehicles[k].finish();
     }
     if (leaders == 0) root.fail("vehicle", "no vehicle has role \"leader\" (exactly one must)");
     cfg.vehicle_count = static_cast<int>(vehicles.size());
+    readNetwork(root, vehicles, cfg);
+    for (TomlFields& v : vehicles) v.finish();
     root.finish();
 
     team.vehicle_count = cfg.vehicle_count;

@@ -9,6 +9,7 @@
 
 #include "control/allocation.hpp"
 #include "control/team_model.hpp"
+#include "firmware/network_config.hpp"
 #include "firmware/parameters.hpp"
 
 namespace rigidlift::firmware {
@@ -33,6 +34,8 @@ struct BoardConfig {
     ControlGains gains;  // [control], Table 2 and the loops' limits
     RotorLayout rotors;  // [airframe], the X layout for the mixer
     Timeouts timeouts;   // [timeouts]
+    NetworkConfig network;    // [network] and each vehicle's address
+    RealtimeConfig realtime;  // [realtime]
     std::string text;    // the file's bytes, for the team-file hash the links carry
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;

@@ -85,6 +85,10 @@ void LeaderCore::tick() noexcept {
     ++status_.ticks;
 }
 
+void LeaderCore::requestCommand(GroundCommandKind command) noexcept {
+    if (priority(command) >= priority(pending_command_)) pending_command_ = command;
+}
+
 void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     if (io_.ground != nullptr) {
         link::drain(*io_.ground, ground_rx_, buffer_, now, [&](const link::DecodeResult& d) {
@@ -104,8 +108,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                 if (!command_seen_ || c->command_sequence != last_command_sequence_) {
                     command_seen_ = true;
                     last_command_sequence_ = c->command_sequence;
-                    const GroundCommandKind kind = c->command;
-                    if (priority(kind) >= priority(pending_command_)) pending_command_ = kind;
+                    requestCommand(c->command);
                 }
             }
         });
@@ -409,6 +412,7 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.links.foreign = g.foreign;
     t.links.malformed = g.malformed;
     t.links.lost = g.lost;
+    t.timing = loop_timing_;
     t.timing.tick_count = status_.ticks;
     const std::size_t size =
         link::encode(t, stamp_.next(link::MessageType::kTelemetry, now), buffer_);

@@ -60,6 +60,13 @@ class LeaderCore {
     // One 1 kHz tick: runs the task table above. No heap, no blocking, no lock.
     void tick() noexcept;
 
+    // A command from the vehicle itself rather than the ground station (the
+    // runtime's SIGTERM: land, a second one: kill). Runs at the next 100 Hz
+    // slot exactly as the ground station's would.
+    void requestCommand(GroundCommandKind command) noexcept;
+    // The runtime's loop timing, reported in the telemetry.
+    void setLoopTiming(const link::LoopTiming& timing) noexcept { loop_timing_ = timing; }
+
     const LeaderStatus& status() const noexcept { return status_; }
     const control::MixerOutput& ownMixer() const noexcept { return own_mix_; }
     const control::PositionLoopOutput& positionLoop() const noexcept { return position_; }
@@ -113,6 +120,7 @@ class LeaderCore {
     std::uint32_t last_command_sequence_ = 0;
     bool command_seen_ = false;
     GroundCommandKind pending_command_ = GroundCommandKind::kNone;
+    link::LoopTiming loop_timing_{};
 
     // IMU and estimate.
     hal::ImuSample imu_{};

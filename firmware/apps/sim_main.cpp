@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
                       << ": cannot create directory: " << std::strerror(errno) << "\n";
             return kExitBadInput;
         }
-        sil::CsvWriter log(out_dir + "/log.csv");
+        CsvWriter log(out_dir + "/log.csv");
         if (!log.ok()) {
             std::cerr << "rigidlift-sim: " << out_dir << "/log.csv: cannot open for writing\n";
             return kExitBadInput;

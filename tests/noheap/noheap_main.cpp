@@ -98,7 +98,7 @@ int main() {
     const sil::Scenario scenario =
         sil::loadScenario(RIGIDLIFT_SOURCE_DIR "/board/scenarios/hover.toml", ids);
     sil::LockstepSim sim(board, scenario, 1);
-    sil::CsvWriter log("/dev/null");
+    CsvWriter log("/dev/null");
     sil::LockstepSim::writeHeader(log, board);
 
     // The whole flight, the log writer included: 30 s = 30000 ticks.

@@ -1,12 +1,12 @@
-// log.csv of a simulated flight: one row every 10 ms, written with fixed
-// buffers and std::to_chars so the simulated flight allocates nothing.
+// CSV logs (the simulator's log.csv, the board's flight.csv and attitude.csv),
+// written with fixed buffers and std::to_chars: nothing allocates per row.
 #pragma once
 
 #include <array>
 #include <cstdio>
 #include <string>
 
-namespace rigidlift::firmware::sil {
+namespace rigidlift::firmware {
 
 class CsvWriter {
   public:
@@ -21,6 +21,9 @@ class CsvWriter {
     void number(double v) noexcept;  // shortest round-trip form, "nan" for NaN
     void integer(long long v) noexcept;
     void endRow() noexcept;
+    // Hands the buffered rows to the kernel and fdatasync()s them: a run cut
+    // short keeps every row up to here. False on any write error so far.
+    bool flush() noexcept;
     // Flushes and fsyncs; returns false on any write error so far.
     bool close() noexcept;
 
@@ -34,4 +37,4 @@ class CsvWriter {
     bool error_ = false;
 };
 
-}  // namespace rigidlift::firmware::sil
+}  // namespace rigidlift::firmware

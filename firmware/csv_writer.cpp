@@ -1,4 +1,4 @@
-#include "firmware/sil/flight_log.hpp"
+#include "firmware/csv_writer.hpp"
 
 #include <unistd.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstring>
 
-namespace rigidlift::firmware::sil {
+namespace rigidlift::firmware {
 
 CsvWriter::CsvWriter(const std::string& path) {
     file_ = std::fopen(path.c_str(), "w");
@@ -55,6 +55,13 @@ void CsvWriter::endRow() noexcept {
     row_started_ = false;
 }
 
+bool CsvWriter::flush() noexcept {
+    if (file_ == nullptr) return !error_;
+    if (std::fflush(file_) != 0) error_ = true;
+    if (::fdatasync(::fileno(file_)) != 0) error_ = true;
+    return !error_;
+}
+
 bool CsvWriter::close() noexcept {
     if (file_ == nullptr) return !error_;
     if (std::fflush(file_) != 0) error_ = true;
@@ -64,4 +71,4 @@ bool CsvWriter::close() noexcept {
     return !error_;
 }
 
-}  // namespace rigidlift::firmware::sil
+}  // namespace rigidlift::firmware
