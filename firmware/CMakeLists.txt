@@ -17,6 +17,7 @@ add_library(rigidlift_firmware STATIC
   vehicle.cpp
   ground_station.cpp
   csv_writer.cpp
+  flight_record.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus

@@ -97,6 +97,12 @@ void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
         loss_start_u_ = status_.u;
     }
 
+    if (local_stop_) {
+        state = FollowerState::kStopped;
+        enabled = false;
+        u.setZero();
+    }
+
     if (state == FollowerState::kCommandLoss) {
         const double hold = config_.timeouts.command_hold;
         const double elapsed = 1e-9 * static_cast<double>(now - loss_started_);

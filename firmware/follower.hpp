@@ -51,6 +51,9 @@ class FollowerCore {
     FollowerCore(const BoardConfig& config, int vehicle_id, const VehicleIo& io);
 
     void tick() noexcept;
+    // The process is stopping (a second signal, or the shutdown timeout): the
+    // motors stop now and stay stopped whatever the leader sends.
+    void stopMotors() noexcept { local_stop_ = true; }
 
     const FollowerStatus& status() const noexcept { return status_; }
     const control::MixerOutput& mixer() const noexcept { return mix_; }
@@ -78,6 +81,7 @@ class FollowerCore {
     hal::Nanoseconds loss_started_ = 0;
     hal::Nanoseconds last_imu_ = 0;
     bool imu_ever_ = false;
+    bool local_stop_ = false;
 
     control::MixerOutput mix_{};
     std::array<std::uint8_t, link::kMaxDatagramSize> buffer_{};

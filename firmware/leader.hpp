@@ -72,6 +72,9 @@ class LeaderCore {
     const control::PositionLoopOutput& positionLoop() const noexcept { return position_; }
     const control::AttitudeLoopOutput& attitudeLoop() const noexcept { return attitude_; }
     const control::AttitudeEstimatorOutput& estimate() const noexcept { return estimate_; }
+    const control::AttitudeSetpoint& attitudeSetpoint() const noexcept { return setpoint_; }
+    // The latest motion capture and reference from the ground station.
+    const link::GroundToLeader& groundData() const noexcept { return ground_; }
     const link::LinkReceiver& groundReceiver() const noexcept { return ground_rx_; }
     const link::LinkReceiver& followerReceiver(int k) const noexcept { return follower_rx_[k]; }
     int followerCount() const noexcept { return follower_count_; }

@@ -216,60 +216,35 @@ void LockstepSim::step() noexcept {
 }
 
 void LockstepSim::writeHeader(CsvWriter& log, const BoardConfig& board) {
-    for (const char* c : {"t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "xd", "yd",
-                          "zd", "yawd", "fdx", "fdy", "fdz", "mode"}) {
-        log.text(c);
-    }
-    for (int i = 0; i < board.vehicle_count; ++i) {
-        const std::string k = std::to_string(board.vehicles[i].id);
-        for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) log.text((c + k).c_str());
-    }
-    for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix",
-                          "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
-        log.text(c);
-    }
-    log.endRow();
+    writeFlightHeader(log, board, false);
 }
 
 void LockstepSim::writeRow(CsvWriter& log) const noexcept {
+    // The leader's record with the world's truth in the state columns, the
+    // ground station's reference, and each vehicle's input as its own mixer
+    // achieved it.
     const hal::host::World& w = *world_;
-    const LeaderStatus& s = leader().status();
+    FlightRecord r = leaderFlightRecord(leader(), board_, 0, 0);
     const control::ReferenceSample ref = ground_->reference();
-    const Vec3 rpy = control::rollPitchYawFromRotation(w.rotation());
-    log.number(time());
-    for (int k = 0; k < 3; ++k) log.number(w.position()(k));
-    for (int k = 0; k < 3; ++k) log.number(w.velocity()(k));
-    for (int k = 0; k < 3; ++k) log.number(rpy(k));
-    for (int k = 0; k < 3; ++k) log.number(ref.position(k));
-    log.number(ref.yaw);
-    for (int k = 0; k < 3; ++k) log.number(s.force(k));
-    log.text(modeName(s.mode));
+    r.t = time();
+    r.position = w.position();
+    r.velocity = w.velocity();
+    r.attitude = control::rollPitchYawFromRotation(w.rotation());
+    r.ref_position = ref.position;
+    r.ref_yaw = ref.yaw;
     for (int i = 0; i < board_.vehicle_count; ++i) {
         const Vehicle& v = *vehicles_[i];
-        control::Vec4 u = control::Vec4::Zero();
-        bool sat = false;
+        r.u[i] = control::Vec4::Zero();
+        r.saturated[i] = false;
         if (const LeaderCore* l = v.leader()) {
-            if (motorsEnabled(l->status().mode)) u = l->ownMixer().achieved;
-            sat = l->status().own_saturated;
+            if (motorsEnabled(l->status().mode)) r.u[i] = l->ownMixer().achieved;
+            r.saturated[i] = l->status().own_saturated;
         } else if (const FollowerCore* f = v.follower()) {
-            if (f->status().motors_enabled) u = f->mixer().achieved;
-            sat = f->status().saturated;
+            if (f->status().motors_enabled) r.u[i] = f->mixer().achieved;
+            r.saturated[i] = f->status().saturated;
         }
-        for (int k = 0; k < 4; ++k) log.number(u(k));
-        log.integer(sat ? 1 : 0);
     }
-    const Vec3 est = control::rollPitchYawFromRotation(s.rotation);
-    for (int k = 0; k < 3; ++k) log.number(est(k));
-    log.integer(s.failures);
-    // Controller internals: the ESO's disturbance estimate q3 (eq. 9), the
-    // integral term of eq. 13, the attitude observer's d2-hat (eq. 16) and
-    // the estimator's gyro bias.
-    const LeaderCore& l = leader();
-    for (int k = 0; k < 3; ++k) log.number(l.positionLoop().disturbance_estimate(k));
-    for (int k = 0; k < 3; ++k) log.number(l.positionLoop().integral_term(k));
-    for (int k = 0; k < 3; ++k) log.number(l.attitudeLoop().disturbance_estimate(k));
-    for (int k = 0; k < 3; ++k) log.number(l.estimate().gyro_bias(k));
-    log.endRow();
+    writeFlightRow(log, r, false);
 }
 
 void LockstepSim::accumulate() noexcept {

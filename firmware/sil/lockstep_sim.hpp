@@ -16,8 +16,9 @@
 
 #include "control/trajectory.hpp"
 #include "firmware/board_config.hpp"
-#include "firmware/ground_station.hpp"
 #include "firmware/csv_writer.hpp"
+#include "firmware/flight_record.hpp"
+#include "firmware/ground_station.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/lockstep_clock.hpp"

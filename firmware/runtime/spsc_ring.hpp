@@ -1,0 +1,56 @@
+// A single-producer single-consumer ring: the real-time thread pushes, the
+// log thread pops. Wait-free on both sides (two atomic indices, no lock, no
+// allocation after construction: the storage is a member array), so the
+// 1 kHz thread never waits for the disk. A push into a full ring fails and the
+// producer counts it; nothing blocks.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+
+namespace rigidlift::firmware::runtime {
+
+template <class T, std::size_t Capacity>
+class SpscRing {
+    static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0,
+                  "capacity must be a power of two (the indices wrap by masking)");
+    static_assert(std::atomic<std::size_t>::is_always_lock_free,
+                  "the real-time thread may not take a lock");
+
+  public:
+    // Producer only.
+    bool push(const T& item) noexcept {
+        const std::size_t head = head_.load(std::memory_order_relaxed);
+        const std::size_t tail = tail_.load(std::memory_order_acquire);
+        if (head - tail == Capacity) return false;
+        slots_[head & (Capacity - 1)] = item;
+        // Release: the consumer that sees the new head also sees the item.
+        head_.store(head + 1, std::memory_order_release);
+        return true;
+    }
+
+    // Consumer only.
+    bool pop(T& item) noexcept {
+        const std::size_t tail = tail_.load(std::memory_order_relaxed);
+        const std::size_t head = head_.load(std::memory_order_acquire);
+        if (head == tail) return false;
+        item = slots_[tail & (Capacity - 1)];
+        tail_.store(tail + 1, std::memory_order_release);
+        return true;
+    }
+
+    std::size_t size() const noexcept {
+        return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
+    }
+    static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+  private:
+    // Each index on its own cache line: the two threads do not share a line.
+    alignas(64) std::atomic<std::size_t> head_{0};
+    alignas(64) std::atomic<std::size_t> tail_{0};
+    std::array<T, Capacity> slots_{};
+};
+
+}  // namespace rigidlift::firmware::runtime
