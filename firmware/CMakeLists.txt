@@ -38,3 +38,11 @@ target_link_libraries(rigidlift_sil PUBLIC rigidlift_firmware rigidlift_hal_host
 
 add_executable(rigidlift-sim apps/sim_main.cpp)
 target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil CLI11::CLI11)
+
+# The board runtime: the real-time thread, the log thread, signals. Its
+# devices are the board's (hal/linux) or a served world (hal/host world client).
+add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp)
+target_link_libraries(rigidlift_runtime PUBLIC rigidlift_firmware rigidlift_hal_linux)
+
+add_executable(rigidlift-fw apps/fw_main.cpp)
+target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)

@@ -23,6 +23,9 @@ class Vehicle {
 
     const LeaderCore* leader() const noexcept { return leader_ ? &*leader_ : nullptr; }
     const FollowerCore* follower() const noexcept { return follower_ ? &*follower_ : nullptr; }
+    // For the runtime's local commands (shutdown); null for the other role.
+    LeaderCore* leaderMutable() noexcept { return leader_ ? &*leader_ : nullptr; }
+    FollowerCore* followerMutable() noexcept { return follower_ ? &*follower_ : nullptr; }
 
   private:
     int id_;

@@ -30,3 +30,13 @@ add_dependencies(firmware_tests rigidlift-inspect)
 
 # Architecture: the include arrows of docs/architecture (control -> nothing of ours, ...).
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT_SOURCE_DIR})
+
+# The real-time thread of rigidlift-fw allocates nothing after initialisation:
+# the same firmware linked with an allocation trap (tests/noheap/rt_alloc_trap.cpp)
+# flies in the live SIL tests; the trap's own test proves it catches an allocation.
+add_executable(rigidlift-fw-alloctrap ${PROJECT_SOURCE_DIR}/firmware/apps/fw_main.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp)
+target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
+add_executable(rt_alloc_trap_selftest ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap_selftest.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp)
+add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)

@@ -1,0 +1,213 @@
+// rigidlift-fw --board BOARD.toml [--vehicle ID | --vehicle-file PATH]
+//              [--hal linux|host] [--world HOST:PORT] [--log DIR]
+// One vehicle's flight firmware as a process: its role comes from the team
+// file at boot, its links are the team file's [network] endpoints (moved onto
+// loopback with --world, see firmware/network_config.hpp), its devices the
+// board's (--hal linux) or a world served by `rigidlift-sim --serve`
+// (--hal host). SIGINT / SIGTERM land first when airborne (see
+// firmware/runtime/flight_runtime.hpp); a second one stops the motors.
+// Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
+#include <signal.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "firmware/board_config.hpp"
+#include "firmware/config_error.hpp"
+#include "firmware/network_config.hpp"
+#include "firmware/runtime/flight_runtime.hpp"
+#include "firmware/vehicle.hpp"
+#include "hal/host/world_client.hpp"
+#include "hal/linux/monotonic_clock.hpp"
+#include "hal/linux/udp_link.hpp"
+
+namespace {
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+using hal::linux_board::UdpLink;
+
+constexpr int kExitFailure = 1;
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizerBuild = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitizerBuild = true;
+#else
+constexpr bool kSanitizerBuild = false;
+#endif
+#else
+constexpr bool kSanitizerBuild = false;
+#endif
+
+// The id provisioned on the board (deployment), e.g. /etc/rigidlift/vehicle-id.
+int readVehicleIdFile(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw ConfigError(path, "vehicle-id", "cannot open the vehicle-id file");
+    long long id = 0;
+    std::string rest;
+    if (!(in >> id) || (in >> rest) || id < 1 || id > 65535) {
+        throw ConfigError(path, "vehicle-id",
+                          "must hold one integer 1..65535 (the vehicle's id in the team file)");
+    }
+    return static_cast<int>(id);
+}
+
+UdpLink openLink(const LinkEndpoints& e, const char* what) {
+    std::string error;
+    std::optional<UdpLink> link = UdpLink::open(e.local, e.peer, error);
+    if (!link) throw std::runtime_error(std::string(what) + ": " + error);
+    return std::move(*link);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"rigidlift flight firmware: one vehicle of the team"};
+    std::string board_path, hal_name = "linux", world, log_dir;
+    std::string vehicle_file = "/etc/rigidlift/vehicle-id";
+    int vehicle_id = 0;
+    app.add_option("--board", board_path, "team file (board/*.toml)")->required();
+    auto* id_option = app.add_option("--vehicle", vehicle_id, "this vehicle's id in the team file")
+                          ->check(CLI::Range(1, 65535));
+    app.add_option("--vehicle-file", vehicle_file,
+                   "file holding the id when --vehicle is not given (provisioned on the board)");
+    app.add_option("--hal", hal_name, "devices: linux (the board's) or host (a served world)")
+        ->check(CLI::IsMember({"linux", "host"}));
+    app.add_option("--world", world,
+                   "HOST:PORT of `rigidlift-sim --serve` (with --hal host); moves the team's "
+                   "links onto that host's loopback ports");
+    app.add_option("--log", log_dir,
+                   "directory for flight.csv and attitude.csv (leader) or "
+                   "follower.csv");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? 0 : kExitBadInput;
+    }
+
+    // SIGINT and SIGTERM are taken by sigtimedwait below, never by a handler:
+    // blocked here, before any thread starts, so every thread inherits the mask.
+    sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
+    ::pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+    try {
+        const BoardConfig board = loadBoardConfig(board_path);
+        if (id_option->count() == 0) vehicle_id = readVehicleIdFile(vehicle_file);
+        const VehicleEntry* me = board.findVehicle(vehicle_id);
+        if (me == nullptr) {
+            throw ConfigError(
+                board.file, "vehicle",
+                "no vehicle with id " + std::to_string(vehicle_id) + " in the team file");
+        }
+        const int team_index = static_cast<int>(me - board.vehicles.data());
+
+        std::optional<LoopbackMap> map;
+        if (hal_name == "host") {
+            if (world.empty()) {
+                std::cerr << "rigidlift-fw: --hal host needs --world HOST:PORT\n";
+                return kExitBadInput;
+            }
+            std::string error;
+            const auto parsed = hal::linux_board::parseSocketAddress(world, error);
+            if (!parsed) {
+                std::cerr << "rigidlift-fw: --world " << error << "\n";
+                return kExitBadInput;
+            }
+            const auto colon = world.rfind(':');
+            std::string host = world.substr(0, colon);
+            if (!host.empty() && host.front() == '[') host = host.substr(1, host.size() - 2);
+            map = LoopbackMap{host, std::stoi(world.substr(colon + 1))};
+        } else {
+            // The board's BMI160 (SPI) and DroneCAN ESC drivers come with the
+            // device-driver issue; until then only a served world can fly.
+            std::cerr << "rigidlift-fw: --hal linux: this build has no IMU or ESC drivers yet "
+                         "(BMI160 over spidev and DroneCAN over SocketCAN are the device-driver "
+                         "issue); use --hal host --world HOST:PORT\n";
+            return kExitBadInput;
+        }
+
+        const VehicleLinks plan = vehicleLinks(board, vehicle_id, map ? &*map : nullptr);
+        hal::linux_board::MonotonicClock clock;
+        std::vector<UdpLink> links;
+        links.reserve(control::kMaxVehicles + 2);
+        VehicleIo io;
+        io.clock = &clock;
+        if (me->role == Role::kLeader) {
+            links.push_back(openLink(plan.ground, "ground-station link"));
+            io.ground = &links.back();
+        }
+        for (int k = 0; k < plan.peer_count; ++k) {
+            links.push_back(openLink(plan.peers[k], "team link"));
+            io.peers[k] = &links.back();
+        }
+        const int slot = vehicleSlot(team_index);
+        links.push_back(openLink(
+            LinkEndpoints{worldLinkClientEndpoint(*map, slot), worldLinkServerEndpoint(*map, slot)},
+            "world link"));
+        hal::host::WorldClient world_client(links.back(), slot, clock);
+        io.imu = &world_client;
+        io.motors = &world_client;
+
+        Vehicle vehicle(board, vehicle_id, io);
+        runtime::RuntimeOptions options;
+        options.realtime.priority = board.realtime.priority;
+        options.realtime.cpu = board.realtime.cpu;
+        // A sanitizer's shadow memory is terabytes of reservations: never mlockall it.
+        options.realtime.lock_memory = !kSanitizerBuild;
+        options.log_dir = log_dir;
+        runtime::FlightRuntime runtime(vehicle, board, clock, world_client, options);
+        std::string error;
+        if (!runtime.start(error)) {
+            std::cerr << "rigidlift-fw: " << error << "\n";
+            return kExitBadInput;
+        }
+        std::cerr << "rigidlift-fw: vehicle " << vehicle_id << " ("
+                  << (me->role == Role::kLeader ? "leader" : "follower") << ") of \"" << board.name
+                  << "\" running\n";
+        while (!runtime.finished()) {
+            const timespec wait{0, 100'000'000};
+            const int sig = ::sigtimedwait(&stop_signals, nullptr, &wait);
+            if (sig == SIGINT || sig == SIGTERM) {
+                std::cerr << "rigidlift-fw: " << (sig == SIGINT ? "SIGINT" : "SIGTERM") << "\n";
+                runtime.requestStop();
+            }
+        }
+        const runtime::RuntimeReport& r = runtime.join();
+        if (!r.realtime_warnings.empty())
+            std::cerr << "rigidlift-fw: warning: " << r.realtime_warnings << "\n";
+        const auto us = [](hal::Nanoseconds ns) { return 1e-3 * static_cast<double>(ns); };
+        std::cerr << "rigidlift-fw: " << r.ticks << " ticks, " << r.deadline_misses
+                  << " deadline misses, wake-up lateness min " << us(r.lateness.min())
+                  << " us, p50 <= " << us(r.lateness.quantileUpperBound(0.5))
+                  << " us, p99 <= " << us(r.lateness.quantileUpperBound(0.99))
+                  << " us, p99.9 <= " << us(r.lateness.quantileUpperBound(0.999)) << " us, max "
+                  << us(r.lateness.max()) << " us; longest tick " << us(r.tick_max) << " us; "
+                  << r.log_records_dropped
+                  << " log records dropped; world link: " << world_client.counters().rejected
+                  << " datagrams rejected\n";
+        if (r.log_write_error) {
+            std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
+            return kExitFailure;
+        }
+        return 0;
+    } catch (const ConfigError& e) {
+        std::cerr << "rigidlift-fw: " << e.what() << "\n";
+        return kExitBadInput;
+    } catch (const std::exception& e) {
+        std::cerr << "rigidlift-fw: " << e.what() << "\n";
+        return kExitFailure;
+    }
+}

@@ -1,0 +1,328 @@
+#include "firmware/runtime/flight_runtime.hpp"
+
+#include <pthread.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "firmware/csv_writer.hpp"
+#include "firmware/flight_record.hpp"
+#include "firmware/runtime/spsc_ring.hpp"
+
+namespace rigidlift::firmware::runtime {
+namespace {
+
+constexpr hal::Nanoseconds kTick = 1'000'000;  // 1 kHz
+constexpr hal::Nanoseconds kFlushPeriod = 1'000'000'000;
+constexpr hal::Nanoseconds kLogPoll = 5'000'000;
+// After the vehicle is safe, keep ticking this long so the followers hear
+// "disarmed, motors off" (or the kill) from the leader before it goes silent.
+constexpr hal::Nanoseconds kSafeGrace = 50'000'000;
+
+hal::Nanoseconds seconds(double s) {
+    return static_cast<hal::Nanoseconds>(s * 1e9);
+}
+
+// A follower's 100 Hz row (follower.csv).
+struct FollowerRecord {
+    hal::Nanoseconds clock = 0;
+    double t = 0.0;
+    FollowerState state = FollowerState::kIdle;
+    control::Vec4 u = control::Vec4::Zero();
+    bool saturated = false;
+    bool imu_healthy = false;
+    hal::Nanoseconds command_age = 0;
+    hal::Nanoseconds lateness_max = 0;
+};
+
+enum class EventKind : std::uint8_t {
+    kStopRequested,
+    kLanding,
+    kDisarming,
+    kKill,
+    kTimeout,
+    kSafe
+};
+
+struct RuntimeEvent {
+    EventKind kind = EventKind::kStopRequested;
+    hal::Nanoseconds clock = 0;
+    Mode mode = Mode::kDisarmed;
+};
+
+const char* eventText(EventKind k) {
+    switch (k) {
+        case EventKind::kStopRequested:
+            return "stop requested";
+        case EventKind::kLanding:
+            return "airborne: landing before exit";
+        case EventKind::kDisarming:
+            return "armed on the ground: disarming before exit";
+        case EventKind::kKill:
+            return "second stop request: motors stopped at once";
+        case EventKind::kTimeout:
+            return "shutdown_landing timeout: motors stopped";
+        case EventKind::kSafe:
+            return "motors off: exiting";
+    }
+    return "?";
+}
+
+}  // namespace
+
+struct FlightRuntime::Shared {
+    SpscRing<FlightRecord, 256> flight;       // 2.5 s at 100 Hz
+    SpscRing<AttitudeRecord, 4096> attitude;  // 4 s at 1 kHz
+    SpscRing<FollowerRecord, 256> follower;   // 2.5 s at 100 Hz
+    SpscRing<RuntimeEvent, 64> events;
+    std::atomic<std::uint64_t> dropped{0};
+    std::atomic<bool> realtime_done{false};
+    std::unique_ptr<CsvWriter> flight_log;
+    std::unique_ptr<CsvWriter> attitude_log;
+    std::unique_ptr<CsvWriter> follower_log;
+    hal::Nanoseconds boot = 0;
+    hal::linux_board::PeriodicTimer timer{kTick};
+};
+
+FlightRuntime::FlightRuntime(Vehicle& vehicle, const BoardConfig& config, const hal::Clock& clock,
+                             hal::Motors& motors, RuntimeOptions options)
+    : vehicle_(vehicle),
+      config_(config),
+      clock_(clock),
+      motors_(motors),
+      options_(std::move(options)),
+      shared_(std::make_unique<Shared>()) {}
+
+FlightRuntime::~FlightRuntime() {
+    requestStop();
+    requestStop();
+    if (realtime_thread_.joinable() || log_thread_.joinable()) join();
+}
+
+bool FlightRuntime::start(std::string& error) {
+    if (!options_.log_dir.empty()) {
+        if (::mkdir(options_.log_dir.c_str(), 0755) != 0 && errno != EEXIST) {
+            error = options_.log_dir + ": cannot create the log directory: " + std::strerror(errno);
+            return false;
+        }
+        auto open = [&](const char* name, std::unique_ptr<CsvWriter>& out) {
+            const std::string path = options_.log_dir + "/" + name;
+            out = std::make_unique<CsvWriter>(path);
+            if (!out->ok()) {
+                error = path + ": cannot open for writing: " + std::strerror(errno);
+                return false;
+            }
+            return true;
+        };
+        if (vehicle_.role() == Role::kLeader) {
+            if (!open("flight.csv", shared_->flight_log) ||
+                !open("attitude.csv", shared_->attitude_log))
+                return false;
+            writeFlightHeader(*shared_->flight_log, config_, true);
+            writeAttitudeHeader(*shared_->attitude_log);
+        } else {
+            if (!open("follower.csv", shared_->follower_log)) return false;
+            CsvWriter& f = *shared_->follower_log;
+            for (const char* c : {"t", "clock_ns", "state", "f", "tx", "ty", "tz", "sat", "imu_ok",
+                                  "command_age_ms", "lateness_max_us"})
+                f.text(c);
+            f.endRow();
+        }
+    }
+    shared_->boot = clock_.now();
+    log_thread_ = std::thread([this] { logLoop(); });
+    realtime_thread_ = std::thread([this] { realtimeLoop(); });
+    return true;
+}
+
+const RuntimeReport& FlightRuntime::join() {
+    if (realtime_thread_.joinable()) realtime_thread_.join();
+    if (log_thread_.joinable()) log_thread_.join();
+    report_.ticks = vehicle_.role() == Role::kLeader ? vehicle_.leader()->status().ticks
+                                                     : vehicle_.follower()->status().ticks;
+    report_.deadline_misses = shared_->timer.deadlineMisses();
+    report_.lateness = shared_->timer.lateness();
+    report_.log_records_dropped = shared_->dropped.load();
+    return report_;
+}
+
+bool FlightRuntime::stepShutdown(hal::Nanoseconds now) noexcept {
+    const int requests = stop_requests_.load(std::memory_order_relaxed);
+    LeaderCore* leader = vehicle_.leaderMutable();
+    FollowerCore* follower = vehicle_.followerMutable();
+    auto event = [&](EventKind k) {
+        RuntimeEvent e;
+        e.kind = k;
+        e.clock = now;
+        e.mode = leader ? leader->status().mode : Mode::kDisarmed;
+        if (!shared_->events.push(e)) shared_->dropped.fetch_add(1, std::memory_order_relaxed);
+    };
+    if (requests > stops_handled_) {
+        if (stops_handled_ == 0) {
+            stop_started_ = now;
+            event(EventKind::kStopRequested);
+            if (leader != nullptr) {
+                const Mode m = leader->status().mode;
+                if (airborneMode(m)) {
+                    leader->requestCommand(GroundCommandKind::kLand);
+                    event(EventKind::kLanding);
+                } else if (m == Mode::kArmed) {
+                    leader->requestCommand(GroundCommandKind::kDisarm);
+                    event(EventKind::kDisarming);
+                }
+            }
+        }
+        if (requests >= 2 && !killed_) {
+            killed_ = true;
+            if (leader != nullptr) leader->requestCommand(GroundCommandKind::kKill);
+            if (follower != nullptr) follower->stopMotors();
+            event(EventKind::kKill);
+        }
+        stops_handled_ = requests;
+    }
+    if (stops_handled_ == 0) return false;
+
+    if (!killed_ && now - stop_started_ > seconds(config_.timeouts.shutdown_landing)) {
+        killed_ = true;
+        report_.shutdown_timed_out = true;
+        if (leader != nullptr) leader->requestCommand(GroundCommandKind::kKill);
+        if (follower != nullptr) follower->stopMotors();
+        event(EventKind::kTimeout);
+    }
+    const bool safe = leader != nullptr ? leader->status().mode == Mode::kDisarmed
+                                        : !follower->status().motors_enabled;
+    if (!safe) {
+        safe_since_ = -1;
+        return false;
+    }
+    if (safe_since_ < 0) {
+        safe_since_ = now;
+        event(EventKind::kSafe);
+    }
+    // A follower has nobody to tell; the leader lets its followers hear it.
+    return leader == nullptr || now - safe_since_ >= kSafeGrace;
+}
+
+void FlightRuntime::realtimeLoop() noexcept {
+    report_.realtime_warnings = hal::linux_board::prepareRealtimeThread(options_.realtime);
+    Shared& s = *shared_;
+    hal::linux_board::PeriodicTimer& timer = s.timer;
+    const hal::Nanoseconds boot = s.boot;
+    LeaderCore* leader = vehicle_.leaderMutable();
+    const FollowerCore* follower = vehicle_.follower();
+    hal::Nanoseconds lateness_max = 0, tick_max = 0, tick_window_max = 0;
+    std::uint64_t tick = 0;
+    timer.start();
+    // From here on this thread is "the real-time thread" (see the header).
+    ::pthread_setname_np(::pthread_self(), kRealtimeThreadName);
+    for (;;) {
+        const hal::Nanoseconds lateness = timer.wait();
+        const hal::Nanoseconds start = clock_.now();
+        lateness_max = std::max(lateness_max, lateness);
+        const bool done = stepShutdown(start);
+        if (leader != nullptr) {
+            link::LoopTiming timing;
+            timing.deadline_misses = static_cast<std::uint32_t>(timer.deadlineMisses());
+            timing.max_lateness = timer.lateness().max();
+            leader->setLoopTiming(timing);
+        }
+        vehicle_.tick();
+        if (leader != nullptr) {
+            if (!s.attitude.push(leaderAttitudeRecord(*leader, start, boot)))
+                s.dropped.fetch_add(1, std::memory_order_relaxed);
+        }
+        // The row after the 100 Hz slot 0 (mode and position loop) has run.
+        if (tick % 10 == 0) {
+            if (leader != nullptr) {
+                FlightRecord r = leaderFlightRecord(*leader, config_, start, boot);
+                r.lateness_max = lateness_max;
+                r.deadline_misses = timer.deadlineMisses();
+                r.tick_max = tick_window_max;
+                if (!s.flight.push(r)) s.dropped.fetch_add(1, std::memory_order_relaxed);
+            } else {
+                FollowerRecord r;
+                r.clock = start;
+                r.t = 1e-9 * static_cast<double>(start - boot);
+                r.state = follower->status().state;
+                r.u = follower->status().u;
+                r.saturated = follower->status().saturated;
+                r.imu_healthy = follower->status().imu_healthy;
+                r.command_age = follower->status().command_age;
+                r.lateness_max = lateness_max;
+                if (!s.follower.push(r)) s.dropped.fetch_add(1, std::memory_order_relaxed);
+            }
+            lateness_max = 0;
+            tick_window_max = 0;
+        }
+        ++tick;
+        const hal::Nanoseconds duration = clock_.now() - start;
+        tick_max = std::max(tick_max, duration);
+        tick_window_max = std::max(tick_window_max, duration);
+        if (done) break;
+    }
+    // Whatever the firmware last wrote, the motors are off on the way out.
+    motors_.write(hal::RotorCommands{}, false);
+    report_.tick_max = tick_max;
+    s.realtime_done.store(true, std::memory_order_release);
+    finished_.store(true, std::memory_order_release);
+}
+
+void FlightRuntime::logLoop() noexcept {
+    Shared& s = *shared_;
+    hal::Nanoseconds last_flush = clock_.now();
+    FlightRecord flight;
+    AttitudeRecord attitude;
+    FollowerRecord follower;
+    RuntimeEvent event;
+    for (;;) {
+        // Read the flag before draining: everything pushed before it was set
+        // is drained in this pass.
+        const bool last_pass = s.realtime_done.load(std::memory_order_acquire);
+        while (s.events.pop(event)) {
+            std::fprintf(stderr, "rigidlift-fw: t = %.3f s (mode %s): %s\n",
+                         1e-9 * static_cast<double>(event.clock - s.boot), modeName(event.mode),
+                         eventText(event.kind));
+        }
+        while (s.flight.pop(flight)) {
+            if (s.flight_log) writeFlightRow(*s.flight_log, flight, true);
+        }
+        while (s.attitude.pop(attitude)) {
+            if (s.attitude_log) writeAttitudeRow(*s.attitude_log, attitude);
+        }
+        while (s.follower.pop(follower)) {
+            if (!s.follower_log) continue;
+            CsvWriter& f = *s.follower_log;
+            f.number(follower.t);
+            f.integer(follower.clock);
+            f.text(followerStateName(follower.state));
+            for (int k = 0; k < 4; ++k) f.number(follower.u(k));
+            f.integer(follower.saturated ? 1 : 0);
+            f.integer(follower.imu_healthy ? 1 : 0);
+            f.number(follower.command_age < 0 ? -1.0
+                                              : 1e-6 * static_cast<double>(follower.command_age));
+            f.number(1e-3 * static_cast<double>(follower.lateness_max));
+            f.endRow();
+        }
+        const hal::Nanoseconds now = clock_.now();
+        if (now - last_flush >= kFlushPeriod || last_pass) {
+            // Once a second the rows reach the disk: a run cut short (even by
+            // SIGKILL or a power cut) keeps everything up to the last flush.
+            for (auto* log : {s.flight_log.get(), s.attitude_log.get(), s.follower_log.get()}) {
+                if (log != nullptr && !log->flush()) report_.log_write_error = true;
+            }
+            last_flush = now;
+        }
+        if (last_pass) break;
+        timespec ts{0, kLogPoll};
+        ::nanosleep(&ts, nullptr);
+    }
+    for (auto* log : {s.flight_log.get(), s.attitude_log.get(), s.follower_log.get()}) {
+        if (log != nullptr && !log->close()) report_.log_write_error = true;
+    }
+}
+
+}  // namespace rigidlift::firmware::runtime

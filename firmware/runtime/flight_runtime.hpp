@@ -1,0 +1,97 @@
+// The board runtime of one vehicle (rigidlift-fw): a SCHED_FIFO thread runs
+// the vehicle's task table every 1 ms on absolute CLOCK_MONOTONIC deadlines
+// (the 100 Hz group runs inside it at its fixed slots, see leader.hpp), and a
+// normal-priority log thread writes what the real-time thread hands it
+// through SPSC rings. After initialisation the real-time thread allocates
+// nothing, takes no lock and makes no blocking call but its periodic sleep;
+// it is named kRealtimeThreadName from that moment on, which is how the
+// allocation-trap build (tests/noheap/rt_alloc_trap.cpp) finds it.
+//
+// Shutdown (requestStop, e.g. from SIGINT or SIGTERM):
+//   first request   leader disarmed: stop at once. Armed on the ground:
+//                   disarm, then stop. Airborne: land (the landing descent),
+//                   stop once disarmed after touch-down, or after
+//                   timeouts.shutdown_landing, then with the motors killed.
+//                   Follower: stop once its motors are off (the leader lands
+//                   the team), or after the same timeout with the motors off.
+//   second request  motors stopped at once (leader: kill, which the followers
+//                   get with their next command), then stop.
+// Either way the logs are drained, flushed and fsync'ed before run() returns.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "firmware/board_config.hpp"
+#include "firmware/vehicle.hpp"
+#include "hal/clock.hpp"
+#include "hal/linux/realtime.hpp"
+#include "hal/motors.hpp"
+
+namespace rigidlift::firmware::runtime {
+
+inline constexpr const char* kRealtimeThreadName = "rl-rt";
+
+struct RuntimeOptions {
+    hal::linux_board::RealtimeSettings realtime;
+    std::string log_dir;  // empty: no on-board log
+};
+
+struct RuntimeReport {
+    std::uint64_t ticks = 0;
+    std::uint64_t deadline_misses = 0;
+    hal::linux_board::LatenessHistogram lateness;
+    hal::Nanoseconds tick_max = 0;
+    std::uint64_t log_records_dropped = 0;  // rings full: the log thread fell 2.5 s behind
+    bool log_write_error = false;
+    bool shutdown_timed_out = false;
+    std::string realtime_warnings;
+};
+
+class FlightRuntime {
+  public:
+    // `motors` is the vehicle's, for the last "motors off" on the way out.
+    FlightRuntime(Vehicle& vehicle, const BoardConfig& config, const hal::Clock& clock,
+                  hal::Motors& motors, RuntimeOptions options);
+    ~FlightRuntime();
+    FlightRuntime(const FlightRuntime&) = delete;
+    FlightRuntime& operator=(const FlightRuntime&) = delete;
+
+    // Opens the logs (false and `error` set when it cannot) and starts both threads.
+    bool start(std::string& error);
+    // Async-signal-safe: one atomic increment.
+    void requestStop() noexcept { stop_requests_.fetch_add(1, std::memory_order_relaxed); }
+    bool finished() const noexcept { return finished_.load(std::memory_order_acquire); }
+    // Waits for both threads; the report is complete afterwards.
+    const RuntimeReport& join();
+
+  private:
+    struct Shared;
+    void realtimeLoop() noexcept;
+    void logLoop() noexcept;
+    // The shutdown state machine, on the real-time thread; true when done.
+    bool stepShutdown(hal::Nanoseconds now) noexcept;
+
+    Vehicle& vehicle_;
+    const BoardConfig& config_;
+    const hal::Clock& clock_;
+    hal::Motors& motors_;
+    RuntimeOptions options_;
+    std::unique_ptr<Shared> shared_;
+    std::thread realtime_thread_;
+    std::thread log_thread_;
+    std::atomic<int> stop_requests_{0};
+    std::atomic<bool> finished_{false};
+    RuntimeReport report_;
+
+    // Real-time thread state.
+    int stops_handled_ = 0;
+    hal::Nanoseconds stop_started_ = 0;
+    hal::Nanoseconds safe_since_ = -1;
+    bool killed_ = false;
+};
+
+}  // namespace rigidlift::firmware::runtime
