@@ -1,0 +1,75 @@
+// A `rigidlift-fw --hal host` process's IMU and ESCs over the world link: the
+// newest sample of its own slot is taken and stamped on receipt, every other
+// datagram is counted and dropped, and each motor write becomes one frame.
+// The link here is the simulator's channel (no sockets needed to test the
+// framing; the live SIL tests run it over real UDP).
+#include <array>
+
+#include "hal/host/lockstep_clock.hpp"
+#include "hal/host/sim_devices.hpp"
+#include "hal/host/world_client.hpp"
+#include "hal/host/world_wire.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift::hal;
+using namespace rigidlift::hal::host;
+
+namespace {
+
+void sendImu(DatagramLink& link, int slot, double gyro_x) {
+    wire::ImuFrame f;
+    f.slot = static_cast<std::uint8_t>(slot);
+    f.world_time = 5;
+    f.gyro = {gyro_x, 0.0, 0.0};
+    f.accel = {0.0, 0.0, 9.81};
+    std::array<std::uint8_t, wire::kMaxSize> buffer{};
+    const std::size_t n = wire::encode(f, buffer);
+    CHECK(n > 0);
+    CHECK(link.send(std::span<const std::uint8_t>(buffer.data(), n)));
+}
+
+}  // namespace
+
+TEST_GROUP(WorldClient){};
+
+TEST(WorldClient, TakesTheNewestSampleOfItsOwnSlot) {
+    LockstepClock clock;
+    SimLinkPair pair(clock, LinkParams{0.0, 0.0, 0.0}, 1);
+    WorldClient client(pair.b(), 2, clock);
+    ImuSample s;
+    CHECK_FALSE(client.read(s));
+    sendImu(pair.a(), 2, 0.1);
+    sendImu(pair.a(), 3, 0.7);  // another vehicle's
+    sendImu(pair.a(), 2, 0.2);
+    const std::array<std::uint8_t, 3> junk{1, 2, 3};
+    pair.a().send(junk);
+    clock.advance(1'000'000);
+    CHECK(client.read(s));
+    DOUBLES_EQUAL(0.2, s.gyro.x(), 0.0);
+    DOUBLES_EQUAL(9.81, s.accel.z(), 0.0);
+    LONGS_EQUAL(1'000'000, s.time);  // stamped on receipt, on the process's clock
+    LONGS_EQUAL(2, client.counters().imu_frames);
+    LONGS_EQUAL(2, client.counters().rejected);
+    CHECK_FALSE(client.read(s));
+}
+
+TEST(WorldClient, EachWriteIsOneMotorFrameClampedToTheUnitRange) {
+    LockstepClock clock;
+    SimLinkPair pair(clock, LinkParams{0.0, 0.0, 0.0}, 1);
+    WorldClient client(pair.b(), 1, clock);
+    client.write(RotorCommands{0.5, 1.2, -0.1, 0.25}, true);
+    std::array<std::uint8_t, wire::kMaxSize> buffer{};
+    const int n = pair.a().receive(buffer);
+    CHECK(n > 0);
+    wire::MotorFrame f;
+    CHECK(wire::decode(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
+                       f) == wire::Status::kOk);
+    LONGS_EQUAL(1, f.slot);
+    CHECK(f.armed);
+    DOUBLES_EQUAL(0.5, f.commands[0], 0.0);
+    DOUBLES_EQUAL(1.0, f.commands[1], 0.0);
+    DOUBLES_EQUAL(0.0, f.commands[2], 0.0);
+    DOUBLES_EQUAL(0.25, f.commands[3], 0.0);
+    LONGS_EQUAL(0, pair.a().receive(buffer));
+}
