@@ -40,3 +40,9 @@ target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift
 add_executable(rt_alloc_trap_selftest ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap_selftest.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp)
 add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)
+
+# The live multi-process SIL: real processes over real UDP on loopback in real
+# time. Run alone (RUN_SERIAL): each flight is real-time and the machine has 2 cores.
+rigidlift_add_test_suite(live_tests live rigidlift_firmware)
+add_dependencies(live_tests rigidlift-fw rigidlift-fw-alloctrap rigidlift-sim)
+set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
