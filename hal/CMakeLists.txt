@@ -5,8 +5,9 @@ add_library(rigidlift_hal INTERFACE)
 target_include_directories(rigidlift_hal INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_hal INTERFACE rigidlift_control)
 
-# host/: the software-in-the-loop backend (world, device models). Only the
-# simulator and tests link it; the board build never does.
+# host/: the software-in-the-loop backend (world, device models, the live SIL's
+# world wire and client). rigidlift-fw links it for `--hal host`; being a static
+# library, only the world client and its wire end up in that binary.
 file(GLOB rigidlift_hal_host_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
 add_library(rigidlift_hal_host STATIC ${rigidlift_hal_host_sources})
 target_include_directories(rigidlift_hal_host PUBLIC ${PROJECT_SOURCE_DIR})
