@@ -1,0 +1,79 @@
+// rigidlift-fw's bad input at boot: each a message naming where and why, and
+// exit status 2, before anything starts.
+#include <fstream>
+#include <string>
+
+#include "live_team.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+
+namespace {
+
+struct Result {
+    int status;
+    std::string output;
+};
+
+Result runFw(const std::vector<std::string>& args, const char* tag) {
+    const std::string log = "/tmp/rigidlift-fw-" + std::to_string(::getpid()) + "-" + tag + ".out";
+    std::vector<std::string> argv{test::binary("rigidlift-fw")};
+    argv.insert(argv.end(), args.begin(), args.end());
+    test::Process p(argv, log);
+    const int status = p.wait(10.0);
+    Result r{status, p.output()};
+    std::remove(log.c_str());
+    return r;
+}
+
+void expectBadInput(const Result& r, const std::string& needle) {
+    LONGS_EQUAL_TEXT(2, r.status, r.output.c_str());
+    CHECK_TEXT(r.output.find(needle) != std::string::npos, r.output.c_str());
+}
+
+}  // namespace
+
+TEST_GROUP(FwProcess){};
+
+TEST(FwProcess, BadBootInputIsNamedAndExitsTwo) {
+    const std::string board = test::source("board/qdrone-pair-tuned.toml");
+    expectBadInput(
+        runFw({"--board", board, "--vehicle", "7", "--hal", "host", "--world", "127.0.0.1:34000"},
+              "id"),
+        "no vehicle with id 7");
+    expectBadInput(runFw({"--board", "/nonexistent.toml", "--vehicle", "1"}, "file"),
+                   "/nonexistent.toml");
+    expectBadInput(runFw({"--board", board, "--vehicle", "1", "--hal", "host"}, "world"),
+                   "--hal host needs --world");
+    expectBadInput(
+        runFw({"--board", board, "--vehicle", "1", "--hal", "host", "--world", "localhost:1"},
+              "name"),
+        "not an IPv4 or IPv6 address literal");
+    expectBadInput(runFw({"--board", board, "--vehicle", "1", "--hal", "linux"}, "linux"),
+                   "no IMU or ESC drivers yet");
+    const std::string id_file = "/tmp/rigidlift-fw-" + std::to_string(::getpid()) + ".id";
+    std::ofstream(id_file) << "two\n";
+    expectBadInput(runFw({"--board", board, "--vehicle-file", id_file, "--hal", "host", "--world",
+                          "127.0.0.1:34000"},
+                         "idfile"),
+                   id_file + ": vehicle-id: must hold one integer");
+    std::remove(id_file.c_str());
+    // A team file without [network] cannot fly as processes.
+    const std::string bare = "/tmp/rigidlift-fw-" + std::to_string(::getpid()) + ".toml";
+    {
+        std::string text = test::slurp(board);
+        const auto from = text.find("[network]");
+        const auto to = text.find("[[vehicle]]");
+        text.erase(from, to - from);
+        std::string::size_type at;
+        while ((at = text.find("address = ")) != std::string::npos)
+            text.erase(at, text.find('\n', at) - at + 1);
+        std::ofstream(bare) << text;
+    }
+    expectBadInput(
+        runFw({"--board", bare, "--vehicle", "1", "--hal", "host", "--world", "127.0.0.1:34000"},
+              "nonet"),
+        "no [network] table");
+    std::remove(bare.c_str());
+}
