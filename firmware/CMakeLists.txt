@@ -32,8 +32,16 @@ add_library(rigidlift_sil STATIC
   sil/sim_overrides.cpp
   sil/lockstep_sim.cpp
   sil/summary_file.cpp
+  sil/flight_score.cpp
 )
 target_link_libraries(rigidlift_sil PUBLIC rigidlift_firmware rigidlift_hal_host)
 
+# The live SIL's world server (real UDP, real time) and the merge of its logs.
+add_library(rigidlift_sil_live STATIC
+  sil/world_server.cpp
+  sil/log_merge.cpp
+)
+target_link_libraries(rigidlift_sil_live PUBLIC rigidlift_sil rigidlift_hal_linux)
+
 add_executable(rigidlift-sim apps/sim_main.cpp)
-target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil CLI11::CLI11)
+target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil_live CLI11::CLI11)

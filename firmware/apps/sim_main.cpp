@@ -1,9 +1,19 @@
 // rigidlift-sim --board BOARD.toml --scenario SCENARIO.toml --out DIR [--seed N]
-// Flies every vehicle's firmware in lockstep with the host world. Exit 0 when
-// the scenario completed, 1 when the team crashed or diverged, 2 on bad input.
+//   Flies every vehicle's firmware in lockstep with the host world. Exit 0 when
+//   the scenario completed, 1 when the team crashed or diverged, 2 on bad input.
+// rigidlift-sim --serve --board B --scenario S [--port P] [--seed N] [--out DIR]
+//   The live SIL's world: serves the host world in real time over loopback UDP
+//   to rigidlift-fw --hal host and rigidlift-gcs --mocap world processes
+//   (firmware/sil/world_server.hpp), writes DIR/world.csv; runs to the
+//   scenario's end + 1 s or SIGINT/SIGTERM. Exit 0, 1 when the world crashed.
+// rigidlift-sim --merge --board B --scenario S --world-log W.csv --flight-log F.csv --out DIR
+//   The live SIL's log.csv and summary.json from world.csv and the leader's
+//   flight.csv (firmware/sil/log_merge.hpp). Exit 0, 1 crashed, 2 bad input.
 #include <sys/stat.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <iostream>
@@ -14,24 +24,135 @@
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
+#include "firmware/sil/log_merge.hpp"
 #include "firmware/sil/summary_file.hpp"
+#include "firmware/sil/world_server.hpp"
+
+namespace {
+
+using namespace rigidlift::firmware;
+
+std::atomic<bool> g_stop{false};  // lock-free: safe to store from a signal handler
+
+void onSignal(int) {
+    g_stop.store(true);
+}
+
+bool makeDirectory(const std::string& dir) {
+    if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
+        std::cerr << "rigidlift-sim: " << dir
+                  << ": cannot create directory: " << std::strerror(errno) << "\n";
+        return false;
+    }
+    return true;
+}
+
+int report(const sil::SimSummary& summary, const sil::Scenario& scenario, const BoardConfig& board,
+           std::uint64_t seed, const std::string& out_dir) {
+    const nlohmann::json j = sil::summaryJson(summary, scenario, board, seed);
+    if (!sil::writeFileAtomically(out_dir + "/summary.json", j.dump(2) + "\n")) {
+        std::cerr << "rigidlift-sim: " << out_dir << "/summary.json: write failed\n";
+    }
+    std::cout << j.dump(2) << "\n";
+    if (summary.crashed) {
+        std::cerr << "rigidlift-sim: " << scenario.name << ": crashed at t = " << summary.sim_time_s
+                  << " s: " << summary.crash_reason << "\n";
+        return 1;
+    }
+    return 0;
+}
+
+int lockstep(const BoardConfig& board, const sil::Scenario& scenario, std::uint64_t seed,
+             const std::string& out_dir) {
+    if (!makeDirectory(out_dir)) return kExitBadInput;
+    CsvWriter log(out_dir + "/log.csv");
+    if (!log.ok()) {
+        std::cerr << "rigidlift-sim: " << out_dir << "/log.csv: cannot open for writing\n";
+        return kExitBadInput;
+    }
+    sil::LockstepSim sim(board, scenario, seed);
+    sil::LockstepSim::writeHeader(log, board);
+    const sil::SimSummary summary = sim.run(&log);
+    if (!log.close()) std::cerr << "rigidlift-sim: warning: write error on log.csv\n";
+    return report(summary, scenario, board, seed, out_dir);
+}
+
+int serve(const BoardConfig& board, const sil::Scenario& scenario, std::uint64_t seed, int port,
+          const std::string& out_dir) {
+    std::unique_ptr<CsvWriter> log;
+    if (!out_dir.empty()) {
+        if (!makeDirectory(out_dir)) return kExitBadInput;
+        log = std::make_unique<CsvWriter>(out_dir + "/world.csv");
+        if (!log->ok()) {
+            std::cerr << "rigidlift-sim: " << out_dir << "/world.csv: cannot open for writing\n";
+            return kExitBadInput;
+        }
+        sil::WorldServer::writeHeader(*log);
+    }
+    sil::WorldServer server(board, scenario, seed, port);
+    struct sigaction sa {};
+    sa.sa_handler = onSignal;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(SIGINT, &sa, nullptr);
+    ::sigaction(SIGTERM, &sa, nullptr);
+    std::cerr << "rigidlift-sim --serve: " << scenario.name << " on 127.0.0.1, world port " << port
+              << ", waiting for the ground station's start\n";
+    server.run(scenario.duration + 1.0, g_stop, log.get());
+    if (log && !log->close()) std::cerr << "rigidlift-sim: warning: write error on world.csv\n";
+    std::cout << server.summaryLine() << "\n";
+    return server.world().crashed() ? 1 : 0;
+}
+
+int merge(const BoardConfig& board, const sil::Scenario& scenario, std::uint64_t seed,
+          const std::string& world_log, const std::string& flight_log, const std::string& out_dir) {
+    if (!makeDirectory(out_dir)) return kExitBadInput;
+    const sil::MergeResult r =
+        sil::mergeLogs(board, scenario, world_log, flight_log, out_dir + "/log.csv");
+    std::cerr << "rigidlift-sim --merge: " << r.flight_rows - r.skipped_rows << " of "
+              << r.flight_rows << " flight rows inside the world's run\n";
+    return report(r.summary, scenario, board, seed, out_dir);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-    using namespace rigidlift::firmware;
-    CLI::App app{"Lockstep software-in-the-loop simulation of a rigidlift team"};
-    std::string board_path, scenario_path, out_dir;
+    CLI::App app{
+        "Software-in-the-loop simulation of a rigidlift team: lockstep, or the live "
+        "SIL's world server and log merge"};
+    std::string board_path, scenario_path, out_dir, world_log, flight_log;
     std::int64_t seed = -1;
+    int port = 20000;
+    bool serve_mode = false, merge_mode = false;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
     app.add_option("--scenario", scenario_path, "scenario file (board/scenarios/*.toml)")
         ->required();
-    app.add_option("--out", out_dir, "output directory (log.csv, summary.json)")->required();
+    app.add_option("--out", out_dir,
+                   "output directory (log.csv, summary.json; world.csv with --serve)");
     app.add_option("--seed", seed, "random seed (default: the scenario's)")
         ->check(CLI::NonNegativeNumber);
+    app.add_flag("--serve", serve_mode, "serve the world to live SIL processes in real time");
+    app.add_option("--port", port, "--serve: the loopback map's world port P")
+        ->check(CLI::Range(1024, 65535 - 100 * 33));
+    app.add_flag("--merge", merge_mode, "merge world.csv and the leader's flight.csv");
+    app.add_option("--world-log", world_log, "--merge: world.csv of rigidlift-sim --serve");
+    app.add_option("--flight-log", flight_log, "--merge: the leader's flight.csv");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         const int code = app.exit(e);
         return code == 0 ? 0 : kExitBadInput;
+    }
+    if (serve_mode && merge_mode) {
+        std::cerr << "rigidlift-sim: --serve and --merge exclude each other\n";
+        return kExitBadInput;
+    }
+    if (!serve_mode && out_dir.empty()) {
+        std::cerr << "rigidlift-sim: --out is required\n";
+        return kExitBadInput;
+    }
+    if (merge_mode && (world_log.empty() || flight_log.empty())) {
+        std::cerr << "rigidlift-sim: --merge needs --world-log and --flight-log\n";
+        return kExitBadInput;
     }
     try {
         const BoardConfig board = loadBoardConfig(board_path);
@@ -40,32 +161,9 @@ int main(int argc, char** argv) {
         const sil::Scenario scenario = sil::loadScenario(scenario_path, ids);
         const std::uint64_t used_seed =
             seed >= 0 ? static_cast<std::uint64_t>(seed) : scenario.seed;
-        if (::mkdir(out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
-            std::cerr << "rigidlift-sim: " << out_dir
-                      << ": cannot create directory: " << std::strerror(errno) << "\n";
-            return kExitBadInput;
-        }
-        CsvWriter log(out_dir + "/log.csv");
-        if (!log.ok()) {
-            std::cerr << "rigidlift-sim: " << out_dir << "/log.csv: cannot open for writing\n";
-            return kExitBadInput;
-        }
-        sil::LockstepSim sim(board, scenario, used_seed);
-        sil::LockstepSim::writeHeader(log, board);
-        const sil::SimSummary summary = sim.run(&log);
-        if (!log.close()) std::cerr << "rigidlift-sim: warning: write error on log.csv\n";
-        const nlohmann::json j = sil::summaryJson(summary, scenario, board, used_seed);
-        if (!sil::writeFileAtomically(out_dir + "/summary.json", j.dump(2) + "\n")) {
-            std::cerr << "rigidlift-sim: " << out_dir << "/summary.json: write failed\n";
-        }
-        std::cout << j.dump(2) << "\n";
-        if (summary.crashed) {
-            std::cerr << "rigidlift-sim: " << scenario.name
-                      << ": crashed at t = " << summary.sim_time_s << " s: " << summary.crash_reason
-                      << "\n";
-            return 1;
-        }
-        return 0;
+        if (serve_mode) return serve(board, scenario, used_seed, port, out_dir);
+        if (merge_mode) return merge(board, scenario, used_seed, world_log, flight_log, out_dir);
+        return lockstep(board, scenario, used_seed, out_dir);
     } catch (const ConfigError& e) {
         std::cerr << "rigidlift-sim: " << e.what() << "\n";
         return kExitBadInput;

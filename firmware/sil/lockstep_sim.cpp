@@ -13,8 +13,6 @@ constexpr Nanoseconds kTick = 1'000'000;  // 1 kHz
 // Each board's clock starts somewhere else (seconds since its own boot).
 constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
 constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
-// Beyond this tracking error the run is declared diverged.
-constexpr double kDivergedError = 5.0;
 
 }  // namespace
 
@@ -52,9 +50,11 @@ hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors) {
 
 LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed,
                          const BoardConfig* follower_board)
-    : board_(board), scenario_(scenario), trajectory_(scenario.start_position, scenario.start_yaw) {
+    : board_(board),
+      scenario_(scenario),
+      trajectory_(scenario.start_position, scenario.start_yaw),
+      score_(scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t) {
     for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
-    first_setpoint_t_ = scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t;
     const hal::host::SimParams& p = scenario.sim;
     const int n = board.vehicle_count;
     leader_index_ = board.leader_index;
@@ -215,19 +215,25 @@ void LockstepSim::step() noexcept {
     ++ticks_;
 }
 
-void LockstepSim::writeHeader(CsvWriter& log, const BoardConfig& board) {
+std::vector<std::string> logColumns(const BoardConfig& board) {
+    std::vector<std::string> columns;
     for (const char* c : {"t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "xd", "yd",
                           "zd", "yawd", "fdx", "fdy", "fdz", "mode"}) {
-        log.text(c);
+        columns.emplace_back(c);
     }
     for (int i = 0; i < board.vehicle_count; ++i) {
         const std::string k = std::to_string(board.vehicles[i].id);
-        for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) log.text((c + k).c_str());
+        for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) columns.push_back(c + k);
     }
     for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix",
                           "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
-        log.text(c);
+        columns.emplace_back(c);
     }
+    return columns;
+}
+
+void LockstepSim::writeHeader(CsvWriter& log, const BoardConfig& board) {
+    for (const std::string& c : logColumns(board)) log.text(c.c_str());
     log.endRow();
 }
 
@@ -273,21 +279,11 @@ void LockstepSim::writeRow(CsvWriter& log) const noexcept {
 }
 
 void LockstepSim::accumulate() noexcept {
-    const double t = time();
-    const Vec3 error = world_->position() - ground_->reference().position;
-    if (!error.allFinite() || error.norm() > kDivergedError) diverged_ = true;
-    if (t >= first_setpoint_t_) {
-        sum_sq_ += error.cwiseProduct(error);
-        max_err_ = max_err_.cwiseMax(error.cwiseAbs());
-        ++window_rows_;
-    }
-    max_tilt_ = std::max(max_tilt_, world_->tilt());
     bool any = leader().status().own_saturated;
     for (const auto& v : vehicles_) {
         if (const FollowerCore* f = v->follower()) any = any || f->status().saturated;
     }
-    saturated_rows_ += any ? 1 : 0;
-    ++rows_;
+    score_.add(time(), world_->position(), ground_->reference().position, world_->tilt(), any);
 }
 
 SimSummary LockstepSim::run(CsvWriter* log) {
@@ -306,9 +302,9 @@ SimSummary LockstepSim::run(CsvWriter* log) {
             out.crash_reason = hal::host::crashReasonName(world_->crashReason());
             break;
         }
-        if (diverged_) {
+        if (score_.diverged()) {
             out.crashed = true;
-            out.crash_reason = "diverged: tracking error above 5 m or not finite";
+            out.crash_reason = kDivergedReason;
             break;
         }
     }
@@ -316,12 +312,7 @@ SimSummary LockstepSim::run(CsvWriter* log) {
     out.completed = !out.crashed;
     out.sim_time_s = time();
     out.wall_time_s = std::chrono::duration<double>(wall_end - wall_start).count();
-    if (window_rows_ > 0) out.rms_error = (sum_sq_ / window_rows_).cwiseSqrt();
-    out.max_error = max_err_;
-    out.final_error = (world_->position() - ground_->reference().position).cwiseAbs();
-    out.max_tilt_rad = max_tilt_;
-    out.saturated_fraction = rows_ > 0 ? static_cast<double>(saturated_rows_) / rows_ : 0.0;
-    out.rows = rows_;
+    score_.finish((world_->position() - ground_->reference().position).cwiseAbs(), out);
     return out;
 }
 

@@ -16,8 +16,9 @@
 
 #include "control/trajectory.hpp"
 #include "firmware/board_config.hpp"
-#include "firmware/ground_station.hpp"
 #include "firmware/csv_writer.hpp"
+#include "firmware/ground_station.hpp"
+#include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/lockstep_clock.hpp"
@@ -27,19 +28,8 @@
 
 namespace rigidlift::firmware::sil {
 
-struct SimSummary {
-    bool completed = false;
-    bool crashed = false;
-    std::string crash_reason;
-    double sim_time_s = 0.0;
-    double wall_time_s = 0.0;
-    control::Vec3 rms_error = control::Vec3::Zero();    // m, from the first setpoint's time on
-    control::Vec3 max_error = control::Vec3::Zero();    // m, same window
-    control::Vec3 final_error = control::Vec3::Zero();  // m, absolute, last row
-    double max_tilt_rad = 0.0;
-    double saturated_fraction = 0.0;  // of logged rows with any mixer saturated
-    int rows = 0;
-};
+// The columns of log.csv, in order (the live SIL's merge writes the same).
+std::vector<std::string> logColumns(const BoardConfig& board);
 
 // The world's rotor layout for the board's [airframe] (the one the mixer
 // assumes), in each vehicle's own body frame.
@@ -98,15 +88,7 @@ class LockstepSim {
     bool manual_ = false;  // an arm/takeoff/disarm/kill event took over from the auto-pilot
     std::int64_t ticks_ = 0;
 
-    // Summary accumulators.
-    double first_setpoint_t_ = 0.0;
-    control::Vec3 sum_sq_ = control::Vec3::Zero();
-    control::Vec3 max_err_ = control::Vec3::Zero();
-    int window_rows_ = 0;
-    int rows_ = 0;
-    int saturated_rows_ = 0;
-    double max_tilt_ = 0.0;
-    bool diverged_ = false;
+    FlightScore score_;
 };
 
 }  // namespace rigidlift::firmware::sil

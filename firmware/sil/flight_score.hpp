@@ -1,0 +1,58 @@
+// The figures of one flight (summary.json), accumulated row by row from the
+// logged state, so that the lockstep run and the live SIL's merged log mean
+// the same thing by construction: one row every 10 ms, the tracking error
+// e = p_C (truth) - p_d (the ground station's reference), RMS and max of |e|
+// per axis from the scenario's first setpoint on, the tilt of the system z
+// axis, and the fraction of rows with any mixer saturated.
+#pragma once
+
+#include <string>
+
+#include "control/math.hpp"
+
+namespace rigidlift::firmware::sil {
+
+struct SimSummary {
+    bool completed = false;
+    bool crashed = false;
+    std::string crash_reason;
+    double sim_time_s = 0.0;
+    double wall_time_s = 0.0;
+    control::Vec3 rms_error = control::Vec3::Zero();    // m, from the first setpoint's time on
+    control::Vec3 max_error = control::Vec3::Zero();    // m, same window
+    control::Vec3 final_error = control::Vec3::Zero();  // m, absolute, last row
+    double max_tilt_rad = 0.0;
+    double saturated_fraction = 0.0;  // of logged rows with any mixer saturated
+    int rows = 0;
+};
+
+// Beyond this tracking error the run is declared diverged.
+inline constexpr double kDivergedError = 5.0;
+inline constexpr const char* kDivergedReason = "diverged: tracking error above 5 m or not finite";
+
+class FlightScore {
+  public:
+    explicit FlightScore(double first_setpoint_t) noexcept : first_setpoint_t_(first_setpoint_t) {}
+
+    // One logged row at time t: the true C position, the reference, the true
+    // tilt (rad) and whether any vehicle's mixer saturated.
+    void add(double t, const control::Vec3& position, const control::Vec3& reference, double tilt,
+             bool any_saturated) noexcept;
+    // The error left the 5 m bound or stopped being finite (the run stops there).
+    bool diverged() const noexcept { return diverged_; }
+    // Fills the error, tilt, saturation and row figures of `out`; `final_error`
+    // is |e| at the end of the run.
+    void finish(const control::Vec3& final_error, SimSummary& out) const noexcept;
+
+  private:
+    double first_setpoint_t_;
+    control::Vec3 sum_sq_ = control::Vec3::Zero();
+    control::Vec3 max_err_ = control::Vec3::Zero();
+    int window_rows_ = 0;
+    int rows_ = 0;
+    int saturated_rows_ = 0;
+    double max_tilt_ = 0.0;
+    bool diverged_ = false;
+};
+
+}  // namespace rigidlift::firmware::sil

@@ -1,0 +1,257 @@
+// The live SIL's merge (rigidlift-sim --merge) on small hand-written logs:
+// timing joined on CLOCK_MONOTONIC, truth from the nearest world row, the
+// summary's figures worked out by hand, bad files named by file:line.
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "firmware/board_config.hpp"
+#include "firmware/config_error.hpp"
+#include "firmware/sil/lockstep_sim.hpp"
+#include "firmware/sil/log_merge.hpp"
+#include "firmware/sil/scenario.hpp"
+#include "sil/sim_run.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+
+namespace {
+
+// Setpoint at 3 ms: the error window holds only rows from t = 0.003 on;
+// duration 5 ms: later flight rows are beyond the scenario.
+const char* kScenario = R"(schema = 1
+name = "merge"
+duration = 0.005
+seed = 1
+[start]
+position = [0.0, 0.0, 0.0]
+yaw = 0.0
+[[setpoint]]
+t = 0.003
+position = [0.0, 0.0, 0.6]
+yaw = 0.0
+shape = "minjerk"
+)";
+
+const char* kWorldHeader = "clock_ns,t,x,y,z,vx,vy,vz,roll,pitch,yaw,crashed\n";
+// Four world steps, 2 ms apart (clock_ns), truth x growing 0.1 m a row.
+const char* kWorldRows =
+    "1000000000,0.001,1.0,2.0,3.0,0.1,0,0,0,0,0,0\n"
+    "1002000000,0.003,1.1,2.0,3.0,0.1,0,0,0.1,0,0,0\n"
+    "1004000000,0.005,1.2,2.0,3.0,0.1,0,0,0.3,0.4,0.5,0\n"
+    "1006000000,0.007,1.3,2.0,3.0,0.1,0,0,0,0,0,0\n";
+
+struct Files {
+    std::string dir, world, flight, log;
+};
+
+Files files(const std::string& tag) {
+    Files f;
+    f.dir = "/tmp/rigidlift-merge-" + std::to_string(::getpid()) + "-" + tag;
+    std::system(("mkdir -p " + f.dir).c_str());
+    f.world = f.dir + "/world.csv";
+    f.flight = f.dir + "/flight.csv";
+    f.log = f.dir + "/log.csv";
+    return f;
+}
+
+void write(const std::string& path, const std::string& text) {
+    std::ofstream(path) << text;
+}
+
+// The leader's flight.csv: log.csv's columns, then clock_ns and a timing column.
+struct Flight {
+    std::vector<std::string> columns;
+    std::string text;
+    explicit Flight(const BoardConfig& board) : columns(sil::logColumns(board)) {
+        columns.push_back("clock_ns");
+        columns.push_back("tick_us_max");
+        for (std::size_t k = 0; k < columns.size(); ++k) text += (k ? "," : "") + columns[k];
+        text += "\n";
+    }
+    // Every column "0" (mode "flying", t and x..yaw the leader's own "9")
+    // unless given.
+    void row(const std::map<std::string, std::string>& values) {
+        for (std::size_t k = 0; k < columns.size(); ++k) {
+            const std::string& c = columns[k];
+            std::string v = (k <= 9) ? "9" : (c == "mode" ? "flying" : "0");
+            if (const auto it = values.find(c); it != values.end()) v = it->second;
+            text += (k ? "," : "") + v;
+        }
+        text += "\n";
+    }
+};
+
+std::vector<std::vector<std::string>> readCsv(const std::string& path) {
+    std::vector<std::vector<std::string>> out;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        std::vector<std::string> fields;
+        std::stringstream s(line);
+        std::string f;
+        while (std::getline(s, f, ',')) fields.push_back(f);
+        out.push_back(fields);
+    }
+    return out;
+}
+
+std::string mergeError(const BoardConfig& board, const sil::Scenario& sc, const Files& f) {
+    try {
+        sil::mergeLogs(board, sc, f.world, f.flight, f.log);
+    } catch (const ConfigError& e) {
+        return e.what();
+    }
+    return "<no error>";
+}
+
+}  // namespace
+
+TEST_GROUP(LogMerge) {
+    BoardConfig board;
+    sil::Scenario scenario;
+    void setup() override {
+        board = loadBoardConfig(test::source("board/qdrone-pair.toml"));
+        scenario = sil::parseScenario(kScenario, "merge.toml", test::idsOf(board));
+    }
+    // The flight of the hand-worked example.
+    Flight example() {
+        Flight fl(board);
+        fl.row({{"clock_ns", "999000000"}});  // before the world started: skipped
+        // 0.5 ms after world row 0: t = 0.001 + 0.25 * 0.002, truth of row 0.
+        fl.row({{"clock_ns", "1000500000"},
+                {"xd", "0.9"},
+                {"yd", "2.0"},
+                {"zd", "3.0"},
+                {"sat_1", "1"},
+                {"est_roll", "0.125"}});
+        // 1.6 ms after row 1: t = 0.003 + 0.8 * 0.002, truth of row 2 (0.4 ms away).
+        fl.row({{"clock_ns", "1003600000"}, {"xd", "1.0"}, {"yd", "2.0"}, {"zd", "2.5"}});
+        fl.row({{"clock_ns", "1005000000"}});  // t = 0.006 > duration: skipped
+        fl.row({{"clock_ns", "1008000000"}});  // after the world stopped: skipped
+        return fl;
+    }
+};
+
+TEST(LogMerge, JoinsOnTheMonotonicClockAndKeepsTheLockstepColumns) {
+    const Files f = files("join");
+    write(f.world, std::string(kWorldHeader) + kWorldRows);
+    write(f.flight, example().text);
+    const sil::MergeResult r = sil::mergeLogs(board, scenario, f.world, f.flight, f.log);
+    CHECK_EQUAL(5, r.flight_rows);
+    CHECK_EQUAL(3, r.skipped_rows);
+
+    const auto rows = readCsv(f.log);
+    const std::vector<std::string> columns = sil::logColumns(board);
+    CHECK_EQUAL(3u, rows.size());
+    CHECK(rows[0] == columns);
+    auto at = [&](int row, const std::string& name) {
+        const auto it = std::find(columns.begin(), columns.end(), name);
+        return rows[row][it - columns.begin()];
+    };
+    CHECK_EQUAL(columns.size(), rows[1].size());
+    DOUBLES_EQUAL(0.0015, std::stod(at(1, "t")), 1e-12);
+    DOUBLES_EQUAL(1.0, std::stod(at(1, "x")), 0.0);  // the truth, not the leader's 9
+    DOUBLES_EQUAL(0.1, std::stod(at(1, "vx")), 0.0);
+    DOUBLES_EQUAL(0.0, std::stod(at(1, "roll")), 0.0);
+    STRCMP_EQUAL("flying", at(1, "mode").c_str());
+    STRCMP_EQUAL("0.125", at(1, "est_roll").c_str());  // passed through as written
+    DOUBLES_EQUAL(0.0046, std::stod(at(2, "t")), 1e-12);
+    DOUBLES_EQUAL(1.2, std::stod(at(2, "x")), 0.0);
+    DOUBLES_EQUAL(0.3, std::stod(at(2, "roll")), 0.0);
+    DOUBLES_EQUAL(0.4, std::stod(at(2, "pitch")), 0.0);
+    DOUBLES_EQUAL(0.5, std::stod(at(2, "yaw")), 0.0);
+}
+
+TEST(LogMerge, SummaryFiguresWorkedByHand) {
+    const Files f = files("summary");
+    write(f.world, std::string(kWorldHeader) + kWorldRows);
+    write(f.flight, example().text);
+    const sil::SimSummary s = sil::mergeLogs(board, scenario, f.world, f.flight, f.log).summary;
+    CHECK_FALSE(s.crashed);
+    CHECK(s.completed);
+    CHECK_EQUAL(2, s.rows);
+    // Only the second row (t = 0.0046) is inside the window (t >= 0.003):
+    // e = (1.2, 2.0, 3.0) - (1.0, 2.0, 2.5) = (0.2, 0, 0.5).
+    DOUBLES_EQUAL(0.2, s.rms_error.x(), 1e-12);
+    DOUBLES_EQUAL(0.0, s.rms_error.y(), 1e-12);
+    DOUBLES_EQUAL(0.5, s.rms_error.z(), 1e-12);
+    DOUBLES_EQUAL(0.2, s.max_error.x(), 1e-12);
+    DOUBLES_EQUAL(0.5, s.max_error.z(), 1e-12);
+    DOUBLES_EQUAL(0.2, s.final_error.x(), 1e-12);
+    DOUBLES_EQUAL(0.5, s.final_error.z(), 1e-12);
+    // Tilt of roll 0.3, pitch 0.4 (ZYX): cos(tilt) = R_zz = cos 0.3 cos 0.4
+    // = 0.955336 * 0.921061 = 0.879923, tilt = acos(0.879923) = 0.495096 rad.
+    DOUBLES_EQUAL(0.495096, s.max_tilt_rad, 1e-5);
+    DOUBLES_EQUAL(0.5, s.saturated_fraction, 1e-12);  // sat_1 = 1 in one row of two
+    DOUBLES_EQUAL(0.0046, s.sim_time_s, 1e-12);
+}
+
+TEST(LogMerge, CrashedWhenTheWorldsLastRowSaysSo) {
+    const Files f = files("crash");
+    write(f.world, std::string(kWorldHeader) + kWorldRows +
+                       "1008000000,0.009,1.3,2.0,3.0,0.1,0,0,0,0,0,1\n");
+    write(f.flight, example().text);
+    const sil::SimSummary s = sil::mergeLogs(board, scenario, f.world, f.flight, f.log).summary;
+    CHECK(s.crashed);
+    CHECK_FALSE(s.completed);
+}
+
+TEST(LogMerge, BadFilesAreNamedWithLineAndReason) {
+    const Files f = files("bad");
+    write(f.flight, example().text);
+    write(f.world, "clock_ns,t,x,y,z,vx,vy,vz,roll,yaw,crashed\n1,0.001,0,0,0,0,0,0,0,0,0\n");
+    std::string e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find(f.world + ":1:1: pitch: missing column") != std::string::npos, e.c_str());
+
+    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0\n");
+    e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find(f.world + ":2:1: row has 4 fields, the header 12") != std::string::npos,
+               e.c_str());
+
+    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0,3.0,0,0,0,0,0,0,2\n");
+    e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find(f.world + ":2:") != std::string::npos && e.find("crashed") != e.npos,
+               e.c_str());
+
+    write(f.world, std::string(kWorldHeader) + kWorldRows);
+    Flight fl(board);
+    fl.row({{"clock_ns", "1000500000"}, {"xd", "abc"}});
+    write(f.flight, fl.text);
+    e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find(f.flight + ":2:") != std::string::npos &&
+                   e.find("xd: 'abc' is not a finite number") != e.npos,
+               e.c_str());
+
+    std::string swapped = example().text;
+    swapped.replace(swapped.find("xd,yd"), 5, "yd,xd");
+    write(f.flight, swapped);
+    e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find("column 11 is 'yd', log.csv has 'xd'") != std::string::npos, e.c_str());
+
+    std::string no_clock = example().text;
+    no_clock.replace(no_clock.find("clock_ns"), 8, "clock_xx");
+    write(f.flight, no_clock);
+    e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find("clock_ns: missing column") != std::string::npos, e.c_str());
+}
+
+TEST(LogMerge, TheToolExitsTwoOnBadInput) {
+    const Files f = files("tool");
+    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0\n");
+    write(f.flight, example().text);
+    write(f.dir + "/merge.toml", kScenario);
+    const test::ProcessResult r = test::runSim(
+        "--merge --board " + test::source("board/qdrone-pair.toml") + " --scenario " + f.dir +
+            "/merge.toml --world-log " + f.world + " --flight-log " + f.flight + " --out " + f.dir,
+        "merge-tool");
+    CHECK_EQUAL(2, r.status);
+    CHECK_TEXT(r.err.find(f.world + ":2:1:") != std::string::npos, r.err.c_str());
+}
