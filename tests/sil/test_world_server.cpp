@@ -223,3 +223,28 @@ TEST(WorldServer, LinkLossEventsCannotBeServed) {
         CHECK_TEXT(what.find("follower_link_loss") != std::string::npos, what.c_str());
     }
 }
+
+TEST(WorldServer, TheToolRefusesLinkLossAndStopsOnSigterm) {
+    const std::string board_arg = " --board " + test::source("board/qdrone-pair.toml");
+    test::ProcessResult r =
+        test::runSim("--serve" + board_arg + " --port 27100 --scenario " +
+                         test::source("board/scenarios/follower-link-loss.toml"),
+                     "serve-linkloss");
+    CHECK_EQUAL(2, r.status);
+    CHECK_TEXT(r.err.find("follower_link_loss") != std::string::npos, r.err.c_str());
+
+    // SIGTERM while waiting for the start: exit 0, nothing stepped, and a
+    // world.csv with its header only.
+    const std::string dir = "/tmp/rigidlift-serve-" + std::to_string(::getpid());
+    const std::string sim = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-sim";
+    const int raw = std::system(
+        ("timeout --preserve-status -s TERM 1 " + sim + " --serve" + board_arg + " --port 27200 --scenario " +
+         test::source("board/scenarios/hover.toml") + " --out " + dir + " >" + dir + ".out 2>&1")
+            .c_str());
+    CHECK(WIFEXITED(raw));
+    CHECK_EQUAL(0, WEXITSTATUS(raw));
+    const std::string out = test::slurp(dir + ".out");
+    CHECK_TEXT(out.find("--serve: 0 steps") != std::string::npos, out.c_str());
+    STRCMP_EQUAL("clock_ns,t,x,y,z,vx,vy,vz,roll,pitch,yaw,crashed\n",
+                 test::slurp(dir + "/world.csv").c_str());
+}
