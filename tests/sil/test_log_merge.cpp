@@ -3,6 +3,7 @@
 // summary's figures worked out by hand, bad files named by file:line.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -12,6 +13,7 @@
 
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
+#include "firmware/csv_writer.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/log_merge.hpp"
 #include "firmware/sil/scenario.hpp"
@@ -254,4 +256,65 @@ TEST(LogMerge, TheToolExitsTwoOnBadInput) {
         "merge-tool");
     CHECK_EQUAL(2, r.status);
     CHECK_TEXT(r.err.find(f.world + ":2:1:") != std::string::npos, r.err.c_str());
+}
+
+// A lockstep run's log.csv turned into the two live files (world.csv: its
+// truth columns on a clock; flight.csv: the log itself plus clock_ns and a
+// timing column) must merge back into the same log and the same figures, to
+// the log's 7 significant digits: the two summaries mean the same thing.
+TEST(LogMerge, MergingALockstepRunReproducesItsLogAndSummary) {
+    const sil::Scenario takeoff = sil::parseScenario(R"(schema = 1
+name = "takeoff"
+duration = 6.0
+seed = 5
+[start]
+position = [0.0, 0.0, 0.0]
+yaw = 0.0
+[[setpoint]]
+t = 4.0
+position = [0.1, -0.1, 0.4]
+yaw = 0.0
+shape = "minjerk"
+)",
+                                                     "takeoff.toml", test::idsOf(board));
+    const Files f = files("lockstep");
+    const std::string lockstep_log = f.dir + "/lockstep.csv";
+    sil::SimSummary lockstep;
+    {
+        CsvWriter log(lockstep_log);
+        sil::LockstepSim sim(board, takeoff, takeoff.seed);
+        sil::LockstepSim::writeHeader(log, board);
+        lockstep = sim.run(&log);
+        CHECK(log.close());
+    }
+    const auto rows = readCsv(lockstep_log);
+    std::string world = kWorldHeader, flight;
+    for (std::size_t k = 0; k < rows[0].size(); ++k) flight += rows[0][k] + ",";
+    flight += "clock_ns,tick_us\n";
+    for (std::size_t r = 1; r < rows.size(); ++r) {
+        const long long clock = 7'000'000'000LL + std::llround(std::stod(rows[r][0]) * 1e9);
+        world += std::to_string(clock);
+        for (int k = 0; k < 10; ++k) world += "," + rows[r][k];
+        world += ",0\n";
+        for (const std::string& v : rows[r]) flight += v + ",";
+        flight += std::to_string(clock) + ",3\n";
+    }
+    write(f.world, world);
+    write(f.flight, flight);
+    const sil::SimSummary merged = sil::mergeLogs(board, takeoff, f.world, f.flight, f.log).summary;
+
+    STRCMP_EQUAL(test::slurp(lockstep_log).c_str(), test::slurp(f.log).c_str());
+    CHECK_FALSE(lockstep.crashed);
+    CHECK_FALSE(merged.crashed);
+    CHECK_EQUAL(lockstep.rows, merged.rows);
+    // Positions of about 1 m logged to 7 digits: each error is off by < 1e-6 m.
+    for (int k = 0; k < 3; ++k) {
+        DOUBLES_EQUAL(lockstep.rms_error(k), merged.rms_error(k), 1e-6);
+        DOUBLES_EQUAL(lockstep.max_error(k), merged.max_error(k), 1e-6);
+        DOUBLES_EQUAL(lockstep.final_error(k), merged.final_error(k), 1e-6);
+    }
+    CHECK(lockstep.max_error.maxCoeff() > 0.01);  // the reference moved: not all zeros
+    DOUBLES_EQUAL(lockstep.max_tilt_rad, merged.max_tilt_rad, 1e-6);
+    DOUBLES_EQUAL(lockstep.saturated_fraction, merged.saturated_fraction, 0.0);
+    DOUBLES_EQUAL(lockstep.sim_time_s, merged.sim_time_s, 1e-6);
 }
