@@ -15,6 +15,8 @@ namespace {
 
 using control::Vec3;
 
+constexpr double kEndTolerance = 0.05;  // s: five of the leader's 10 ms log rows
+
 // A CSV file read whole: the header's names and every row's fields, each
 // with where it starts (for error messages). No quoting: our writers never
 // quote (CsvWriter writes names, numbers and mode names only).
@@ -242,7 +244,9 @@ MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
         s.crashed = true;
         s.crash_reason = kDivergedReason;
     }
-    s.completed = !s.crashed;
+    // Completed: flown to the scenario's end (to within a few 100 Hz rows; a
+    // world stopped early, e.g. by a signal, did not complete it).
+    s.completed = !s.crashed && last_t >= scenario.duration - kEndTolerance;
     s.sim_time_s = last_t;
     s.wall_time_s = static_cast<double>(last_clock - world.front().clock_ns) * 1e-9;
     score.finish(final_error, s);

@@ -11,8 +11,8 @@
 // row nearest in clock_ns; the extra columns are dropped. Flight rows outside
 // the world's span or beyond the scenario's duration are skipped (the lockstep
 // log covers (0, duration]). The summary is scored by the same FlightScore as
-// the lockstep run, and the run counts as crashed when world.csv's last row
-// says so.
+// the lockstep run; the run counts as crashed when world.csv's last row says
+// so, and as completed when not crashed and its rows reach the scenario's end.
 #pragma once
 
 #include <cstdint>

@@ -206,6 +206,16 @@ TEST(LogMerge, CrashedWhenTheWorldsLastRowSaysSo) {
     CHECK_FALSE(s.completed);
 }
 
+TEST(LogMerge, AWorldStoppedEarlyDidNotComplete) {
+    const Files f = files("early");
+    write(f.world, std::string(kWorldHeader) + kWorldRows);
+    write(f.flight, example().text);
+    scenario.duration = 1.0;  // the world's rows end at 7 ms
+    const sil::SimSummary s = sil::mergeLogs(board, scenario, f.world, f.flight, f.log).summary;
+    CHECK_FALSE(s.crashed);
+    CHECK_FALSE(s.completed);
+}
+
 TEST(LogMerge, BadFilesAreNamedWithLineAndReason) {
     const Files f = files("bad");
     write(f.flight, example().text);
