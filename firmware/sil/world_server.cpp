@@ -22,8 +22,7 @@ using hal::Nanoseconds;
 namespace wire = hal::host::wire;
 
 Nanoseconds monotonicNow() noexcept {
-    static const hal::linux_board::MonotonicClock clock;
-    return clock.now();
+    return hal::linux_board::MonotonicClock().now();
 }
 
 // world.csv rows go through a ring to a normal thread that writes and
@@ -311,6 +310,9 @@ std::string WorldServer::summaryLine() const {
     s << "rigidlift-sim --serve: " << stats_.steps << " steps (t = " << time() << " s), "
       << stats_.late_steps << " late steps, " << stats_.slipped_ms << " ms slipped; rejected";
     for (int k = 0; k <= n_; ++k) s << " slot" << k << "=" << stats_.rejected[k];
+    // Datagrams from an address other than the slot's process (UdpLink drops them).
+    s << "; foreign";
+    for (int k = 0; k <= n_; ++k) s << " slot" << k << "=" << slots_[k].link->counters().foreign;
     s << "; ESC timeouts";
     for (int k = 1; k <= n_; ++k) s << " slot" << k << "=" << stats_.esc_timeouts[k];
     if (world_->crashed()) s << "; CRASHED: " << hal::host::crashReasonName(world_->crashReason());
