@@ -46,23 +46,29 @@ FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& con
     return r;
 }
 
-void writeFlightHeader(CsvWriter& log, const BoardConfig& config, bool timing_columns) {
+std::vector<std::string> flightLogColumns(const BoardConfig& config, bool timing_columns) {
+    std::vector<std::string> columns;
     for (const char* c : {"t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "xd", "yd",
                           "zd", "yawd", "fdx", "fdy", "fdz", "mode"}) {
-        log.text(c);
+        columns.emplace_back(c);
     }
     for (int i = 0; i < config.vehicle_count; ++i) {
         const std::string k = std::to_string(config.vehicles[i].id);
-        for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) log.text((c + k).c_str());
+        for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) columns.push_back(c + k);
     }
     for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix",
                           "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
-        log.text(c);
+        columns.emplace_back(c);
     }
     if (timing_columns) {
         for (const char* c : {"clock_ns", "lateness_max_us", "deadline_misses", "tick_max_us"})
-            log.text(c);
+            columns.emplace_back(c);
     }
+    return columns;
+}
+
+void writeFlightHeader(CsvWriter& log, const BoardConfig& config, bool timing_columns) {
+    for (const std::string& c : flightLogColumns(config, timing_columns)) log.text(c.c_str());
     log.endRow();
 }
 

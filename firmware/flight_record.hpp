@@ -8,6 +8,8 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include "control/math.hpp"
 #include "firmware/board_config.hpp"
@@ -49,6 +51,8 @@ struct FlightRecord {
 FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& config,
                                 hal::Nanoseconds now, hal::Nanoseconds boot) noexcept;
 
+// The column names, in order (the simulator's log.csv: timing_columns false).
+std::vector<std::string> flightLogColumns(const BoardConfig& config, bool timing_columns);
 void writeFlightHeader(CsvWriter& log, const BoardConfig& config, bool timing_columns);
 void writeFlightRow(CsvWriter& log, const FlightRecord& r, bool timing_columns) noexcept;
 
