@@ -262,6 +262,18 @@ void WorldServer::run(double end_time_s, const std::atomic<bool>& stop, CsvWrite
         });
     }
 
+    // The world is the vehicles' physics and their IMUs: when it stalls, the
+    // firmware sees its IMU go silent (timeouts.imu is 10 ms). So it steps on
+    // a SCHED_FIFO thread just below the firmware's own priority (the writer
+    // thread, started above, stays at normal priority). Without the privilege
+    // this is a warning and the world runs at normal priority.
+    hal::linux_board::RealtimeSettings realtime;
+    realtime.priority = 79;
+    realtime.lock_memory = false;  // a sanitizer build's shadow memory is terabytes
+    const std::string warnings = hal::linux_board::prepareRealtimeThread(realtime);
+    if (!warnings.empty())
+        std::fprintf(stderr, "rigidlift-sim --serve: warning: %s\n", warnings.c_str());
+
     const Nanoseconds end = hal::host::toNanoseconds(end_time_s);
     hal::linux_board::PeriodicTimer timer(kStep);
     timer.start();
