@@ -37,3 +37,13 @@ target_link_libraries(rigidlift_sil PUBLIC rigidlift_firmware rigidlift_hal_host
 
 add_executable(rigidlift-sim apps/sim_main.cpp)
 target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil CLI11::CLI11)
+
+# The same team with its links on real UDP sockets over loopback (hal/linux):
+# what the timing benchmarks run (tests/bench, rigidlift-rtbench).
+add_library(rigidlift_sil_udp STATIC sil/udp_team.cpp)
+target_link_libraries(rigidlift_sil_udp PUBLIC rigidlift_sil rigidlift_hal_linux)
+
+# The 1 kHz real-time loop benchmark: the leader's tick (or the bare timer) on
+# SCHED_FIFO for S seconds, wake-up lateness and per-tick CPU time.
+add_executable(rigidlift-rtbench apps/rtbench_main.cpp)
+target_link_libraries(rigidlift-rtbench PRIVATE rigidlift_sil_udp CLI11::CLI11)

@@ -17,6 +17,3 @@ target_link_libraries(rigidlift_hal_host PUBLIC rigidlift_hal)
 add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/realtime.cpp)
 target_include_directories(rigidlift_hal_linux PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_hal_linux PUBLIC rigidlift_hal)
-
-add_executable(rigidlift-rtbench linux/rtbench_main.cpp)
-target_link_libraries(rigidlift-rtbench PRIVATE rigidlift_hal_linux)

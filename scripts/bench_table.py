@@ -17,7 +17,10 @@ print(f"|{'-' * 46}|{'-' * 14}|{'-' * 8}|")
 for name, agg in rows.items():
     med = agg["median"]
     unit = med.get("time_unit", "ns")
-    cv = agg.get("cv", {}).get("cpu_time", 0.0)
+    # Manual-time benchmarks time themselves (e.g. thread CPU around the part
+    # that matters): their figure is the real_time field.
+    field = "real_time" if name.endswith("/manual_time") else "cpu_time"
+    cv = agg.get("cv", {}).get(field, 0.0)
     label = med.get("label", "")
     extra = f"  {label}" if label else ""
-    print(f"| {name:<44} | {med['cpu_time']:>9.1f} {unit:<2} | {100 * cv:>5.1f}% |{extra}")
+    print(f"| {name:<44} | {med[field]:>9.1f} {unit:<2} | {100 * cv:>5.1f}% |{extra}")

@@ -1,0 +1,188 @@
+#include "firmware/sil/udp_team.hpp"
+
+#include <stdexcept>
+
+#include "firmware/sil/lockstep_sim.hpp"
+
+namespace rigidlift::firmware::sil {
+namespace {
+
+using hal::Nanoseconds;
+using hal::linux_board::UdpLink;
+
+constexpr Nanoseconds kTick = 1'000'000;  // 1 kHz
+// Each board's clock starts somewhere else (as in LockstepSim): the firmware
+// must not assume synchronised clocks, here either.
+constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
+constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
+
+}  // namespace
+
+UdpPair openUdpPair(const std::string& host, std::string& error) {
+    auto addr = [&](int port) { return host + ":" + std::to_string(port); };
+    // Bind a to a free port (aimed anywhere), bind b to a free port aimed at
+    // a, then re-open a on its port aimed at b. Another process may take a's
+    // port in between: retry a few times.
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        std::optional<UdpLink> probe = UdpLink::open(addr(0), addr(9), error);
+        if (!probe) return {};
+        const int port_a = probe->localPort();
+        std::optional<UdpLink> b = UdpLink::open(addr(0), addr(port_a), error);
+        if (!b) return {};
+        const int port_b = b->localPort();
+        probe.reset();
+        std::optional<UdpLink> a = UdpLink::open(addr(port_a), addr(port_b), error);
+        if (!a) continue;
+        UdpPair p;
+        p.a.emplace(std::move(*a));
+        p.b.emplace(std::move(*b));
+        return p;
+    }
+    error += " (8 attempts)";
+    return {};
+}
+
+Scenario timingHoverScenario(const std::vector<int>& vehicle_ids) {
+    return parseScenario(R"(schema = 1
+name = "timing-hover"
+duration = 86400.0
+seed = 1
+[start]
+position = [0.0, 0.0, 0.0]
+yaw = 0.0
+[[setpoint]]
+t = 4.0
+position = [0.0, 0.0, 0.6]
+yaw = 0.0
+shape = "minjerk"
+)",
+                         "timing-hover (built in)", vehicle_ids);
+}
+
+// Motion capture as the ground station sees it: the simulated cameras' frames
+// re-stamped on the ground station's clock.
+class UdpTeam::MocapAdapter final : public MocapSource {
+  public:
+    MocapAdapter(hal::host::SimMocap& mocap, Nanoseconds offset) : mocap_(mocap), offset_(offset) {}
+    bool poll(MocapFix& fix) noexcept override {
+        hal::host::MocapSample s;
+        if (!mocap_.read(s)) return false;
+        fix.valid = true;
+        fix.time = s.time + offset_;
+        fix.position = s.position;
+        fix.yaw = s.yaw;
+        return true;
+    }
+
+  private:
+    hal::host::SimMocap& mocap_;
+    Nanoseconds offset_;
+};
+
+UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed)
+    : board_(board),
+      trajectory_(scenario.start_position, scenario.start_yaw),
+      auto_takeoff_(scenario.auto_takeoff) {
+    for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
+    const hal::host::SimParams& p = scenario.sim;
+    const int n = board.vehicle_count;
+    const int leader_index = board.leader_index;
+
+    // The true team off the nominal one, as in LockstepSim.
+    const control::TeamDescription truth = hal::host::trueTeam(board.team, p, seed);
+    world_ =
+        std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
+    const hal::host::RotorGeometry geometry = rotorGeometry(board.rotors);
+    for (int i = 0; i < n; ++i) world_->setRotorGeometry(i, geometry);
+    const control::TeamModel nominal = control::buildTeamModel(board.team);
+    mocap_ = std::make_unique<hal::host::SimMocap>(*world_, clock_, p, seed + 11);
+    mocap_->setMarkerOffset(nominal.com_design - world_->mass().com_design);
+    mocap_source_ = std::make_unique<MocapAdapter>(*mocap_, kGroundClockOffset);
+
+    for (int i = 0; i < n; ++i) {
+        clocks_.push_back(
+            std::make_unique<hal::host::OffsetClock>(clock_, kVehicleClockOffset * (i + 1)));
+        imus_.push_back(
+            std::make_unique<hal::host::SimImu>(*world_, i, *clocks_[i], p, seed + 100 + i));
+        motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
+    }
+    clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kGroundClockOffset));
+
+    // Links: the ground link first, then one per follower in file order.
+    for (int k = 0; k < n; ++k) {
+        std::string error;
+        UdpPair pair = openUdpPair("127.0.0.1", error);
+        if (!pair.a)
+            throw std::runtime_error("UdpTeam: loopback link " + std::to_string(k) + ": " + error);
+        leader_links_.push_back(std::make_unique<UdpLink>(std::move(*pair.a)));
+        far_links_.push_back(std::make_unique<UdpLink>(std::move(*pair.b)));
+    }
+
+    VehicleIo leader_io;
+    leader_io.clock = clocks_[leader_index].get();
+    leader_io.imu = imus_[leader_index].get();
+    leader_io.motors = motors_[leader_index].get();
+    leader_io.ground = leader_links_[0].get();
+    for (int k = 1; k < n; ++k) leader_io.peers[k - 1] = leader_links_[k].get();
+    leader_ = std::make_unique<LeaderCore>(board, leader_io);
+
+    int slot = 1;
+    for (int i = 0; i < n; ++i) {
+        if (i == leader_index) continue;
+        VehicleIo io;
+        io.clock = clocks_[i].get();
+        io.imu = imus_[i].get();
+        io.motors = motors_[i].get();
+        io.peers[0] = far_links_[slot].get();
+        followers_.push_back(std::make_unique<FollowerCore>(board, board.vehicles[i].id, io));
+        ++slot;
+    }
+    const hal::host::OffsetClock& ground_clock = *clocks_.back();
+    ground_ = std::make_unique<GroundStation>(board, trajectory_, *far_links_[0], ground_clock,
+                                              *mocap_source_, ground_clock.now());
+    // Section 4: the ground station starts streaming at t = 0 and asks to arm.
+    ground_->command(link::Command::kArm);
+}
+
+UdpTeam::~UdpTeam() = default;
+
+void UdpTeam::tickLeader() noexcept {
+    leader_->tick();
+}
+
+void UdpTeam::stepOthers() noexcept {
+    for (auto& f : followers_) f->tick();
+    world_->step();
+    clock_.advance(kTick);
+    mocap_->tick();
+    // The simulated operator (as LockstepSim's): arm, repeated every 0.5 s
+    // until the leader reports armed, then take off.
+    const Mode mode = leader_->status().mode;
+    if (!takeoff_sent_) {
+        if (mode == Mode::kArmed && auto_takeoff_) {
+            ground_->command(link::Command::kTakeoff);
+            takeoff_sent_ = true;
+        } else if (mode == Mode::kDisarmed && ticks_ % 500 == 0 && ticks_ > 0) {
+            ground_->command(link::Command::kArm);
+        }
+    }
+    ground_->tick();
+    ++ticks_;
+}
+
+bool UdpTeam::flyUntilSettled(double settle_s, double max_s) noexcept {
+    double flying_since = -1.0;
+    while (time() < max_s && !world_->crashed()) {
+        step();
+        if (leader_->status().mode != Mode::kFlying) {
+            flying_since = -1.0;
+        } else if (flying_since < 0) {
+            flying_since = time();
+        } else if (time() - flying_since >= settle_s) {
+            return true;
+        }
+    }
+    return false;
+}
+
+}  // namespace rigidlift::firmware::sil
