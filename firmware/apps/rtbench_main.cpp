@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
     std::vector<Nanoseconds> lateness(static_cast<std::size_t>(ticks), 0);
     std::vector<Nanoseconds> tick_cpu(leader_mode ? lateness.size() : 0, 0);
     std::vector<Nanoseconds> others_cpu(tick_cpu.size(), 0);
+    std::vector<Nanoseconds> clock_read(tick_cpu.size(), 0);
 
     const std::string warnings = prepareRealtimeThread(settings);
     if (!warnings.empty()) std::cerr << "rigidlift-rtbench: warning: " << warnings << "\n";
@@ -134,6 +135,9 @@ int main(int argc, char** argv) {
     for (long k = 0; k < ticks; ++k) {
         lateness[static_cast<std::size_t>(k)] = std::max<Nanoseconds>(timer.wait(), 0);
         if (!leader_mode) continue;
+        // The measurement's own cost right after the wake-up (one clock read
+        // of it is inside each tick's figure), then the tick.
+        const Nanoseconds r0 = threadCpuNs();
         const Nanoseconds t0 = threadCpuNs();
         team->tickLeader();
         const Nanoseconds t1 = threadCpuNs();
@@ -141,6 +145,7 @@ int main(int argc, char** argv) {
         const Nanoseconds t2 = threadCpuNs();
         tick_cpu[static_cast<std::size_t>(k)] = t1 - t0;
         others_cpu[static_cast<std::size_t>(k)] = t2 - t1;
+        clock_read[static_cast<std::size_t>(k)] = t0 - r0;
         not_flying += team->leader().status().mode == Mode::kFlying ? 0 : 1;
     }
 
@@ -163,6 +168,7 @@ int main(int argc, char** argv) {
             send_failures += team->leaderLink(k).counters().send_failures;
         std::cout << ",\n \"leader_tick_cpu_us\": " << summary(tick_cpu)
                   << ",\n \"leader_ticks_over_20us\": " << over_budget
+                  << ",\n \"cpu_clock_read_us\": " << summary(clock_read)
                   << ",\n \"follower_world_ground_cpu_us\": " << summary(others_cpu)
                   << ",\n \"ticks_not_flying\": " << not_flying
                   << ", \"follower_commands_received\": " << heard

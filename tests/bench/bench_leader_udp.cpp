@@ -92,7 +92,11 @@ BENCHMARK(BM_LeaderTickInFlightUdp)->Unit(benchmark::kMicrosecond);
 // the "time" of this benchmark is the tick's thread CPU time, one clock read
 // included), split by the tick's slot in the 100 Hz cycle: slot 0 runs the
 // mode machine and the position loop, slot 5 sends the telemetry.
+// Argument 1: sleep 0.9 ms after each step, as the 1 kHz loop does, so the
+// tick starts with whatever caches the rest of the machine left it (the
+// figure the real-time loop sees; argument 0 is back to back, caches warm).
 void BM_LeaderTickInFlightUdpThreadCpu(benchmark::State& state) {
+    const bool sleep_between_ticks = state.range(0) != 0;
     const std::unique_ptr<sil::UdpTeam> team = flyingTeam(state, pairBoard());
     if (!team) return;
     const std::uint64_t before = team->follower(0).status().commands_received;
@@ -110,6 +114,10 @@ void BM_LeaderTickInFlightUdpThreadCpu(benchmark::State& state) {
         if (slot == 0) sum_slot0 += dt, ++count_slot0;
         if (slot == 5) sum_slot5 += dt, ++count_slot5;
         team->stepOthers();
+        if (sleep_between_ticks) {
+            timespec rest{0, 900'000};
+            ::nanosleep(&rest, nullptr);
+        }
     }
     if (!checkFlight(state, *team, before, count)) return;
     auto us = [](std::int64_t ns, std::int64_t n) {
@@ -123,7 +131,17 @@ void BM_LeaderTickInFlightUdpThreadCpu(benchmark::State& state) {
                   us(sum_slot0, count_slot0), us(sum_slot5, count_slot5), us(max, 1));
     state.SetLabel(label);
 }
-BENCHMARK(BM_LeaderTickInFlightUdpThreadCpu)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LeaderTickInFlightUdpThreadCpu)
+    ->ArgName("sleep")
+    ->Arg(0)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LeaderTickInFlightUdpThreadCpu)
+    ->ArgName("sleep")
+    ->Arg(1)
+    ->Iterations(2000)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 
 // What the measurement itself costs, to read the figure above against: one
 // PauseTiming/ResumeTiming pair around nothing, and one thread-CPU clock read.
