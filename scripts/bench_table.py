@@ -22,5 +22,6 @@ for name, agg in rows.items():
     field = "real_time" if name.endswith("/manual_time") else "cpu_time"
     cv = agg.get("cv", {}).get(field, 0.0)
     label = med.get("label", "")
-    extra = f"  {label}" if label else ""
+    counters = " ".join(f"{k}={v:.1f}" for k, v in med.items() if k.endswith("_us"))
+    extra = "  " + " ".join(x for x in (label, counters) if x) if label or counters else ""
     print(f"| {name:<44} | {med[field]:>9.1f} {unit:<2} | {100 * cv:>5.1f}% |{extra}")

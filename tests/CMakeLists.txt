@@ -16,7 +16,7 @@ rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.
-rigidlift_add_test_suite(sil_tests sil rigidlift_sil)
+rigidlift_add_test_suite(sil_tests sil rigidlift_sil rigidlift_sil_udp)
 add_dependencies(sil_tests rigidlift-sim)
 
 # No heap after initialisation, over a whole simulated flight. Not linked with

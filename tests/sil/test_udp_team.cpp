@@ -1,0 +1,49 @@
+// The timing benchmarks' team (firmware/sil/udp_team): the same firmware in
+// the same host world, but every link a real UDP socket on loopback. It must
+// fly as the lockstep team does, or the benchmarks time the wrong tick.
+#include <cmath>
+
+#include "firmware/sil/udp_team.hpp"
+#include "sim_run.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+
+TEST_GROUP(UdpTeam){};
+
+TEST(UdpTeam, FliesAndHoversOverRealSockets) {
+    const BoardConfig board = loadBoardConfig(test::source("board/qdrone-pair-tuned.toml"));
+    sil::UdpTeam team(board, sil::timingHoverScenario(test::idsOf(board)), 1);
+    // Arming needs the estimator converged and the follower heard (a few s);
+    // the take-off is a 4 s minimum-jerk climb.
+    CHECK(team.flyUntilSettled(2.0, 30.0));
+    const std::uint64_t commands_before = team.follower(0).status().commands_received;
+    const std::uint64_t ticks_before = team.leader().status().ticks;
+    // Hover from 8 s after the climb's end, as the lockstep hover test does.
+    while (team.time() < 12.0) team.step();
+    double worst = 0.0;
+    bool flying = true;
+    while (team.time() < 20.0) {
+        team.step();
+        worst = std::max(worst, (team.world().position() - control::Vec3(0, 0, 0.6)).norm());
+        flying = flying && team.leader().status().mode == Mode::kFlying;
+    }
+    CHECK_FALSE(team.world().crashed());
+    CHECK(flying);
+    // The lockstep hover stays within 1 cm with the modelled 2 ms link
+    // latency; loopback delivers within the tick, so the same bound holds.
+    CHECK_TEXT(worst < 0.01, ("worst hover error " + std::to_string(worst) + " m").c_str());
+    // One FollowerCommand a tick went through the follower's socket (loopback
+    // may hold the last one or two for a tick under load, never lose them).
+    const std::uint64_t sent = team.leader().status().ticks - ticks_before;
+    const std::uint64_t heard = team.follower(0).status().commands_received - commands_before;
+    CHECK(heard + 2 >= sent);
+    CHECK(heard <= sent);
+    for (int k = 0; k <= team.followerCount(); ++k) {
+        CHECK_EQUAL(0u, team.leaderLink(k).counters().send_failures);
+        CHECK_EQUAL(0u, team.leaderLink(k).counters().foreign);
+    }
+    CHECK(team.leaderLink(0).counters().received > 0);  // the ground station's stream
+}
