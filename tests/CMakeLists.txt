@@ -22,7 +22,7 @@ add_dependencies(sil_tests rigidlift-sim)
 # No heap after initialisation, over a whole simulated flight. Not linked with
 # CppUTest: its leak detector replaces the global operator new.
 add_executable(noheap_tests ${CMAKE_CURRENT_SOURCE_DIR}/noheap/noheap_main.cpp)
-target_link_libraries(noheap_tests PRIVATE rigidlift_sil)
+target_link_libraries(noheap_tests PRIVATE rigidlift_sil rigidlift_sil_udp)
 target_compile_definitions(noheap_tests PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME noheap_tests COMMAND noheap_tests)
 # The firmware tests run rigidlift-inspect as a real process.

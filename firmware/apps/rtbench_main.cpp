@@ -125,6 +125,9 @@ int main(int argc, char** argv) {
     std::vector<Nanoseconds> others_cpu(tick_cpu.size(), 0);
     std::vector<Nanoseconds> clock_read(tick_cpu.size(), 0);
 
+#if defined(__SANITIZE_ADDRESS__)
+    settings.lock_memory = false;  // ASan's shadow memory is terabytes of address space
+#endif
     const std::string warnings = prepareRealtimeThread(settings);
     if (!warnings.empty()) std::cerr << "rigidlift-rtbench: warning: " << warnings << "\n";
     long not_flying = 0;

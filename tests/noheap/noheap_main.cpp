@@ -12,6 +12,7 @@
 #include "firmware/board_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/scenario.hpp"
+#include "firmware/sil/udp_team.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -117,6 +118,21 @@ int main() {
     // The flight must really have happened, or the zero proves nothing.
     if (sim.world().touchdownCount() < 1 || mode != Mode::kDisarmed) {
         std::printf("noheap: the team did not take off, hover and land\n");
+        return 1;
+    }
+
+    // The same firmware on real UDP sockets (the timing benchmarks' team):
+    // the sendto/recvfrom path from take-off to 10 s of hover.
+    sil::UdpTeam udp(board, sil::timingHoverScenario(ids), 1);
+    g_counting = true;
+    const bool flew = udp.flyUntilSettled(10.0, 30.0);
+    g_counting = false;
+    std::printf("noheap: UDP team: %llu ticks, %ld heap allocations in all, final mode %s\n",
+                static_cast<unsigned long long>(udp.leader().status().ticks), g_allocations.load(),
+                modeName(udp.leader().status().mode));
+    if (g_allocations.load() != 0) return 1;
+    if (!flew) {
+        std::printf("noheap: the UDP team did not reach 10 s in flying mode\n");
         return 1;
     }
     return 0;
