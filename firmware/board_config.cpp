@@ -108,6 +108,7 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     if (leaders == 0) root.fail("vehicle", "no vehicle has role \"leader\" (exactly one must)");
     cfg.vehicle_count = static_cast<int>(vehicles.size());
     readNetwork(root, vehicles, cfg);
+    readMocap(root, cfg);
     for (TomlFields& v : vehicles) v.finish();
     root.finish();
 

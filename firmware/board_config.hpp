@@ -9,6 +9,7 @@
 
 #include "control/allocation.hpp"
 #include "control/team_model.hpp"
+#include "firmware/mocap_config.hpp"
 #include "firmware/network_config.hpp"
 #include "firmware/parameters.hpp"
 
@@ -31,12 +32,13 @@ struct BoardConfig {
     std::string name;
     control::TeamDescription team;  // physics, for control/
     control::AllocationParams allocation;
-    ControlGains gains;  // [control], Table 2 and the loops' limits
-    RotorLayout rotors;  // [airframe], the X layout for the mixer
-    Timeouts timeouts;   // [timeouts]
+    ControlGains gains;       // [control], Table 2 and the loops' limits
+    RotorLayout rotors;       // [airframe], the X layout for the mixer
+    Timeouts timeouts;        // [timeouts]
     NetworkConfig network;    // [network] and each vehicle's address
     RealtimeConfig realtime;  // [realtime]
-    std::string text;    // the file's bytes, for the team-file hash the links carry
+    MocapConfig mocap;        // [mocap], how the ground station maps the tracked body
+    std::string text;         // the file's bytes, for the team-file hash the links carry
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;
     int leader_index = 0;  // index into vehicles of the one leader

@@ -12,7 +12,7 @@ function(rigidlift_add_test_suite name folder)
 endfunction()
 
 rigidlift_add_test_suite(control_tests control rigidlift_control)
-rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware)
+rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_gcs)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.
@@ -26,7 +26,7 @@ target_link_libraries(noheap_tests PRIVATE rigidlift_sil)
 target_compile_definitions(noheap_tests PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME noheap_tests COMMAND noheap_tests)
 # The firmware tests run rigidlift-inspect as a real process.
-add_dependencies(firmware_tests rigidlift-inspect)
+add_dependencies(firmware_tests rigidlift-inspect rigidlift-gcs)
 
 # Architecture: the include arrows of docs/architecture (control -> nothing of ours, ...).
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT_SOURCE_DIR})

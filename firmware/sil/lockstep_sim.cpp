@@ -52,7 +52,10 @@ hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors) {
 
 LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed,
                          const BoardConfig* follower_board)
-    : board_(board), scenario_(scenario), trajectory_(scenario.start_position, scenario.start_yaw) {
+    : board_(board),
+      scenario_(scenario),
+      trajectory_(scenario.start_position, scenario.start_yaw),
+      operator_(scenario) {
     for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
     first_setpoint_t_ = scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t;
     const hal::host::SimParams& p = scenario.sim;
@@ -113,8 +116,8 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
                                               *mocap_source_, ground_clock.now());
     event_ends_.assign(scenario.events.size(), -1.0);
-    // Section 4: the ground station starts streaming at t = 0 and asks to arm.
-    ground_->command(link::Command::kArm);
+    // Section 4: the ground station starts streaming at t = 0 and asks to arm
+    // (the operator's first update, in the first step).
 }
 
 LockstepSim::~LockstepSim() = default;
@@ -133,23 +136,11 @@ void LockstepSim::applyEvents(double t) noexcept {
         const ScenarioEvent& e = events[next_event_];
         switch (e.kind) {
             case EventKind::kArm:
-                ground_->command(link::Command::kArm);
-                break;
             case EventKind::kTakeoff:
-                ground_->command(link::Command::kTakeoff);
-                manual_ = true;
-                break;
             case EventKind::kLand:
-                ground_->command(link::Command::kLand);
-                break;
             case EventKind::kDisarm:
-                ground_->command(link::Command::kDisarm);
-                manual_ = true;
-                break;
             case EventKind::kKill:
-                ground_->command(link::Command::kKill);
-                manual_ = true;
-                break;
+                break;  // the operator's (ScenarioOperator, in step())
             case EventKind::kMocapDropout:
                 break;  // scheduled in the mocap model
             case EventKind::kFollowerLinkLoss:
@@ -190,26 +181,15 @@ void LockstepSim::applyEvents(double t) noexcept {
     world_->setDisturbance(force, torque);
 }
 
-void LockstepSim::autoPilot() noexcept {
-    // The simulated operator: arm at t = 0 (repeated every 0.5 s until the
-    // leader reports armed), then take off once armed.
-    if (manual_ || takeoff_sent_) return;
-    const Mode mode = leader().status().mode;
-    if (mode == Mode::kArmed && scenario_.auto_takeoff) {
-        ground_->command(link::Command::kTakeoff);
-        takeoff_sent_ = true;
-    } else if (mode == Mode::kDisarmed && ticks_ % 500 == 0 && ticks_ > 0) {
-        ground_->command(link::Command::kArm);
-    }
-}
-
 void LockstepSim::step() noexcept {
-    const double t = time();
-    applyEvents(t);
+    const hal::Nanoseconds now = clock_.now();
+    applyEvents(hal::toSeconds(now));
     world_->step();
     clock_.advance(kTick);
     mocap_->tick();
-    autoPilot();
+    // The simulated operator (the same one rigidlift-gcs --scenario plays)
+    // reads the leader's mode directly: the lockstep run has no telemetry lag.
+    operator_.update(now, leader().status().mode, [this](link::Command c) { ground_->command(c); });
     ground_->tick();
     for (auto& v : vehicles_) v->tick();
     ++ticks_;

@@ -16,9 +16,10 @@
 
 #include "control/trajectory.hpp"
 #include "firmware/board_config.hpp"
-#include "firmware/ground_station.hpp"
 #include "firmware/csv_writer.hpp"
+#include "firmware/ground_station.hpp"
 #include "firmware/sil/scenario.hpp"
+#include "firmware/sil/scenario_operator.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/offset_clock.hpp"
@@ -70,13 +71,15 @@ class LockstepSim {
   private:
     class MocapAdapter;
 
+    // The world's side of the events (faults, disturbances); the operator's
+    // commands come from operator_.
     void applyEvents(double t) noexcept;
-    void autoPilot() noexcept;
     void accumulate() noexcept;
 
     const BoardConfig& board_;
     const Scenario& scenario_;
     control::Trajectory trajectory_;
+    ScenarioOperator operator_;
     hal::host::LockstepClock clock_;
     std::unique_ptr<hal::host::World> world_;
     std::unique_ptr<hal::host::SimMocap> mocap_;
@@ -94,8 +97,6 @@ class LockstepSim {
 
     std::size_t next_event_ = 0;
     std::vector<double> event_ends_;  // per event: when its fault ends (or -1)
-    bool takeoff_sent_ = false;
-    bool manual_ = false;  // an arm/takeoff/disarm/kill event took over from the auto-pilot
     std::int64_t ticks_ = 0;
 
     // Summary accumulators.

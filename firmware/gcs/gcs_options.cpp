@@ -1,0 +1,94 @@
+#include "firmware/gcs/gcs_options.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include "firmware/config_error.hpp"
+#include "hal/linux/udp_link.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+GcsOptionsResult failed(const std::string& why) {
+    GcsOptionsResult r;
+    r.exit_code = kExitBadInput;
+    r.message = "rigidlift-gcs: " + why;
+    return r;
+}
+
+constexpr const char* kMocapSources =
+    "available: world (the live SIL's world, with --world HOST:PORT), none (no motion "
+    "capture); a rig client (NatNet, VRPN) is not implemented yet";
+
+}  // namespace
+
+GcsOptionsResult parseGcsOptions(const std::vector<std::string>& args) {
+    CLI::App app{
+        "rigidlift ground station: streams motion capture and the reference to the "
+        "leader at 100 Hz, sends its commands and shows its telemetry"};
+    GcsOptionsResult result;
+    GcsOptions& o = result.options;
+    std::string mocap, world;
+    app.add_option("--board", o.board, "team file (board/*.toml)")->required();
+    app.add_option("--scenario", o.scenario,
+                   "play this scenario's operator (board/scenarios/*.toml); default: a prompt");
+    app.add_option("--leader", o.leader, "HOST:PORT of the leader (default: the team file's)");
+    app.add_option("--mocap", mocap,
+                   "motion-capture source: world|none (default: world with --world)");
+    app.add_option("--world", world, "HOST:PORT of the live SIL's world (rigidlift-sim --serve)");
+    app.add_option("--status-period", o.status_period,
+                   "seconds between telemetry lines, 0: none (default 1)");
+    // CLI11 takes the arguments without the program name, last one first.
+    std::vector<std::string> reversed(args.rbegin(), args.rend());
+    try {
+        app.parse(reversed);
+    } catch (const CLI::CallForHelp&) {
+        result.message = app.help();
+        return result;
+    } catch (const CLI::ParseError& e) {
+        return failed(e.what());
+    }
+    std::string error;
+    if (!world.empty()) {
+        const auto address = hal::linux_board::parseSocketAddress(world, error);
+        if (!address) return failed("--world " + error);
+        const auto colon = world.rfind(':');
+        std::string host = world.substr(0, colon);
+        if (!host.empty() && host.front() == '[') host = host.substr(1, host.size() - 2);
+        o.world_given = true;
+        o.world.host = host;
+        o.world.world_port = std::stoi(world.substr(colon + 1));
+        // The ground station's block and the vehicles' blocks above it must fit.
+        if (o.world.world_port < 1 ||
+            o.world.world_port + kPortBlock * (1 + control::kMaxVehicles + 1) > 65535) {
+            return failed("--world " + world + ": the port must leave room for the live SIL's " +
+                          std::to_string(kPortBlock) + "-port blocks below 65535 (at most " +
+                          std::to_string(65535 - kPortBlock * (2 + control::kMaxVehicles)) + ")");
+        }
+    }
+    if (!o.leader.empty() && !hal::linux_board::parseSocketAddress(o.leader, error)) {
+        return failed("--leader " + error);
+    }
+    if (mocap.empty()) {
+        if (!o.world_given) {
+            return failed(
+                "--mocap: without --world there is no motion-capture source to default to (" +
+                std::string(kMocapSources) + ")");
+        }
+        o.mocap = MocapKind::kWorld;
+    } else if (mocap == "world") {
+        if (!o.world_given) return failed("--mocap world needs --world HOST:PORT");
+        o.mocap = MocapKind::kWorld;
+    } else if (mocap == "none") {
+        o.mocap = MocapKind::kNone;
+    } else {
+        return failed("--mocap " + mocap + ": unknown motion-capture source; " + kMocapSources);
+    }
+    if (!(o.status_period >= 0.0 && o.status_period <= 3600.0)) {
+        return failed("--status-period " + std::to_string(o.status_period) +
+                      ": must be in [0, 3600] s");
+    }
+    result.run = true;
+    return result;
+}
+
+}  // namespace rigidlift::firmware

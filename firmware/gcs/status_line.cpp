@@ -1,0 +1,57 @@
+#include "firmware/gcs/status_line.hpp"
+
+#include <cstdio>
+
+namespace rigidlift::firmware {
+
+std::string formatStatus(const GcsSnapshot& s) {
+    char buffer[512];
+    std::string out;
+    if (!s.started) {
+        std::snprintf(buffer, sizeof buffer,
+                      "waiting for the world's first motion-capture frame (StartFrame sent)");
+        return buffer;
+    }
+    if (!s.telemetry_seen) {
+        std::snprintf(buffer, sizeof buffer,
+                      "t %7.2f s  no telemetry from the leader yet (rejected %u)", s.t,
+                      s.telemetry_rejected);
+        return buffer;
+    }
+    const link::Telemetry& m = s.telemetry;
+    std::snprintf(buffer, sizeof buffer,
+                  "t %7.2f s  %-8s err %+.3f %+.3f %+.3f m  pos %+.3f %+.3f %+.3f m  age %lld ms",
+                  s.t, modeName(m.mode), m.position_error[0], m.position_error[1],
+                  m.position_error[2], m.position[0], m.position[1], m.position[2],
+                  static_cast<long long>(s.telemetry_age / 1'000'000));
+    out = buffer;
+    out += "  followers";
+    if (m.follower_count == 0) out += " none";
+    for (int k = 0; k < m.follower_count && k < link::kMaxFollowers; ++k) {
+        const link::FollowerLinkStatus& f = m.followers[k];
+        if (f.last_heard_age_ms == link::kNeverHeardMs) {
+            std::snprintf(buffer, sizeof buffer, " %u:%s/never", f.id, f.alive ? "alive" : "DEAD");
+        } else {
+            std::snprintf(buffer, sizeof buffer, " %u:%s/%ums", f.id, f.alive ? "alive" : "DEAD",
+                          f.last_heard_age_ms);
+        }
+        out += buffer;
+    }
+    const link::LinkCounterSummary& l = m.links;
+    std::snprintf(buffer, sizeof buffer,
+                  "\n  leader links: accepted %u dup %u ooo %u foreign %u malformed %u lost %u "
+                  "send-fail %u | loop: %llu ticks, %u misses, max late %lld us | gcs: telemetry "
+                  "%u, rejected %u, mocap %llu (bad %llu), misses %llu, max late %lld us",
+                  l.accepted, l.duplicates, l.out_of_order, l.foreign, l.malformed, l.lost,
+                  l.send_failures, static_cast<unsigned long long>(m.timing.tick_count),
+                  m.timing.deadline_misses, static_cast<long long>(m.timing.max_lateness / 1000),
+                  s.telemetry_accepted, s.telemetry_rejected,
+                  static_cast<unsigned long long>(s.mocap_frames),
+                  static_cast<unsigned long long>(s.mocap_bad),
+                  static_cast<unsigned long long>(s.gcs_deadline_misses),
+                  static_cast<long long>(s.gcs_max_lateness / 1000));
+    out += buffer;
+    return out;
+}
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,244 @@
+// rigidlift-gcs as a real process on real UDP sockets: it streams
+// GroundToLeader at 100 Hz to the --leader endpoint (a socket this test owns),
+// a typed `arm` arrives as a GroundCommand, a bad line is reported and
+// survived, SIGTERM exits 0; with --scenario it plays the operator and exits 1
+// when no leader ever answered.
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "firmware/board_config.hpp"
+#include "firmware/link_protocol.hpp"
+#include "hal/linux/monotonic_clock.hpp"
+#include "hal/linux/udp_link.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+using hal::Nanoseconds;
+using hal::linux_board::UdpLink;
+
+namespace {
+
+constexpr Nanoseconds kMs = 1'000'000;
+const char* const kBoard = RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml";
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// A world port whose loopback blocks this test alone is likely to use.
+int worldPort() {
+    return 20000 + 100 * static_cast<int>(::getpid() % 390);
+}
+
+struct Gcs {
+    pid_t pid = -1;
+    int stdin_fd = -1;
+    std::string out_path, err_path;
+
+    Gcs(const std::vector<std::string>& args, const std::string& tag) {
+        const std::string dir = "/tmp/rigidlift-gcs-test-" + std::to_string(::getpid());
+        ::mkdir(dir.c_str(), 0755);
+        out_path = dir + "/" + tag + ".out";
+        err_path = dir + "/" + tag + ".err";
+        int fds[2];
+        if (::pipe(fds) != 0) return;
+        pid = ::fork();
+        if (pid == 0) {
+            ::dup2(fds[0], 0);
+            ::close(fds[1]);
+            std::freopen(out_path.c_str(), "w", stdout);
+            std::freopen(err_path.c_str(), "w", stderr);
+            std::vector<char*> argv;
+            std::string exe = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-gcs";
+            argv.push_back(exe.data());
+            std::vector<std::string> copy = args;
+            for (std::string& a : copy) argv.push_back(a.data());
+            argv.push_back(nullptr);
+            ::execv(exe.c_str(), argv.data());
+            ::_exit(127);
+        }
+        ::close(fds[0]);
+        stdin_fd = fds[1];
+    }
+    void type(const std::string& line) const {
+        const ssize_t n = ::write(stdin_fd, line.data(), line.size());
+        (void)n;
+    }
+    // Exit status, or -1 when it did not exit within `timeout` (then killed).
+    int wait(Nanoseconds timeout) {
+        const hal::linux_board::MonotonicClock clock;
+        const Nanoseconds end = clock.now() + timeout;
+        int status = 0;
+        while (clock.now() < end) {
+            if (::waitpid(pid, &status, WNOHANG) == pid) {
+                pid = -1;
+                return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+            }
+            ::usleep(5000);
+        }
+        return -1;
+    }
+    ~Gcs() {
+        if (stdin_fd >= 0) ::close(stdin_fd);
+        if (pid > 0) {
+            ::kill(pid, SIGKILL);
+            ::waitpid(pid, nullptr, 0);
+        }
+    }
+};
+
+// Everything decodable from `link` until `until` (monotonic ns).
+std::vector<link::DecodeResult> collect(UdpLink& link, std::uint64_t team_hash, Nanoseconds until) {
+    const hal::linux_board::MonotonicClock clock;
+    std::vector<link::DecodeResult> out;
+    std::array<std::uint8_t, link::kMaxDatagramSize> buffer{};
+    while (clock.now() < until) {
+        const int n = link.receive(buffer);
+        if (n <= 0) {
+            ::usleep(500);
+            continue;
+        }
+        out.push_back(link::decode(
+            std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)), team_hash));
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST_GROUP(GcsProcess){};
+
+TEST(GcsProcess, StreamsAt100HzAndSendsATypedArm) {
+    const BoardConfig board = loadBoardConfig(kBoard);
+    const std::uint64_t hash = link::teamFileHash(board.text);
+    const int world = worldPort();
+    // The gcs binds the ground station's loopback port: world + 100 * (slot 0 + 1)
+    // + (ground_port - lowest port of the file) = world + 100 (network_config.hpp).
+    std::string error;
+    auto leader = UdpLink::open("127.0.0.1:0", "127.0.0.1:" + std::to_string(world + 100), error);
+    CHECK_TEXT(leader.has_value(), error.c_str());
+    Gcs gcs(
+        {"--board", kBoard, "--world", "127.0.0.1:" + std::to_string(world), "--mocap", "none",
+         "--leader", "127.0.0.1:" + std::to_string(leader->localPort()), "--status-period", "0"},
+        "stream");
+    const hal::linux_board::MonotonicClock clock;
+    // Start-up (sanitizer build) and then 1.5 s of stream.
+    std::vector<link::DecodeResult> got;
+    const Nanoseconds give_up = clock.now() + 10'000 * kMs;
+    while (got.empty() && clock.now() < give_up)
+        got = collect(*leader, hash, clock.now() + 50 * kMs);
+    CHECK_TEXT(!got.empty(), slurp(gcs.err_path).c_str());
+    const auto more = collect(*leader, hash, clock.now() + 1500 * kMs);
+    got.insert(got.end(), more.begin(), more.end());
+
+    // Count by the sender's timestamps (the same CLOCK_MONOTONIC), so this
+    // test's own scheduling does not matter: one second after the first
+    // GroundToLeader there must be 100, one per 10 ms. +1 for where the
+    // window falls between two sends; -5 for up to 50 ms of 1 kHz ticks the
+    // gcs may skip (PeriodicTimer does not catch up) on this shared 2-core
+    // machine under the sanitizers.
+    Nanoseconds first = -1;
+    int in_window = 0;
+    std::uint32_t previous_sequence = 0;
+    int sequence_gaps = 0;
+    for (const link::DecodeResult& d : got) {
+        CHECK_TEXT(d.ok(), link::toString(d.status));
+        const auto* g = d.get<link::GroundToLeader>();
+        if (g == nullptr) continue;
+        CHECK_EQUAL(link::kGroundStationId, d.header.sender_id);
+        CHECK_FALSE(g->mocap_valid);  // --mocap none
+        DOUBLES_EQUAL(0.0, g->ref_position[2], 0.0);
+        if (first < 0) {
+            first = d.header.timestamp;
+        } else if (d.header.sequence != previous_sequence + 1) {
+            ++sequence_gaps;
+        }
+        previous_sequence = d.header.sequence;
+        if (d.header.timestamp - first < 1000 * kMs) ++in_window;
+    }
+    CHECK_EQUAL(0, sequence_gaps);  // loopback loses nothing
+    CHECK_TEXT(in_window >= 95 && in_window <= 101, std::to_string(in_window).c_str());
+
+    gcs.type("gotoo 1 2\n");
+    gcs.type("arm\n");
+    const auto after = collect(*leader, hash, clock.now() + 1000 * kMs);
+    int arms = 0, streamed = 0;
+    std::set<std::uint32_t> sequences;
+    for (const link::DecodeResult& d : after) {
+        if (d.get<link::GroundToLeader>() != nullptr) ++streamed;
+        const auto* c = d.get<link::GroundCommand>();
+        if (c == nullptr) continue;
+        CHECK(c->command == link::Command::kArm);
+        sequences.insert(c->command_sequence);
+        ++arms;
+    }
+    // One command, repeated for 0.2 s at 100 Hz with one command_sequence.
+    CHECK_EQUAL(20, arms);
+    CHECK_EQUAL(1u, sequences.size());
+    CHECK_TEXT(streamed >= 90, std::to_string(streamed).c_str());  // the bad line stopped nothing
+
+    ::kill(gcs.pid, SIGTERM);
+    CHECK_EQUAL(0, gcs.wait(3000 * kMs));
+    const std::string err = slurp(gcs.err_path);
+    CHECK_TEXT(
+        err.find("stdin line 1: \"gotoo 1 2\": unknown command \"gotoo\"") != std::string::npos,
+        err.c_str());
+}
+
+TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1WithoutTelemetry) {
+    // kill.toml: 4 s, a kill event at 2 s. Nobody answers, so the team never
+    // reports armed: arm at 0, 0.5, 1.0 and 1.5 s (command sequences 1-4),
+    // the kill at 2.0 s (5) ends the automatic arming; exit 1 at 4 s.
+    const BoardConfig board = loadBoardConfig(kBoard);
+    const std::uint64_t hash = link::teamFileHash(board.text);
+    const int world = worldPort();  // the previous test's gcs has exited
+    std::string error;
+    auto leader = UdpLink::open("127.0.0.1:0", "127.0.0.1:" + std::to_string(world + 100), error);
+    CHECK_TEXT(leader.has_value(), error.c_str());
+    Gcs gcs({"--board", kBoard, "--scenario", RIGIDLIFT_SOURCE_DIR "/board/scenarios/kill.toml",
+             "--world", "127.0.0.1:" + std::to_string(world), "--mocap", "none", "--leader",
+             "127.0.0.1:" + std::to_string(leader->localPort()), "--status-period", "0"},
+            "scenario");
+    const hal::linux_board::MonotonicClock clock;
+    const auto got = collect(*leader, hash, clock.now() + 6000 * kMs);
+    const int status = gcs.wait(5000 * kMs);
+    CHECK_EQUAL(1, status);
+    Nanoseconds start = -1;
+    std::vector<std::pair<std::uint32_t, Nanoseconds>> firsts;  // sequence, first send time
+    std::vector<link::Command> kinds;
+    for (const link::DecodeResult& d : got) {
+        if (d.get<link::GroundToLeader>() != nullptr && start < 0) start = d.header.timestamp;
+        const auto* c = d.get<link::GroundCommand>();
+        if (c == nullptr) continue;
+        if (!firsts.empty() && firsts.back().first == c->command_sequence) continue;
+        firsts.emplace_back(c->command_sequence, d.header.timestamp);
+        kinds.push_back(c->command);
+    }
+    CHECK_EQUAL(5u, firsts.size());
+    for (std::size_t k = 0; k < firsts.size() && k < 5; ++k) {
+        CHECK_EQUAL(k + 1, firsts[k].first);
+        // Due at 0.5 s steps from the scenario's start (the first stream
+        // datagram, stamped microseconds after it: -1 ms); sent in the next
+        // 100 Hz slot, so up to 10 ms later (+10 ms for scheduling).
+        const Nanoseconds due = static_cast<Nanoseconds>(k) * 500 * kMs;
+        const Nanoseconds at = firsts[k].second - start;
+        CHECK_TEXT(at >= due - kMs && at <= due + 20 * kMs, std::to_string(at).c_str());
+        CHECK(kinds[k] == (k < 4 ? link::Command::kArm : link::Command::kKill));
+    }
+    const std::string err = slurp(gcs.err_path);
+    CHECK_TEXT(err.find("no telemetry from the leader") != std::string::npos, err.c_str());
+}
