@@ -57,12 +57,14 @@ GcsOptionsResult parseGcsOptions(const std::vector<std::string>& args) {
         o.world_given = true;
         o.world.host = host;
         o.world.world_port = std::stoi(world.substr(colon + 1));
-        // The ground station's block and the vehicles' blocks above it must fit.
-        if (o.world.world_port < 1 ||
-            o.world.world_port + kPortBlock * (1 + control::kMaxVehicles + 1) > 65535) {
+        // Every process's block (the ground station's, slot 0, and up to
+        // kMaxVehicles vehicles') must fit: the highest port is
+        // P + kPortBlock * (kMaxVehicles + 1) + kPortBlock - 1.
+        const int highest_base = 65535 - kPortBlock * (control::kMaxVehicles + 2) + 1;
+        if (o.world.world_port < 1 || o.world.world_port > highest_base) {
             return failed("--world " + world + ": the port must leave room for the live SIL's " +
-                          std::to_string(kPortBlock) + "-port blocks below 65535 (at most " +
-                          std::to_string(65535 - kPortBlock * (2 + control::kMaxVehicles)) + ")");
+                          std::to_string(kPortBlock) + "-port blocks below 65536 (at most " +
+                          std::to_string(highest_base) + ")");
         }
     }
     if (!o.leader.empty() && !hal::linux_board::parseSocketAddress(o.leader, error)) {

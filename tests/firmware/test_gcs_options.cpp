@@ -21,7 +21,9 @@ GcsOptionsResult parse(const std::vector<std::string>& args) {
 
 void expectError(const std::vector<std::string>& args, const std::string& reason) {
     const GcsOptionsResult r = parse(args);
-    const std::string context = "message was: '" + r.message + "'";
+    std::string line;
+    for (const std::string& a : args) line += a + " ";
+    const std::string context = line + "-> message was: '" + r.message + "'";
     CHECK_FALSE_TEXT(r.run, context.c_str());
     CHECK_EQUAL_TEXT(kExitBadInput, r.exit_code, context.c_str());
     CHECK_TEXT(r.message.rfind("rigidlift-gcs: ", 0) == 0, context.c_str());
@@ -75,7 +77,9 @@ TEST(GcsOptions, BadCommandLinesSayWhy) {
     expectError({"--board", "b.toml", "--mocap", "world"}, "--mocap world needs --world");
     expectError({"--board", "b.toml", "--world", "localhost:30000"},
                 "is not an IPv4 or IPv6 address literal");
-    expectError({"--board", "b.toml", "--world", "127.0.0.1:64000"}, "blocks below 65535");
+    // Nine blocks of 100 above P + 100: P + 999 <= 65535.
+    expectError({"--board", "b.toml", "--world", "127.0.0.1:64537"}, "(at most 64536)");
+    CHECK(parse({"--board", "b.toml", "--world", "127.0.0.1:64536"}).run);
     expectError({"--board", "b.toml", "--world", "127.0.0.1"}, "expected HOST:PORT");
     expectError({"--board", "b.toml", "--mocap", "none", "--leader", "10.0.0.1:99999"},
                 "port must be 0..65535");

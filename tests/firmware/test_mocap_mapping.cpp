@@ -87,9 +87,9 @@ TEST(MocapConfig, BadKeysAreRejectedWithFileLineKeyAndReason) {
     t = withMocap("axes = \"y-up\"\nmarker_offset = [0.0, 0.1]\n");
     expectRejected(t, "marker_offset", "mocap.marker_offset", "expected an array of 3 numbers");
     t = withMocap("axes = \"y-up\"\nmarker_offset = [0.0, 6.0, 0.0]\n");
-    expectRejected(t, "marker_offset", "mocap.marker_offset", "6");
+    expectRejected(t, "marker_offset", "mocap.marker_offset[1]", "must be in [-5, 5] (got 6)");
     t = withMocap("axes = \"y-up\"\nyaw_offset = 3.5\n");
-    expectRejected(t, "yaw_offset", "mocap.yaw_offset", "3.5");
+    expectRejected(t, "yaw_offset", "mocap.yaw_offset", "(got 3.5)");
     t = withMocap("axes = \"y-up\"\nyaw_offset = nan\n");
     expectRejected(t, "yaw_offset", "mocap.yaw_offset", "must be finite");
     t = withMocap("axes = \"y-up\"\nyaw_ofset = 0.1\n");
