@@ -281,6 +281,12 @@ int run(const GcsOptions& options) {
             }
             // t = 0: the world's first frame, or now without a world.
             start = world_mocap ? world_mocap->firstFrameTime() : now;
+            if (!scenario && world_mocap) {
+                // The reference rests where the team stands from the first datagram on.
+                const auto& f = world_mocap->lastFrame();
+                planner.holdAt(control::Vec3(f.position[0], f.position[1], f.position[2]), f.yaw);
+                held_at_first_fix = true;
+            }
             ground.emplace(board, trajectory, *leader_link, clock, mocap, start);
         }
         const double t = hal::toSeconds(now - start);

@@ -17,6 +17,8 @@
 
 #include "firmware/board_config.hpp"
 #include "firmware/link_protocol.hpp"
+#include "firmware/network_config.hpp"
+#include "hal/host/world_wire.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/udp_link.hpp"
 
@@ -241,4 +243,85 @@ TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1Without
     }
     const std::string err = slurp(gcs.err_path);
     CHECK_TEXT(err.find("no telemetry from the leader") != std::string::npos, err.c_str());
+}
+
+TEST(GcsProcess, WorldMocapStartsTheStreamAndIsForwarded) {
+    namespace wire = rigidlift::hal::host::wire;
+    const BoardConfig board = loadBoardConfig(kBoard);
+    const std::uint64_t hash = link::teamFileHash(board.text);
+    const int world_port = worldPort();
+    const LoopbackMap map{"127.0.0.1", world_port};
+    std::string error;
+    auto leader =
+        UdpLink::open("127.0.0.1:0", "127.0.0.1:" + std::to_string(world_port + 100), error);
+    CHECK_TEXT(leader.has_value(), error.c_str());
+    // This test plays the world's end of the ground station's world link.
+    auto world = UdpLink::open(worldLinkServerEndpoint(map, kGroundSlot),
+                               worldLinkClientEndpoint(map, kGroundSlot), error);
+    CHECK_TEXT(world.has_value(), error.c_str());
+    Gcs gcs({"--board", kBoard, "--world", "127.0.0.1:" + std::to_string(world_port), "--leader",
+             "127.0.0.1:" + std::to_string(leader->localPort()), "--status-period", "0"},
+            "world");
+    const hal::linux_board::MonotonicClock clock;
+    std::array<std::uint8_t, wire::kMaxSize> buffer{};
+    // StartFrames, one per 100 ms: wait for the first, then count 1 s of them
+    // by arrival (+-1 for the window, -1 for scheduling).
+    auto countStarts = [&](Nanoseconds until) {
+        int starts = 0;
+        while (clock.now() < until) {
+            const int n = world->receive(buffer);
+            if (n <= 0) {
+                ::usleep(500);
+                continue;
+            }
+            wire::StartFrame s;
+            s.slot = 7;
+            if (wire::decode(std::span<const std::uint8_t>(buffer.data(), std::size_t(n)), s) ==
+                    wire::Status::kOk &&
+                s.slot == 0)
+                ++starts;
+        }
+        return starts;
+    };
+    const Nanoseconds give_up = clock.now() + 10'000 * kMs;
+    while (countStarts(clock.now() + 20 * kMs) == 0 && clock.now() < give_up) {
+    }
+    const int starts = countStarts(clock.now() + 1000 * kMs);
+    CHECK_TEXT(starts >= 9 && starts <= 11, std::to_string(starts).c_str());
+    // Not a datagram to the leader before the world has started.
+    CHECK_EQUAL(0u, collect(*leader, hash, clock.now() + 10 * kMs).size());
+
+    // The world starts: frames at 100 Hz for 0.5 s, C at (0.5, -0.25, 0.02), yaw 0.3.
+    wire::MocapFrame frame;
+    frame.position = {0.5, -0.25, 0.02};
+    frame.yaw = 0.3;
+    std::vector<link::DecodeResult> got;
+    for (int k = 0; k < 50; ++k) {
+        frame.world_time = k * 10 * kMs;
+        const std::size_t size = wire::encode(frame, buffer);
+        CHECK(world->send(std::span<const std::uint8_t>(buffer.data(), size)));
+        const auto some = collect(*leader, hash, clock.now() + 10 * kMs);
+        got.insert(got.end(), some.begin(), some.end());
+    }
+    int streamed = 0;
+    for (const link::DecodeResult& d : got) {
+        const auto* g = d.get<link::GroundToLeader>();
+        if (g == nullptr) continue;
+        ++streamed;
+        CHECK(g->mocap_valid);
+        DOUBLES_EQUAL(0.5, g->mocap_position[0], 0.0);
+        DOUBLES_EQUAL(-0.25, g->mocap_position[1], 0.0);
+        DOUBLES_EQUAL(0.3, g->mocap_yaw, 0.0);
+        // Frames and sends both at 100 Hz: a fix is at most 10 ms old when
+        // sent, +20 ms for scheduling on this shared machine.
+        CHECK_TEXT(g->mocap_age >= 0 && g->mocap_age <= 30 * kMs,
+                   std::to_string(g->mocap_age).c_str());
+        // The prompt's reference rests where the team stands (the first fix).
+        DOUBLES_EQUAL(0.5, g->ref_position[0], 0.0);
+        DOUBLES_EQUAL(0.02, g->ref_position[2], 0.0);
+        DOUBLES_EQUAL(0.3, g->ref_yaw, 0.0);
+    }
+    CHECK_TEXT(streamed >= 40, std::to_string(streamed).c_str());  // 0.5 s at 100 Hz, -10 %
+    ::kill(gcs.pid, SIGINT);
+    CHECK_EQUAL(0, gcs.wait(3000 * kMs));
 }
