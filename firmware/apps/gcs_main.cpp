@@ -214,7 +214,10 @@ int run(const GcsOptions& options) {
     std::string error;
     auto leader_link = hal::linux_board::UdpLink::open(ends.local, ends.peer, error);
     if (!leader_link) {
-        complain("leader link: " + error);
+        complain("leader link: " + error +
+                 (options.world_given ? ""
+                                      : " (without --world the gcs binds the team file's "
+                                        "network.ground_address: run it on that workstation)"));
         return kExitBadInput;
     }
     const bool use_world = options.mocap == MocapKind::kWorld;

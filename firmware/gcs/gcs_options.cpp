@@ -24,7 +24,8 @@ constexpr const char* kMocapSources =
 GcsOptionsResult parseGcsOptions(const std::vector<std::string>& args) {
     CLI::App app{
         "rigidlift ground station: streams motion capture and the reference to the "
-        "leader at 100 Hz, sends its commands and shows its telemetry"};
+        "leader at 100 Hz, sends its commands and shows its telemetry",
+        "rigidlift-gcs"};
     GcsOptionsResult result;
     GcsOptions& o = result.options;
     std::string mocap, world;
