@@ -44,7 +44,18 @@ void GroundStation::tick() noexcept {
         }
     });
 
-    if (ticks_++ % 10 != 0) return;  // 100 Hz from here on
+    // 100 Hz from here on, on the clock rather than by counting ticks, so a
+    // real-time loop that skips late 1 kHz ticks still streams at 100 Hz (in
+    // lockstep, where every tick is exactly 1 ms, the two are the same slots).
+    if (streamed_ && now < next_stream_) return;
+    if (!streamed_) {
+        streamed_ = true;
+        next_stream_ = now;
+    }
+    next_stream_ += kStreamPeriod;
+    // More than a period late: skip the missed slots instead of bursting.
+    if (next_stream_ <= now)
+        next_stream_ += ((now - next_stream_) / kStreamPeriod + 1) * kStreamPeriod;
     link::GroundToLeader g;
     g.mocap_valid = fix_.valid && now - fix_.time < hal::kNanosecondsPerSecond;
     g.mocap_position = toWire(fix_.position);

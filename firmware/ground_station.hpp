@@ -41,7 +41,8 @@ class GroundStation {
     // lost datagram does not lose it (the leader runs it once).
     void command(link::Command c) noexcept;
 
-    // Call at 1 kHz: streams at 100 Hz, repeats commands, reads telemetry.
+    // Call at 1 kHz: streams at 100 Hz (every 10 ms of the clock from the
+    // first call), repeats commands, reads telemetry.
     void tick() noexcept;
 
     bool telemetrySeen() const noexcept { return telemetry_seen_; }
@@ -59,7 +60,9 @@ class GroundStation {
     link::SenderStamp stamp_;
     link::LinkReceiver rx_;
     MocapFix fix_{};
-    std::uint64_t ticks_ = 0;
+    static constexpr hal::Nanoseconds kStreamPeriod = 10'000'000;  // 100 Hz (Section 4)
+    bool streamed_ = false;
+    hal::Nanoseconds next_stream_ = 0;
     std::uint32_t command_sequence_ = 0;
     link::Command command_ = link::Command::kArm;
     int command_repeats_left_ = 0;

@@ -150,9 +150,10 @@ TEST(GcsProcess, StreamsAt100HzAndSendsATypedArm) {
     // Count by the sender's timestamps (the same CLOCK_MONOTONIC), so this
     // test's own scheduling does not matter: one second after the first
     // GroundToLeader there must be 100, one per 10 ms. +1 for where the
-    // window falls between two sends; -5 for up to 50 ms of 1 kHz ticks the
-    // gcs may skip (PeriodicTimer does not catch up) on this shared 2-core
-    // machine under the sanitizers.
+    // window falls between two sends; -5 for up to 50 ms in which the gcs
+    // does not run at all (a stall of this shared 2-core machine under the
+    // sanitizers: a 100 Hz slot missed by more than a period is skipped, not
+    // bunched up).
     Nanoseconds first = -1;
     int in_window = 0;
     std::uint32_t previous_sequence = 0;
