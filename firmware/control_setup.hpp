@@ -2,6 +2,8 @@
 // place where board keys meet equations.
 #pragma once
 
+#include <cstdint>
+
 #include "control/allocation.hpp"
 #include "control/attitude_estimator.hpp"
 #include "control/attitude_loop.hpp"
@@ -16,6 +18,15 @@ namespace rigidlift::firmware {
 inline constexpr double kFastRateHz = 1000.0;  // attitude loop and allocation (Section 4)
 inline constexpr double kSlowRateHz = 100.0;   // position loop, motion capture (Section 4)
 inline constexpr int kTicksPerSlowTick = 10;
+
+// An IMU is unhealthy after timeouts.imu worth of consecutive 1 kHz ticks
+// without a sample. Counted in the vehicle's own ticks, not in clock time, so
+// that a stall of the whole board (its real-time thread woken late, as a VM
+// or a loaded SIL host does) is not mistaken for a dead IMU: a tick that did
+// not run did not miss a sample. On an undisturbed 1 kHz loop the two agree.
+inline std::int64_t imuTickLimit(double imu_timeout_s) {
+    return static_cast<std::int64_t>(imu_timeout_s * kFastRateHz + 0.5);
+}
 
 struct ControlSetup {
     control::TeamModel model;

@@ -43,7 +43,7 @@ FollowerCore::FollowerCore(const BoardConfig& config, int vehicle_id, const Vehi
 void FollowerCore::tick() noexcept {
     const hal::Nanoseconds now = io_.clock->now();
     receiveCommands(now);
-    checkImu(now);
+    checkImu();
     actuate(now);
     if (status_.ticks % kTicksPerSlowTick == 0) sendHealth(now);
     ++status_.ticks;
@@ -64,15 +64,17 @@ void FollowerCore::receiveCommands(hal::Nanoseconds now) noexcept {
     status_.command_age = command_ever_ ? now - command_time_ : link::kNoCommandYet;
 }
 
-void FollowerCore::checkImu(hal::Nanoseconds now) noexcept {
+void FollowerCore::checkImu() noexcept {
     // A follower flies no loop of its own, but the leader's pre-arm check
     // wants every IMU of the team alive (a dead board is a dead vehicle).
     hal::ImuSample sample;
     if (io_.imu != nullptr && io_.imu->read(sample)) {
-        last_imu_ = now;
+        ticks_without_imu_ = 0;
         imu_ever_ = true;
+    } else {
+        ++ticks_without_imu_;
     }
-    status_.imu_healthy = imu_ever_ && now - last_imu_ <= seconds(config_.timeouts.imu);
+    status_.imu_healthy = imu_ever_ && ticks_without_imu_ <= imuTickLimit(config_.timeouts.imu);
 }
 
 void FollowerCore::actuate(hal::Nanoseconds now) noexcept {

@@ -61,7 +61,7 @@ class FollowerCore {
 
   private:
     void receiveCommands(hal::Nanoseconds now) noexcept;
-    void checkImu(hal::Nanoseconds now) noexcept;
+    void checkImu() noexcept;
     void actuate(hal::Nanoseconds now) noexcept;
     void sendHealth(hal::Nanoseconds now) noexcept;
 
@@ -79,7 +79,7 @@ class FollowerCore {
     bool command_ever_ = false;
     control::Vec4 loss_start_u_ = control::Vec4::Zero();
     hal::Nanoseconds loss_started_ = 0;
-    hal::Nanoseconds last_imu_ = 0;
+    std::int64_t ticks_without_imu_ = 0;  // see imuTickLimit
     bool imu_ever_ = false;
     bool local_stop_ = false;
 

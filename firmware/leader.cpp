@@ -77,7 +77,7 @@ void LeaderCore::tick() noexcept {
     const bool slow_slot_0 = status_.ticks % kTicksPerSlowTick == 0;
     const bool slow_slot_5 = status_.ticks % kTicksPerSlowTick == 5;
     receiveLinks(now);
-    estimateAttitude(now);
+    estimateAttitude();
     if (slow_slot_0) updateModeAndPosition(now);
     attitudeAndAllocation();
     actuate(now);
@@ -139,7 +139,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     status_.any_saturated = status_.own_saturated || follower_saturated;
 }
 
-void LeaderCore::estimateAttitude(hal::Nanoseconds now) noexcept {
+void LeaderCore::estimateAttitude() noexcept {
     hal::ImuSample sample;
     const bool fresh = io_.imu->read(sample);
     if (fresh) {
@@ -168,10 +168,12 @@ void LeaderCore::estimateAttitude(hal::Nanoseconds now) noexcept {
             new_mocap_ = false;
         }
         imu_ = sample;
-        last_imu_ = now;
+        ticks_without_imu_ = 0;
+    } else {
+        ++ticks_without_imu_;
     }
     status_.imu_healthy =
-        imu_ever_ && now - last_imu_ <= seconds(config_.timeouts.imu) && !estimate_.fault;
+        imu_ever_ && ticks_without_imu_ <= imuTickLimit(config_.timeouts.imu) && !estimate_.fault;
     status_.estimator_converged = imu_ever_ && estimate_.converged;
     status_.rotation = estimate_.rotation;
 }

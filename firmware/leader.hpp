@@ -82,7 +82,7 @@ class LeaderCore {
 
   private:
     void receiveLinks(hal::Nanoseconds now) noexcept;
-    void estimateAttitude(hal::Nanoseconds now) noexcept;
+    void estimateAttitude() noexcept;
     void updateModeAndPosition(hal::Nanoseconds now) noexcept;
     void attitudeAndAllocation() noexcept;
     void actuate(hal::Nanoseconds now) noexcept;
@@ -127,7 +127,7 @@ class LeaderCore {
 
     // IMU and estimate.
     hal::ImuSample imu_{};
-    hal::Nanoseconds last_imu_ = 0;
+    std::int64_t ticks_without_imu_ = 0;  // see imuTickLimit
     bool imu_ever_ = false;
     control::AttitudeEstimatorOutput estimate_{};
 
