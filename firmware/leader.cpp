@@ -147,14 +147,22 @@ void LeaderCore::estimateAttitude() noexcept {
         if (imu_ever_)
             dt = std::clamp(1e-9 * static_cast<double>(sample.time - imu_.time), 1e-5, 0.05);
         if (!imu_ever_ && mocap_ever_) {
-            // First sample with a yaw to go on: start from the accelerometer's
-            // gravity direction (the team rests level-ish) and the mocap yaw,
-            // so the estimator converges in a fraction of a second.
-            const Vec3 up = setup_.model.rotations[own_index_] * sample.accel;  // system body axes
-            const double roll = std::atan2(up.y(), up.z());
-            const double pitch = std::atan2(-up.x(), std::hypot(up.y(), up.z()));
-            estimator_.reset(control::rotationFromRollPitchYaw(roll, pitch, ground_.mocap_yaw));
-            imu_ever_ = true;
+            // Start from the accelerometer's gravity direction (the team rests
+            // level-ish) and the mocap yaw, so the estimator converges in a
+            // fraction of a second. Averaged over the first kInitialAccelSamples
+            // samples: one sample's noise (about 6 mg, i.e. 6 mrad of tilt, for
+            // the BMI160 at 1 kHz) would otherwise be the initial tilt error,
+            // which the estimator then takes about 1/estimator_kp seconds to
+            // shed, some of it after the take-off.
+            initial_accel_sum_ += sample.accel;
+            if (++initial_accel_count_ >= kInitialAccelSamples) {
+                const Vec3 up = setup_.model.rotations[own_index_] *
+                                (initial_accel_sum_ / initial_accel_count_);  // system body axes
+                const double roll = std::atan2(up.y(), up.z());
+                const double pitch = std::atan2(-up.x(), std::hypot(up.y(), up.z()));
+                estimator_.reset(control::rotationFromRollPitchYaw(roll, pitch, ground_.mocap_yaw));
+                imu_ever_ = true;
+            }
         }
         if (imu_ever_) {
             control::AttitudeEstimatorInput in;

@@ -129,6 +129,9 @@ class LeaderCore {
     hal::ImuSample imu_{};
     std::int64_t ticks_without_imu_ = 0;  // see imuTickLimit
     bool imu_ever_ = false;
+    static constexpr int kInitialAccelSamples = 100;  // 0.1 s at 1 kHz
+    control::Vec3 initial_accel_sum_ = control::Vec3::Zero();
+    int initial_accel_count_ = 0;
     control::AttitudeEstimatorOutput estimate_{};
 
     // Loops.

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
@@ -36,6 +37,25 @@ const NetworkConfig& requireNetwork(const BoardConfig& config) {
 std::string endpoint(const std::string& address, int port) {
     const bool v6 = address.find(':') != std::string::npos;
     return (v6 ? "[" + address + "]" : address) + ":" + std::to_string(port);
+}
+
+std::optional<LoopbackMap> parseWorldOption(const std::string& text, std::string& error) {
+    const auto colon = text.rfind(':');
+    const std::string host = colon == std::string::npos ? text : text.substr(0, colon);
+    const std::string port = colon == std::string::npos ? "" : text.substr(colon + 1);
+    if (host != "127.0.0.1") {
+        error = "--world " + text + ": the world server serves 127.0.0.1 (expected 127.0.0.1:PORT)";
+        return std::nullopt;
+    }
+    char* end = nullptr;
+    const long p = std::strtol(port.c_str(), &end, 10);
+    if (port.empty() || *end != '\0' || p < 1 || p > kHighestWorldPort) {
+        error = "--world " + text + ": the port must be 1.." + std::to_string(kHighestWorldPort) +
+                " (the live SIL's " + std::to_string(kPortBlock) +
+                "-port blocks above it must fit below 65536)";
+        return std::nullopt;
+    }
+    return LoopbackMap{host, static_cast<int>(p)};
 }
 
 std::string worldLinkClientEndpoint(const LoopbackMap& map, int slot) {

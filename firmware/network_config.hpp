@@ -21,6 +21,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include <vector>
@@ -62,6 +63,13 @@ struct LoopbackMap {
     std::string host = "127.0.0.1";
     int world_port = 0;
 };
+
+// `--world HOST:PORT` of rigidlift-fw and rigidlift-gcs. The world server
+// (`rigidlift-sim --serve`) serves 127.0.0.1, and every process's port block
+// must fit below 65536: the highest world port is kHighestWorldPort.
+inline constexpr int kHighestWorldPort = 65535 - kPortBlock * (control::kMaxVehicles + 2) + 1;
+// Empty optional and `error` ("--world ...: why") when it is not usable.
+std::optional<LoopbackMap> parseWorldOption(const std::string& text, std::string& error);
 
 // Slot of the ground station and of a vehicle (team index) in the live SIL.
 inline constexpr int kGroundSlot = 0;

@@ -121,15 +121,11 @@ int main(int argc, char** argv) {
                 return kExitBadInput;
             }
             std::string error;
-            const auto parsed = hal::linux_board::parseSocketAddress(world, error);
-            if (!parsed) {
-                std::cerr << "rigidlift-fw: --world " << error << "\n";
+            map = parseWorldOption(world, error);
+            if (!map) {
+                std::cerr << "rigidlift-fw: " << error << "\n";
                 return kExitBadInput;
             }
-            const auto colon = world.rfind(':');
-            std::string host = world.substr(0, colon);
-            if (!host.empty() && host.front() == '[') host = host.substr(1, host.size() - 2);
-            map = LoopbackMap{host, std::stoi(world.substr(colon + 1))};
         } else {
             // The board's BMI160 (SPI) and DroneCAN ESC drivers come with the
             // device-driver issue; until then only a served world can fly.
@@ -164,7 +160,10 @@ int main(int argc, char** argv) {
         Vehicle vehicle(board, vehicle_id, io);
         runtime::RuntimeOptions options;
         options.realtime.priority = board.realtime.priority;
-        options.realtime.cpu = board.realtime.cpu;
+        // realtime.cpu names a CPU of the vehicle's own board. In the live SIL
+        // every vehicle shares this host's CPUs: pinning them all to the same
+        // one would queue their 1 kHz ticks behind each other, so it is not applied.
+        options.realtime.cpu = map ? -1 : board.realtime.cpu;
         // A sanitizer's shadow memory is terabytes of reservations: never mlockall it.
         options.realtime.lock_memory = !kSanitizerBuild;
         options.log_dir = log_dir;

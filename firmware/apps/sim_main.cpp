@@ -23,6 +23,7 @@
 
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
+#include "firmware/network_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/log_merge.hpp"
 #include "firmware/sil/summary_file.hpp"
@@ -97,7 +98,9 @@ int serve(const BoardConfig& board, const sil::Scenario& scenario, std::uint64_t
     ::sigaction(SIGTERM, &sa, nullptr);
     std::cerr << "rigidlift-sim --serve: " << scenario.name << " on 127.0.0.1, world port " << port
               << ", waiting for the ground station's start\n";
-    server.run(scenario.duration + 1.0, g_stop, log.get());
+    // Past the scenario's end the world keeps serving while the vehicles may
+    // still be landing (SIGTERM lands them): until shutdown_landing has passed.
+    server.run(scenario.duration + board.timeouts.shutdown_landing + 5.0, g_stop, log.get());
     if (log && !log->close()) std::cerr << "rigidlift-sim: warning: write error on world.csv\n";
     std::cout << server.summaryLine() << "\n";
     return server.world().crashed() ? 1 : 0;
@@ -132,7 +135,7 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
     app.add_flag("--serve", serve_mode, "serve the world to live SIL processes in real time");
     app.add_option("--port", port, "--serve: the loopback map's world port P")
-        ->check(CLI::Range(1024, 65535 - 100 * 33));
+        ->check(CLI::Range(1024, kHighestWorldPort));
     app.add_flag("--merge", merge_mode, "merge world.csv and the leader's flight.csv");
     app.add_option("--world-log", world_log, "--merge: world.csv of rigidlift-sim --serve");
     app.add_option("--flight-log", flight_log, "--merge: the leader's flight.csv");

@@ -50,23 +50,10 @@ GcsOptionsResult parseGcsOptions(const std::vector<std::string>& args) {
     }
     std::string error;
     if (!world.empty()) {
-        const auto address = hal::linux_board::parseSocketAddress(world, error);
-        if (!address) return failed("--world " + error);
-        const auto colon = world.rfind(':');
-        std::string host = world.substr(0, colon);
-        if (!host.empty() && host.front() == '[') host = host.substr(1, host.size() - 2);
+        const std::optional<LoopbackMap> map = parseWorldOption(world, error);
+        if (!map) return failed(error);
         o.world_given = true;
-        o.world.host = host;
-        o.world.world_port = std::stoi(world.substr(colon + 1));
-        // Every process's block (the ground station's, slot 0, and up to
-        // kMaxVehicles vehicles') must fit: the highest port is
-        // P + kPortBlock * (kMaxVehicles + 1) + kPortBlock - 1.
-        const int highest_base = 65535 - kPortBlock * (control::kMaxVehicles + 2) + 1;
-        if (o.world.world_port < 1 || o.world.world_port > highest_base) {
-            return failed("--world " + world + ": the port must leave room for the live SIL's " +
-                          std::to_string(kPortBlock) + "-port blocks below 65536 (at most " +
-                          std::to_string(highest_base) + ")");
-        }
+        o.world = *map;
     }
     if (!o.leader.empty() && !hal::linux_board::parseSocketAddress(o.leader, error)) {
         return failed("--leader " + error);

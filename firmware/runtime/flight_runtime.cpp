@@ -45,13 +45,14 @@ enum class EventKind : std::uint8_t {
     kDisarming,
     kKill,
     kTimeout,
+    kStillFollowing,
     kSafe
 };
 
 struct RuntimeEvent {
     EventKind kind = EventKind::kStopRequested;
     hal::Nanoseconds clock = 0;
-    Mode mode = Mode::kDisarmed;
+    const char* state = "";  // the leader's mode or the follower's state
 };
 
 const char* eventText(EventKind k) {
@@ -66,6 +67,9 @@ const char* eventText(EventKind k) {
             return "second stop request: motors stopped at once";
         case EventKind::kTimeout:
             return "shutdown_landing timeout: motors stopped";
+        case EventKind::kStillFollowing:
+            return "shutdown_landing passed but the leader still flies the team: following on "
+                   "until it lands (a second signal stops the motors)";
         case EventKind::kSafe:
             return "motors off: exiting";
     }
@@ -158,7 +162,8 @@ bool FlightRuntime::stepShutdown(hal::Nanoseconds now) noexcept {
         RuntimeEvent e;
         e.kind = k;
         e.clock = now;
-        e.mode = leader ? leader->status().mode : Mode::kDisarmed;
+        e.state =
+            leader ? modeName(leader->status().mode) : followerStateName(follower->status().state);
         if (!shared_->events.push(e)) shared_->dropped.fetch_add(1, std::memory_order_relaxed);
     };
     if (requests > stops_handled_) {
@@ -186,12 +191,31 @@ bool FlightRuntime::stepShutdown(hal::Nanoseconds now) noexcept {
     }
     if (stops_handled_ == 0) return false;
 
+    // Asked again every tick until it took: one request could meet a mode
+    // update that had to refuse it.
+    if (leader != nullptr && !killed_) {
+        if (leader->status().mode == Mode::kFlying) {
+            leader->requestCommand(GroundCommandKind::kLand);
+        } else if (leader->status().mode == Mode::kArmed) {
+            leader->requestCommand(GroundCommandKind::kDisarm);
+        }
+    }
     if (!killed_ && now - stop_started_ > seconds(config_.timeouts.shutdown_landing)) {
-        killed_ = true;
-        report_.shutdown_timed_out = true;
-        if (leader != nullptr) leader->requestCommand(GroundCommandKind::kKill);
-        if (follower != nullptr) follower->stopMotors();
-        event(EventKind::kTimeout);
+        if (follower != nullptr && follower->status().state == FollowerState::kFollowing) {
+            // The leader still flies the team with this vehicle in it: stopping
+            // its motors in the air would bring everybody down. It keeps
+            // following until the leader lands, or a second signal.
+            if (!still_following_reported_) {
+                still_following_reported_ = true;
+                event(EventKind::kStillFollowing);
+            }
+        } else {
+            killed_ = true;
+            report_.shutdown_timed_out = true;
+            if (leader != nullptr) leader->requestCommand(GroundCommandKind::kKill);
+            if (follower != nullptr) follower->stopMotors();
+            event(EventKind::kTimeout);
+        }
     }
     const bool safe = leader != nullptr ? leader->status().mode == Mode::kDisarmed
                                         : !follower->status().motors_enabled;
@@ -283,8 +307,8 @@ void FlightRuntime::logLoop() noexcept {
         // is drained in this pass.
         const bool last_pass = s.realtime_done.load(std::memory_order_acquire);
         while (s.events.pop(event)) {
-            std::fprintf(stderr, "rigidlift-fw: t = %.3f s (mode %s): %s\n",
-                         1e-9 * static_cast<double>(event.clock - s.boot), modeName(event.mode),
+            std::fprintf(stderr, "rigidlift-fw: t = %.3f s (%s): %s\n",
+                         1e-9 * static_cast<double>(event.clock - s.boot), event.state,
                          eventText(event.kind));
         }
         while (s.flight.pop(flight)) {

@@ -13,7 +13,9 @@
 //                   stop once disarmed after touch-down, or after
 //                   timeouts.shutdown_landing, then with the motors killed.
 //                   Follower: stop once its motors are off (the leader lands
-//                   the team), or after the same timeout with the motors off.
+//                   the team); after the same timeout it stops its motors
+//                   unless the leader still flies the team with it (then it
+//                   follows on: stopping in the air would bring all down).
 //   second request  motors stopped at once (leader: kill, which the followers
 //                   get with their next command), then stop.
 // Either way the logs are drained, flushed and fsync'ed before run() returns.
@@ -92,6 +94,7 @@ class FlightRuntime {
     hal::Nanoseconds stop_started_ = 0;
     hal::Nanoseconds safe_since_ = -1;
     bool killed_ = false;
+    bool still_following_reported_ = false;
 };
 
 }  // namespace rigidlift::firmware::runtime

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <vector>
 
 #include "firmware/config_error.hpp"
@@ -53,8 +55,24 @@ std::vector<Field> split(const std::string& line) {
 }
 
 Table readCsv(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw ConfigError(path, "", "cannot open for reading");
+    std::ifstream file(path, std::ios::binary);
+    if (!file) throw ConfigError(path, "", "cannot open for reading");
+    std::ostringstream content;
+    content << file.rdbuf();
+    std::string text = content.str();
+    // A log cut short (SIGKILL, power loss) may end inside a row: the rows up
+    // to the last newline are whole (the writer flushes whole rows each
+    // second), the tail is dropped and said so, not taken for a bad row.
+    if (!text.empty() && text.back() != '\n') {
+        const auto last = text.rfind('\n');
+        const std::size_t kept = last == std::string::npos ? 0 : last + 1;
+        std::fprintf(stderr,
+                     "rigidlift-sim --merge: %s: the last line has no newline (a run "
+                     "cut short): its %zu bytes are dropped\n",
+                     path.c_str(), text.size() - kept);
+        text.resize(kept);
+    }
+    std::istringstream in(text);
     Table t;
     t.file = path;
     std::string line;

@@ -265,8 +265,8 @@ void WorldServer::run(double end_time_s, const std::atomic<bool>& stop, CsvWrite
     // The world is the vehicles' physics and their IMUs: when it stalls, the
     // firmware sees its IMU go silent (timeouts.imu is 10 ms). So it steps on
     // a SCHED_FIFO thread just below the firmware's own priority (the writer
-    // thread, started above, stays at normal priority). Without the privilege
-    // this is a warning and the world runs at normal priority.
+    // thread, started above, stays at normal priority), on any CPU. Without
+    // the privilege this is a warning and the world runs at normal priority.
     hal::linux_board::RealtimeSettings realtime;
     realtime.priority = 79;
     realtime.lock_memory = false;  // a sanitizer build's shadow memory is terabytes
@@ -294,7 +294,9 @@ void WorldServer::run(double end_time_s, const std::atomic<bool>& stop, CsvWrite
             step(now);
             if (log != nullptr) {
                 Row r;
-                r.clock_ns = monotonicNow();
+                // The moment this state is due in real time (a catch-up burst
+                // computes several at once), on the clock the vehicles log.
+                r.clock_ns = start_ns_ + clock_.now();
                 r.t = time();
                 const Vec3 rpy = control::rollPitchYawFromRotation(world_->rotation());
                 for (int j = 0; j < 3; ++j) {

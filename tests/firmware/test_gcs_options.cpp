@@ -51,11 +51,11 @@ TEST(GcsOptions, WorldDefaultsToWorldMocap) {
 TEST(GcsOptions, EveryOption) {
     const GcsOptionsResult r =
         parse({"--board", "b.toml", "--scenario", "s.toml", "--leader", "[::1]:14551", "--mocap",
-               "none", "--world", "[::1]:20000", "--status-period", "0.25"});
+               "none", "--world", "127.0.0.1:20000", "--status-period", "0.25"});
     CHECK_TEXT(r.run, r.message.c_str());
     STRCMP_EQUAL("s.toml", r.options.scenario.c_str());
     STRCMP_EQUAL("[::1]:14551", r.options.leader.c_str());
-    STRCMP_EQUAL("::1", r.options.world.host.c_str());
+    STRCMP_EQUAL("127.0.0.1", r.options.world.host.c_str());
     CHECK_EQUAL(20000, r.options.world.world_port);
     CHECK(r.options.mocap == MocapKind::kNone);
     DOUBLES_EQUAL(0.25, r.options.status_period, 0.0);
@@ -76,11 +76,13 @@ TEST(GcsOptions, BadCommandLinesSayWhy) {
     expectError({"--board", "b.toml", "--mocap", "vrpn"}, "not implemented yet");
     expectError({"--board", "b.toml", "--mocap", "world"}, "--mocap world needs --world");
     expectError({"--board", "b.toml", "--world", "localhost:30000"},
-                "is not an IPv4 or IPv6 address literal");
+                "the world server serves 127.0.0.1");
+    expectError({"--board", "b.toml", "--world", "[::1]:30000"},
+                "the world server serves 127.0.0.1");
     // Nine blocks of 100 above P + 100: P + 999 <= 65535.
-    expectError({"--board", "b.toml", "--world", "127.0.0.1:64537"}, "(at most 64536)");
+    expectError({"--board", "b.toml", "--world", "127.0.0.1:64537"}, "the port must be 1..64536");
     CHECK(parse({"--board", "b.toml", "--world", "127.0.0.1:64536"}).run);
-    expectError({"--board", "b.toml", "--world", "127.0.0.1"}, "expected HOST:PORT");
+    expectError({"--board", "b.toml", "--world", "127.0.0.1"}, "the port must be 1..64536");
     expectError({"--board", "b.toml", "--mocap", "none", "--leader", "10.0.0.1:99999"},
                 "port must be 0..65535");
     expectError({"--board", "b.toml", "--mocap", "none", "--status-period", "-1"},

@@ -41,9 +41,11 @@ std::string slurp(const std::string& path) {
     return s.str();
 }
 
-// A world port whose loopback blocks this test alone is likely to use.
+// A world port whose loopback blocks no other test uses: the world-server
+// tests (sil_tests) take 26000-27299, the live tests 30000-34999 (run alone),
+// and ctest runs firmware_tests beside sil_tests.
 int worldPort() {
-    return 20000 + 100 * static_cast<int>(::getpid() % 390);
+    return 40000 + 100 * static_cast<int>(::getpid() % 240);
 }
 
 struct Gcs {

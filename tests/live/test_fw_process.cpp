@@ -49,7 +49,11 @@ TEST(FwProcess, BadBootInputIsNamedAndExitsTwo) {
     expectBadInput(
         runFw({"--board", board, "--vehicle", "1", "--hal", "host", "--world", "localhost:1"},
               "name"),
-        "not an IPv4 or IPv6 address literal");
+        "the world server serves 127.0.0.1");
+    expectBadInput(
+        runFw({"--board", board, "--vehicle", "1", "--hal", "host", "--world", "127.0.0.1:65400"},
+              "port"),
+        "the port must be 1..64536");
     expectBadInput(runFw({"--board", board, "--vehicle", "1", "--hal", "linux"}, "linux"),
                    "no IMU or ESC drivers yet");
     const std::string id_file = "/tmp/rigidlift-fw-" + std::to_string(::getpid()) + ".id";

@@ -161,16 +161,19 @@ TEST(LiveFlights, SigtermInFlightLandsThenExits) {
     // the next 100 Hz slot, logged in the next row.
     CHECK(1e-9 * static_cast<double>(clockAt(log, landing) - signalled) < 0.1 + 0.03 + 0.05);
     CHECK(firstRowWithMode(log, clockAt(log, landing), "disarmed") >= 0);
-    // Truth: on the ground when the leader stopped.
+    // Truth: on the ground, in one piece, when the leader stopped.
     const Csv world = test::readCsv(dir + "/world.csv");
     CHECK(world.rows.size() > 0);
+    CHECK(world.num(world.rows.size() - 1, "crashed") == 0.0);
     const long long exit_ns = signalled + static_cast<long long>(exited * 1e9);
-    for (std::size_t r = 0; r < world.rows.size(); ++r) {
+    bool seen = false;
+    for (std::size_t r = 0; r < world.rows.size() && !seen; ++r) {
         if (static_cast<long long>(world.num(r, "clock_ns")) >= exit_ns) {
             CHECK_TEXT(world.num(r, "z") < 0.05, std::to_string(world.num(r, "z")).c_str());
-            break;
+            seen = true;
         }
     }
+    CHECK_TEXT(seen, "the world stopped before the leader exited");
 }
 
 // SIGTERM while disarmed exits at once; SIGKILL leaves a readable log up to
