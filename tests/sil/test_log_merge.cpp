@@ -328,3 +328,15 @@ shape = "minjerk"
     DOUBLES_EQUAL(lockstep.saturated_fraction, merged.saturated_fraction, 0.0);
     DOUBLES_EQUAL(lockstep.sim_time_s, merged.sim_time_s, 1e-6);
 }
+
+// A flight log cut short (SIGKILL mid-row, the writer's buffer reaching the
+// disk part-way): the rows up to the last newline merge, the torn tail is
+// dropped rather than taken for a bad row.
+TEST(LogMerge, ATornLastLineIsDropped) {
+    const Files f = files("torn");
+    write(f.world, std::string(kWorldHeader) + kWorldRows);
+    write(f.flight, example().text + "1003700000,9,9,9");
+    const sil::MergeResult r = sil::mergeLogs(board, scenario, f.world, f.flight, f.log);
+    CHECK_EQUAL(5, r.flight_rows);
+    CHECK_EQUAL(3u, readCsv(f.log).size());  // header and the same two rows as above
+}
