@@ -36,6 +36,7 @@ add_library(rigidlift_sil STATIC
   sil/lockstep_sim.cpp
   sil/summary_file.cpp
   sil/flight_score.cpp
+  sil/sim_world.cpp
 )
 target_link_libraries(rigidlift_sil PUBLIC rigidlift_firmware rigidlift_hal_host)
 

@@ -16,38 +16,6 @@ constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
 
 }  // namespace
 
-// Motion capture as the ground station sees it: the simulated cameras' frames
-// re-stamped on the ground station's clock.
-class LockstepSim::MocapAdapter final : public MocapSource {
-  public:
-    MocapAdapter(hal::host::SimMocap& mocap, Nanoseconds offset) : mocap_(mocap), offset_(offset) {}
-    bool poll(MocapFix& fix) noexcept override {
-        hal::host::MocapSample s;
-        if (!mocap_.read(s)) return false;
-        fix.valid = true;
-        fix.time = s.time + offset_;
-        fix.position = s.position;
-        fix.yaw = s.yaw;
-        return true;
-    }
-
-  private:
-    hal::host::SimMocap& mocap_;
-    Nanoseconds offset_;
-};
-
-hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors) {
-    hal::host::RotorGeometry geometry;
-    for (int k = 0; k < 4; ++k) {
-        const double a = rotors.rotor_azimuth(k);
-        geometry.positions[k] = rotors.arm_length * Vec3(std::cos(a), std::sin(a), 0.0);
-        geometry.spin[k] = rotors.rotor_spin(k);
-    }
-    geometry.yaw_moment_per_thrust = rotors.yaw_moment_per_thrust;
-    geometry.thrust_model_factor = rotors.thrust_model_factor;
-    return geometry;
-}
-
 LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed,
                          const BoardConfig* follower_board)
     : board_(board),
@@ -60,21 +28,9 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     const int n = board.vehicle_count;
     leader_index_ = board.leader_index;
 
-    // The true team: masses, CoM and mountings off the board's nominal values.
-    const control::TeamDescription truth = hal::host::trueTeam(board.team, p, seed);
-    world_ =
-        std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
-    const hal::host::RotorGeometry geometry = rotorGeometry(board.rotors);
-    for (int i = 0; i < n; ++i) world_->setRotorGeometry(i, geometry);
-
-    // The markers define the nominal C; the world integrates about the true one.
-    const control::TeamModel nominal = control::buildTeamModel(board.team);
-    mocap_ = std::make_unique<hal::host::SimMocap>(*world_, clock_, p, seed + 11);
-    mocap_->setMarkerOffset(nominal.com_design - world_->mass().com_design);
-    for (const ScenarioEvent& e : scenario.events) {
-        if (e.kind == EventKind::kMocapDropout) mocap_->setDropout(e.t, e.t + e.duration);
-    }
-    mocap_source_ = std::make_unique<MocapAdapter>(*mocap_, kGroundClockOffset);
+    world_ = makeWorld(board, scenario, seed);
+    mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
+    mocap_source_ = std::make_unique<SimMocapSource>(*mocap_, kGroundClockOffset);
 
     ground_link_ =
         std::make_unique<hal::host::SimLinkPair>(clock_, hal::host::groundLinkParams(p), seed + 13);
@@ -169,14 +125,7 @@ void LockstepSim::applyEvents(double t) noexcept {
             follower_links_[follower_slot_of_vehicle_[i]]->setDown(follower_down[i]);
     }
 
-    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
-    for (const Disturbance& d : scenario_.disturbances) {
-        if (t >= d.from && t < d.to) {
-            force += d.force;
-            torque += d.torque;
-        }
-    }
-    world_->setDisturbance(force, torque);
+    applyDisturbances(*world_, scenario_, t);
 }
 
 void LockstepSim::step() noexcept {

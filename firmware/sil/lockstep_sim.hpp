@@ -22,6 +22,7 @@
 #include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/sil/scenario_operator.hpp"
+#include "firmware/sil/sim_world.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/offset_clock.hpp"
@@ -32,10 +33,6 @@ namespace rigidlift::firmware::sil {
 
 // The columns of log.csv, in order (the live SIL's merge writes the same).
 std::vector<std::string> logColumns(const BoardConfig& board);
-
-// The world's rotor layout for the board's [airframe] (the one the mixer
-// assumes), in each vehicle's own body frame.
-hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors);
 
 class LockstepSim {
   public:
@@ -60,8 +57,6 @@ class LockstepSim {
     void writeRow(CsvWriter& log) const noexcept;
 
   private:
-    class MocapAdapter;
-
     // The world's side of the events (faults, disturbances); the operator's
     // commands come from operator_.
     void applyEvents(double t) noexcept;
@@ -74,7 +69,7 @@ class LockstepSim {
     hal::host::LockstepClock clock_;
     std::unique_ptr<hal::host::World> world_;
     std::unique_ptr<hal::host::SimMocap> mocap_;
-    std::unique_ptr<MocapAdapter> mocap_source_;
+    std::unique_ptr<SimMocapSource> mocap_source_;
     std::unique_ptr<hal::host::SimLinkPair> ground_link_;
     std::vector<std::unique_ptr<hal::host::SimLinkPair>> follower_links_;  // by follower slot
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground

@@ -59,26 +59,6 @@ shape = "minjerk"
                          "timing-hover (built in)", vehicle_ids);
 }
 
-// Motion capture as the ground station sees it: the simulated cameras' frames
-// re-stamped on the ground station's clock.
-class UdpTeam::MocapAdapter final : public MocapSource {
-  public:
-    MocapAdapter(hal::host::SimMocap& mocap, Nanoseconds offset) : mocap_(mocap), offset_(offset) {}
-    bool poll(MocapFix& fix) noexcept override {
-        hal::host::MocapSample s;
-        if (!mocap_.read(s)) return false;
-        fix.valid = true;
-        fix.time = s.time + offset_;
-        fix.position = s.position;
-        fix.yaw = s.yaw;
-        return true;
-    }
-
-  private:
-    hal::host::SimMocap& mocap_;
-    Nanoseconds offset_;
-};
-
 UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed)
     : board_(board),
       trajectory_(scenario.start_position, scenario.start_yaw),
@@ -88,16 +68,10 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     const int n = board.vehicle_count;
     const int leader_index = board.leader_index;
 
-    // The true team off the nominal one, as in LockstepSim.
-    const control::TeamDescription truth = hal::host::trueTeam(board.team, p, seed);
-    world_ =
-        std::make_unique<hal::host::World>(truth, p, scenario.start_position, scenario.start_yaw);
-    const hal::host::RotorGeometry geometry = rotorGeometry(board.rotors);
-    for (int i = 0; i < n; ++i) world_->setRotorGeometry(i, geometry);
-    const control::TeamModel nominal = control::buildTeamModel(board.team);
-    mocap_ = std::make_unique<hal::host::SimMocap>(*world_, clock_, p, seed + 11);
-    mocap_->setMarkerOffset(nominal.com_design - world_->mass().com_design);
-    mocap_source_ = std::make_unique<MocapAdapter>(*mocap_, kGroundClockOffset);
+    // The same world as the lockstep run for this seed.
+    world_ = makeWorld(board, scenario, seed);
+    mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
+    mocap_source_ = std::make_unique<SimMocapSource>(*mocap_, kGroundClockOffset);
 
     for (int i = 0; i < n; ++i) {
         clocks_.push_back(

@@ -27,6 +27,7 @@
 #include "firmware/ground_station.hpp"
 #include "firmware/leader.hpp"
 #include "firmware/sil/scenario.hpp"
+#include "firmware/sil/sim_world.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/offset_clock.hpp"
 #include "hal/host/sim_devices.hpp"
@@ -76,14 +77,12 @@ class UdpTeam {
     const hal::linux_board::UdpLink& leaderLink(int k) const noexcept { return *leader_links_[k]; }
 
   private:
-    class MocapAdapter;
-
     const BoardConfig& board_;
     control::Trajectory trajectory_;
     hal::host::LockstepClock clock_;
     std::unique_ptr<hal::host::World> world_;
     std::unique_ptr<hal::host::SimMocap> mocap_;
-    std::unique_ptr<MocapAdapter> mocap_source_;
+    std::unique_ptr<SimMocapSource> mocap_source_;
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground
     std::vector<std::unique_ptr<hal::host::SimImu>> imus_;
     std::vector<std::unique_ptr<hal::host::SimMotors>> motors_;

@@ -9,7 +9,7 @@
 #include "control/math.hpp"
 #include "firmware/config_error.hpp"
 #include "firmware/network_config.hpp"
-#include "firmware/sil/lockstep_sim.hpp"
+#include "firmware/sil/sim_world.hpp"
 #include "hal/host/world_wire.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/realtime.hpp"
@@ -80,19 +80,10 @@ WorldServer::WorldServer(const BoardConfig& board, const Scenario& scenario, std
                                   "processes' links are real UDP); use the lockstep simulator");
         }
     }
-    // The same world as the lockstep run for this seed (LockstepSim's
-    // constructor): true team, rotor layout, nominal-CoM markers, dropouts.
+    // The same world as the lockstep run for this seed.
     const hal::host::SimParams& p = scenario.sim;
-    world_ = std::make_unique<hal::host::World>(hal::host::trueTeam(board.team, p, seed), p,
-                                                scenario.start_position, scenario.start_yaw);
-    const hal::host::RotorGeometry geometry = rotorGeometry(board.rotors);
-    for (int i = 0; i < n_; ++i) world_->setRotorGeometry(i, geometry);
-    const control::TeamModel nominal = control::buildTeamModel(board.team);
-    mocap_ = std::make_unique<hal::host::SimMocap>(*world_, clock_, p, seed + 11);
-    mocap_->setMarkerOffset(nominal.com_design - world_->mass().com_design);
-    for (const ScenarioEvent& e : scenario.events) {
-        if (e.kind == EventKind::kMocapDropout) mocap_->setDropout(e.t, e.t + e.duration);
-    }
+    world_ = makeWorld(board, scenario, seed);
+    mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
     for (int i = 0; i < n_; ++i) {
         imus_.push_back(std::make_unique<hal::host::SimImu>(*world_, i, clock_, p, seed + 100 + i));
         motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
@@ -171,14 +162,7 @@ void WorldServer::applyEvents(double t) noexcept {
         }
     }
     for (int i = 0; i < n_; ++i) imus_[i]->setFailed(imu_failed[i]);
-    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
-    for (const Disturbance& d : scenario_.disturbances) {
-        if (t >= d.from && t < d.to) {
-            force += d.force;
-            torque += d.torque;
-        }
-    }
-    world_->setDisturbance(force, torque);
+    applyDisturbances(*world_, scenario_, t);
 }
 
 void WorldServer::applyMotors(Nanoseconds now) noexcept {

@@ -1,0 +1,49 @@
+// The simulated world of one flight, built the same way for a board, a
+// scenario and a seed wherever it runs: the lockstep simulator, the live
+// SIL's world server and the timing benchmarks' UDP team. Same inputs, same
+// true team, same noise.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "firmware/board_config.hpp"
+#include "firmware/ground_station.hpp"
+#include "firmware/sil/scenario.hpp"
+#include "hal/host/sim_devices.hpp"
+#include "hal/host/world.hpp"
+
+namespace rigidlift::firmware::sil {
+
+// The world's rotor layout for the board's [airframe] (the one the mixer
+// assumes), in each vehicle's own body frame.
+hal::host::RotorGeometry rotorGeometry(const RotorLayout& rotors);
+
+// The true team (masses, CoM and mountings off the board's nominal values for
+// `seed`) at the scenario's start, with the board's rotor layout.
+std::unique_ptr<hal::host::World> makeWorld(const BoardConfig& board, const Scenario& scenario,
+                                            std::uint64_t seed);
+
+// Motion capture of `world`: the markers define the nominal CoM (the world
+// integrates about the true one), the scenario's mocap_dropout events scheduled.
+std::unique_ptr<hal::host::SimMocap> makeMocap(const hal::host::World& world,
+                                               const hal::Clock& clock, const BoardConfig& board,
+                                               const Scenario& scenario, std::uint64_t seed);
+
+// The scenario's disturbances acting at scenario time t.
+void applyDisturbances(hal::host::World& world, const Scenario& scenario, double t) noexcept;
+
+// Motion capture as a simulated ground station sees it: the cameras' frames
+// re-stamped on the ground station's clock (`offset` from the world's).
+class SimMocapSource final : public MocapSource {
+  public:
+    SimMocapSource(hal::host::SimMocap& mocap, hal::Nanoseconds offset)
+        : mocap_(mocap), offset_(offset) {}
+    bool poll(MocapFix& fix) noexcept override;
+
+  private:
+    hal::host::SimMocap& mocap_;
+    hal::Nanoseconds offset_;
+};
+
+}  // namespace rigidlift::firmware::sil
