@@ -21,7 +21,8 @@ add_dependencies(sil_tests rigidlift-sim)
 
 # No heap after initialisation, over a whole simulated flight. Not linked with
 # CppUTest: its leak detector replaces the global operator new.
-add_executable(noheap_tests ${CMAKE_CURRENT_SOURCE_DIR}/noheap/noheap_main.cpp)
+add_executable(noheap_tests ${CMAKE_CURRENT_SOURCE_DIR}/noheap/noheap_main.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
 target_link_libraries(noheap_tests PRIVATE rigidlift_sil rigidlift_sil_udp)
 target_compile_definitions(noheap_tests PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME noheap_tests COMMAND noheap_tests)
@@ -35,10 +36,12 @@ add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT
 # the same firmware linked with an allocation trap (tests/noheap/rt_alloc_trap.cpp)
 # flies in the live SIL tests; the trap's own test proves it catches an allocation.
 add_executable(rigidlift-fw-alloctrap ${PROJECT_SOURCE_DIR}/firmware/apps/fw_main.cpp
-                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp)
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
 target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
 add_executable(rt_alloc_trap_selftest ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap_selftest.cpp
-                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp)
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
 add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)
 
 # The live multi-process SIL: real processes over real UDP on loopback in real

@@ -1,6 +1,6 @@
 // The allocation trap of the real-time thread, linked into a test build of
-// rigidlift-fw (rigidlift-fw-alloctrap): every global operator new and
-// delete is replaced, and each allocation made by a thread whose name is
+// rigidlift-fw (rigidlift-fw-alloctrap) with allocation_functions.cpp (every
+// global operator new and delete replaced): each allocation made by a thread whose name is
 // runtime::kRealtimeThreadName ("rl-rt") is counted. The runtime gives its
 // real-time thread that name only once its initialisation is over, so the
 // count is exactly "heap allocations in the 1 kHz loop". At exit a non-zero
@@ -11,9 +11,9 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
-#include <new>
+
+#include "allocation_functions.hpp"
 
 namespace {
 
@@ -30,16 +30,13 @@ bool onRealtimeThread() noexcept {
     return known_realtime;
 }
 
-void* allocate(std::size_t size, std::size_t alignment) {
-    if (onRealtimeThread()) {
-        if (g_realtime_allocations.fetch_add(1) == 0) g_first_size.store(size);
-    }
-    void* p = alignment > alignof(std::max_align_t)
-                  ? std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment)
-                  : std::malloc(size == 0 ? 1 : size);
-    if (p == nullptr) throw std::bad_alloc();
-    return p;
+}  // namespace
+
+void noteAllocation(std::size_t size) noexcept {
+    if (onRealtimeThread() && g_realtime_allocations.fetch_add(1) == 0) g_first_size.store(size);
 }
+
+namespace {
 
 struct Report {
     ~Report() {
@@ -68,55 +65,4 @@ extern "C" unsigned long rigidlift_rt_allocations() {
 }
 extern "C" void rigidlift_rt_allocations_reset() {
     g_realtime_allocations.store(0);
-}
-
-void* operator new(std::size_t n) {
-    return allocate(n, 0);
-}
-void* operator new[](std::size_t n) {
-    return allocate(n, 0);
-}
-void* operator new(std::size_t n, std::align_val_t a) {
-    return allocate(n, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t n, std::align_val_t a) {
-    return allocate(n, static_cast<std::size_t>(a));
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-    try {
-        return allocate(n, 0);
-    } catch (...) {
-        return nullptr;
-    }
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-    try {
-        return allocate(n, 0);
-    } catch (...) {
-        return nullptr;
-    }
-}
-void operator delete(void* p) noexcept {
-    std::free(p);
-}
-void operator delete[](void* p) noexcept {
-    std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-    std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-    std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-    std::free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-    std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-    std::free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-    std::free(p);
 }
