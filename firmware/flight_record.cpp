@@ -9,10 +9,6 @@ void vec(CsvWriter& log, const control::Vec3& v) noexcept {
     for (int k = 0; k < 3; ++k) log.number(v(k));
 }
 
-double seconds(hal::Nanoseconds ns) noexcept {
-    return 1e-9 * static_cast<double>(ns);
-}
-
 }  // namespace
 
 FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& config,
@@ -20,7 +16,7 @@ FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& con
     const LeaderStatus& s = leader.status();
     FlightRecord r;
     r.clock = now;
-    r.t = seconds(now - boot);
+    r.t = hal::toSeconds(now - boot);
     r.position = s.position;
     r.velocity = s.velocity;
     r.attitude = control::rollPitchYawFromRotation(s.rotation);
@@ -110,7 +106,7 @@ AttitudeRecord leaderAttitudeRecord(const LeaderCore& leader, hal::Nanoseconds n
     const control::AttitudeLoopOutput& a = leader.attitudeLoop();
     AttitudeRecord r;
     r.clock = now;
-    r.t = seconds(now - boot);
+    r.t = hal::toSeconds(now - boot);
     r.mode = s.mode;
     r.attitude = control::rollPitchYawFromRotation(s.rotation);
     r.desired = control::Vec3(sp.roll, sp.pitch, sp.yaw);

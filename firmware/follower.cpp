@@ -6,13 +6,7 @@
 #include "firmware/control_setup.hpp"
 
 namespace rigidlift::firmware {
-namespace {
-
-hal::Nanoseconds seconds(double s) {
-    return static_cast<hal::Nanoseconds>(std::llround(s * 1e9));
-}
-
-}  // namespace
+namespace {}  // namespace
 
 const char* followerStateName(FollowerState s) noexcept {
     switch (s) {
@@ -78,7 +72,8 @@ void FollowerCore::checkImu() noexcept {
 }
 
 void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
-    const bool fresh = command_ever_ && status_.command_age <= seconds(config_.timeouts.command);
+    const bool fresh =
+        command_ever_ && status_.command_age <= hal::toNanoseconds(config_.timeouts.command);
     FollowerState& state = status_.state;
     control::Vec4 u = control::Vec4::Zero();
     bool enabled = false;

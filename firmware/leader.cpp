@@ -9,10 +9,6 @@ namespace {
 using control::Vec3;
 using control::Vec4;
 
-hal::Nanoseconds seconds(double s) {
-    return static_cast<hal::Nanoseconds>(std::llround(s * 1e9));
-}
-
 link::Mode wireMode(Mode m) {
     return static_cast<link::Mode>(static_cast<std::uint8_t>(m));
 }
@@ -129,13 +125,14 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
         const FollowerLink& f = followers_[k];
         const bool alive =
             f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth, now,
-                                              seconds(config_.timeouts.follower));
+                                              hal::toNanoseconds(config_.timeouts.follower));
         ok = ok && alive && f.health.protocol_version == link::kProtocolVersion &&
              f.health.imu_healthy;
         follower_saturated = follower_saturated || (alive && f.health.mixer_saturated);
     }
     status_.followers_ok = ok;
-    status_.mocap_fresh = mocap_ever_ && now - mocap_received_ <= seconds(config_.timeouts.mocap);
+    status_.mocap_fresh =
+        mocap_ever_ && now - mocap_received_ <= hal::toNanoseconds(config_.timeouts.mocap);
     status_.any_saturated = status_.own_saturated || follower_saturated;
 }
 
@@ -259,7 +256,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
 
     if (low && low_since_ < 0) low_since_ = now;
     if (!low) low_since_ = -1;
-    status_.landed = low_since_ >= 0 && now - low_since_ >= seconds(1.0);
+    status_.landed = low_since_ >= 0 && now - low_since_ >= hal::toNanoseconds(1.0);
 
     ModeConditions c;
     c.imu_healthy = status_.imu_healthy;
@@ -409,7 +406,7 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
         link::FollowerLinkStatus& s = t.followers[k];
         s.id = static_cast<std::uint16_t>(followers_[k].id);
         const hal::Nanoseconds age = follower_rx_[k].age(link::MessageType::kFollowerHealth, now);
-        s.alive = followers_[k].heard && age <= seconds(config_.timeouts.follower);
+        s.alive = followers_[k].heard && age <= hal::toNanoseconds(config_.timeouts.follower);
         s.last_heard_age_ms = followers_[k].heard
                                   ? static_cast<std::uint32_t>(
                                         std::min<hal::Nanoseconds>(age / 1'000'000, 0xFFFFFFFEll))

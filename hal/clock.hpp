@@ -3,6 +3,7 @@
 // (PX4's lockstep scheduler idea), so a simulated flight never reads wall time.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 namespace rigidlift::hal {
@@ -13,6 +14,11 @@ inline constexpr Nanoseconds kNanosecondsPerSecond = 1'000'000'000;
 
 inline constexpr double toSeconds(Nanoseconds t) {
     return static_cast<double>(t) * 1e-9;
+}
+
+// Seconds (a configuration value) to clock nanoseconds, rounded.
+inline Nanoseconds toNanoseconds(double seconds) noexcept {
+    return static_cast<Nanoseconds>(std::llround(seconds * 1e9));
 }
 
 class Clock {

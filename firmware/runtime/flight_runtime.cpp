@@ -23,10 +23,6 @@ constexpr hal::Nanoseconds kLogPoll = 5'000'000;
 // "disarmed, motors off" (or the kill) from the leader before it goes silent.
 constexpr hal::Nanoseconds kSafeGrace = 50'000'000;
 
-hal::Nanoseconds seconds(double s) {
-    return static_cast<hal::Nanoseconds>(s * 1e9);
-}
-
 // A follower's 100 Hz row (follower.csv).
 struct FollowerRecord {
     hal::Nanoseconds clock = 0;
@@ -200,7 +196,7 @@ bool FlightRuntime::stepShutdown(hal::Nanoseconds now) noexcept {
             leader->requestCommand(GroundCommandKind::kDisarm);
         }
     }
-    if (!killed_ && now - stop_started_ > seconds(config_.timeouts.shutdown_landing)) {
+    if (!killed_ && now - stop_started_ > hal::toNanoseconds(config_.timeouts.shutdown_landing)) {
         if (follower != nullptr && follower->status().state == FollowerState::kFollowing) {
             // The leader still flies the team with this vehicle in it: stopping
             // its motors in the air would bring everybody down. It keeps

@@ -258,7 +258,7 @@ void WorldServer::run(double end_time_s, const std::atomic<bool>& stop, CsvWrite
     if (!warnings.empty())
         std::fprintf(stderr, "rigidlift-sim --serve: warning: %s\n", warnings.c_str());
 
-    const Nanoseconds end = hal::host::toNanoseconds(end_time_s);
+    const Nanoseconds end = hal::toNanoseconds(end_time_s);
     hal::linux_board::PeriodicTimer timer(kStep);
     timer.start();
     while (!stop.load(std::memory_order_relaxed) && clock_.now() < end && !world_->crashed()) {

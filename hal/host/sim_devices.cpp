@@ -29,10 +29,6 @@ double wrapAngle(double a) {
 
 }  // namespace
 
-Nanoseconds toNanoseconds(double seconds) noexcept {
-    return static_cast<Nanoseconds>(std::llround(seconds * 1e9));
-}
-
 // ---------------------------------------------------------------- SimImu
 
 SimImu::SimImu(const World& world, int vehicle, const Clock& clock, const SimParams& params,

@@ -18,9 +18,6 @@
 
 namespace rigidlift::hal::host {
 
-// Seconds to clock nanoseconds, rounded.
-Nanoseconds toNanoseconds(double seconds) noexcept;
-
 // Vehicle i's IMU: the world's true gyro and specific force at that vehicle
 // (World::imuTruth, its own body frame, lever arm included) plus white noise
 // and a constant gyro bias. The per-sample sigma is density * sqrt(imu_rate):
