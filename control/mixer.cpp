@@ -76,6 +76,20 @@ MixerOutput Mixer::step(const MixerInput& in) noexcept {
         return held;
     }
     MixerOutput out;
+    if (params_.exact_when_feasible) {
+        const Vec4 exact = inverse_ * in.u;
+        // The link carries u_i as float32 (PROTOCOL.md): a T_i on a bound comes
+        // back up to about 1e-6 of the rotor's range outside it.
+        const double tolerance = 1e-5 * rotor_max_;
+        if (exact.minCoeff() >= -tolerance && exact.maxCoeff() <= rotor_max_ + tolerance) {
+            out.thrust = exact.cwiseMax(0.0).cwiseMin(rotor_max_);
+            out.achieved = effectiveness_ * out.thrust;
+            out.unallocated = in.u - out.achieved;
+            for (int i = 0; i < kRotors; ++i) out.command(i) = commandFromThrust(out.thrust(i));
+            last_ = out;
+            return out;
+        }
+    }
     // 1. Thrust first: clamp the collective to what four rotors can carry
     //    with zero torque (and rotors cannot push down).
     const double f = std::clamp(in.u(0), 0.0, collective_max_);

@@ -27,6 +27,12 @@ struct MixerParams {
     std::array<double, kRotors> rotor_angle = {-std::numbers::pi / 4, 3 * std::numbers::pi / 4,
                                                std::numbers::pi / 4, -3 * std::numbers::pi / 4};
     std::array<int, kRotors> rotor_spin = {+1, +1, -1, -1};  // +1 CCW seen from above, -1 CW
+    // When the exact inverse M^-1 u_i lies within [0, max_thrust / 4], use it
+    // as is. The bounded allocator sends u_i = M T_i with T_i within bounds, and
+    // this makes every mixer reproduce T_i; the sequential priority below could
+    // otherwise scale roll/pitch before yaw brings a rotor back inside. Off for
+    // the paper's allocator, whose mixers stay as they were.
+    bool exact_when_feasible = false;
 };
 
 struct MixerInput {

@@ -72,6 +72,11 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     TomlFields control_table = root.table("control");
     cfg.allocation.epsilon = control_table.number("epsilon", Range::positive());
     cfg.allocation.delta = control_table.number("delta", Range::positive());
+    if (control_table.has("allocator")) {
+        cfg.allocator = control_table.string("allocator", {"paper", "bounded"}) == "paper"
+                            ? AllocatorKind::kPaper
+                            : AllocatorKind::kBounded;
+    }
     readParameters(control_table, "control", cfg);
     control_table.finish();
 
@@ -114,6 +119,12 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
     team.vehicle_count = cfg.vehicle_count;
     if (cfg.gains.max_force < 0) cfg.gains.max_force = 0.9 * cfg.vehicle_count * team.max_thrust;
+    if (cfg.gains.min_rotor_thrust < 0) {
+        cfg.gains.min_rotor_thrust = rotorThrustAt(cfg, cfg.rotors.idle_command);
+    } else if (cfg.gains.min_rotor_thrust >= team.max_thrust / 4) {
+        control_table.fail("min_rotor_thrust", "must be below airframe.max_thrust / 4 = " +
+                                                   std::to_string(team.max_thrust / 4) + " N");
+    }
     if (cfg.gains.disturbance_limit < 0) {
         const double mass = team.payload_mass + cfg.vehicle_count * team.airframe_mass;
         cfg.gains.disturbance_limit = 0.25 * mass * team.gravity;
@@ -149,6 +160,16 @@ control::InputVector allocationWeights(const BoardConfig& config) {
             config.vehicles[i].weight;
     }
     return w;
+}
+
+}  // namespace rigidlift::firmware
+
+namespace rigidlift::firmware {
+
+double rotorThrustAt(const BoardConfig& config, double command) {
+    // PX4's thrust model: T = (max_thrust / 4) ((1 - k) c + k c^2).
+    const double k = config.rotors.thrust_model_factor;
+    return config.team.max_thrust / 4 * ((1 - k) * command + k * command * command);
 }
 
 }  // namespace rigidlift::firmware

@@ -19,6 +19,10 @@ inline constexpr std::int64_t kBoardSchema = 1;
 
 enum class Role { kLeader, kFollower };
 
+// control.allocator: eq. 27 with per-vehicle mixers (the paper), or the
+// system-level allocator that knows the rotor bounds (control/bounded_allocation).
+enum class AllocatorKind { kPaper, kBounded };
+
 struct VehicleEntry {
     int id = 0;  // unique positive integer
     Role role = Role::kFollower;
@@ -32,6 +36,7 @@ struct BoardConfig {
     std::string name;
     control::TeamDescription team;  // physics, for control/
     control::AllocationParams allocation;
+    AllocatorKind allocator = AllocatorKind::kBounded;
     ControlGains gains;       // [control], Table 2 and the loops' limits
     RotorLayout rotors;       // [airframe], the X layout for the mixer
     Timeouts timeouts;        // [timeouts]
@@ -53,5 +58,7 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
 // The stacked diagonal of W (eq. 22) in file order, for control::computeAllocation.
 control::InputVector allocationWeights(const BoardConfig& config);
+// The thrust of one rotor at a normalised command c (the board's thrust model).
+double rotorThrustAt(const BoardConfig& config, double command);
 
 }  // namespace rigidlift::firmware

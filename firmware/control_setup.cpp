@@ -40,6 +40,8 @@ ControlSetup makeControlSetup(const BoardConfig& config) {
     s.estimator.yaw_timeout = config.timeouts.mocap;
 
     s.mixer = makeMixerParams(config);
+    s.bounded.min_rotor_thrust = g.min_rotor_thrust;
+    s.bounded.max_rotor_thrust = config.team.max_thrust / control::kRotors;
     return s;
 }
 
@@ -54,6 +56,7 @@ control::MixerParams makeMixerParams(const BoardConfig& config) {
         m.rotor_angle[k] = r.rotor_azimuth(k);
         m.rotor_spin[k] = r.rotor_spin(k) > 0 ? 1 : -1;
     }
+    m.exact_when_feasible = config.allocator == AllocatorKind::kBounded;
     return m;
 }
 

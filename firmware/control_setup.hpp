@@ -8,6 +8,7 @@
 #include "control/attitude_estimator.hpp"
 #include "control/attitude_loop.hpp"
 #include "control/attitude_reference.hpp"
+#include "control/bounded_allocation.hpp"
 #include "control/mixer.hpp"
 #include "control/position_loop.hpp"
 #include "control/team_model.hpp"
@@ -36,6 +37,7 @@ struct ControlSetup {
     control::AttitudeLoopParams attitude;
     control::AttitudeEstimatorParams estimator;
     control::MixerParams mixer;
+    control::BoundedAllocationParams bounded;  // used when config.allocator is kBounded
 };
 
 ControlSetup makeControlSetup(const BoardConfig& config);

@@ -56,6 +56,8 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
       estimator_(setup_.estimator),
       attitude_loop_(setup_.attitude),
       own_mixer_(setup_.mixer),
+      bounded_(setup_.model.effectiveness, allocationWeights(config), setup_.allocation,
+               own_mixer_.effectiveness(), setup_.bounded),
       ground_rx_(link::ReceiverConfig{link::kGroundStationId, team_hash_}) {
     for (int i = 0; i < config.vehicle_count; ++i) {
         if (i == own_index_) continue;
@@ -133,7 +135,8 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     status_.followers_ok = ok;
     status_.mocap_fresh =
         mocap_ever_ && now - mocap_received_ <= hal::toNanoseconds(config_.timeouts.mocap);
-    status_.any_saturated = status_.own_saturated || follower_saturated;
+    status_.any_saturated =
+        status_.own_saturated || follower_saturated || status_.allocation_saturated;
 }
 
 void LeaderCore::estimateAttitude() noexcept {
@@ -207,6 +210,7 @@ void LeaderCore::enterMode(Mode next, hal::Nanoseconds now) noexcept {
         case Mode::kFlying:
             position_loop_.reset(status_.position);
             attitude_loop_.reset(estimate_.angular_velocity);
+            bounded_.reset();
             break;
         case Mode::kLanding:
         case Mode::kFailsafe:
@@ -350,10 +354,19 @@ void LeaderCore::attitudeAndAllocation() noexcept {
         // Section 3.2: f = R^T f_d; eq. 27: u = K [f; tau].
         status_.wrench.head<3>() = control::bodyForce(estimate_.rotation, position_.force);
         status_.wrench.tail<3>() = attitude_.torque;
-        control::allocate(setup_.allocation, status_.wrench, u);
+        if (config_.allocator == AllocatorKind::kBounded) {
+            const control::BoundedAllocationOutput& a = bounded_.allocate(status_.wrench);
+            u = a.u;
+            status_.allocation_saturated = a.saturated;
+            status_.unallocated = a.unallocated - a.unreachable;
+        } else {
+            control::allocate(setup_.allocation, status_.wrench, u);
+        }
     } else {
         u.setZero();
         status_.wrench.setZero();
+        status_.allocation_saturated = false;
+        status_.unallocated.setZero();
         if (status_.mode == Mode::kArmed) {
             for (int i = 0; i < config_.vehicle_count; ++i) u.segment<4>(4 * i) = idleInput();
         }

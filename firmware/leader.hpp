@@ -45,6 +45,8 @@ struct LeaderStatus {
     control::InputVector u = control::InputVector::Zero();  // allocated u, file order
     bool own_saturated = false;
     bool any_saturated = false;
+    bool allocation_saturated = false;                      // bounded: the rotor bounds bit
+    control::Wrench unallocated = control::Wrench::Zero();  // bounded: demand - achieved
     bool estimator_converged = false;
     bool mocap_fresh = false;
     bool imu_healthy = false;
@@ -109,6 +111,7 @@ class LeaderCore {
     control::AttitudeEstimator estimator_;
     control::AttitudeLoop attitude_loop_;
     control::Mixer own_mixer_;
+    control::BoundedAllocator bounded_;
 
     link::LinkReceiver ground_rx_;
     std::array<link::LinkReceiver, control::kMaxVehicles> follower_rx_;

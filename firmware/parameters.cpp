@@ -63,6 +63,11 @@ const ParamSpec kParams[] = {
      "accelerometer (a multirotor's accelerometer reads thrust, not gravity); 0 turns it off (the "
      "paper's IMU attitude)",
      RL_FIELD(&c.gains.accel_filter_w0)},
+    {"control", "min_rotor_thrust", ParamShape::kScalar, "N", kNonNegative, false, -1.0, nullptr,
+     "boot",
+     "bounded allocator: least rotor thrust while airborne (an ESC restarts a stopped rotor "
+     "slowly); below max_thrust / 4; default the thrust of airframe.idle_command",
+     RL_FIELD(&c.gains.min_rotor_thrust)},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
      "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length)},

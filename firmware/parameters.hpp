@@ -29,9 +29,10 @@ struct ControlGains {
     double disturbance_limit = 0.0;  // N, clamp on each axis of m q3-hat (the ESO's disturbance)
     double estimator_kp = 0.0;  // attitude estimator: accelerometer correction gain, rad/s per rad
     double estimator_ki = 0.0;  // attitude estimator: gyro-bias integral gain
-    double accel_rejection = 0.0;  // m/s^2: accelerometer ignored when | |a| - g | exceeds this
-    double accel_filter_w0 = 0.0;  // 1/s: bandwidth of the mocap acceleration estimate (0: none,
-                                   // the paper's IMU attitude)
+    double accel_rejection = 0.0;   // m/s^2: accelerometer ignored when | |a| - g | exceeds this
+    double accel_filter_w0 = 0.0;   // 1/s: bandwidth of the mocap acceleration estimate (0: none,
+                                    // the paper's IMU attitude)
+    double min_rotor_thrust = 0.0;  // N: the bounded allocator's t_min while airborne
 };
 
 // The X airframe of each (identical) quadrotor, for its mixer.
