@@ -11,6 +11,7 @@
 #include "control/bounded_allocation.hpp"
 #include "control/mixer.hpp"
 #include "control/position_loop.hpp"
+#include "control/reference_shaper.hpp"
 #include "control/team_model.hpp"
 #include "firmware/board_config.hpp"
 
@@ -37,7 +38,8 @@ struct ControlSetup {
     control::AttitudeLoopParams attitude;
     control::AttitudeEstimatorParams estimator;
     control::MixerParams mixer;
-    control::BoundedAllocationParams bounded;  // used when config.allocator is kBounded
+    control::BoundedAllocationParams bounded;
+    control::ReferenceShaperParams shaper;  // used when config.allocator is kBounded
 };
 
 ControlSetup makeControlSetup(const BoardConfig& config);

@@ -56,6 +56,7 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
       estimator_(setup_.estimator),
       attitude_loop_(setup_.attitude),
       own_mixer_(setup_.mixer),
+      shaper_(setup_.shaper),
       bounded_(setup_.model.effectiveness, allocationWeights(config), setup_.allocation,
                own_mixer_.effectiveness(), setup_.bounded),
       ground_rx_(link::ReceiverConfig{link::kGroundStationId, team_hash_}) {
@@ -211,6 +212,7 @@ void LeaderCore::enterMode(Mode next, hal::Nanoseconds now) noexcept {
             position_loop_.reset(status_.position);
             attitude_loop_.reset(estimate_.angular_velocity);
             bounded_.reset();
+            shaper_reset_ = true;
             break;
         case Mode::kLanding:
         case Mode::kFailsafe:
@@ -296,6 +298,11 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
         ref = descentReference(now);
     }
     status_.reference = ref;
+    // What the position loop tracks: the reference, shaped when it steps (the
+    // status keeps the ground's, so errors are against what was asked).
+    if (shaper_reset_) shaper_.reset(ref);
+    shaper_reset_ = false;
+    ref = shaper_.step(ref);
 
     if (status_.mocap_fresh) {
         control::PositionLoopInput in;

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 
+#include "control/reference_shaper.hpp"
 #include "control/trajectory.hpp"
 #include "firmware/control_setup.hpp"
 #include "firmware/link_protocol.hpp"
@@ -111,6 +112,8 @@ class LeaderCore {
     control::AttitudeEstimator estimator_;
     control::AttitudeLoop attitude_loop_;
     control::Mixer own_mixer_;
+    control::ReferenceShaper shaper_;
+    bool shaper_reset_ = false;
     control::BoundedAllocator bounded_;
 
     link::LinkReceiver ground_rx_;

@@ -56,7 +56,7 @@ const ParamSpec kParams[] = {
     {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr,
      "boot", "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
      RL_FIELD(&c.gains.accel_rejection)},
-    {"control", "accel_filter_w0", ParamShape::kScalar, "1/s", kNonNegative, false, 8.0, nullptr,
+    {"control", "accel_filter_w0", ParamShape::kScalar, "1/s", kNonNegative, false, 20.0, nullptr,
      "boot",
      "attitude estimator: bandwidth of the motion-capture acceleration estimate that compensates "
      "the "
@@ -68,6 +68,11 @@ const ParamSpec kParams[] = {
      "bounded allocator: least rotor thrust while airborne (an ESC restarts a stopped rotor "
      "slowly); below max_thrust / 4; default the thrust of airframe.idle_command",
      RL_FIELD(&c.gains.min_rotor_thrust)},
+    {"control", "reference_bandwidth", ParamShape::kScalar, "1/s", kNonNegative, false, 0.0,
+     nullptr, "boot",
+     "reference shaper: a velocity step of the reference becomes a transient decaying at this "
+     "rate (triple pole; smooth references pass unchanged); 0 = off, the paper's reference",
+     RL_FIELD(&c.gains.reference_bandwidth)},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
      "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length)},
