@@ -1,6 +1,8 @@
 // rigidlift-sim --board BOARD.toml --scenario SCENARIO.toml --out DIR [--seed N]
 //   Flies every vehicle's firmware in lockstep with the host world. Exit 0 when
-//   the scenario completed, 1 when the team crashed or diverged, 2 on bad input.
+//   the scenario completed, 1 when the team crashed or diverged, 2 on bad input,
+//   3 when the run failed: the scenario asked for a flight and the team never
+//   took off or the leader never reached flying mode.
 // rigidlift-sim --serve --board B --scenario S [--port P] [--seed N] [--out DIR]
 //   The live SIL's world: serves the host world in real time over loopback UDP
 //   to rigidlift-fw --hal host and rigidlift-gcs --mocap world processes
@@ -8,7 +10,7 @@
 //   scenario's end + 1 s or SIGINT/SIGTERM. Exit 0, 1 when the world crashed.
 // rigidlift-sim --merge --board B --scenario S --world-log W.csv --flight-log F.csv --out DIR
 //   The live SIL's log.csv and summary.json from world.csv and the leader's
-//   flight.csv (firmware/sil/log_merge.hpp). Exit 0, 1 crashed, 2 bad input.
+//   flight.csv (firmware/sil/log_merge.hpp). Exit 0, 1 crashed, 2 bad input, 3 failed.
 #include <sys/stat.h>
 
 #include <atomic>
@@ -32,6 +34,9 @@
 namespace {
 
 using namespace rigidlift::firmware;
+
+// Not crashed, but never flown as the scenario asked (SimSummary::failed).
+constexpr int kExitFailed = 3;
 
 std::atomic<bool> g_stop{false};  // lock-free: safe to store from a signal handler
 
@@ -59,6 +64,11 @@ int report(const sil::SimSummary& summary, const sil::Scenario& scenario, const 
         std::cerr << "rigidlift-sim: " << scenario.name << ": crashed at t = " << summary.sim_time_s
                   << " s: " << summary.crash_reason << "\n";
         return 1;
+    }
+    if (summary.failed) {
+        std::cerr << "rigidlift-sim: " << scenario.name << ": failed: " << summary.failed_reason
+                  << "\n";
+        return kExitFailed;
     }
     return 0;
 }
@@ -122,6 +132,10 @@ int main(int argc, char** argv) {
     CLI::App app{
         "Software-in-the-loop simulation of a rigidlift team: lockstep, or the live "
         "SIL's world server and log merge"};
+    app.footer(
+        "Exit status: 0 completed, 1 crashed or diverged, 2 bad input, 3 failed (not crashed, "
+        "but the scenario asked for a flight and the team never took off or the leader never "
+        "reached flying mode; summary.json's failed_reason says which).");
     std::string board_path, scenario_path, out_dir, world_log, flight_log;
     std::int64_t seed = -1;
     int port = 20000;

@@ -22,7 +22,7 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
       scenario_(scenario),
       trajectory_(scenario.start_position, scenario.start_yaw),
       operator_(scenario),
-      score_(scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t) {
+      score_(scenario) {
     for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
     const hal::host::SimParams& p = scenario.sim;
     const int n = board.vehicle_count;
@@ -183,7 +183,8 @@ void LockstepSim::accumulate() noexcept {
     for (const auto& v : vehicles_) {
         if (const FollowerCore* f = v->follower()) any = any || f->status().saturated;
     }
-    score_.add(time(), world_->position(), ground_->reference().position, world_->tilt(), any);
+    score_.add(time(), world_->position(), ground_->reference().position, world_->tilt(), any,
+               leader().status().mode);
 }
 
 SimSummary LockstepSim::run(CsvWriter* log) {

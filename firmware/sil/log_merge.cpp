@@ -131,6 +131,14 @@ bool flag(const Table& t, const Row& r, int column) {
     return v == 1;
 }
 
+Mode mode(const Table& t, const Row& r, int column) {
+    const Field& f = r.fields[column];
+    for (Mode m : {Mode::kDisarmed, Mode::kArmed, Mode::kFlying, Mode::kLanding, Mode::kFailsafe}) {
+        if (f.text == modeName(m)) return m;
+    }
+    throw ConfigError(t.file, t.header[column], "'" + f.text + "' is not a mode", r.line, f.column);
+}
+
 // The world's rows, parsed.
 struct WorldRow {
     std::int64_t clock_ns = 0;
@@ -193,6 +201,7 @@ MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
     }
     const int c_clock = flight.column("clock_ns");
     const int c_xd = flight.column("xd");
+    const int c_mode = flight.column("mode");
     std::vector<int> c_sat;
     for (int i = 0; i < board.vehicle_count; ++i)
         c_sat.push_back(flight.column("sat_" + std::to_string(board.vehicles[i].id)));
@@ -205,7 +214,7 @@ MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
     log.endRow();
 
     MergeResult result;
-    FlightScore score(scenario.setpoints.empty() ? 0.0 : scenario.setpoints.front().t);
+    FlightScore score(scenario);
     Vec3 final_error = Vec3::Zero();
     double last_t = 0.0;
     std::int64_t last_clock = world.front().clock_ns;
@@ -242,7 +251,8 @@ MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
         log.endRow();
 
         const Vec3 position(truth.state[0], truth.state[1], truth.state[2]);
-        score.add(t, position, reference, tiltOf(truth.state[6], truth.state[7]), any_saturated);
+        score.add(t, position, reference, tiltOf(truth.state[6], truth.state[7]), any_saturated,
+                  mode(flight, r, c_mode));
         final_error = (position - reference).cwiseAbs();
         last_t = t;
         last_clock = c;

@@ -12,7 +12,9 @@
 // the world's span or beyond the scenario's duration are skipped (the lockstep
 // log covers (0, duration]). The summary is scored by the same FlightScore as
 // the lockstep run; the run counts as crashed when world.csv's last row says
-// so, and as completed when not crashed and its rows reach the scenario's end.
+// so, and as completed when not crashed and its rows reach the scenario's end
+// (and failed, not completed, when the scenario asked for a flight and the
+// flight.csv's mode never reached flying or world.csv's z never left the ground).
 #pragma once
 
 #include <cstdint>

@@ -17,6 +17,8 @@ nlohmann::json summaryJson(const SimSummary& s, const Scenario& scenario, const 
     j["completed"] = s.completed;
     j["crashed"] = s.crashed;
     if (s.crashed) j["crash_reason"] = s.crash_reason;
+    j["failed"] = s.failed;
+    if (s.failed) j["failed_reason"] = s.failed_reason;
     j["sim_time_s"] = s.sim_time_s;
     j["wall_time_s"] = s.wall_time_s;
     j["realtime_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
@@ -25,6 +27,7 @@ nlohmann::json summaryJson(const SimSummary& s, const Scenario& scenario, const 
     j["final_error_m"] = vec(s.final_error);
     j["max_tilt_rad"] = s.max_tilt_rad;
     j["saturated_fraction"] = s.saturated_fraction;
+    j["airborne_time_s"] = s.airborne_time_s;
     return j;
 }
 

@@ -194,6 +194,26 @@ TEST(LogMerge, SummaryFiguresWorkedByHand) {
     DOUBLES_EQUAL(0.495096, s.max_tilt_rad, 1e-5);
     DOUBLES_EQUAL(0.5, s.saturated_fraction, 1e-12);  // sat_1 = 1 in one row of two
     DOUBLES_EQUAL(0.0046, s.sim_time_s, 1e-12);
+    DOUBLES_EQUAL(0.0046, s.airborne_time_s, 1e-12);  // z = 3 m: off the ground from the start
+    CHECK_FALSE(s.failed);
+}
+
+TEST(LogMerge, ATeamLeftOnTheGroundFailed) {
+    const Files f = files("grounded");
+    std::string world = kWorldRows;
+    for (std::size_t at = 0; (at = world.find(",2.0,3.0,", at)) != std::string::npos;)
+        world.replace(at, 9, ",2.0,0.0,");  // z = 0: resting at the start
+    write(f.world, std::string(kWorldHeader) + world);
+    Flight fl(board);
+    fl.row({{"clock_ns", "1000500000"}, {"mode", "disarmed"}});
+    fl.row({{"clock_ns", "1003600000"}, {"mode", "disarmed"}});
+    write(f.flight, fl.text);
+    const sil::SimSummary s = sil::mergeLogs(board, scenario, f.world, f.flight, f.log).summary;
+    CHECK_FALSE(s.crashed);
+    CHECK_FALSE(s.completed);
+    CHECK(s.failed);
+    STRCMP_EQUAL("never took off: never reached flying mode", s.failed_reason.c_str());
+    DOUBLES_EQUAL(0.0, s.airborne_time_s, 0.0);
 }
 
 TEST(LogMerge, CrashedWhenTheWorldsLastRowSaysSo) {
@@ -327,6 +347,8 @@ shape = "minjerk"
     DOUBLES_EQUAL(lockstep.max_tilt_rad, merged.max_tilt_rad, 1e-6);
     DOUBLES_EQUAL(lockstep.saturated_fraction, merged.saturated_fraction, 0.0);
     DOUBLES_EQUAL(lockstep.sim_time_s, merged.sim_time_s, 1e-6);
+    DOUBLES_EQUAL(lockstep.airborne_time_s, merged.airborne_time_s, 1e-6);
+    CHECK(lockstep.airborne_time_s > 1.0);
 }
 
 // A flight log cut short (SIGKILL mid-row, the writer's buffer reaching the
