@@ -1,8 +1,12 @@
 // rigidlift-sim --board BOARD.toml --scenario SCENARIO.toml --out DIR [--seed N]
+//               [--set sim.KEY=VALUE]...
 //   Flies every vehicle's firmware in lockstep with the host world. Exit 0 when
 //   the scenario completed, 1 when the team crashed or diverged, 2 on bad input,
 //   3 when the run failed: the scenario asked for a flight and the team never
-//   took off or the leader never reached flying mode.
+//   took off or the leader never reached flying mode. --set overrides a world
+//   parameter of the scenario's [sim] table (after the table; same checks).
+//   --check only loads and checks the board, the scenario and the --set values
+//   (exit 0 or 2; nothing flown, no --out needed: scripts/campaign's up-front check).
 // rigidlift-sim --serve --board B --scenario S [--port P] [--seed N] [--out DIR]
 //   The live SIL's world: serves the host world in real time over loopback UDP
 //   to rigidlift-fw --hal host and rigidlift-gcs --mocap world processes
@@ -28,6 +32,7 @@
 #include "firmware/network_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/log_merge.hpp"
+#include "firmware/sil/sim_overrides.hpp"
 #include "firmware/sil/summary_file.hpp"
 #include "firmware/sil/world_server.hpp"
 
@@ -137,9 +142,10 @@ int main(int argc, char** argv) {
         "but the scenario asked for a flight and the team never took off or the leader never "
         "reached flying mode; summary.json's failed_reason says which).");
     std::string board_path, scenario_path, out_dir, world_log, flight_log;
+    std::vector<std::string> settings;
     std::int64_t seed = -1;
     int port = 20000;
-    bool serve_mode = false, merge_mode = false;
+    bool serve_mode = false, merge_mode = false, check_only = false;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
     app.add_option("--scenario", scenario_path, "scenario file (board/scenarios/*.toml)")
         ->required();
@@ -147,6 +153,12 @@ int main(int argc, char** argv) {
                    "output directory (log.csv, summary.json; world.csv with --serve)");
     app.add_option("--seed", seed, "random seed (default: the scenario's)")
         ->check(CLI::NonNegativeNumber);
+    app.add_option("--set", settings,
+                   "sim.KEY=VALUE: override a world parameter of the scenario's [sim] table "
+                   "(repeatable; applied after the table, same keys and ranges)")
+        ->take_all();
+    app.add_flag("--check", check_only,
+                 "only load and check the board, the scenario and the --set values (exit 0 or 2)");
     app.add_flag("--serve", serve_mode, "serve the world to live SIL processes in real time");
     app.add_option("--port", port, "--serve: the loopback map's world port P")
         ->check(CLI::Range(1024, kHighestWorldPort));
@@ -163,7 +175,7 @@ int main(int argc, char** argv) {
         std::cerr << "rigidlift-sim: --serve and --merge exclude each other\n";
         return kExitBadInput;
     }
-    if (!serve_mode && out_dir.empty()) {
+    if (!serve_mode && !check_only && out_dir.empty()) {
         std::cerr << "rigidlift-sim: --out is required\n";
         return kExitBadInput;
     }
@@ -175,9 +187,11 @@ int main(int argc, char** argv) {
         const BoardConfig board = loadBoardConfig(board_path);
         std::vector<int> ids;
         for (int i = 0; i < board.vehicle_count; ++i) ids.push_back(board.vehicles[i].id);
-        const sil::Scenario scenario = sil::loadScenario(scenario_path, ids);
+        sil::Scenario scenario = sil::loadScenario(scenario_path, ids);
+        for (const std::string& setting : settings) sil::applySimSetting(setting, scenario.sim);
         const std::uint64_t used_seed =
             seed >= 0 ? static_cast<std::uint64_t>(seed) : scenario.seed;
+        if (check_only) return 0;
         if (serve_mode) return serve(board, scenario, used_seed, port, out_dir);
         if (merge_mode) return merge(board, scenario, used_seed, world_log, flight_log, out_dir);
         return lockstep(board, scenario, used_seed, out_dir);

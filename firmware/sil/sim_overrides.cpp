@@ -1,5 +1,7 @@
 #include "firmware/sil/sim_overrides.hpp"
 
+#include <algorithm>
+
 namespace rigidlift::firmware::sil {
 namespace {
 
@@ -7,6 +9,7 @@ using P = hal::host::SimParams;
 constexpr Range kPos{0.0, 1e300, false, true};
 constexpr Range kNonNeg{0.0, 1e300, true, true};
 constexpr Range kProbability{0.0, 1.0, true, true};
+constexpr const char* kSubsteps = "physics_substeps";
 
 const SimParamSpec kSimParams[] = {
     {"physics_step", "s", Range{1e-5, 0.001, true, true}, &P::physics_step,
@@ -53,8 +56,43 @@ void applySimOverrides(TomlFields& sim, hal::host::SimParams& params) {
     for (const SimParamSpec& s : kSimParams) {
         if (sim.has(s.key)) params.*(s.field) = sim.number(s.key, s.range);
     }
-    if (sim.has("physics_substeps"))
-        params.physics_substeps = static_cast<int>(sim.integer("physics_substeps", 1, 100));
+    if (sim.has(kSubsteps))
+        params.physics_substeps = static_cast<int>(sim.integer(kSubsteps, 1, 100));
+}
+
+void applySimSetting(const std::string& setting, hal::host::SimParams& params) {
+    const std::string option = "--set " + setting;
+    const std::string prefix = "sim.";
+    const std::size_t eq = setting.find('=');
+    if (setting.compare(0, prefix.size(), prefix) != 0 || eq == std::string::npos)
+        throw ConfigError(option, "", "expected sim.KEY=VALUE");
+    const std::string key = setting.substr(prefix.size(), eq - prefix.size());
+    const std::string value = setting.substr(eq + 1);
+    bool known = key == kSubsteps;
+    std::string keys = kSubsteps;
+    for (const SimParamSpec& s : kSimParams) {
+        known = known || key == s.key;
+        keys += std::string(", ") + s.key;
+    }
+    if (!known) throw ConfigError(option, "sim." + key, "unknown key (the keys: " + keys + ")");
+    // One TOML value on one line: nothing can smuggle in a second key.
+    const bool one_line = std::none_of(value.begin(), value.end(),
+                                       [](char c) { return c == '\n' || c == '\r' || c == '#'; });
+    const ConfigError not_a_number(option, "sim." + key, "'" + value + "' is not a number");
+    if (value.empty() || !one_line) throw not_a_number;
+    toml::table table;
+    try {
+        table = parseTomlText(key + " = " + value, option);
+    } catch (const ConfigError&) {
+        throw not_a_number;
+    }
+    TomlFields sim(table, option, "sim");
+    try {
+        applySimOverrides(sim, params);
+        sim.finish();
+    } catch (const ConfigError& e) {
+        throw ConfigError(option, e.key(), e.reason());  // without the snippet's line:column
+    }
 }
 
 }  // namespace rigidlift::firmware::sil

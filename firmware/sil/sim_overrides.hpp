@@ -3,6 +3,7 @@
 #pragma once
 
 #include <span>
+#include <string>
 
 #include "firmware/toml_fields.hpp"
 #include "hal/host/world.hpp"
@@ -22,5 +23,10 @@ std::span<const SimParamSpec> simParameterTable() noexcept;
 // Reads every key present in `sim` into `params` (range-checked); unknown keys
 // are left for the caller's finish() to reject.
 void applySimOverrides(TomlFields& sim, hal::host::SimParams& params);
+
+// One command-line override `sim.KEY=VALUE` (rigidlift-sim --set): KEY one of
+// the [sim] keys, VALUE a TOML number, checked exactly as in a scenario's
+// [sim] table. Throws ConfigError naming the option and the reason.
+void applySimSetting(const std::string& setting, hal::host::SimParams& params);
 
 }  // namespace rigidlift::firmware::sil
