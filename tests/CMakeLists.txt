@@ -49,3 +49,8 @@ add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)
 rigidlift_add_test_suite(live_tests live rigidlift_firmware)
 add_dependencies(live_tests rigidlift-fw rigidlift-fw-alloctrap rigidlift-sim)
 set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+
+# Monte Carlo campaigns (scripts/campaign). The tool's own logic, on a fake
+# simulator (tests/campaign/fake_sim): seconds.
+add_test(NAME campaign_tool_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign/test_campaign.py)
