@@ -54,3 +54,24 @@ set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 # simulator (tests/campaign/fake_sim): seconds.
 add_test(NAME campaign_tool_tests
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign/test_campaign.py)
+# Issue 10's campaign: seeds 9001-9030 of paper-x, paper-y and hover-long on
+# both pair boards (180 flights, about 35 s on 2 cores); fails on any crash or
+# failed run. It flies the RELEASE rigidlift-sim (the sanitizers would make it
+# an hour): this build's own when not sanitized, else the release preset's
+# (scripts/test builds it); RIGIDLIFT_CAMPAIGN_SIM names another.
+set(RIGIDLIFT_CAMPAIGN_SIM "" CACHE FILEPATH "the release rigidlift-sim campaign_tests flies")
+if(RIGIDLIFT_CAMPAIGN_SIM)
+  set(campaign_sim ${RIGIDLIFT_CAMPAIGN_SIM})
+elseif(RIGIDLIFT_SANITIZE)
+  set(campaign_sim ${PROJECT_SOURCE_DIR}/build/release/bin/rigidlift-sim)
+else()
+  set(campaign_sim $<TARGET_FILE:rigidlift-sim>)
+endif()
+add_test(NAME campaign_tests
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/campaign --sim ${campaign_sim}
+                 --board board/qdrone-pair.toml,board/qdrone-pair-tuned.toml
+                 --scenario board/scenarios/paper-x.toml,board/scenarios/paper-y.toml,board/scenarios/hover-long.toml
+                 --seeds 9001-9030 --out ${CMAKE_CURRENT_BINARY_DIR}/campaign
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# Every core: alone.
+set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
