@@ -82,28 +82,49 @@ int BoundedAllocator::freeMask(int vehicle) const noexcept {
     return mask;
 }
 
+void BoundedAllocator::refreshVehicle(int i) noexcept {
+    // Vehicle i's share of the sub-problem (see solveFree): its free subset,
+    // d_i = -(Q_FF)^-1 Q_FB T_B + T_B, and B_i d_i.
+    const int c = kRotorsPerVehicle * i;
+    mask_[i] = freeMask(i);
+    Vec4 fixed = Vec4::Zero();
+    for (int r = 0; r < kRotorsPerVehicle; ++r)
+        if (bound_[c + r] != kFree) fixed(r) = boundValue(bound_[c + r]);
+    d_[i] = -subsets_[i][mask_[i]].q_inverse * (q_[i] * fixed) + fixed;
+    bd_[i].noalias() = b_.block<6, 4>(0, c) * d_[i];
+}
+
+void BoundedAllocator::refreshAll() noexcept {
+    gram_sum_.setZero();
+    bd_sum_.setZero();
+    for (int i = 0; i < n_; ++i) {
+        refreshVehicle(i);
+        gram_sum_ += subsets_[i][mask_[i]].g;
+        bd_sum_ += bd_[i];
+    }
+}
+
+void BoundedAllocator::changeVehicle(int i) noexcept {
+    // One rotor moved on or off a bound: only its vehicle's share changes.
+    gram_sum_ -= subsets_[i][mask_[i]].g;
+    bd_sum_ -= bd_[i];
+    refreshVehicle(i);
+    gram_sum_ += subsets_[i][mask_[i]].g;
+    bd_sum_ += bd_[i];
+}
+
 void BoundedAllocator::solveFree(const Wrench& demand, RotorThrusts& optimum,
                                  Vec6& eta) const noexcept {
     // Over the free set F with the bound rotors T_B fixed (see the header):
     //   (G_F + Lambda) eta = B_F d + B_B T_B - v,   d = -(Q_FF)^-1 Q_FB T_B,
-    //   T_F = d - (Q_FF)^-1 B_F^T eta.
-    Mat6 s = lambda_.asDiagonal();
-    Wrench rhs = -demand;
-    std::array<Vec4, kMaxVehicles> d{};
+    //   T_F = d - (Q_FF)^-1 B_F^T eta,
+    // with G_F = sum_i G_i(F_i) and B_F d + B_B T_B = sum_i B_i d_i kept as
+    // running sums. G_F + Lambda is SPD (Lambda > 0): Cholesky, no pivoting.
+    Mat6 s = gram_sum_;
+    s.diagonal() += lambda_;
+    eta = s.llt().solve(bd_sum_ - demand);
     for (int i = 0; i < n_; ++i) {
-        const int c = kRotorsPerVehicle * i;
-        const Subset& sub = subsets_[i][freeMask(i)];
-        Vec4 fixed = Vec4::Zero();
-        for (int r = 0; r < kRotorsPerVehicle; ++r)
-            if (bound_[c + r] != kFree) fixed(r) = boundValue(bound_[c + r]);
-        d[i] = -sub.q_inverse * (q_[i] * fixed) + fixed;
-        rhs.noalias() += b_.block<6, 4>(0, c) * d[i];
-        s += sub.g;
-    }
-    eta = s.ldlt().solve(rhs);
-    for (int i = 0; i < n_; ++i) {
-        const int c = kRotorsPerVehicle * i;
-        optimum.segment<4>(c) = d[i] - subsets_[i][freeMask(i)].e * eta;
+        optimum.segment<4>(kRotorsPerVehicle * i).noalias() = d_[i] - subsets_[i][mask_[i]].e * eta;
     }
 }
 
@@ -143,6 +164,7 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
                    ? std::clamp(t(k), params_.min_rotor_thrust, params_.max_rotor_thrust)
                    : boundValue(bound_[k]);
     }
+    refreshAll();
     RotorThrusts optimum = RotorThrusts::Zero();
     Vec6 eta = Vec6::Zero();
     bool converged = false;
@@ -170,6 +192,7 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
         if (blocking >= 0) {
             bound_[blocking] = blocking_bound;
             t(blocking) = boundValue(blocking_bound);
+            changeVehicle(blocking / kRotorsPerVehicle);
             continue;
         }
         // At the sub-problem's optimum: the gradient of the cost, B^T eta + Q T
@@ -198,6 +221,7 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
             converged = true;
         } else {
             bound_[release] = kFree;
+            changeVehicle(release / kRotorsPerVehicle);
         }
     }
     for (int k = 0; k < m; ++k)

@@ -108,6 +108,9 @@ class BoundedAllocator {
     };
 
     int freeMask(int vehicle) const noexcept;
+    void refreshVehicle(int vehicle) noexcept;
+    void refreshAll() noexcept;
+    void changeVehicle(int vehicle) noexcept;
     // The equality-constrained optimum over the free rotors, the bound ones fixed;
     // eta is the scaled multiplier (B T - v = Lambda eta).
     void solveFree(const Wrench& demand, RotorThrusts& optimum, Vec6& eta) const noexcept;
@@ -127,6 +130,12 @@ class BoundedAllocator {
     std::array<std::array<Subset, kRotorSubsets>, kMaxVehicles> subsets_{};
 
     std::array<Bound, kMaxInputs> bound_{};
+    // The sub-problem's per-vehicle shares and their sums (solveFree).
+    std::array<int, kMaxVehicles> mask_{};
+    std::array<Vec4, kMaxVehicles> d_{};
+    std::array<Wrench, kMaxVehicles> bd_{};
+    Mat6 gram_sum_ = Mat6::Zero();
+    Wrench bd_sum_ = Wrench::Zero();
     bool warm_ = false;
     BoundedAllocationOutput out_{};
 };

@@ -5,7 +5,7 @@ namespace rigidlift::control {
 namespace {
 
 // Substeps per position-loop period: w dt = 0.04 at w = 4, dt = 10 ms; ten
-// semi-implicit Euler substeps keep the discrete poles within 0.1 % of -w.
+// substeps of the jerk held keep the discrete poles within 0.1 % of -w.
 constexpr int kSubsteps = 10;
 
 }  // namespace
@@ -29,11 +29,12 @@ ReferenceSample ReferenceShaper::step(const ReferenceSample& in) noexcept {
         const double t = h * k;
         const Vec3 p = in.position + in.velocity * t + in.acceleration * (t * t / 2);
         const Vec3 v = in.velocity + in.acceleration * t;
-        s.jerk = in.jerk + 3 * w * (in.acceleration - s.acceleration) + 3 * w * w * (v - s.velocity) +
-                 w * w * w * (p - s.position);
+        s.jerk = in.jerk + 3 * w * (in.acceleration - s.acceleration) +
+                 3 * w * w * (v - s.velocity) + w * w * w * (p - s.position);
+        // Exact over the substep for the jerk held (a cubic passes unchanged).
+        s.position += s.velocity * h + s.acceleration * (h * h / 2) + s.jerk * (h * h * h / 6);
+        s.velocity += s.acceleration * h + s.jerk * (h * h / 2);
         s.acceleration += s.jerk * h;
-        s.velocity += s.acceleration * h;
-        s.position += s.velocity * h;
     }
     s.yaw = in.yaw;
     s.yaw_rate = in.yaw_rate;

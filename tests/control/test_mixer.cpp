@@ -182,3 +182,27 @@ TEST(Mixer, InvalidParamsAndNonFiniteInputFault) {
     p.rotor_spin = {1, -1, 1, -1};
     CHECK(!Mixer(p).paramsValid());
 }
+
+TEST(Mixer, ExactWhenFeasibleReproducesThrustsTheSequentialPriorityWouldScale) {
+    // Rotor thrusts within [0, 6.5 N] whose roll/pitch part alone would push a
+    // rotor past its limit, and whose yaw part brings it back: the sequential
+    // priority scales roll/pitch, the exact path returns the thrusts as sent.
+    MixerParams p = qdrone(0.0);
+    Mixer sequential(p);
+    p.exact_when_feasible = true;
+    Mixer exact(p);
+    // One rotor high, three low: roll/pitch alone would scale by 0.6 (worked
+    // through M^-1 by hand: base 1.825 N each, roll/pitch +-3.05 N on rotors 1 and 2, yaw the
+    // rest).
+    const Vec4 thrusts(6.4, 0.3, 0.3, 0.3);
+    MixerInput in;
+    in.u = exact.effectiveness() * thrusts;
+    const MixerOutput a = exact.step(in);
+    CHECK((a.thrust - thrusts).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK_FALSE(a.saturated);
+    const MixerOutput b = sequential.step(in);
+    CHECK(b.saturated);  // the sequential path scaled what it did not need to
+    // Outside the bounds the exact path falls back to the priority.
+    in.u(1) = 10.0;
+    CHECK(exact.step(in).saturated);
+}

@@ -23,7 +23,7 @@ TEST(ReferenceShaper, OffPassesTheReferenceThrough) {
 
 TEST(ReferenceShaper, ConstantAccelerationPassesUnchanged) {
     // p = a t^2 / 2 with consistent derivatives: the error dynamics start at
-    // zero and stay there, up to the substep integration (O(h^2) per period).
+    // zero and stay there: each substep integrates the jerk held exactly.
     ReferenceShaper s(ReferenceShaperParams{4.0, 0.01});
     const double a = 0.5;
     double worst = 0.0;
@@ -39,13 +39,14 @@ TEST(ReferenceShaper, ConstantAccelerationPassesUnchanged) {
         const double next = a * (t + 0.01) * (t + 0.01) / 2;
         worst = std::max(worst, std::abs(out.position.x() - next));
     }
-    CHECK(worst < 1e-4);  // 0.1 mm over a 1 m move
+    CHECK(worst < 1e-9);  // round-off over a 1 m move
 }
 
 TEST(ReferenceShaper, VelocityStepDecaysAtTheBandwidth) {
-    // A ramp of 0.18 m/s from rest (paper-y-linear): the shaped error e = p_s - p
-    // obeys a triple pole at -w, e(t) = -v t e^{-wt} (1 + wt/2) ... its
-    // acceleration never steps: the peak is v w (4/e^2) / 2 = 0.27 v w.
+    // A ramp of 0.18 m/s from rest (paper-y-linear). The shaped error e = p_s - p
+    // obeys the triple pole with e(0) = 0, e'(0) = -v, e''(0) = 0, so
+    //   e(t) = -v (t + w t^2) e^{-wt},  a_s = e'' = v w x (3 - x) e^{-x}, x = w t,
+    // whose peak is at x = (5 - sqrt 13) / 2: 0.7995 v w, reached smoothly.
     const double w = 3.0, v = 0.18, dt = 0.01;
     ReferenceShaper s(ReferenceShaperParams{w, dt});
     ReferenceSample rest;
@@ -61,7 +62,7 @@ TEST(ReferenceShaper, VelocityStepDecaysAtTheBandwidth) {
         peak_accel = std::max(peak_accel, std::abs(out.acceleration.y()));
         error_at_3s = std::abs(out.position.y() - v * (t + dt));
     }
-    DOUBLES_EQUAL(0.27 * v * w, peak_accel, 0.02 * v * w);
-    // e^{-9} (1 + 9 + 40.5) ~ 6e-3 of the 1/w lag scale: under a millimetre.
+    DOUBLES_EQUAL(0.7995 * v * w, peak_accel, 0.01 * v * w);
+    // |e(3 s)| = 0.18 (3 + 27) e^{-9} = 0.67 mm.
     CHECK(error_at_3s < 1e-3);
 }

@@ -260,3 +260,28 @@ TEST(BoardConfig, ReadmeDocumentsEveryParameter) {
                    (key + " is missing from README.md").c_str());
     }
 }
+
+TEST(BoardConfig, AllocatorKeysOfIssue10) {
+    // Absent: the bounded allocator, its t_min the idle command's thrust,
+    // (26 / 4) ((1 - 0.3) 0.05 + 0.3 0.05^2) = 0.232375 N for the unit board.
+    const BoardConfig c = parseBoardConfig(test::kValidBoard, "unit.toml");
+    CHECK(c.allocator == AllocatorKind::kBounded);
+    DOUBLES_EQUAL(6.5 * (0.7 * 0.05 + 0.3 * 0.0025), c.gains.min_rotor_thrust, 1e-12);
+    DOUBLES_EQUAL(0.0, c.gains.reference_bandwidth, 0.0);  // off: the paper's reference
+    DOUBLES_EQUAL(20.0, c.gains.accel_filter_w0, 0.0);
+    const BoardConfig paper = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\nallocator = \"paper\""), "unit.toml");
+    CHECK(paper.allocator == AllocatorKind::kPaper);
+    const BoardConfig set = parseBoardConfig(
+        test::boardWith("delta = 1e-9",
+                        "delta = 1e-9\nmin_rotor_thrust = 0.5\nreference_bandwidth = 2"),
+        "unit.toml");
+    DOUBLES_EQUAL(0.5, set.gains.min_rotor_thrust, 0.0);
+    DOUBLES_EQUAL(2.0, set.gains.reference_bandwidth, 0.0);
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nallocator = \"pseudo\""),
+                   "control.allocator", "paper");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nmin_rotor_thrust = 6.5"),
+                   "control.min_rotor_thrust", "below airframe.max_thrust / 4");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nmin_rotor_thrust = -1"),
+                   "control.min_rotor_thrust", "must be >= 0");
+}
