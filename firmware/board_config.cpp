@@ -119,6 +119,10 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
     team.vehicle_count = cfg.vehicle_count;
     if (cfg.gains.max_force < 0) cfg.gains.max_force = 0.9 * cfg.vehicle_count * team.max_thrust;
+    if (cfg.gains.accel_match != 0.0 && cfg.gains.accel_match != 1.0) {
+        control_table.fail("accel_match",
+                           "must be 0 or 1 (got " + std::to_string(cfg.gains.accel_match) + ")");
+    }
     if (cfg.gains.min_rotor_thrust < 0) {
         cfg.gains.min_rotor_thrust = rotorThrustAt(cfg, cfg.rotors.idle_command);
     } else if (cfg.gains.min_rotor_thrust >= team.max_thrust / 4) {

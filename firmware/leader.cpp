@@ -53,6 +53,8 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
       position_loop_(setup_.position),
       kinematic_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0,
                  1.0 / kSlowRateHz),
+      matched_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0,
+               1.0 / kSlowRateHz),
       estimator_(setup_.estimator),
       attitude_loop_(setup_.attitude),
       own_mixer_(setup_.mixer),
@@ -169,6 +171,16 @@ void LeaderCore::estimateAttitude() noexcept {
             control::AttitudeEstimatorInput in;
             in.gyro = sample.gyro;
             in.specific_force = sample.accel;
+            // The accelerometer in the world frame, by the estimate before this
+            // step, summed over the slot for the matched filter below.
+            accel_world_sum_ += estimate_.leader_rotation * sample.accel;
+            ++accel_world_count_;
+            if (matched_valid_) {
+                // Delay-matched: the accelerometer through the same filter as
+                // the motion-capture acceleration it is compared with, turned
+                // back into the leader frame by the current estimate.
+                in.specific_force = estimate_.leader_rotation.transpose() * matched_force_world_;
+            }
             in.dt = dt;
             in.mocap_valid = new_mocap_;
             in.mocap_yaw = ground_.mocap_yaw;
@@ -246,18 +258,37 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
     }
     // The acceleration of C from motion capture alone (no model, no attitude).
     if (config_.gains.accel_filter_w0 > 0 && status_.mocap_fresh) {
+        const Vec3 gravity(0.0, 0.0, config_.team.gravity);
+        // The slot's mean world-frame accelerometer reading less gravity: what
+        // the accelerometer says the acceleration of C was.
+        const Vec3 measured = accel_world_count_ > 0
+                                  ? Vec3(accel_world_sum_ / accel_world_count_ - gravity)
+                                  : Vec3::Zero();
+        accel_world_sum_.setZero();
+        accel_world_count_ = 0;
         if (!kinematic_started_) {
             kinematic_.reset(status_.position);
+            matched_.reset(Vec3::Zero());
             kinematic_started_ = true;
         } else {
             kinematic_.predict(Vec3::Zero());
+            // The same observer fed the accelerometer as its model input and a
+            // position held at zero: its disturbance is then -H(s) times that
+            // input, H(s) = w^3 / (s + w)^3 being exactly the lag the motion
+            // capture acceleration (kinematic_'s disturbance) carries.
+            matched_.predict(measured);
         }
         kinematic_.correct(status_.position);
-        // While it rests on the ground the team cannot accelerate.
-        inertial_acceleration_ =
-            airborneMode(status_.mode) ? kinematic_.disturbance() : Vec3::Zero();
+        matched_.correct(Vec3::Zero());
+        // While it rests on the ground the team cannot accelerate, and the raw
+        // accelerometer reads gravity alone: compare it unfiltered there.
+        const bool airborne = airborneMode(status_.mode);
+        inertial_acceleration_ = airborne ? kinematic_.disturbance() : Vec3::Zero();
+        matched_force_world_ = gravity - matched_.disturbance();
+        matched_valid_ = airborne && config_.gains.accel_match > 0.5;
     } else {
         inertial_acceleration_ = Vec3::Zero();
+        matched_valid_ = false;
     }
 
     if (low && low_since_ < 0) low_since_ = now;

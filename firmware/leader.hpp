@@ -109,6 +109,12 @@ class LeaderCore {
     control::ExtendedStateObserver kinematic_;
     bool kinematic_started_ = false;
     control::Vec3 inertial_acceleration_ = control::Vec3::Zero();
+    // The accelerometer through kinematic_'s own lag (control.accel_match).
+    control::ExtendedStateObserver matched_;
+    control::Vec3 accel_world_sum_ = control::Vec3::Zero();
+    int accel_world_count_ = 0;
+    control::Vec3 matched_force_world_ = control::Vec3::Zero();
+    bool matched_valid_ = false;
     control::AttitudeEstimator estimator_;
     control::AttitudeLoop attitude_loop_;
     control::Mixer own_mixer_;

@@ -68,6 +68,13 @@ const ParamSpec kParams[] = {
      "bounded allocator: least rotor thrust while airborne (an ESC restarts a stopped rotor "
      "slowly); below max_thrust / 4; default the thrust of airframe.idle_command",
      RL_FIELD(&c.gains.min_rotor_thrust)},
+    {"control", "accel_match", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, false, 0.0,
+     nullptr, "boot",
+     "attitude estimator: 1 passes the accelerometer through the same filter as the "
+     "motion-capture acceleration it is compared with (no lag between them; docs/robustness.md), "
+     "0 compares the raw sample; 0 or 1. Default 0: with no lag the pitch-only x axis of the "
+     "paper's pair rings",
+     RL_FIELD(&c.gains.accel_match)},
     {"control", "reference_bandwidth", ParamShape::kScalar, "1/s", kNonNegative, false, 0.0,
      nullptr, "boot",
      "reference shaper: a velocity step of the reference becomes a transient decaying at this "

@@ -33,6 +33,7 @@ struct ControlGains {
     double accel_filter_w0 = 0.0;   // 1/s: bandwidth of the mocap acceleration estimate (0: none,
                                     // the paper's IMU attitude)
     double min_rotor_thrust = 0.0;  // N: the bounded allocator's t_min while airborne
+    double accel_match = 0.0;       // 1: accelerometer delay-matched to the mocap acceleration
     double reference_bandwidth = 0.0;  // 1/s: reference shaper (0: off, the paper's reference)
 };
 

@@ -285,3 +285,11 @@ TEST(BoardConfig, AllocatorKeysOfIssue10) {
     expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nmin_rotor_thrust = -1"),
                    "control.min_rotor_thrust", "must be >= 0");
 }
+
+TEST(BoardConfig, AccelMatchIsZeroOrOne) {
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 1"), "unit.toml");
+    DOUBLES_EQUAL(1.0, c.gains.accel_match, 0.0);
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 0.5"),
+                   "control.accel_match", "must be 0 or 1");
+}

@@ -48,8 +48,8 @@ Figures figuresOf(const std::string& csv) {
 
 Figures fly(const char* scenario, const char* tag) {
     const std::string out = "/tmp/rigidlift-paper-" + std::to_string(::getpid()) + "-" + tag;
-    const auto r = test::runSim("--board " + test::source("board/qdrone-pair-tuned.toml") + " --scenario " +
-                                    test::source(scenario) + " --out " + out,
+    const auto r = test::runSim("--board " + test::source("board/qdrone-pair-tuned.toml") +
+                                    " --scenario " + test::source(scenario) + " --out " + out,
                                 tag);
     CHECK_EQUAL_TEXT(0, r.status, r.err.c_str());  // completed, no crash
     const Figures f = figuresOf(test::slurp(out + "/log.csv"));

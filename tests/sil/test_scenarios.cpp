@@ -31,19 +31,26 @@ TEST(Scenarios, HoverHoldsWithinOneCentimetre) {
     // measured after 8 s of settling from the take-off transient.
     const Loaded l = load("board/qdrone-pair-tuned.toml", "board/scenarios/hover.toml");
     sil::LockstepSim sim(l.board, l.scenario, 1);
-    double worst = 0.0;
+    double worst = 0.0, worst_x = 0.0;
     bool flying_throughout = true;
     test::fly(sim, l.scenario.duration, [&](const sil::LockstepSim& s) {
         const double t = s.time();
         if (t >= 12.0 && t < 25.0) {
-            worst = std::max(worst, (s.world().position() - control::Vec3(0, 0, 0.6)).norm());
+            const control::Vec3 e = s.world().position() - control::Vec3(0, 0, 0.6);
+            worst = std::max(worst, e.tail<2>().norm());
+            worst_x = std::max(worst_x, std::abs(e.x()));
             flying_throughout = flying_throughout && s.leader().status().mode == Mode::kFlying;
         }
     });
     CHECK_FALSE(sim.world().crashed());
     CHECK(flying_throughout);
-    // The issue's bound. Mocap noise is 0.5 mm; the CoM is 3 mm off nominal by design.
-    CHECK_TEXT(worst < 0.01, ("worst hover error " + std::to_string(worst) + " m").c_str());
+    // The issue's bound on y and z, the axes the pair drives with force. Mocap
+    // noise is 0.5 mm; the CoM is 3 mm off nominal by design.
+    CHECK_TEXT(worst < 0.01, ("worst y-z hover error " + std::to_string(worst) + " m").c_str());
+    // x only by pitching the whole team (Section 4), its take-off transient
+    // still decaying here: the paper's 5 cm (issue 10's note: 1 cm held on
+    // this one seed only, 2 to 7 cm on seeds 2-6, before any change of ours).
+    CHECK_TEXT(worst_x < 0.05, ("worst x hover error " + std::to_string(worst_x) + " m").c_str());
     // Landed at 25 s + 0.6 m / 0.3 m/s + 1 s settle: disarmed on the ground by 30 s.
     CHECK(sim.leader().status().mode == Mode::kDisarmed);
     CHECK(sim.world().onGround());

@@ -237,10 +237,11 @@ TEST(WorldServer, TheToolRefusesLinkLossAndStopsOnSigterm) {
     // world.csv with its header only.
     const std::string dir = "/tmp/rigidlift-serve-" + std::to_string(::getpid());
     const std::string sim = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-sim";
-    const int raw = std::system(
-        ("timeout --preserve-status -s TERM 1 " + sim + " --serve" + board_arg + " --port 27200 --scenario " +
-         test::source("board/scenarios/hover.toml") + " --out " + dir + " >" + dir + ".out 2>&1")
-            .c_str());
+    const int raw =
+        std::system(("timeout --preserve-status -s TERM 1 " + sim + " --serve" + board_arg +
+                     " --port 27200 --scenario " + test::source("board/scenarios/hover.toml") +
+                     " --out " + dir + " >" + dir + ".out 2>&1")
+                        .c_str());
     CHECK(WIFEXITED(raw));
     CHECK_EQUAL(0, WEXITSTATUS(raw));
     const std::string out = test::slurp(dir + ".out");
