@@ -1,5 +1,5 @@
 // The bounded allocator's cost per 1 kHz tick (issue 10) for n = 2, 4, 8 on
-// the benchmark ring: inside the bounds (eq. 27's fast path), a typical
+// the benchmark ring: hover (eq. 27's fast path where it fits: exact_fraction), a typical
 // saturated tick in a flight-like sweep (warm-started), and the worst case, a
 // cold start on a wrench far out of reach that runs to the iteration bound.
 // Target: worst case under 5 us at n = 8.
@@ -42,7 +42,7 @@ struct Bench {
     }
 };
 
-void BM_BoundedInsideBounds(benchmark::State& state) {
+void BM_BoundedHover(benchmark::State& state) {
     Bench b(static_cast<int>(state.range(0)));
     Wrench w = b.hover();
     w(3) = 0.1;
@@ -55,7 +55,7 @@ void BM_BoundedInsideBounds(benchmark::State& state) {
     }
     state.counters["exact_fraction"] = static_cast<double>(exact) / calls;
 }
-BENCHMARK(BM_BoundedInsideBounds)->Arg(2)->Arg(4)->Arg(8);
+BENCHMARK(BM_BoundedHover)->Arg(2)->Arg(4)->Arg(8);
 
 void BM_BoundedTypicalSaturated(benchmark::State& state) {
     // Hover plus a roll torque and lateral force sweeping in and out of reach
