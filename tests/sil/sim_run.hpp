@@ -18,6 +18,20 @@
 
 namespace rigidlift::test {
 
+// Take-off to 0.6 m by 2 s; 3 s long (the summary and --set tests).
+inline const char* const kShortScenario = R"(schema = 1
+name = "short"
+duration = 3.0
+[start]
+position = [0.0, 0.0, 0.1]
+yaw = 0.0
+[[setpoint]]
+t = 2.0
+position = [0.0, 0.0, 0.6]
+yaw = 0.0
+shape = "minjerk"
+)";
+
 inline std::string source(const std::string& relative) {
     return std::string(RIGIDLIFT_SOURCE_DIR) + "/" + relative;
 }

@@ -18,23 +18,9 @@ using control::Vec3;
 
 namespace {
 
-// Take-off to 0.6 m by 2 s; 3 s long.
-const char* kShort = R"(schema = 1
-name = "short"
-duration = 3.0
-[start]
-position = [0.0, 0.0, 0.1]
-yaw = 0.0
-[[setpoint]]
-t = 2.0
-position = [0.0, 0.0, 0.6]
-yaw = 0.0
-shape = "minjerk"
-)";
-
 // `root` goes before the file's tables, `tail` after them.
 sil::Scenario shortScenario(const std::string& root = "", const std::string& tail = "") {
-    return sil::parseScenario(root + kShort + tail, "short.toml", {1, 2});
+    return sil::parseScenario(root + test::kShortScenario + tail, "short.toml", {1, 2});
 }
 
 }  // namespace
@@ -119,7 +105,7 @@ TEST(FlightSummary, LockstepRunsAreJudged) {
 TEST(FlightSummary, TheToolExitsThreeWhenTheRunFailed) {
     const std::string dir = "/tmp/rigidlift-summary-" + std::to_string(::getpid());
     const std::string file = dir + "-blind.toml";
-    std::ofstream(file) << kShort << "[sim]\nmocap_latency = 100.0\n";
+    std::ofstream(file) << test::kShortScenario << "[sim]\nmocap_latency = 100.0\n";
     const auto r = test::runSim("--board " + test::source("board/qdrone-pair-tuned.toml") +
                                     " --scenario " + file + " --out " + dir + "-failed",
                                 "summary-failed");

@@ -18,20 +18,6 @@ using namespace rigidlift::firmware;
 
 namespace {
 
-// Take-off to 0.6 m by 2 s; 3 s long.
-const char* kShort = R"(schema = 1
-name = "short"
-duration = 3.0
-[start]
-position = [0.0, 0.0, 0.1]
-yaw = 0.0
-[[setpoint]]
-t = 2.0
-position = [0.0, 0.0, 0.6]
-yaw = 0.0
-shape = "minjerk"
-)";
-
 std::string settingError(const std::string& setting) {
     hal::host::SimParams p;
     try {
@@ -98,7 +84,7 @@ TEST(SimSetting, BadSettingsNameTheOptionAndTheReason) {
 
 TEST(SimSetting, TheToolAppliesSetsAfterTheScenarioTable) {
     const std::string board = " --board " + test::source("board/qdrone-pair-tuned.toml");
-    const std::string file = writeTemp("short", kShort);
+    const std::string file = writeTemp("short", test::kShortScenario);
     const std::string out = "/tmp/rigidlift-setting-" + std::to_string(::getpid()) + "-out";
     auto run = [&](const std::string& args, const std::string& tag) {
         return test::runSim(
@@ -120,9 +106,10 @@ TEST(SimSetting, TheToolAppliesSetsAfterTheScenarioTable) {
 
     // A set after the file's [sim] table wins over it: the file with
     // mounting_error = 0 and --set 0.005 flies as the file with 0.005 does.
-    const std::string zero = writeTemp("zero", std::string(kShort) + "[sim]\nmounting_error = 0\n");
+    const std::string zero =
+        writeTemp("zero", std::string(test::kShortScenario) + "[sim]\nmounting_error = 0\n");
     const std::string half =
-        writeTemp("half", std::string(kShort) + "[sim]\nmounting_error = 0.005\n");
+        writeTemp("half", std::string(test::kShortScenario) + "[sim]\nmounting_error = 0.005\n");
     const auto a = test::runSim(board + " --scenario " + zero + " --seed 2 --out " + out +
                                     "-a --set sim.mounting_error=0.005",
                                 "setting-a");
