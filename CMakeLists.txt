@@ -22,6 +22,10 @@ option(RIGIDLIFT_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" ON)
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(RIGIDLIFT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1, as the AddressSanitizer documentation advises: at -O0 Eigen's fixed-size
+  # algebra is a call per element, and the firmware's 1 kHz tick (the bounded
+  # allocator's iterations above all) overran 1 ms in the live SIL tests.
+  add_compile_options(-O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

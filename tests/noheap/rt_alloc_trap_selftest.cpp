@@ -8,6 +8,9 @@
 #include <thread>
 
 extern "C" unsigned long rigidlift_rt_allocations();
+// Each allocation's pointer escapes here, so no optimiser may elide it (a
+// new/delete pair whose pointer never escapes may be removed since C++14).
+void* volatile g_escape = nullptr;
 extern "C" void rigidlift_rt_allocations_reset();
 
 int main() {
@@ -19,13 +22,18 @@ int main() {
             ++failures;
         }
     };
-    std::thread other([] { auto p = std::make_unique<int>(1); });
+    std::thread other([] {
+        auto p = std::make_unique<int>(1);
+        g_escape = p.get();
+    });
     other.join();
     expect(0, "an allocation on an unnamed thread");
     std::thread realtime([] {
         auto before = std::make_unique<int>(2);  // initialisation: allowed
+        g_escape = before.get();
         ::pthread_setname_np(::pthread_self(), "rl-rt");
         auto planted = std::make_unique<double>(3.0);  // in the loop: must be caught
+        g_escape = planted.get();
     });
     realtime.join();
     expect(1, "one planted allocation after the thread was named rl-rt");
