@@ -76,35 +76,29 @@ MixerOutput Mixer::step(const MixerInput& in) noexcept {
         return held;
     }
     MixerOutput out;
-    if (params_.exact_when_feasible) {
-        const Vec4 exact = inverse_ * in.u;
-        // The link carries u_i as float32 (PROTOCOL.md): a T_i on a bound comes
-        // back up to about 1e-6 of the rotor's range outside it.
-        const double tolerance = 1e-5 * rotor_max_;
-        if (exact.minCoeff() >= -tolerance && exact.maxCoeff() <= rotor_max_ + tolerance) {
-            out.thrust = exact.cwiseMax(0.0).cwiseMin(rotor_max_);
-            out.achieved = effectiveness_ * out.thrust;
-            out.unallocated = in.u - out.achieved;
-            for (int i = 0; i < kRotors; ++i) out.command(i) = commandFromThrust(out.thrust(i));
-            last_ = out;
-            return out;
-        }
+    Vec4 thrust = inverse_ * in.u;
+    // The link carries u_i as float32 (PROTOCOL.md): a T_i on a bound comes
+    // back up to about 1e-6 of the rotor's range outside it.
+    const double tolerance = 1e-5 * rotor_max_;
+    const bool exact = params_.exact_when_feasible && thrust.minCoeff() >= -tolerance &&
+                       thrust.maxCoeff() <= rotor_max_ + tolerance;
+    if (!exact) {
+        // 1. Thrust first: clamp the collective to what four rotors can carry
+        //    with zero torque (and rotors cannot push down).
+        const double f = std::clamp(in.u(0), 0.0, collective_max_);
+        out.thrust_saturated = f != in.u(0);
+        thrust = inverse_.col(0) * f;
+        // 2. Roll and pitch next, scaled together so the torque keeps its direction.
+        const Vec4 roll_pitch = inverse_.col(1) * in.u(1) + inverse_.col(2) * in.u(2);
+        out.roll_pitch_scale = maxScale(thrust, roll_pitch, rotor_max_);
+        thrust += out.roll_pitch_scale * roll_pitch;
+        // 3. Yaw last, with whatever room remains: it is the first to give, as its
+        //    authority (k T, k ~ 0.016 m) is an order below roll/pitch (L T).
+        const Vec4 yaw = inverse_.col(3) * in.u(3);
+        out.yaw_scale = maxScale(thrust, yaw, rotor_max_);
+        thrust += out.yaw_scale * yaw;
     }
-    // 1. Thrust first: clamp the collective to what four rotors can carry
-    //    with zero torque (and rotors cannot push down).
-    const double f = std::clamp(in.u(0), 0.0, collective_max_);
-    out.thrust_saturated = f != in.u(0);
-    Vec4 thrust = inverse_.col(0) * f;
-    // 2. Roll and pitch next, scaled together so the torque keeps its direction.
-    const Vec4 roll_pitch = inverse_.col(1) * in.u(1) + inverse_.col(2) * in.u(2);
-    out.roll_pitch_scale = maxScale(thrust, roll_pitch, rotor_max_);
-    thrust += out.roll_pitch_scale * roll_pitch;
-    // 3. Yaw last, with whatever room remains: it is the first to give, as its
-    //    authority (k T, k ~ 0.016 m) is an order below roll/pitch (L T).
-    const Vec4 yaw = inverse_.col(3) * in.u(3);
-    out.yaw_scale = maxScale(thrust, yaw, rotor_max_);
-    thrust += out.yaw_scale * yaw;
-    // Round-off can leave a thrust a few ulps outside the bounds.
+    // Round-off (or the link's float32) can leave a thrust just outside the bounds.
     out.thrust = thrust.cwiseMax(0.0).cwiseMin(rotor_max_);
     out.roll_pitch_saturated = out.roll_pitch_scale < 1.0;
     out.yaw_saturated = out.yaw_scale < 1.0;

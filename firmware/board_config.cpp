@@ -157,6 +157,12 @@ BoardConfig loadBoardConfig(const std::string& path) {
     return parseBoardConfig(readConfigFile(path), path);
 }
 
+double rotorThrustAt(const BoardConfig& config, double command) {
+    // PX4's thrust model: T = (max_thrust / 4) ((1 - k) c + k c^2).
+    const double k = config.rotors.thrust_model_factor;
+    return config.team.max_thrust / 4 * ((1 - k) * command + k * command * command);
+}
+
 control::InputVector allocationWeights(const BoardConfig& config) {
     control::InputVector w = control::InputVector::Ones();
     for (int i = 0; i < config.vehicle_count; ++i) {
@@ -164,16 +170,6 @@ control::InputVector allocationWeights(const BoardConfig& config) {
             config.vehicles[i].weight;
     }
     return w;
-}
-
-}  // namespace rigidlift::firmware
-
-namespace rigidlift::firmware {
-
-double rotorThrustAt(const BoardConfig& config, double command) {
-    // PX4's thrust model: T = (max_thrust / 4) ((1 - k) c + k c^2).
-    const double k = config.rotors.thrust_model_factor;
-    return config.team.max_thrust / 4 * ((1 - k) * command + k * command * command);
 }
 
 }  // namespace rigidlift::firmware

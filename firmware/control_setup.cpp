@@ -41,9 +41,9 @@ ControlSetup makeControlSetup(const BoardConfig& config) {
 
     s.mixer = makeMixerParams(config);
     s.bounded.min_rotor_thrust = g.min_rotor_thrust;
+    s.bounded.max_rotor_thrust = config.team.max_thrust / control::kRotors;
     s.shaper.bandwidth = g.reference_bandwidth;
     s.shaper.dt = 1.0 / kSlowRateHz;
-    s.bounded.max_rotor_thrust = config.team.max_thrust / control::kRotors;
     return s;
 }
 

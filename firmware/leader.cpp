@@ -40,6 +40,12 @@ int priority(GroundCommandKind k) {
     return 0;
 }
 
+// The motion-capture acceleration observers' bandwidth (any positive value
+// when accel_filter_w0 = 0 turns them off: they are then never run).
+double accelFilterBandwidth(const BoardConfig& config) {
+    return config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0;
+}
+
 }  // namespace
 
 LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
@@ -51,10 +57,9 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
       own_index_(config.leader_index),
       stamp_(static_cast<std::uint16_t>(own_id_), team_hash_),
       position_loop_(setup_.position),
-      kinematic_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0,
-                 1.0 / kSlowRateHz),
-      matched_(config.gains.accel_filter_w0 > 0 ? config.gains.accel_filter_w0 : 1.0,
-               1.0 / kSlowRateHz),
+      kinematic_(accelFilterBandwidth(config), 1.0 / kSlowRateHz),
+      accel_match_(config.gains.accel_match > 0.5),
+      matched_(accelFilterBandwidth(config), 1.0 / kSlowRateHz),
       estimator_(setup_.estimator),
       attitude_loop_(setup_.attitude),
       own_mixer_(setup_.mixer),
@@ -171,10 +176,12 @@ void LeaderCore::estimateAttitude() noexcept {
             control::AttitudeEstimatorInput in;
             in.gyro = sample.gyro;
             in.specific_force = sample.accel;
-            // The accelerometer in the world frame, by the estimate before this
-            // step, summed over the slot for the matched filter below.
-            accel_world_sum_ += estimate_.leader_rotation * sample.accel;
-            ++accel_world_count_;
+            if (accel_match_) {
+                // The accelerometer in the world frame, by the estimate before
+                // this step, summed over the slot for the matched filter below.
+                accel_world_sum_ += estimate_.leader_rotation * sample.accel;
+                ++accel_world_count_;
+            }
             if (matched_valid_) {
                 // Delay-matched: the accelerometer through the same filter as
                 // the motion-capture acceleration it is compared with, turned
@@ -197,6 +204,30 @@ void LeaderCore::estimateAttitude() noexcept {
         imu_ever_ && ticks_without_imu_ <= imuTickLimit(config_.timeouts.imu) && !estimate_.fault;
     status_.estimator_converged = imu_ever_ && estimate_.converged;
     status_.rotation = estimate_.rotation;
+}
+
+void LeaderCore::updateMatchedForce(bool started, bool airborne) noexcept {
+    // The slot's mean world-frame accelerometer reading less gravity: what the
+    // accelerometer says the acceleration of C was.
+    const Vec3 gravity(0.0, 0.0, config_.team.gravity);
+    const Vec3 measured = accel_world_count_ > 0
+                              ? Vec3(accel_world_sum_ / accel_world_count_ - gravity)
+                              : Vec3::Zero();
+    accel_world_sum_.setZero();
+    accel_world_count_ = 0;
+    if (!started) {
+        matched_.reset(Vec3::Zero());
+    } else {
+        // The same observer as kinematic_, fed the accelerometer as its model
+        // input and a position held at zero: its disturbance is then -H(s)
+        // times that input, H(s) = w^3 / (s + w)^3 being exactly the lag the
+        // motion-capture acceleration (kinematic_'s disturbance) carries.
+        matched_.predict(measured);
+    }
+    matched_.correct(Vec3::Zero());
+    matched_force_world_ = gravity - matched_.disturbance();
+    // On the ground the raw accelerometer reads gravity alone: compared unfiltered.
+    matched_valid_ = airborne;
 }
 
 control::ReferenceSample LeaderCore::descentReference(hal::Nanoseconds now) const noexcept {
@@ -258,34 +289,18 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
     }
     // The acceleration of C from motion capture alone (no model, no attitude).
     if (config_.gains.accel_filter_w0 > 0 && status_.mocap_fresh) {
-        const Vec3 gravity(0.0, 0.0, config_.team.gravity);
-        // The slot's mean world-frame accelerometer reading less gravity: what
-        // the accelerometer says the acceleration of C was.
-        const Vec3 measured = accel_world_count_ > 0
-                                  ? Vec3(accel_world_sum_ / accel_world_count_ - gravity)
-                                  : Vec3::Zero();
-        accel_world_sum_.setZero();
-        accel_world_count_ = 0;
-        if (!kinematic_started_) {
+        const bool started = kinematic_started_;
+        if (!started) {
             kinematic_.reset(status_.position);
-            matched_.reset(Vec3::Zero());
             kinematic_started_ = true;
         } else {
             kinematic_.predict(Vec3::Zero());
-            // The same observer fed the accelerometer as its model input and a
-            // position held at zero: its disturbance is then -H(s) times that
-            // input, H(s) = w^3 / (s + w)^3 being exactly the lag the motion
-            // capture acceleration (kinematic_'s disturbance) carries.
-            matched_.predict(measured);
         }
         kinematic_.correct(status_.position);
-        matched_.correct(Vec3::Zero());
-        // While it rests on the ground the team cannot accelerate, and the raw
-        // accelerometer reads gravity alone: compare it unfiltered there.
+        // While it rests on the ground the team cannot accelerate.
         const bool airborne = airborneMode(status_.mode);
         inertial_acceleration_ = airborne ? kinematic_.disturbance() : Vec3::Zero();
-        matched_force_world_ = gravity - matched_.disturbance();
-        matched_valid_ = airborne && config_.gains.accel_match > 0.5;
+        if (accel_match_) updateMatchedForce(started, airborne);
     } else {
         inertial_acceleration_ = Vec3::Zero();
         matched_valid_ = false;
@@ -374,8 +389,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
 
 control::Vec4 LeaderCore::idleInput() const noexcept {
     // Armed on the ground: every rotor at idle_command, no torque.
-    const double k = config_.rotors.thrust_model_factor, c = config_.rotors.idle_command;
-    return Vec4(config_.team.max_thrust * ((1 - k) * c + k * c * c), 0, 0, 0);
+    return Vec4(control::kRotors * rotorThrustAt(config_, config_.rotors.idle_command), 0, 0, 0);
 }
 
 void LeaderCore::attitudeAndAllocation() noexcept {
@@ -396,7 +410,6 @@ void LeaderCore::attitudeAndAllocation() noexcept {
             const control::BoundedAllocationOutput& a = bounded_.allocate(status_.wrench);
             u = a.u;
             status_.allocation_saturated = a.saturated;
-            status_.unallocated = a.unallocated - a.unreachable;
         } else {
             control::allocate(setup_.allocation, status_.wrench, u);
         }
@@ -404,7 +417,6 @@ void LeaderCore::attitudeAndAllocation() noexcept {
         u.setZero();
         status_.wrench.setZero();
         status_.allocation_saturated = false;
-        status_.unallocated.setZero();
         if (status_.mode == Mode::kArmed) {
             for (int i = 0; i < config_.vehicle_count; ++i) u.segment<4>(4 * i) = idleInput();
         }

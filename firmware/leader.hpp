@@ -46,8 +46,7 @@ struct LeaderStatus {
     control::InputVector u = control::InputVector::Zero();  // allocated u, file order
     bool own_saturated = false;
     bool any_saturated = false;
-    bool allocation_saturated = false;                      // bounded: the rotor bounds bit
-    control::Wrench unallocated = control::Wrench::Zero();  // bounded: demand - achieved
+    bool allocation_saturated = false;  // bounded: the rotor bounds changed the answer
     bool estimator_converged = false;
     bool mocap_fresh = false;
     bool imu_healthy = false;
@@ -92,6 +91,8 @@ class LeaderCore {
     void sendTelemetry(hal::Nanoseconds now) noexcept;
 
     void enterMode(Mode next, hal::Nanoseconds now) noexcept;
+    // control.accel_match: the accelerometer through kinematic_'s lag, per slot.
+    void updateMatchedForce(bool started, bool airborne) noexcept;
     control::ReferenceSample descentReference(hal::Nanoseconds now) const noexcept;
     control::Vec4 idleInput() const noexcept;
 
@@ -110,6 +111,7 @@ class LeaderCore {
     bool kinematic_started_ = false;
     control::Vec3 inertial_acceleration_ = control::Vec3::Zero();
     // The accelerometer through kinematic_'s own lag (control.accel_match).
+    bool accel_match_ = false;
     control::ExtendedStateObserver matched_;
     control::Vec3 accel_world_sum_ = control::Vec3::Zero();
     int accel_world_count_ = 0;
