@@ -34,6 +34,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+add_subdirectory(base)
 add_subdirectory(control)
 add_subdirectory(hal)
 add_subdirectory(drivers)

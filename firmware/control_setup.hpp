@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "base/rates.hpp"
 #include "control/allocation.hpp"
 #include "control/attitude_estimator.hpp"
 #include "control/attitude_loop.hpp"
@@ -17,9 +18,10 @@
 
 namespace rigidlift::firmware {
 
-inline constexpr double kFastRateHz = 1000.0;  // attitude loop and allocation (Section 4)
-inline constexpr double kSlowRateHz = 100.0;   // position loop, motion capture (Section 4)
-inline constexpr int kTicksPerSlowTick = 10;
+// The rate groups (Section 4): base/rates.hpp.
+using base::kFastRateHz;
+using base::kSlowRateHz;
+using base::kTicksPerSlowTick;
 
 // An IMU is unhealthy after timeouts.imu worth of consecutive 1 kHz ticks
 // without a sample. Counted in the vehicle's own ticks, not in clock time, so

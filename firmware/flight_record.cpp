@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "base/time.hpp"
+
 namespace rigidlift::firmware {
 namespace {
 
@@ -92,9 +94,9 @@ void writeFlightRow(CsvWriter& log, const FlightRecord& r, bool timing_columns) 
     vec(log, r.gyro_bias);
     if (timing_columns) {
         log.integer(r.clock);
-        log.number(1e-3 * static_cast<double>(r.lateness_max));
+        log.number(base::toMicroseconds(r.lateness_max));
         log.integer(static_cast<long long>(r.deadline_misses));
-        log.number(1e-3 * static_cast<double>(r.tick_max));
+        log.number(base::toMicroseconds(r.tick_max));
     }
     log.endRow();
 }

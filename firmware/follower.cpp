@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/time.hpp"
 #include "firmware/control_setup.hpp"
 
 namespace rigidlift::firmware {
@@ -39,7 +40,7 @@ void FollowerCore::tick() noexcept {
     receiveCommands(now);
     checkImu();
     actuate(now);
-    if (status_.ticks % kTicksPerSlowTick == 0) sendHealth(now);
+    if (base::inSlowSlot(status_.ticks, 0)) sendHealth(now);
     ++status_.ticks;
 }
 
@@ -102,7 +103,7 @@ void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
 
     if (state == FollowerState::kCommandLoss) {
         const double hold = config_.timeouts.command_hold;
-        const double elapsed = 1e-9 * static_cast<double>(now - loss_started_);
+        const double elapsed = base::toSeconds(now - loss_started_);
         const double fraction = std::clamp(1.0 - elapsed / hold, 0.0, 1.0);
         u = control::Vec4(fraction * loss_start_u_(0), 0.0, 0.0, 0.0);
         enabled = fraction > 0.0;

@@ -1,5 +1,7 @@
 #include "firmware/ground_station.hpp"
 
+#include "base/time.hpp"
+
 namespace rigidlift::firmware {
 namespace {
 
@@ -29,7 +31,7 @@ void GroundStation::command(link::Command c) noexcept {
 }
 
 control::ReferenceSample GroundStation::reference() const noexcept {
-    return trajectory_.sample(1e-9 * static_cast<double>(clock_.now() - start_));
+    return trajectory_.sample(base::toSeconds(clock_.now() - start_));
 }
 
 void GroundStation::tick() noexcept {

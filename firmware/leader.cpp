@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/time.hpp"
+
 namespace rigidlift::firmware {
 namespace {
 
@@ -80,8 +82,8 @@ LeaderCore::LeaderCore(const BoardConfig& config, const VehicleIo& io)
 
 void LeaderCore::tick() noexcept {
     const hal::Nanoseconds now = io_.clock->now();
-    const bool slow_slot_0 = status_.ticks % kTicksPerSlowTick == 0;
-    const bool slow_slot_5 = status_.ticks % kTicksPerSlowTick == 5;
+    const bool slow_slot_0 = base::inSlowSlot(status_.ticks, 0);
+    const bool slow_slot_5 = base::inSlowSlot(status_.ticks, 5);
     receiveLinks(now);
     estimateAttitude();
     if (slow_slot_0) updateModeAndPosition(now);
@@ -152,8 +154,7 @@ void LeaderCore::estimateAttitude() noexcept {
     const bool fresh = io_.imu->read(sample);
     if (fresh) {
         double dt = 1.0 / kFastRateHz;
-        if (imu_ever_)
-            dt = std::clamp(1e-9 * static_cast<double>(sample.time - imu_.time), 1e-5, 0.05);
+        if (imu_ever_) dt = std::clamp(base::toSeconds(sample.time - imu_.time), 1e-5, 0.05);
         if (!imu_ever_ && mocap_ever_) {
             // Start from the accelerometer's gravity direction (the team rests
             // level-ish) and the mocap yaw, so the estimator converges in a
@@ -234,7 +235,7 @@ control::ReferenceSample LeaderCore::descentReference(hal::Nanoseconds now) cons
     // Straight down from where the descent began, at land_speed, to the ground
     // height measured at arming; yaw held.
     control::ReferenceSample ref;
-    const double elapsed = 1e-9 * static_cast<double>(now - descent_started_);
+    const double elapsed = base::toSeconds(now - descent_started_);
     const double speed = config_.timeouts.land_speed;
     const double z = descent_start_.z() - speed * elapsed;
     ref.position = Vec3(descent_start_.x(), descent_start_.y(), std::max(z, ground_height_));
@@ -282,7 +283,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
             low = ref.velocity.z() == 0.0 && height < 0.05 &&
                   std::abs(position_.velocity_estimate.z()) < 0.1;
         } else {
-            const double elapsed = 1e-9 * static_cast<double>(now - descent_started_);
+            const double elapsed = base::toSeconds(now - descent_started_);
             const double fall = descent_start_.z() - ground_height_;
             low = elapsed > fall / config_.timeouts.land_speed + 3.0;
         }
@@ -367,7 +368,7 @@ void LeaderCore::updateModeAndPosition(hal::Nanoseconds now) noexcept {
         // with the ESO's last disturbance estimate frozen: accelerate down at
         // 0.5 m/s^2 until land_speed is reached, then hover-thrust.
         const double m = setup_.model.mass, g = config_.team.gravity;
-        const double elapsed = 1e-9 * static_cast<double>(now - descent_started_);
+        const double elapsed = base::toSeconds(now - descent_started_);
         const double accel = elapsed < config_.timeouts.land_speed / 0.5 ? 0.5 : 0.0;
         position_.force = Vec3(0, 0, m * (g - accel)) - m * position_.disturbance_estimate;
         position_.force.x() = 0.0;

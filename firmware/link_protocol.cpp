@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "base/little_endian.hpp"
 #include "firmware/crc32c.hpp"
 
 namespace rigidlift::firmware::link {
@@ -35,37 +36,26 @@ constexpr std::uint8_t kModeCount = 5;
 constexpr std::uint8_t kFirstCommand = 1;
 constexpr std::uint8_t kLastCommand = 5;
 
-// Writes little-endian fields at increasing offsets. The caller has checked
-// the whole message fits, so no write checks bounds again.
+// Writes little-endian fields at increasing offsets (the base codec, which
+// checks bounds; frame() has checked that the whole message fits).
 class Writer {
   public:
-    explicit Writer(std::uint8_t* at) noexcept : p_(at) {}
-    void u8(std::uint8_t v) noexcept { *p_++ = v; }
-    void u16(std::uint16_t v) noexcept { le(v, 2); }
-    void u32(std::uint32_t v) noexcept { le(v, 4); }
-    void u64(std::uint64_t v) noexcept { le(v, 8); }
-    void i64(std::int64_t v) noexcept { le(static_cast<std::uint64_t>(v), 8); }
-    void f64(double v) noexcept { le(std::bit_cast<std::uint64_t>(v), 8); }
-    void f32(float v) noexcept { le(std::bit_cast<std::uint32_t>(v), 4); }
+    explicit Writer(std::span<std::uint8_t> out) noexcept : le_(out) {}
+    void u8(std::uint8_t v) noexcept { le_.u8(v); }
+    void u16(std::uint16_t v) noexcept { le_.u16(v); }
+    void u32(std::uint32_t v) noexcept { le_.u32(v); }
+    void u64(std::uint64_t v) noexcept { le_.u64(v); }
+    void i64(std::int64_t v) noexcept { le_.i64(v); }
+    void f64(double v) noexcept { le_.f64(v); }
+    void f32(float v) noexcept { le_.f32(v); }
     void vec3(const Vec3Wire& v) noexcept {
         for (const double x : v) f64(x);
     }
-    void zeros(std::size_t n) noexcept {
-        for (std::size_t k = 0; k < n; ++k) *p_++ = 0;
-    }
+    void zeros(std::size_t n) noexcept { le_.zeros(n); }
 
   private:
-    void le(std::uint64_t v, int bytes) noexcept {
-        for (int k = 0; k < bytes; ++k) *p_++ = static_cast<std::uint8_t>(v >> (8 * k));
-    }
-    std::uint8_t* p_;
+    base::LittleEndianWriter le_;
 };
-
-std::uint64_t readLe(const std::uint8_t* p, int bytes) noexcept {
-    std::uint64_t v = 0;
-    for (int k = 0; k < bytes; ++k) v |= static_cast<std::uint64_t>(p[k]) << (8 * k);
-    return v;
-}
 
 // Reads payload fields in order and remembers the first bad one: decoding
 // continues to the end (no early exits to get wrong), the status says why.
@@ -130,7 +120,7 @@ class Reader {
 
   private:
     std::uint64_t take(int bytes) noexcept {
-        const std::uint64_t v = readLe(base_ + pos_, bytes);
+        const std::uint64_t v = base::loadLittleEndian(base_ + pos_, bytes);
         pos_ += static_cast<std::size_t>(bytes);
         return v;
     }
@@ -168,7 +158,7 @@ std::size_t frame(MessageType type, std::size_t payload, const SendHeader& h,
                   std::span<std::uint8_t> out, Body&& body) noexcept {
     const std::size_t size = kHeaderSize + payload + kCrcSize;
     if (out.size() < size) return 0;
-    Writer w(out.data());
+    Writer w(out.first(size - kCrcSize));
     w.u32(kMagic);
     w.u8(kProtocolVersion);
     w.u8(static_cast<std::uint8_t>(type));
@@ -180,7 +170,7 @@ std::size_t frame(MessageType type, std::size_t payload, const SendHeader& h,
     w.u64(h.team_hash);
     w.i64(h.timestamp);
     body(w);
-    Writer crc(out.data() + size - kCrcSize);
+    Writer crc(out.subspan(size - kCrcSize, kCrcSize));
     crc.u32(crc32c(out.first(size - kCrcSize)));
     return size;
 }
@@ -288,7 +278,7 @@ DecodeResult decodeImpl(std::span<const std::uint8_t> d,
         return res;
     }
     const std::uint8_t* p = d.data();
-    if (readLe(p + kOffMagic, 4) != kMagic) {
+    if (base::loadLittleEndian(p + kOffMagic, 4) != kMagic) {
         res.status = DecodeStatus::kBadMagic;
         return res;
     }
@@ -300,18 +290,19 @@ DecodeResult decodeImpl(std::span<const std::uint8_t> d,
         res.status = DecodeStatus::kUnsupportedVersion;
         return res;
     }
-    if (crc32c(d.first(n - kCrcSize)) != static_cast<std::uint32_t>(readLe(p + n - kCrcSize, 4))) {
+    if (crc32c(d.first(n - kCrcSize)) !=
+        static_cast<std::uint32_t>(base::loadLittleEndian(p + n - kCrcSize, 4))) {
         res.status = DecodeStatus::kBadCrc;
         return res;
     }
     h.type = static_cast<MessageType>(p[kOffType]);
     h.flags = p[kOffFlags];
     h.auth_tag_length = p[kOffAuthTagLength];
-    h.sender_id = static_cast<std::uint16_t>(readLe(p + kOffSender, 2));
-    h.payload_length = static_cast<std::uint16_t>(readLe(p + kOffPayloadLength, 2));
-    h.sequence = static_cast<std::uint32_t>(readLe(p + kOffSequence, 4));
-    h.team_hash = readLe(p + kOffTeamHash, 8);
-    h.timestamp = static_cast<std::int64_t>(readLe(p + kOffTimestamp, 8));
+    h.sender_id = static_cast<std::uint16_t>(base::loadLittleEndian(p + kOffSender, 2));
+    h.payload_length = static_cast<std::uint16_t>(base::loadLittleEndian(p + kOffPayloadLength, 2));
+    h.sequence = static_cast<std::uint32_t>(base::loadLittleEndian(p + kOffSequence, 4));
+    h.team_hash = base::loadLittleEndian(p + kOffTeamHash, 8);
+    h.timestamp = static_cast<std::int64_t>(base::loadLittleEndian(p + kOffTimestamp, 8));
     if (h.flags != 0 || h.auth_tag_length != 0) {
         res.status = DecodeStatus::kUnsupportedFlags;
         return res;

@@ -3,7 +3,7 @@
 # interfaces depend on control/ types only, never on firmware/.
 add_library(rigidlift_hal INTERFACE)
 target_include_directories(rigidlift_hal INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(rigidlift_hal INTERFACE rigidlift_control)
+target_link_libraries(rigidlift_hal INTERFACE rigidlift_base rigidlift_control)
 
 # host/: the software-in-the-loop backend (world, device models, the live SIL's
 # world wire and client). rigidlift-fw links it for `--hal host`; being a static

@@ -3,23 +3,16 @@
 // (PX4's lockstep scheduler idea), so a simulated flight never reads wall time.
 #pragma once
 
-#include <cmath>
-#include <cstdint>
+#include "base/time.hpp"
 
 namespace rigidlift::hal {
 
-using Nanoseconds = std::int64_t;
-
-inline constexpr Nanoseconds kNanosecondsPerSecond = 1'000'000'000;
-
-inline constexpr double toSeconds(Nanoseconds t) {
-    return static_cast<double>(t) * 1e-9;
-}
-
-// Seconds (a configuration value) to clock nanoseconds, rounded.
-inline Nanoseconds toNanoseconds(double seconds) noexcept {
-    return static_cast<Nanoseconds>(std::llround(seconds * 1e9));
-}
+// The units and conversions are base's (base/time.hpp), named here too
+// because every device interface speaks them.
+using base::kNanosecondsPerSecond;
+using base::Nanoseconds;
+using base::toNanoseconds;
+using base::toSeconds;
 
 class Clock {
   public:

@@ -1,3 +1,4 @@
+find_package(Threads REQUIRED)
 # One CppUTest executable per top-level module, each registered with ctest.
 # Test sources are globbed per module folder so that adding a test file needs
 # no CMake edit.
@@ -11,6 +12,7 @@ function(rigidlift_add_test_suite name folder)
   add_test(NAME ${name} COMMAND ${name} -c)
 endfunction()
 
+rigidlift_add_test_suite(base_tests base rigidlift_base Threads::Threads)
 rigidlift_add_test_suite(control_tests control rigidlift_control)
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_gcs)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)

@@ -1,5 +1,6 @@
 #!/bin/sh
 # Fails when an include crosses an arrow that must never exist:
+#   base/      -> anything of the project but base/ (standard library only)
 #   control/   -> anything of the project but control/ (and anything but Eigen + std)
 #   hal/       -> firmware/, drivers/; hal/linux -> hal/host
 #   drivers/   -> hal/host, firmware/
@@ -14,6 +15,8 @@ check() { # folder, forbidden-regex, why
         status=1
     fi
 }
+check base '#include *"(control|hal|drivers|firmware)/' "base/ must not include anything of the project but base/"
+check base '#include *<(Eigen|toml|nlohmann|CLI)' "base/ uses the standard library only"
 check control '#include *"(hal|drivers|firmware)/' "control/ must not include hal/, drivers/ or firmware/"
 check control '#include *<(iostream|fstream|cstdio|thread|mutex|chrono|vector|string|map|memory|functional)>' \
     "control/ is pure math: no I/O, threads, clocks or heap containers"

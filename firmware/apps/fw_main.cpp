@@ -19,6 +19,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "base/time.hpp"
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
 #include "firmware/network_config.hpp"
@@ -187,7 +188,7 @@ int main(int argc, char** argv) {
         const runtime::RuntimeReport& r = runtime.join();
         if (!r.realtime_warnings.empty())
             std::cerr << "rigidlift-fw: warning: " << r.realtime_warnings << "\n";
-        const auto us = [](hal::Nanoseconds ns) { return 1e-3 * static_cast<double>(ns); };
+        const auto us = [](hal::Nanoseconds ns) { return base::toMicroseconds(ns); };
         std::cerr << "rigidlift-fw: " << r.ticks << " ticks, " << r.deadline_misses
                   << " deadline misses, wake-up lateness min " << us(r.lateness.min())
                   << " us, p50 <= " << us(r.lateness.quantileUpperBound(0.5))

@@ -27,12 +27,13 @@
 #include <string>
 #include <thread>
 
+#include "base/rates.hpp"
+#include "base/spsc_ring.hpp"
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
 #include "firmware/gcs/gcs_options.hpp"
 #include "firmware/gcs/goto_planner.hpp"
 #include "firmware/gcs/operator_line.hpp"
-#include "firmware/gcs/spsc_ring.hpp"
 #include "firmware/gcs/status_line.hpp"
 #include "firmware/gcs/world_mocap.hpp"
 #include "firmware/ground_station.hpp"
@@ -56,7 +57,6 @@ extern "C" void onSignal(int) {
     g_stop.store(true, std::memory_order_relaxed);
 }
 
-constexpr Nanoseconds kTick = 1'000'000;           // 1 kHz
 constexpr std::int64_t kSnapshotEveryTicks = 100;  // 10 Hz to the console
 
 // Console -> loop.
@@ -76,8 +76,8 @@ struct Notice {
     double a = 0.0, b = 0.0;  // goto: start and end (accepted), or the current move's end
 };
 
-SpscRing<Request, 64> g_requests;
-SpscRing<Notice, 64> g_notices;
+base::SpscRing<Request, 64> g_requests;
+base::SpscRing<Notice, 64> g_notices;
 
 // No motion capture (--mocap none): every GroundToLeader says "no fix".
 class NoMocap final : public MocapSource {
@@ -264,7 +264,7 @@ int run(const GcsOptions& options) {
 
     std::thread console_thread(console, !scenario.has_value(), options.status_period);
 
-    hal::linux_board::PeriodicTimer timer(kTick);
+    hal::linux_board::PeriodicTimer timer(base::kTickPeriod);
     std::optional<GroundStation> ground;
     Nanoseconds start = 0, last_telemetry = 0;
     std::uint32_t accepted_seen = 0;

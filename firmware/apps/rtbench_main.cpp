@@ -27,6 +27,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "base/time.hpp"
 #include "firmware/board_config.hpp"
 #include "firmware/config_error.hpp"
 #include "firmware/sil/udp_team.hpp"

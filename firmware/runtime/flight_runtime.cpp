@@ -9,14 +9,15 @@
 #include <cstdio>
 #include <cstring>
 
+#include "base/rates.hpp"
+#include "base/spsc_ring.hpp"
+#include "base/time.hpp"
 #include "firmware/csv_writer.hpp"
 #include "firmware/flight_record.hpp"
-#include "firmware/runtime/spsc_ring.hpp"
 
 namespace rigidlift::firmware::runtime {
 namespace {
 
-constexpr hal::Nanoseconds kTick = 1'000'000;  // 1 kHz
 constexpr hal::Nanoseconds kFlushPeriod = 1'000'000'000;
 constexpr hal::Nanoseconds kLogPoll = 5'000'000;
 // After the vehicle is safe, keep ticking this long so the followers hear
@@ -75,17 +76,17 @@ const char* eventText(EventKind k) {
 }  // namespace
 
 struct FlightRuntime::Shared {
-    SpscRing<FlightRecord, 256> flight;       // 2.5 s at 100 Hz
-    SpscRing<AttitudeRecord, 4096> attitude;  // 4 s at 1 kHz
-    SpscRing<FollowerRecord, 256> follower;   // 2.5 s at 100 Hz
-    SpscRing<RuntimeEvent, 64> events;
+    base::SpscRing<FlightRecord, 256> flight;       // 2.5 s at 100 Hz
+    base::SpscRing<AttitudeRecord, 4096> attitude;  // 4 s at 1 kHz
+    base::SpscRing<FollowerRecord, 256> follower;   // 2.5 s at 100 Hz
+    base::SpscRing<RuntimeEvent, 64> events;
     std::atomic<std::uint64_t> dropped{0};
     std::atomic<bool> realtime_done{false};
     std::unique_ptr<CsvWriter> flight_log;
     std::unique_ptr<CsvWriter> attitude_log;
     std::unique_ptr<CsvWriter> follower_log;
     hal::Nanoseconds boot = 0;
-    hal::linux_board::PeriodicTimer timer{kTick};
+    hal::linux_board::PeriodicTimer timer{base::kTickPeriod};
 };
 
 FlightRuntime::FlightRuntime(Vehicle& vehicle, const BoardConfig& config, const hal::Clock& clock,
@@ -256,7 +257,7 @@ void FlightRuntime::realtimeLoop() noexcept {
                 s.dropped.fetch_add(1, std::memory_order_relaxed);
         }
         // The row after the 100 Hz slot 0 (mode and position loop) has run.
-        if (tick % 10 == 0) {
+        if (base::inSlowSlot(tick, 0)) {
             if (leader != nullptr) {
                 FlightRecord r = leaderFlightRecord(*leader, config_, start, boot);
                 r.lateness_max = lateness_max;
@@ -266,7 +267,7 @@ void FlightRuntime::realtimeLoop() noexcept {
             } else {
                 FollowerRecord r;
                 r.clock = start;
-                r.t = 1e-9 * static_cast<double>(start - boot);
+                r.t = base::toSeconds(start - boot);
                 r.state = follower->status().state;
                 r.u = follower->status().u;
                 r.saturated = follower->status().saturated;
@@ -304,8 +305,7 @@ void FlightRuntime::logLoop() noexcept {
         const bool last_pass = s.realtime_done.load(std::memory_order_acquire);
         while (s.events.pop(event)) {
             std::fprintf(stderr, "rigidlift-fw: t = %.3f s (%s): %s\n",
-                         1e-9 * static_cast<double>(event.clock - s.boot), event.state,
-                         eventText(event.kind));
+                         base::toSeconds(event.clock - s.boot), event.state, eventText(event.kind));
         }
         while (s.flight.pop(flight)) {
             if (s.flight_log) writeFlightRow(*s.flight_log, flight, true);
@@ -322,9 +322,8 @@ void FlightRuntime::logLoop() noexcept {
             for (int k = 0; k < 4; ++k) f.number(follower.u(k));
             f.integer(follower.saturated ? 1 : 0);
             f.integer(follower.imu_healthy ? 1 : 0);
-            f.number(follower.command_age < 0 ? -1.0
-                                              : 1e-6 * static_cast<double>(follower.command_age));
-            f.number(1e-3 * static_cast<double>(follower.lateness_max));
+            f.number(follower.command_age < 0 ? -1.0 : base::toMilliseconds(follower.command_age));
+            f.number(base::toMicroseconds(follower.lateness_max));
             f.endRow();
         }
         const hal::Nanoseconds now = clock_.now();

@@ -3,13 +3,14 @@
 #include <chrono>
 #include <cmath>
 
+#include "base/rates.hpp"
+
 namespace rigidlift::firmware::sil {
 namespace {
 
 using control::Vec3;
 using hal::Nanoseconds;
 
-constexpr Nanoseconds kTick = 1'000'000;  // 1 kHz
 // Each board's clock starts somewhere else (seconds since its own boot).
 constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
 constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
@@ -132,7 +133,7 @@ void LockstepSim::step() noexcept {
     const hal::Nanoseconds now = clock_.now();
     applyEvents(hal::toSeconds(now));
     world_->step();
-    clock_.advance(kTick);
+    clock_.advance(base::kTickPeriod);
     mocap_->tick();
     // The simulated operator (the same one rigidlift-gcs --scenario plays)
     // reads the leader's mode directly: the lockstep run has no telemetry lag.
@@ -194,7 +195,7 @@ SimSummary LockstepSim::run(CsvWriter* log) {
     SimSummary out;
     while (ticks_ < total_ticks) {
         step();
-        if (ticks_ % 10 == 0) {
+        if (base::inSlowSlot(ticks_, 0)) {
             accumulate();
             if (log != nullptr) writeRow(*log);
         }

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "base/rates.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 
 namespace rigidlift::firmware::sil {
@@ -10,7 +11,6 @@ namespace {
 using hal::Nanoseconds;
 using hal::linux_board::UdpLink;
 
-constexpr Nanoseconds kTick = 1'000'000;  // 1 kHz
 // Each board's clock starts somewhere else (as in LockstepSim): the firmware
 // must not assume synchronised clocks, here either.
 constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
@@ -127,7 +127,7 @@ void UdpTeam::tickLeader() noexcept {
 void UdpTeam::stepOthers() noexcept {
     for (auto& f : followers_) f->tick();
     world_->step();
-    clock_.advance(kTick);
+    clock_.advance(base::kTickPeriod);
     mocap_->tick();
     // The simulated operator (as LockstepSim's): arm, repeated every 0.5 s
     // until the leader reports armed, then take off.

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <thread>
 
+#include "base/spsc_ring.hpp"
 #include "control/math.hpp"
 #include "firmware/config_error.hpp"
 #include "firmware/network_config.hpp"
@@ -34,29 +35,8 @@ struct Row {
     bool crashed = false;
 };
 
-class RowRing {
-  public:
-    static constexpr std::size_t kSize = 1 << 14;  // 16 s of rows at 1 kHz
-    bool push(const Row& r) noexcept {
-        const std::size_t head = head_.load(std::memory_order_relaxed);
-        if (head - tail_.load(std::memory_order_acquire) == kSize) return false;
-        rows_[head % kSize] = r;
-        head_.store(head + 1, std::memory_order_release);
-        return true;
-    }
-    bool pop(Row& r) noexcept {
-        const std::size_t tail = tail_.load(std::memory_order_relaxed);
-        if (tail == head_.load(std::memory_order_acquire)) return false;
-        r = rows_[tail % kSize];
-        tail_.store(tail + 1, std::memory_order_release);
-        return true;
-    }
-
-  private:
-    std::array<Row, kSize> rows_{};
-    std::atomic<std::size_t> head_{0};
-    std::atomic<std::size_t> tail_{0};
-};
+// 16 s of rows at 1 kHz.
+using RowRing = base::SpscRing<Row, 1 << 14>;
 
 void writeRow(CsvWriter& log, const Row& r) noexcept {
     log.integer(r.clock_ns);

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "base/rates.hpp"
 #include "firmware/board_config.hpp"
 #include "firmware/csv_writer.hpp"
 #include "firmware/sil/scenario.hpp"
@@ -53,8 +54,8 @@ struct WorldServerStats {
 
 class WorldServer {
   public:
-    static constexpr hal::Nanoseconds kStep = 1'000'000;  // 1 ms, the firmware's fast group
-    static constexpr int kMaxCatchUp = 50;                // steps per wake-up
+    static constexpr hal::Nanoseconds kStep = base::kTickPeriod;  // the firmware's fast group
+    static constexpr int kMaxCatchUp = 50;                        // steps per wake-up
     // A DroneCAN ESC stops its motor when commands stop arriving for this long
     // (its command timeout); the world's ESCs do the same, so a vehicle whose
     // process died or hangs spins down instead of holding its last thrust.

@@ -1,8 +1,8 @@
 #include "hal/host/world_wire.hpp"
 
-#include <bit>
 #include <cmath>
-#include <cstring>
+
+#include "base/little_endian.hpp"
 
 namespace rigidlift::hal::host::wire {
 namespace {
@@ -28,60 +28,43 @@ std::size_t sizeOf(Type t) {
     return 0;
 }
 
+// The base codec plus the world wire's rule: every double must be finite.
 class Writer {
   public:
-    explicit Writer(std::span<std::uint8_t> out) : out_(out) {}
-    void u8(std::uint8_t v) { put(&v, 1); }
-    void u32(std::uint32_t v) {
-        for (int k = 0; k < 4; ++k) u8(static_cast<std::uint8_t>(v >> (8 * k)));
-    }
-    void u64(std::uint64_t v) {
-        for (int k = 0; k < 8; ++k) u8(static_cast<std::uint8_t>(v >> (8 * k)));
-    }
+    explicit Writer(std::span<std::uint8_t> out) : le_(out) {}
+    void u8(std::uint8_t v) { le_.u8(v); }
+    void u64(std::uint64_t v) { le_.u64(v); }
     void f64(double v) {
-        if (!std::isfinite(v)) ok_ = false;
-        u64(std::bit_cast<std::uint64_t>(v));
+        if (!std::isfinite(v)) finite_ = false;
+        le_.f64(v);
     }
     void header(Type t) {
-        u32(kMagic);
-        u8(kVersion);
-        u8(static_cast<std::uint8_t>(t));
+        le_.u32(kMagic);
+        le_.u8(kVersion);
+        le_.u8(static_cast<std::uint8_t>(t));
     }
-    std::size_t done() const { return ok_ ? at_ : 0; }
+    std::size_t done() const { return le_.ok() && finite_ ? le_.position() : 0; }
 
   private:
-    void put(const std::uint8_t* p, std::size_t n) {
-        if (at_ + n > out_.size()) {
-            ok_ = false;
-            return;
-        }
-        std::memcpy(out_.data() + at_, p, n);
-        at_ += n;
-    }
-    std::span<std::uint8_t> out_;
-    std::size_t at_ = 0;
-    bool ok_ = true;
+    base::LittleEndianWriter le_;
+    bool finite_ = true;
 };
 
+// Reads the payload of a datagram whose size peek() has checked.
 class Reader {
   public:
-    explicit Reader(std::span<const std::uint8_t> in) : in_(in), at_(kHeader) {}
-    std::uint8_t u8() { return in_[at_++]; }
-    std::uint64_t u64() {
-        std::uint64_t v = 0;
-        for (int k = 0; k < 8; ++k) v |= static_cast<std::uint64_t>(in_[at_++]) << (8 * k);
-        return v;
-    }
+    explicit Reader(std::span<const std::uint8_t> in) : le_(in, kHeader) {}
+    std::uint8_t u8() { return le_.u8(); }
+    std::uint64_t u64() { return le_.u64(); }
     double f64() {
-        const double v = std::bit_cast<double>(u64());
+        const double v = le_.f64();
         if (!std::isfinite(v)) finite_ = false;
         return v;
     }
-    bool finite() const { return finite_; }
+    bool finite() const { return finite_ && le_.ok(); }
 
   private:
-    std::span<const std::uint8_t> in_;
-    std::size_t at_;
+    base::LittleEndianReader le_;
     bool finite_ = true;
 };
 
@@ -155,9 +138,7 @@ std::size_t encode(const StartFrame& m, std::span<std::uint8_t> out) noexcept {
 
 Status peek(std::span<const std::uint8_t> d, Type& type) noexcept {
     if (d.size() < kHeader) return Status::kTooShort;
-    const std::uint32_t magic =
-        static_cast<std::uint32_t>(d[0]) | (static_cast<std::uint32_t>(d[1]) << 8) |
-        (static_cast<std::uint32_t>(d[2]) << 16) | (static_cast<std::uint32_t>(d[3]) << 24);
+    const auto magic = static_cast<std::uint32_t>(base::loadLittleEndian(d.data(), 4));
     if (magic != kMagic) return Status::kBadMagic;
     if (d[4] != kVersion) return Status::kBadVersion;
     type = static_cast<Type>(d[5]);

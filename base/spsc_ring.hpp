@@ -1,7 +1,9 @@
-// A single-producer single-consumer ring: the real-time thread pushes, the
-// log thread pops. Wait-free on both sides (two atomic indices, no lock, no
+// The one single-producer single-consumer ring of the project: the board
+// runtime's real-time thread hands log rows to its log thread, the ground
+// station's loop talks to its console thread, the world server hands rows to
+// its writer. Wait-free on both sides (two atomic indices, no lock, no
 // allocation after construction: the storage is a member array), so the
-// 1 kHz thread never waits for the disk. A push into a full ring fails and the
+// producer never waits for the consumer. A push into a full ring fails and the
 // producer counts it; nothing blocks.
 #pragma once
 
@@ -9,11 +11,13 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
-namespace rigidlift::firmware::runtime {
+namespace rigidlift::base {
 
 template <class T, std::size_t Capacity>
 class SpscRing {
+    static_assert(std::is_nothrow_copy_assignable_v<T>, "a copy into a slot may not throw");
     static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0,
                   "capacity must be a power of two (the indices wrap by masking)");
     static_assert(std::atomic<std::size_t>::is_always_lock_free,
@@ -53,4 +57,4 @@ class SpscRing {
     std::array<T, Capacity> slots_{};
 };
 
-}  // namespace rigidlift::firmware::runtime
+}  // namespace rigidlift::base

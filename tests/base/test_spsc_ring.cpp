@@ -4,11 +4,11 @@
 #include <cstdint>
 #include <thread>
 
-#include "firmware/runtime/spsc_ring.hpp"
+#include "base/spsc_ring.hpp"
 
 #include <CppUTest/TestHarness.h>
 
-using rigidlift::firmware::runtime::SpscRing;
+using rigidlift::base::SpscRing;
 
 TEST_GROUP(SpscRing){};
 
