@@ -17,7 +17,8 @@ namespace rigidlift::base {
 
 template <class T, std::size_t Capacity>
 class SpscRing {
-    static_assert(std::is_nothrow_copy_assignable_v<T>, "a copy into a slot may not throw");
+    static_assert(std::is_copy_assignable_v<T> && std::is_trivially_destructible_v<T>,
+                  "items are plain values, copied into the slots");
     static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0,
                   "capacity must be a power of two (the indices wrap by masking)");
     static_assert(std::atomic<std::size_t>::is_always_lock_free,

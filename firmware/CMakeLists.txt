@@ -1,31 +1,48 @@
 # firmware/: one vehicle's application: configuration, roles, modes, protocol,
 # rate groups. apps/ holds the composition roots (the only mains).
+# The flight core: the roles and their parts, modes, the link protocol. It
+# knows no file format (tests/layering.sh checks its includes): the loader
+# below builds its plain parameter structs at boot.
 add_library(rigidlift_firmware STATIC
-  config_error.cpp
-  toml_fields.cpp
-  board_config.cpp
-  network_config.cpp
-  mocap_config.cpp
-  parameters.cpp
-  team_report.cpp
   modes.cpp
   crc32c.cpp
   link_protocol.cpp
   link_receiver.cpp
-  control_setup.cpp
+  flight_supervisor.cpp
+  leader_estimation.cpp
   leader.cpp
+  follower_machine.cpp
   follower.cpp
   vehicle.cpp
-  ground_station.cpp
-  csv_writer.cpp
-  flight_record.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rigidlift_firmware PUBLIC rigidlift_control rigidlift_hal tomlplusplus::tomlplusplus
+target_link_libraries(rigidlift_firmware PUBLIC rigidlift_base rigidlift_control rigidlift_hal)
+
+# config/: the team-file loader (toml++), the parameter table and the role
+# parameters built from it. Linked by the composition roots, never by the core.
+add_library(rigidlift_config STATIC
+  config/config_error.cpp
+  config/toml_fields.cpp
+  config/board_config.cpp
+  config/network_config.cpp
+  config/mocap_config.cpp
+  config/parameters.cpp
+  config/team_report.cpp
+  config/role_params.cpp
+)
+target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
 
+# record/: the flight logs' rows and their CSV files.
+add_library(rigidlift_record STATIC record/csv_writer.cpp record/flight_record.cpp)
+target_link_libraries(rigidlift_record PUBLIC rigidlift_config)
+
+# ground/: the ground station's side of the link (the SIL's and rigidlift-gcs's).
+add_library(rigidlift_ground STATIC ground/ground_station.cpp)
+target_link_libraries(rigidlift_ground PUBLIC rigidlift_config)
+
 add_executable(rigidlift-inspect apps/inspect_main.cpp)
-target_link_libraries(rigidlift-inspect PRIVATE rigidlift_firmware CLI11::CLI11)
+target_link_libraries(rigidlift-inspect PRIVATE rigidlift_config CLI11::CLI11)
 
 # Software-in-the-loop: the lockstep simulator around the firmware and the host
 # world. The board build links rigidlift_firmware only and carries no simulator.
@@ -38,7 +55,7 @@ add_library(rigidlift_sil STATIC
   sil/flight_score.cpp
   sil/sim_world.cpp
 )
-target_link_libraries(rigidlift_sil PUBLIC rigidlift_firmware rigidlift_hal_host)
+target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_hal_host)
 
 # The live SIL's world server (real UDP, real time) and the merge of its logs.
 add_library(rigidlift_sil_live STATIC
@@ -53,7 +70,7 @@ target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil_live CLI11::CLI11)
 # The board runtime: the real-time thread, the log thread, signals. Its
 # devices are the board's (hal/linux) or a served world (hal/host world client).
 add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp)
-target_link_libraries(rigidlift_runtime PUBLIC rigidlift_firmware rigidlift_hal_linux)
+target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_hal_linux)
 
 add_executable(rigidlift-fw apps/fw_main.cpp)
 target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
@@ -80,7 +97,7 @@ add_library(rigidlift_gcs STATIC
   gcs/status_line.cpp
   gcs/world_mocap.cpp
 )
-target_link_libraries(rigidlift_gcs PUBLIC rigidlift_sil rigidlift_hal_linux CLI11::CLI11)
+target_link_libraries(rigidlift_gcs PUBLIC rigidlift_ground rigidlift_sil rigidlift_hal_linux CLI11::CLI11)
 
 add_executable(rigidlift-gcs apps/gcs_main.cpp)
 target_link_libraries(rigidlift-gcs PRIVATE rigidlift_gcs Threads::Threads)

@@ -3,39 +3,22 @@
 #include <algorithm>
 #include <cmath>
 
-#include "base/time.hpp"
-#include "firmware/control_setup.hpp"
+#include "base/rates.hpp"
 
 namespace rigidlift::firmware {
-namespace {}  // namespace
 
-const char* followerStateName(FollowerState s) noexcept {
-    switch (s) {
-        case FollowerState::kIdle:
-            return "idle";
-        case FollowerState::kFollowing:
-            return "following";
-        case FollowerState::kCommandLoss:
-            return "command_loss";
-        case FollowerState::kStopped:
-            return "stopped";
-        case FollowerState::kKilled:
-            return "killed";
-    }
-    return "unknown";
-}
-
-FollowerCore::FollowerCore(const BoardConfig& config, int vehicle_id, const VehicleIo& io)
-    : config_(config),
+FollowerCore::FollowerCore(const FollowerParams& params, const VehicleIo& io)
+    : params_(params),
+      tunables_(params.tunables),
       io_(io),
-      id_(vehicle_id),
-      team_hash_(link::teamFileHash(config.text)),
-      stamp_(static_cast<std::uint16_t>(vehicle_id), team_hash_),
-      mixer_(makeMixerParams(config)),
-      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
-                               team_hash_}) {}
+      stamp_(static_cast<std::uint16_t>(params.own_id), params.team.team_hash),
+      mixer_(params.mixer),
+      rx_(link::ReceiverConfig{
+          static_cast<std::uint16_t>(params.team.ids[params.team.leader_index]),
+          params.team.team_hash}) {}
 
 void FollowerCore::tick() noexcept {
+    tunables_.swapAtBoundary();
     const hal::Nanoseconds now = io_.clock->now();
     receiveCommands(now);
     checkImu();
@@ -49,7 +32,7 @@ void FollowerCore::receiveCommands(hal::Nanoseconds now) noexcept {
     if (link == nullptr) return;
     link::drain(*link, rx_, buffer_, now, [&](const link::DecodeResult& d) {
         const auto* c = d.get<link::FollowerCommand>();
-        if (c == nullptr || c->target_id != id_) return;  // someone else's command
+        if (c == nullptr || c->target_id != params_.own_id) return;  // someone else's command
         command_ = *c;
         command_sequence_ = d.header.sequence;
         command_time_ = now;
@@ -69,47 +52,16 @@ void FollowerCore::checkImu() noexcept {
     } else {
         ++ticks_without_imu_;
     }
-    status_.imu_healthy = imu_ever_ && ticks_without_imu_ <= imuTickLimit(config_.timeouts.imu);
+    status_.imu_healthy = imu_ever_ && ticks_without_imu_ <= params_.imu_tick_limit;
 }
 
 void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
-    const bool fresh =
-        command_ever_ && status_.command_age <= hal::toNanoseconds(config_.timeouts.command);
-    FollowerState& state = status_.state;
-    control::Vec4 u = control::Vec4::Zero();
-    bool enabled = false;
-
-    if (fresh && command_.kill) {
-        state = FollowerState::kKilled;
-    } else if (state == FollowerState::kKilled) {
-        // Latched until the leader says disarmed with its motors off.
-        if (fresh && !command_.motors_enabled && command_.leader_mode == link::Mode::kDisarmed)
-            state = FollowerState::kIdle;
-    } else if (fresh) {
-        state = command_.motors_enabled ? FollowerState::kFollowing : FollowerState::kIdle;
-        for (int j = 0; j < 4; ++j) u(j) = command_.u[j];
-        enabled = command_.motors_enabled;
-    } else if (state == FollowerState::kFollowing) {
-        state = FollowerState::kCommandLoss;
-        loss_started_ = now;
-        loss_start_u_ = status_.u;
-    }
-
-    if (local_stop_) {
-        state = FollowerState::kStopped;
-        enabled = false;
-        u.setZero();
-    }
-
-    if (state == FollowerState::kCommandLoss) {
-        const double hold = config_.timeouts.command_hold;
-        const double elapsed = base::toSeconds(now - loss_started_);
-        const double fraction = std::clamp(1.0 - elapsed / hold, 0.0, 1.0);
-        u = control::Vec4(fraction * loss_start_u_(0), 0.0, 0.0, 0.0);
-        enabled = fraction > 0.0;
-        if (!enabled) state = FollowerState::kStopped;
-    }
-
+    const FollowerMachineOutput& out =
+        machine_.step(tunables_.current().machine, now, command_ever_ ? &command_ : nullptr,
+                      status_.command_age, local_stop_);
+    const control::Vec4 u = out.u;
+    const bool enabled = out.motors_enabled;
+    status_.state = out.state;
     mix_ = mixer_.step(control::MixerInput{u});
     hal::RotorCommands commands{};
     for (int k = 0; k < hal::kRotorsPerVehicle; ++k) commands[k] = enabled ? mix_.command(k) : 0.0;

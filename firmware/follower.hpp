@@ -7,7 +7,8 @@
 //   1 kHz            actuate           mixer -> motors, or the command-loss behaviour
 //   100 Hz, slot 0   sendHealth        FollowerHealth to the leader
 //
-// When commands stop arriving (judged on the follower's own clock):
+// The command-loss and kill machine is follower_machine.hpp. When commands
+// stop arriving (judged on the follower's own clock):
 //   - up to timeouts.command after the last one: keep applying it (link jitter);
 //   - then, if the rotors were running: "command-loss descent": thrust ramps
 //     linearly from the last f_i to zero over timeouts.command_hold, with zero
@@ -23,17 +24,15 @@
 #include <array>
 #include <cstdint>
 
+#include "base/double_buffer.hpp"
 #include "control/mixer.hpp"
-#include "firmware/board_config.hpp"
+#include "firmware/flight_params.hpp"
+#include "firmware/follower_machine.hpp"
 #include "firmware/link_protocol.hpp"
 #include "firmware/link_receiver.hpp"
 #include "firmware/vehicle_io.hpp"
 
 namespace rigidlift::firmware {
-
-enum class FollowerState : std::uint8_t { kIdle, kFollowing, kCommandLoss, kStopped, kKilled };
-
-const char* followerStateName(FollowerState s) noexcept;
 
 struct FollowerStatus {
     FollowerState state = FollowerState::kIdle;
@@ -48,12 +47,16 @@ struct FollowerStatus {
 
 class FollowerCore {
   public:
-    FollowerCore(const BoardConfig& config, int vehicle_id, const VehicleIo& io);
+    FollowerCore(const FollowerParams& params, const VehicleIo& io);
 
     void tick() noexcept;
     // The process is stopping (a second signal, or the shutdown timeout): the
     // motors stop now and stay stopped whatever the leader sends.
     void stopMotors() noexcept { local_stop_ = true; }
+    // Another thread: new tunables, in force from the next tick boundary
+    // (false while the previous proposal is still pending).
+    bool proposeTunables(const FollowerTunables& t) noexcept { return tunables_.propose(t); }
+    const FollowerTunables& tunables() const noexcept { return tunables_.current(); }
 
     const FollowerStatus& status() const noexcept { return status_; }
     const control::MixerOutput& mixer() const noexcept { return mix_; }
@@ -65,21 +68,19 @@ class FollowerCore {
     void actuate(hal::Nanoseconds now) noexcept;
     void sendHealth(hal::Nanoseconds now) noexcept;
 
-    const BoardConfig& config_;
+    FollowerParams params_;
+    base::DoubleBuffer<FollowerTunables> tunables_;
     VehicleIo io_;
-    int id_;
-    std::uint64_t team_hash_;
     link::SenderStamp stamp_;
     control::Mixer mixer_;
     link::LinkReceiver rx_;
+    FollowerMachine machine_;
 
     link::FollowerCommand command_{};
     std::uint32_t command_sequence_ = 0;
     hal::Nanoseconds command_time_ = 0;
     bool command_ever_ = false;
-    control::Vec4 loss_start_u_ = control::Vec4::Zero();
-    hal::Nanoseconds loss_started_ = 0;
-    std::int64_t ticks_without_imu_ = 0;  // see imuTickLimit
+    std::int64_t ticks_without_imu_ = 0;  // see FollowerParams::imu_tick_limit
     bool imu_ever_ = false;
     bool local_stop_ = false;
 

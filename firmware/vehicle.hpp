@@ -1,11 +1,12 @@
-// One vehicle's firmware: reads its role from the team file at boot and runs
-// the leader's or the follower's task table each 1 kHz tick. The board runtime
-// and the simulator both drive exactly this class.
+// One vehicle's firmware: the leader's or the follower's task table, chosen
+// at boot from the team file (firmware/config/role_params.hpp builds the
+// VehicleParams), run each 1 kHz tick. The board runtime and the simulator
+// both drive exactly this class.
 #pragma once
 
 #include <optional>
 
-#include "firmware/board_config.hpp"
+#include "firmware/flight_params.hpp"
 #include "firmware/follower.hpp"
 #include "firmware/leader.hpp"
 #include "firmware/vehicle_io.hpp"
@@ -14,8 +15,7 @@ namespace rigidlift::firmware {
 
 class Vehicle {
   public:
-    // Throws ConfigError when `vehicle_id` is not in the team file (boot time).
-    Vehicle(const BoardConfig& config, int vehicle_id, const VehicleIo& io);
+    Vehicle(const VehicleParams& params, const VehicleIo& io);
 
     Role role() const noexcept { return role_; }
     int id() const noexcept { return id_; }

@@ -14,7 +14,8 @@ endfunction()
 
 rigidlift_add_test_suite(base_tests base rigidlift_base Threads::Threads)
 rigidlift_add_test_suite(control_tests control rigidlift_control)
-rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_gcs)
+rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
+                         rigidlift_gcs)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.
@@ -48,7 +49,7 @@ add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)
 
 # The live multi-process SIL: real processes over real UDP on loopback in real
 # time. Run alone (RUN_SERIAL): each flight is real-time and the machine has 2 cores.
-rigidlift_add_test_suite(live_tests live rigidlift_firmware)
+rigidlift_add_test_suite(live_tests live rigidlift_config)
 add_dependencies(live_tests rigidlift-fw rigidlift-fw-alloctrap rigidlift-sim)
 set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 

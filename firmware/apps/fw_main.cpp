@@ -20,9 +20,10 @@
 #include <CLI/CLI.hpp>
 
 #include "base/time.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/network_config.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/network_config.hpp"
+#include "firmware/config/role_params.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/world_client.hpp"
@@ -158,7 +159,7 @@ int main(int argc, char** argv) {
         io.imu = &world_client;
         io.motors = &world_client;
 
-        Vehicle vehicle(board, vehicle_id, io);
+        Vehicle vehicle(makeVehicleParams(board, vehicle_id), io);
         runtime::RuntimeOptions options;
         options.realtime.priority = board.realtime.priority;
         // realtime.cpu names a CPU of the vehicle's own board. In the live SIL

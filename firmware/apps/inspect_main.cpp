@@ -4,10 +4,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/parameters.hpp"
-#include "firmware/team_report.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/parameters.hpp"
+#include "firmware/config/team_report.hpp"
 
 int main(int argc, char** argv) {
     using namespace rigidlift::firmware;

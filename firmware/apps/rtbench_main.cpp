@@ -28,8 +28,8 @@
 #include <CLI/CLI.hpp>
 
 #include "base/time.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
 #include "firmware/sil/udp_team.hpp"
 #include "hal/linux/realtime.hpp"
 

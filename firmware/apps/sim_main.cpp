@@ -27,9 +27,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/network_config.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/network_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/log_merge.hpp"
 #include "firmware/sil/sim_overrides.hpp"

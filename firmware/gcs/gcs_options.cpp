@@ -2,7 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
 #include "hal/linux/udp_link.hpp"
 
 namespace rigidlift::firmware {

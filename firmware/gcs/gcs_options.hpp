@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/network_config.hpp"
+#include "firmware/config/network_config.hpp"
 
 namespace rigidlift::firmware {
 

@@ -18,8 +18,8 @@
 #include <Eigen/Geometry>
 
 #include "control/math.hpp"
-#include "firmware/ground_station.hpp"
-#include "firmware/mocap_config.hpp"
+#include "firmware/config/mocap_config.hpp"
+#include "firmware/ground/ground_station.hpp"
 
 namespace rigidlift::firmware {
 

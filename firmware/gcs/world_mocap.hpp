@@ -15,7 +15,7 @@
 #include <array>
 #include <cstdint>
 
-#include "firmware/ground_station.hpp"
+#include "firmware/ground/ground_station.hpp"
 #include "hal/clock.hpp"
 #include "hal/datagram_link.hpp"
 #include "hal/host/world_wire.hpp"

@@ -12,8 +12,8 @@
 #include "base/rates.hpp"
 #include "base/spsc_ring.hpp"
 #include "base/time.hpp"
-#include "firmware/csv_writer.hpp"
-#include "firmware/flight_record.hpp"
+#include "firmware/record/csv_writer.hpp"
+#include "firmware/record/flight_record.hpp"
 
 namespace rigidlift::firmware::runtime {
 namespace {

@@ -27,7 +27,7 @@
 #include <string>
 #include <thread>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/clock.hpp"
 #include "hal/linux/realtime.hpp"

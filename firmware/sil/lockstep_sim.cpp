@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "base/rates.hpp"
+#include "firmware/config/role_params.hpp"
 
 namespace rigidlift::firmware::sil {
 namespace {
@@ -65,7 +66,8 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
         }
         const BoardConfig& own =
             (i != leader_index_ && follower_board != nullptr) ? *follower_board : board;
-        vehicles_.push_back(std::make_unique<Vehicle>(own, board.vehicles[i].id, io));
+        vehicles_.push_back(
+            std::make_unique<Vehicle>(makeVehicleParams(own, board.vehicles[i].id), io));
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
     ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,

@@ -15,10 +15,10 @@
 #include <vector>
 
 #include "control/trajectory.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/csv_writer.hpp"
-#include "firmware/flight_record.hpp"
-#include "firmware/ground_station.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/ground/ground_station.hpp"
+#include "firmware/record/csv_writer.hpp"
+#include "firmware/record/flight_record.hpp"
 #include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/sil/scenario_operator.hpp"

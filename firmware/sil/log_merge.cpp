@@ -8,8 +8,8 @@
 #include <sstream>
 #include <vector>
 
-#include "firmware/config_error.hpp"
-#include "firmware/csv_writer.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/record/csv_writer.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 
 namespace rigidlift::firmware::sil {

@@ -20,7 +20,7 @@
 #include <cstdint>
 #include <string>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
 

@@ -4,9 +4,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/toml_fields.hpp"
 #include "firmware/sil/sim_overrides.hpp"
-#include "firmware/toml_fields.hpp"
 
 namespace rigidlift::firmware::sil {
 namespace {

@@ -5,7 +5,7 @@
 #include <span>
 #include <string>
 
-#include "firmware/toml_fields.hpp"
+#include "firmware/config/toml_fields.hpp"
 #include "hal/host/world.hpp"
 
 namespace rigidlift::firmware::sil {

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <memory>
 
-#include "firmware/board_config.hpp"
-#include "firmware/ground_station.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/ground/ground_station.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"

@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/scenario.hpp"
 

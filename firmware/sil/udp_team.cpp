@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "base/rates.hpp"
+#include "firmware/config/role_params.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 
 namespace rigidlift::firmware::sil {
@@ -98,7 +99,7 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     leader_io.motors = motors_[leader_index].get();
     leader_io.ground = leader_links_[0].get();
     for (int k = 1; k < n; ++k) leader_io.peers[k - 1] = leader_links_[k].get();
-    leader_ = std::make_unique<LeaderCore>(board, leader_io);
+    leader_ = std::make_unique<LeaderCore>(makeLeaderParams(board), leader_io);
 
     int slot = 1;
     for (int i = 0; i < n; ++i) {
@@ -108,7 +109,8 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
         io.imu = imus_[i].get();
         io.motors = motors_[i].get();
         io.peers[0] = far_links_[slot].get();
-        followers_.push_back(std::make_unique<FollowerCore>(board, board.vehicles[i].id, io));
+        followers_.push_back(
+            std::make_unique<FollowerCore>(makeFollowerParams(board, board.vehicles[i].id), io));
         ++slot;
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();

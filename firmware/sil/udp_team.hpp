@@ -22,9 +22,9 @@
 #include <vector>
 
 #include "control/trajectory.hpp"
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/follower.hpp"
-#include "firmware/ground_station.hpp"
+#include "firmware/ground/ground_station.hpp"
 #include "firmware/leader.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/sil/sim_world.hpp"

@@ -8,8 +8,8 @@
 
 #include "base/spsc_ring.hpp"
 #include "control/math.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/network_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/network_config.hpp"
 #include "firmware/sil/sim_world.hpp"
 #include "hal/host/world_wire.hpp"
 #include "hal/linux/monotonic_clock.hpp"

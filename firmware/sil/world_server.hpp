@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "base/rates.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/csv_writer.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/record/csv_writer.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"

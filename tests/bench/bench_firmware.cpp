@@ -7,8 +7,8 @@
 #include <cmath>
 #include <string>
 
-#include "firmware/board_config.hpp"
-#include "firmware/control_setup.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/role_params.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/scenario.hpp"
 
@@ -60,9 +60,9 @@ integral_limit = 5.0
 void BM_LeaderFastTickControl(benchmark::State& state) {
     const int n = static_cast<int>(state.range(0));
     const BoardConfig board = parseBoardConfig(ringBoard(n), "ring.toml");
-    const ControlSetup setup = makeControlSetup(board);
-    control::AttitudeEstimator estimator(setup.estimator);
-    control::AttitudeLoop loop(setup.attitude);
+    const LeaderParams setup = makeLeaderParams(board);
+    control::AttitudeEstimator estimator(setup.estimation.estimator);
+    control::AttitudeLoop loop(setup.control.attitude);
     std::vector<control::Mixer> mixers(n, control::Mixer(setup.mixer));
     control::AttitudeEstimatorInput est_in;
     est_in.specific_force = control::Vec3(0, 0, 9.81);
@@ -79,7 +79,7 @@ void BM_LeaderFastTickControl(benchmark::State& state) {
         control::Wrench w;
         w.head<3>() = control::bodyForce(est.rotation, force);
         w.tail<3>() = att.torque;
-        control::allocate(setup.allocation, w, u);
+        control::allocate(setup.control.allocation, w, u);
         for (int i = 0; i < n; ++i) {
             const control::MixerOutput m = mixers[i].step(control::MixerInput{u.segment<4>(4 * i)});
             benchmark::DoNotOptimize(m.command.data());

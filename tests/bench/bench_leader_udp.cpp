@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/sil/udp_team.hpp"
 
 using namespace rigidlift;

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
 #include "firmware/gcs/gcs_options.hpp"
 #include "firmware/gcs/operator_line.hpp"
 

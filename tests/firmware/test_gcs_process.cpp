@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/network_config.hpp"
 #include "firmware/link_protocol.hpp"
-#include "firmware/network_config.hpp"
 #include "hal/host/world_wire.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/udp_link.hpp"

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "board_text.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
 #include "firmware/gcs/mocap_mapping.hpp"
 
 #include <CppUTest/TestHarness.h>

@@ -4,9 +4,9 @@
 #include <string>
 
 #include "board_text.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/network_config.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/network_config.hpp"
 
 #include <CppUTest/TestHarness.h>
 

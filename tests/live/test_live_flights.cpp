@@ -7,7 +7,7 @@
 #include <cmath>
 #include <string>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "live_team.hpp"
 
 #include <CppUTest/TestHarness.h>

@@ -9,7 +9,7 @@
 #include <cstdlib>
 
 #include "allocation_functions.hpp"
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/sil/udp_team.hpp"

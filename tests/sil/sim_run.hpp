@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/scenario.hpp"
 

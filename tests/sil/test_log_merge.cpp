@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/csv_writer.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/record/csv_writer.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/log_merge.hpp"
 #include "firmware/sil/scenario.hpp"

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <string>
 
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
 #include "firmware/sil/sim_overrides.hpp"
 #include "sim_run.hpp"
 

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <string>
 
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
 #include "firmware/sil/sim_overrides.hpp"
 #include "sim_run.hpp"
 

@@ -7,7 +7,7 @@
 
 #include "control/mixer.hpp"
 #include "control/team_model.hpp"
-#include "firmware/control_setup.hpp"
+#include "firmware/config/role_params.hpp"
 #include "hal/host/world.hpp"
 #include "sim_run.hpp"
 
@@ -32,7 +32,7 @@ double worstWrenchError(const BoardConfig& board) {
     const hal::host::RotorGeometry geometry = sil::rotorGeometry(board.rotors);
     for (int i = 0; i < board.vehicle_count; ++i) world.setRotorGeometry(i, geometry);
 
-    const ControlSetup setup = makeControlSetup(board);
+    const LeaderParams setup = makeLeaderParams(board);
     const Vec4 inputs[] = {Vec4(12.0, 0.0, 0.0, 0.0), Vec4(12.0, 0.3, 0.0, 0.0),
                            Vec4(12.0, 0.0, 0.3, 0.0), Vec4(12.0, 0.0, 0.0, 0.1),
                            Vec4(10.0, -0.2, 0.25, -0.08)};
@@ -52,7 +52,7 @@ double worstWrenchError(const BoardConfig& board) {
             world.settleMotors();
             Vec3 force, torque;
             world.rotorWrench(force, torque);
-            control::Wrench expected = setup.model.effectiveness.block<6, 4>(0, 4 * i) * u;
+            control::Wrench expected = setup.control.model.effectiveness.block<6, 4>(0, 4 * i) * u;
             control::Wrench got;
             got << force, torque;
             worst = std::max(worst, (got - expected).cwiseAbs().maxCoeff());

@@ -11,9 +11,9 @@
 #include <string>
 #include <thread>
 
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
-#include "firmware/network_config.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/network_config.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/sil/world_server.hpp"
 #include "hal/host/world_wire.hpp"

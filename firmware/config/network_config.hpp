@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "control/math.hpp"
-#include "firmware/toml_fields.hpp"
+#include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
 

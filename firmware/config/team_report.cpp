@@ -1,4 +1,4 @@
-#include "firmware/team_report.hpp"
+#include "firmware/config/team_report.hpp"
 
 #include "control/allocation.hpp"
 #include "control/attitude_loop.hpp"

@@ -1,10 +1,10 @@
-#include "firmware/parameters.hpp"
+#include "firmware/config/parameters.hpp"
 
 #include <cmath>
 #include <cstring>
 #include <sstream>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 
 namespace rigidlift::firmware {
 namespace {

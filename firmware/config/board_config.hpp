@@ -8,20 +8,19 @@
 #include <string_view>
 
 #include "control/allocation.hpp"
+#include "control/team_controller.hpp"
 #include "control/team_model.hpp"
-#include "firmware/mocap_config.hpp"
-#include "firmware/network_config.hpp"
-#include "firmware/parameters.hpp"
+#include "firmware/config/mocap_config.hpp"
+#include "firmware/config/network_config.hpp"
+#include "firmware/config/parameters.hpp"
+#include "firmware/flight_params.hpp"  // Role
 
 namespace rigidlift::firmware {
 
 inline constexpr std::int64_t kBoardSchema = 1;
 
-enum class Role { kLeader, kFollower };
-
-// control.allocator: eq. 27 with per-vehicle mixers (the paper), or the
-// system-level allocator that knows the rotor bounds (control/bounded_allocation).
-enum class AllocatorKind { kPaper, kBounded };
+// control.allocator: "paper" | "bounded" (control/team_controller.hpp).
+using control::AllocatorKind;
 
 struct VehicleEntry {
     int id = 0;  // unique positive integer

@@ -1,9 +1,9 @@
-#include "firmware/mocap_config.hpp"
+#include "firmware/config/mocap_config.hpp"
 
 #include <cmath>
 
-#include "firmware/board_config.hpp"
-#include "firmware/toml_fields.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
 

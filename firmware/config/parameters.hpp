@@ -8,7 +8,7 @@
 #include <string>
 
 #include "control/math.hpp"
-#include "firmware/toml_fields.hpp"
+#include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
 

@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 
 namespace rigidlift::firmware {
 

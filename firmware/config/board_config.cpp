@@ -1,12 +1,12 @@
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
 
-#include "firmware/config_error.hpp"
-#include "firmware/toml_fields.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
 namespace {

@@ -13,7 +13,7 @@
 #include <toml++/toml.h>
 
 #include "control/math.hpp"
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
 
 namespace rigidlift::firmware {
 

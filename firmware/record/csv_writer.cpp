@@ -1,4 +1,4 @@
-#include "firmware/csv_writer.hpp"
+#include "firmware/record/csv_writer.hpp"
 
 #include <unistd.h>
 

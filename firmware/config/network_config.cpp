@@ -1,12 +1,12 @@
-#include "firmware/network_config.hpp"
+#include "firmware/config/network_config.hpp"
 
 #include <arpa/inet.h>
 
 #include <algorithm>
 #include <cstdlib>
 
-#include "firmware/board_config.hpp"
-#include "firmware/config_error.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
 
 namespace rigidlift::firmware {
 namespace {

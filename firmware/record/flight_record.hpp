@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "control/math.hpp"
-#include "firmware/board_config.hpp"
-#include "firmware/csv_writer.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/leader.hpp"
 #include "firmware/modes.hpp"
+#include "firmware/record/csv_writer.hpp"
 #include "hal/clock.hpp"
 
 namespace rigidlift::firmware {

@@ -1,4 +1,4 @@
-#include "firmware/config_error.hpp"
+#include "firmware/config/config_error.hpp"
 
 namespace rigidlift::firmware {
 namespace {

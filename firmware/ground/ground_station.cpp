@@ -1,15 +1,9 @@
-#include "firmware/ground_station.hpp"
+#include "firmware/ground/ground_station.hpp"
 
 #include "base/time.hpp"
+#include "firmware/reference_wire.hpp"
 
 namespace rigidlift::firmware {
-namespace {
-
-link::Vec3Wire toWire(const control::Vec3& v) {
-    return {v.x(), v.y(), v.z()};
-}
-
-}  // namespace
 
 GroundStation::GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
                              hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
@@ -63,13 +57,7 @@ void GroundStation::tick() noexcept {
     g.mocap_position = toWire(fix_.position);
     g.mocap_yaw = fix_.yaw;
     g.mocap_age = g.mocap_valid ? now - fix_.time : 0;
-    const control::ReferenceSample ref = reference();
-    g.ref_position = toWire(ref.position);
-    g.ref_velocity = toWire(ref.velocity);
-    g.ref_acceleration = toWire(ref.acceleration);
-    g.ref_jerk = toWire(ref.jerk);
-    g.ref_yaw = ref.yaw;
-    g.ref_yaw_rate = ref.yaw_rate;
+    referenceToWire(reference(), g);
     std::size_t size =
         link::encode(g, stamp_.next(link::MessageType::kGroundToLeader, now), buffer_);
     if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));

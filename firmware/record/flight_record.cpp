@@ -1,8 +1,9 @@
-#include "firmware/flight_record.hpp"
+#include "firmware/record/flight_record.hpp"
 
 #include <string>
 
 #include "base/time.hpp"
+#include "firmware/reference_wire.hpp"
 
 namespace rigidlift::firmware {
 namespace {
@@ -23,7 +24,7 @@ FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& con
     r.velocity = s.velocity;
     r.attitude = control::rollPitchYawFromRotation(s.rotation);
     const link::GroundToLeader& g = leader.groundData();
-    r.ref_position = control::Vec3(g.ref_position[0], g.ref_position[1], g.ref_position[2]);
+    r.ref_position = fromWire(g.ref_position);
     r.ref_yaw = g.ref_yaw;
     r.force = s.force;
     r.mode = s.mode;

@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "control/trajectory.hpp"
-#include "firmware/board_config.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/link_protocol.hpp"
 #include "firmware/link_receiver.hpp"
 #include "hal/clock.hpp"

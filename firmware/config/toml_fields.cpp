@@ -1,4 +1,4 @@
-#include "firmware/toml_fields.hpp"
+#include "firmware/config/toml_fields.hpp"
 
 #include <algorithm>
 #include <cmath>

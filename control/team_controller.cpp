@@ -1,0 +1,106 @@
+#include "control/team_controller.hpp"
+
+namespace rigidlift::control {
+
+PositionReference positionReference(const ReferenceSample& sample) noexcept {
+    PositionReference r;
+    r.position = sample.position;
+    r.velocity = sample.velocity;
+    r.acceleration = sample.acceleration;
+    r.jerk = sample.jerk;
+    r.yaw = sample.yaw;
+    r.yaw_rate = sample.yaw_rate;
+    return r;
+}
+
+TeamController::TeamController(const TeamControllerParams& params, const Mat4& rotor_effectiveness)
+    : params_(params),
+      shaper_(params.shaper),
+      position_loop_(params.position),
+      attitude_loop_(params.attitude),
+      bounded_(params.model.effectiveness, params.weights, params.allocation, rotor_effectiveness,
+               params.bounded) {}
+
+void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept {
+    position_loop_.reset(position);
+    attitude_loop_.reset(angular_velocity);
+    bounded_.reset();
+    shaper_reset_ = true;
+}
+
+void TeamController::positionStep(const TeamPositionInput& input) noexcept {
+    // What the position loop tracks: the reference, shaped when it steps.
+    if (shaper_reset_) shaper_.reset(input.reference);
+    shaper_reset_ = false;
+    const ReferenceSample ref = shaper_.step(input.reference);
+
+    if (input.mocap_fresh) {
+        PositionLoopInput in;
+        in.measured_position = input.measured_position;
+        in.reference = positionReference(ref);
+        in.output_saturated = input.output_saturated;
+        in.applied_force = applied_force_world_;
+        position_ = position_loop_.step(in);
+    } else {
+        // f_d = m (g - a) z_I - m q3-hat with the last q3-hat: level, and
+        // only the vertical part (no position to correct sideways).
+        const double m = params_.model.mass, g = params_.position.gravity;
+        position_.force = Vec3(0, 0, m * (g - input.open_loop_descent_acceleration)) -
+                          m * position_.disturbance_estimate;
+        position_.force.x() = 0.0;
+        position_.force.y() = 0.0;
+        position_.force_rate = Vec3::Zero();
+        position_.force_acceleration = Vec3::Zero();
+    }
+
+    AttitudeReferenceInput ar;
+    ar.force = position_.force;
+    ar.force_rate = position_.force_rate;
+    ar.force_acceleration = position_.force_acceleration;
+    ar.yaw = ref.yaw;
+    ar.yaw_rate = ref.yaw_rate;
+    setpoint_ = attitudeSetpoint(params_.reference, ar);  // eq. 15
+}
+
+void TeamController::holdLevel(double yaw) noexcept {
+    setpoint_ = AttitudeSetpoint{};
+    setpoint_.rotation = rotationFromRollPitchYaw(0, 0, yaw);
+}
+
+void TeamController::attitudeStep(const Mat3& rotation, const Vec3& angular_velocity) noexcept {
+    AttitudeLoopInput in;
+    in.rotation = rotation;
+    in.angular_velocity = angular_velocity;
+    in.rotation_desired = setpoint_.rotation;
+    in.angular_velocity_desired = setpoint_.angular_velocity;
+    in.angular_acceleration_desired = setpoint_.angular_acceleration;
+    in.applied_torque = applied_torque_;
+    attitude_ = attitude_loop_.step(in);  // eq. 19
+    // Section 3.2: f = R^T f_d; eq. 27: u = K [f; tau].
+    wrench_.head<3>() = bodyForce(rotation, position_.force);
+    wrench_.tail<3>() = attitude_.torque;
+    if (params_.allocator == AllocatorKind::kBounded) {
+        const BoundedAllocationOutput& a = bounded_.allocate(wrench_);
+        u_ = a.u;
+        allocation_saturated_ = a.saturated;
+    } else {
+        allocate(params_.allocation, wrench_, u_);
+    }
+}
+
+void TeamController::groundStep(bool armed, const Vec4& idle_input) noexcept {
+    u_.setZero();
+    wrench_.setZero();
+    allocation_saturated_ = false;
+    if (armed) {
+        for (int i = 0; i < params_.model.vehicle_count; ++i) u_.segment<4>(4 * i) = idle_input;
+    }
+}
+
+void TeamController::recordApplied(const InputVector& applied, const Mat3& rotation) noexcept {
+    const Wrench produced = params_.model.effectiveness * applied;
+    applied_torque_ = produced.tail<3>();
+    applied_force_world_ = rotation * produced.head<3>();
+}
+
+}  // namespace rigidlift::control

@@ -1,0 +1,108 @@
+// The leader's control law for the whole team, from the reference to the
+// input vector u (Section 3): one object, two steps, no I/O (Crazyflie's
+// controller idea: a state and a step function).
+//
+//   100 Hz  positionStep   reference shaper -> ESO position loop (eqs. 9-13)
+//                          -> f_d -> R_d, Omega_d (eq. 15)
+//   1 kHz   attitudeStep   geometric attitude loop with the disturbance
+//                          observer (eqs. 16-19) -> tau; f = R^T f_d
+//                          (Section 3.2); u = K [f; tau] (eq. 27), or the
+//                          bounded allocator that knows the rotor limits
+//
+// What the team actually produced (recordApplied) closes eq. 16 and the
+// ESO's saturation feedback.
+#pragma once
+
+#include <cstdint>
+
+#include "control/allocation.hpp"
+#include "control/attitude_loop.hpp"
+#include "control/attitude_reference.hpp"
+#include "control/bounded_allocation.hpp"
+#include "control/position_loop.hpp"
+#include "control/reference_shaper.hpp"
+#include "control/team_model.hpp"
+#include "control/trajectory.hpp"
+
+namespace rigidlift::control {
+
+// control.allocator: eq. 27 with per-vehicle mixers (the paper), or the
+// system-level allocator that knows the rotor bounds (bounded_allocation.hpp).
+enum class AllocatorKind : std::uint8_t { kPaper, kBounded };
+
+struct TeamControllerParams {
+    TeamModel model;
+    Allocation allocation;                      // eq. 27's K
+    InputVector weights = InputVector::Ones();  // diagonal of W (eq. 22), file order
+    AllocatorKind allocator = AllocatorKind::kBounded;
+    PositionLoopParams position;
+    AttitudeReferenceParams reference;
+    AttitudeLoopParams attitude;
+    BoundedAllocationParams bounded;
+    ReferenceShaperParams shaper;
+};
+
+struct TeamPositionInput {
+    ReferenceSample reference;              // what the team is asked to track
+    bool mocap_fresh = false;               // false: the open-loop descent below
+    Vec3 measured_position = Vec3::Zero();  // r_c from motion capture, m
+    bool output_saturated = false;          // some rotor could not give what was asked
+    // Without motion capture: hold level and descend open loop with the ESO's
+    // last disturbance estimate frozen, at this downward acceleration, m/s^2.
+    double open_loop_descent_acceleration = 0.0;
+};
+
+// PositionReference (eq. 13's r_d and its derivatives) from a reference sample.
+PositionReference positionReference(const ReferenceSample& sample) noexcept;
+
+class TeamController {
+  public:
+    // `rotor_effectiveness`: one airframe's mixer matrix M (u_i = M T_i).
+    TeamController(const TeamControllerParams& params, const Mat4& rotor_effectiveness);
+
+    // Take-off: observers at the team's state, integrals cleared, the shaper
+    // restarted on the next reference, the allocator's warm start forgotten.
+    void resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept;
+
+    // 100 Hz, airborne.
+    void positionStep(const TeamPositionInput& input) noexcept;
+    // 100 Hz, on the ground: level at `yaw`, no force.
+    void holdLevel(double yaw) noexcept;
+
+    // 1 kHz, airborne: tau (eq. 19), f = R^T f_d, the allocation.
+    void attitudeStep(const Mat3& rotation, const Vec3& angular_velocity) noexcept;
+    // 1 kHz, on the ground: no wrench; armed, every vehicle at `idle_input`.
+    void groundStep(bool armed, const Vec4& idle_input) noexcept;
+
+    // What the team produced last tick, as u in file order (the own vehicle's
+    // achieved input, the followers' commanded ones), with the estimated R.
+    void recordApplied(const InputVector& applied, const Mat3& rotation) noexcept;
+
+    const PositionLoopOutput& position() const noexcept { return position_; }
+    const AttitudeSetpoint& setpoint() const noexcept { return setpoint_; }
+    const AttitudeLoopOutput& attitude() const noexcept { return attitude_; }
+    const Wrench& wrench() const noexcept { return wrench_; }
+    const InputVector& u() const noexcept { return u_; }
+    // Bounded allocator: the rotor bounds changed the answer this tick.
+    bool allocationSaturated() const noexcept { return allocation_saturated_; }
+    const TeamControllerParams& params() const noexcept { return params_; }
+
+  private:
+    TeamControllerParams params_;
+    ReferenceShaper shaper_;
+    bool shaper_reset_ = false;
+    PositionLoop position_loop_;
+    AttitudeLoop attitude_loop_;
+    BoundedAllocator bounded_;
+
+    PositionLoopOutput position_{};
+    AttitudeSetpoint setpoint_{};
+    AttitudeLoopOutput attitude_{};
+    Wrench wrench_ = Wrench::Zero();
+    InputVector u_ = InputVector::Zero();
+    bool allocation_saturated_ = false;
+    Vec3 applied_torque_ = Vec3::Zero();
+    Vec3 applied_force_world_ = Vec3::Zero();
+};
+
+}  // namespace rigidlift::control

@@ -1,0 +1,28 @@
+// From the team file to what each role flies with (firmware/flight_params.hpp):
+// the one place where board keys meet equations. Runs once at boot; the
+// flight core never sees the BoardConfig.
+#pragma once
+
+#include <cstdint>
+
+#include "control/mixer.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/flight_params.hpp"
+
+namespace rigidlift::firmware {
+
+// An IMU is unhealthy after timeouts.imu worth of consecutive 1 kHz ticks
+// without a sample (LeaderEstimationParams::imu_tick_limit says why ticks).
+std::int64_t imuTickLimit(double imu_timeout_s) noexcept;
+
+TeamIdentity makeTeamIdentity(const BoardConfig& config);
+control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config);
+control::MixerParams makeMixerParams(const BoardConfig& config);
+LeaderParams makeLeaderParams(const BoardConfig& config);
+FollowerParams makeFollowerParams(const BoardConfig& config, int vehicle_id);
+
+// The role of vehicle `vehicle_id` with its parameters. Throws ConfigError
+// when the id is not in the team file (boot time).
+VehicleParams makeVehicleParams(const BoardConfig& config, int vehicle_id);
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,113 @@
+#include "firmware/flight_supervisor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/time.hpp"
+
+namespace rigidlift::firmware {
+namespace {
+
+int priority(GroundCommandKind k) noexcept {
+    switch (k) {
+        case GroundCommandKind::kKill:
+            return 5;
+        case GroundCommandKind::kLand:
+            return 4;
+        case GroundCommandKind::kDisarm:
+            return 3;
+        case GroundCommandKind::kTakeoff:
+            return 2;
+        case GroundCommandKind::kArm:
+            return 1;
+        case GroundCommandKind::kNone:
+            return 0;
+    }
+    return 0;
+}
+
+constexpr double kLandedHeight = 0.05;                   // m above the ground height
+constexpr double kLandedSpeed = 0.1;                     // m/s
+constexpr hal::Nanoseconds kLandedHold = 1'000'000'000;  // 1 s
+constexpr double kOpenLoopAcceleration = 0.5;            // m/s^2 down
+constexpr double kOpenLoopMargin = 3.0;                  // s past the time to fall
+
+}  // namespace
+
+void FlightSupervisor::request(GroundCommandKind command) noexcept {
+    if (priority(command) >= priority(pending_)) pending_ = command;
+}
+
+control::ReferenceSample FlightSupervisor::descentReference(hal::Nanoseconds now,
+                                                            double yaw) const noexcept {
+    control::ReferenceSample ref;
+    const double elapsed = base::toSeconds(now - descent_started_);
+    const double speed = params_.land_speed;
+    const double z = descent_start_.z() - speed * elapsed;
+    ref.position =
+        control::Vec3(descent_start_.x(), descent_start_.y(), std::max(z, ground_height_));
+    if (z > ground_height_) ref.velocity.z() = -speed;
+    ref.yaw = yaw;
+    return ref;
+}
+
+double FlightSupervisor::openLoopDescentAcceleration(hal::Nanoseconds now) const noexcept {
+    const double elapsed = base::toSeconds(now - descent_started_);
+    return elapsed < params_.land_speed / kOpenLoopAcceleration ? kOpenLoopAcceleration : 0.0;
+}
+
+void FlightSupervisor::step(const SupervisorInput& in) noexcept {
+    bool low = false;
+    if (mode_ == Mode::kLanding || mode_ == Mode::kFailsafe) {
+        const control::ReferenceSample ref = descentReference(in.now, 0.0);
+        const double height = in.position.z() - ground_height_;
+        if (in.health.mocap_fresh) {
+            low = ref.velocity.z() == 0.0 && height < kLandedHeight &&
+                  std::abs(in.vertical_velocity) < kLandedSpeed;
+        } else {
+            const double elapsed = base::toSeconds(in.now - descent_started_);
+            const double fall = descent_start_.z() - ground_height_;
+            low = elapsed > fall / params_.land_speed + kOpenLoopMargin;
+        }
+    }
+    if (low && low_since_ < 0) low_since_ = in.now;
+    if (!low) low_since_ = -1;
+    landed_ = low_since_ >= 0 && in.now - low_since_ >= kLandedHold;
+
+    ModeConditions c = in.health;
+    c.landed = landed_;
+    const GroundCommandKind command = pending_;
+    pending_ = GroundCommandKind::kNone;
+    failures_ =
+        mode_ == Mode::kDisarmed || mode_ == Mode::kArmed ? preArmFailures(c) : inFlightFailures(c);
+    const Mode next = nextMode(mode_, c, command);
+    if (command == GroundCommandKind::kKill) kill_latched_ = true;
+    took_off_ = false;
+    if (next != mode_) enter(next, in);
+}
+
+void FlightSupervisor::enter(Mode next, const SupervisorInput& in) noexcept {
+    const Mode previous = mode_;
+    mode_ = next;
+    switch (next) {
+        case Mode::kArmed:
+            ground_height_ = in.position.z();
+            kill_latched_ = false;
+            break;
+        case Mode::kFlying:
+            took_off_ = true;
+            break;
+        case Mode::kLanding:
+        case Mode::kFailsafe:
+            if (previous != Mode::kLanding && previous != Mode::kFailsafe) {
+                descent_start_ = in.position;
+                descent_started_ = in.now;
+            }
+            low_since_ = -1;
+            break;
+        case Mode::kDisarmed:
+            break;
+    }
+}
+
+}  // namespace rigidlift::firmware

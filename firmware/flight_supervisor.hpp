@@ -1,0 +1,80 @@
+// The leader's flight supervisor: the mode machine (modes.hpp) with what it
+// needs around it, and nothing else. Pure: time comes in as an argument, no
+// I/O, so it is tested exhaustively as modes is.
+//
+//   - commands: the ground station's and the runtime's, merged between the
+//     100 Hz slots by priority (kill > land > disarm > takeoff > arm), so a
+//     command is never lost to the slot;
+//   - landed detection: the descent reference has reached the ground and the
+//     measured height stayed within 5 cm of it, slowly (< 0.1 m/s), for 1 s.
+//     Without motion capture: once the open-loop descent has had time to
+//     reach the ground, plus 3 s;
+//   - the descent reference of landing and failsafe: straight down from where
+//     the descent began, at land_speed, to the ground height measured at
+//     arming, yaw held;
+//   - the open-loop descent without motion capture: accelerate down at
+//     0.5 m/s^2 until land_speed is reached, then hover thrust;
+//   - the kill latch the followers are told about.
+#pragma once
+
+#include <cstdint>
+
+#include "control/math.hpp"
+#include "control/trajectory.hpp"
+#include "firmware/modes.hpp"
+#include "hal/clock.hpp"
+
+namespace rigidlift::firmware {
+
+struct SupervisorParams {
+    double land_speed = 0.0;  // m/s, > 0 (timeouts.land_speed)
+};
+
+struct SupervisorInput {
+    hal::Nanoseconds now = 0;
+    // Health this slot; `landed` is ignored (the supervisor decides it).
+    ModeConditions health{};
+    control::Vec3 position = control::Vec3::Zero();  // latest motion capture of C, m
+    double vertical_velocity = 0.0;                  // the ESO's estimate of C's, m/s
+};
+
+class FlightSupervisor {
+  public:
+    explicit FlightSupervisor(const SupervisorParams& params) noexcept : params_(params) {}
+
+    // Between slots: the most safety-relevant command since the last step wins.
+    void request(GroundCommandKind command) noexcept;
+    // One 100 Hz slot: landed detection, then the pending command and the mode machine.
+    void step(const SupervisorInput& input) noexcept;
+
+    Mode mode() const noexcept { return mode_; }
+    std::uint8_t failures() const noexcept { return failures_; }
+    bool landed() const noexcept { return landed_; }
+    // The last step entered flying (the controllers reset for take-off).
+    bool tookOff() const noexcept { return took_off_; }
+    // A kill was commanded and not yet cleared by arming again.
+    bool killLatched() const noexcept { return kill_latched_; }
+    double groundHeight() const noexcept { return ground_height_; }
+
+    // Landing and failsafe: the reference at `now`, holding `yaw`.
+    control::ReferenceSample descentReference(hal::Nanoseconds now, double yaw) const noexcept;
+    // Failsafe without motion capture: the downward acceleration at `now`, m/s^2.
+    double openLoopDescentAcceleration(hal::Nanoseconds now) const noexcept;
+
+  private:
+    void enter(Mode next, const SupervisorInput& input) noexcept;
+
+    SupervisorParams params_;
+    Mode mode_ = Mode::kDisarmed;
+    std::uint8_t failures_ = 0;
+    GroundCommandKind pending_ = GroundCommandKind::kNone;
+    bool landed_ = false;
+    bool took_off_ = false;
+    bool kill_latched_ = false;
+    double ground_height_ = 0.0;  // z of C resting on the ground, from mocap at arming
+    control::Vec3 descent_start_ = control::Vec3::Zero();
+    hal::Nanoseconds descent_started_ = 0;
+    hal::Nanoseconds low_since_ = -1;
+};
+
+}  // namespace rigidlift::firmware
