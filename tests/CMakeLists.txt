@@ -15,7 +15,7 @@ endfunction()
 rigidlift_add_test_suite(base_tests base rigidlift_base Threads::Threads)
 rigidlift_add_test_suite(control_tests control rigidlift_control)
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
-                         rigidlift_gcs)
+                         rigidlift_gcs rigidlift_hal_host)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.

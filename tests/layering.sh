@@ -4,6 +4,10 @@
 #   control/   -> anything of the project but control/ (and anything but Eigen + std)
 #   hal/       -> firmware/, drivers/; hal/linux -> hal/host
 #   drivers/   -> hal/host, firmware/
+#   the flight core (control/, drivers/ and the files directly in firmware/)
+#              -> the loader (firmware/config), logs, ground station, gcs, sil,
+#                 runtime, apps; hal/host, hal/linux; toml++, json, iostreams,
+#                 heap containers. It takes plain parameter structs at boot.
 # Also: control/ uses no I/O, threads, clocks or heap containers.
 root="$1"
 status=0
@@ -24,5 +28,25 @@ check control '(\bnew [A-Za-z_:<]|\bmalloc\(|\bthrow\b)' "control/ must not allo
 check hal '#include *"firmware/' "hal/ must not include firmware/"
 check hal/linux '#include *"hal/host/' "hal/linux must not include hal/host (the board build carries no simulator)"
 check drivers '#include *"(hal/host|firmware)/' "drivers/ must not include hal/host/ or firmware/"
+core_files=$(find "$root/firmware" -maxdepth 1 \( -name '*.hpp' -o -name '*.cpp' \))
+core_check() { # forbidden-regex, why
+    hits=$(grep -nE "$1" $core_files "$root"/drivers/*/*.hpp "$root"/drivers/*/*.cpp 2>/dev/null)
+    if [ -n "$hits" ]; then
+        echo "layering: $2" >&2
+        echo "$hits" >&2
+        status=1
+    fi
+}
+core_check '#include *"firmware/(config|record|ground|gcs|sil|runtime|apps)/' \
+    "the flight core must not include the loader, logs, ground station, gcs, sil, runtime or apps"
+core_check '#include *"hal/(host|linux)/' "the flight core sees hal/ interfaces only, never a backend"
+core_check '#include *<(toml|nlohmann|iostream|fstream|sstream|string|vector|map|unordered_map|memory|list|deque|functional)>' \
+    "the flight core knows no file format and uses no heap containers"
+# The core library links no loader: the board binary carries toml++ only in its composition root.
+if sed -n '/^add_library(rigidlift_firmware /,/^target_link_libraries(rigidlift_firmware .*)/p' \
+    "$root/firmware/CMakeLists.txt" | grep -qE 'toml|rigidlift_config|nlohmann'; then
+    echo "layering: rigidlift_firmware (the flight core) must not link the loader or toml++" >&2
+    status=1
+fi
 [ $status -eq 0 ] && echo "layering: all arrows point the right way"
 exit $status

@@ -1,0 +1,69 @@
+// The tick-boundary double buffer: a reader that swaps at its boundaries never
+// sees half of a parameter set, and a value is in force from the boundary
+// after it was proposed, never before.
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <thread>
+
+#include "base/double_buffer.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using rigidlift::base::DoubleBuffer;
+
+namespace {
+struct Set {
+    std::array<std::uint64_t, 16> v{};  // every element equal in a whole set
+};
+Set uniform(std::uint64_t k) {
+    Set s;
+    s.v.fill(k);
+    return s;
+}
+}  // namespace
+
+TEST_GROUP(DoubleBuffer){};
+
+TEST(DoubleBuffer, InForceFromTheNextBoundaryAndRefusedWhilePending) {
+    DoubleBuffer<int> b(1);
+    LONGS_EQUAL(1, b.current());
+    CHECK(b.propose(2));
+    LONGS_EQUAL(1, b.current());  // not before the boundary
+    CHECK_FALSE(b.propose(3));    // the slot being filled would be overwritten
+    CHECK(b.swapAtBoundary());
+    LONGS_EQUAL(2, b.current());
+    CHECK_FALSE(b.swapAtBoundary());  // nothing new
+    LONGS_EQUAL(2, b.current());
+    CHECK(b.propose(3));
+    CHECK(b.swapAtBoundary());
+    LONGS_EQUAL(3, b.current());
+}
+
+TEST(DoubleBuffer, AReaderOnAnotherThreadNeverSeesATornSet) {
+    static DoubleBuffer<Set> b(uniform(0));
+    constexpr std::uint64_t kSets = 20'000;
+    std::atomic<bool> done{false};
+    std::thread writer([&] {
+        for (std::uint64_t k = 1; k <= kSets;) {
+            if (b.propose(uniform(k))) ++k;
+        }
+        done.store(true);
+    });
+    std::uint64_t torn = 0, backwards = 0, last = 0, swaps = 0;
+    for (;;) {
+        const bool finished = done.load();
+        if (b.swapAtBoundary()) ++swaps;
+        const Set& s = b.current();
+        // A "tick" reads the whole set.
+        for (std::uint64_t x : s.v) torn += x != s.v[0] ? 1 : 0;
+        backwards += s.v[0] < last ? 1 : 0;
+        last = s.v[0];
+        if (finished && !b.pending()) break;
+    }
+    writer.join();
+    LONGS_EQUAL(0, torn);
+    LONGS_EQUAL(0, backwards);
+    CHECK(last == kSets);  // the last proposal always lands
+    CHECK(swaps == kSets);
+}

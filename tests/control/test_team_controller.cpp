@@ -1,0 +1,199 @@
+// The team controller as one step function (control/team_controller.hpp):
+// at rest on its reference it asks exactly for the team's weight with a level
+// attitude, its allocation is eq. 27's (both allocators, inside the rotor
+// bounds), the open-loop descent is the frozen-ESO formula, and on the
+// ground it commands idle or nothing.
+#include <cmath>
+
+#include "control/mixer.hpp"
+#include "control/team_controller.hpp"
+#include "team_fixtures.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift::control;
+
+namespace {
+
+// The paper's pair with Table 2's gains (board/qdrone-pair.toml).
+TeamControllerParams pairParams(AllocatorKind allocator) {
+    TeamControllerParams p;
+    const TeamDescription team = rigidlift::test::qdronePair();
+    p.model = buildTeamModel(team);
+    p.weights = rigidlift::test::stackedWeights(team);
+    p.allocation = computeAllocation(p.model.effectiveness, p.weights, 2, AllocationParams{});
+    p.allocator = allocator;
+    p.position.mass = p.model.mass;
+    p.position.gravity = team.gravity;
+    p.position.dt = 0.01;
+    p.position.w0 = 1.5;
+    p.position.kp = Vec3(6.9, 5.56, 35.0);
+    p.position.ki = Vec3(0.492, 0.588, 2.8);
+    p.position.kd = Vec3(10.8, 7.87, 23.3);
+    p.position.integral_limit = 10.0;
+    p.position.disturbance_limit = 0.25 * p.model.mass * team.gravity;
+    p.position.max_force = 0.9 * 2 * 26.0;
+    p.reference.max_tilt = 0.5;
+    p.reference.min_force = 0.05 * p.model.mass * team.gravity;
+    p.attitude.inertia = p.model.inertia;
+    p.attitude.k_r = 6.0;
+    p.attitude.k_omega = 1.6;
+    p.attitude.gamma = 0.0005;
+    p.attitude.dt = 0.001;
+    p.bounded.min_rotor_thrust = 0.1;
+    p.bounded.max_rotor_thrust = 26.0 / 4;
+    return p;
+}
+
+Mat4 rotorMatrix() {
+    return Mixer(MixerParams{}).effectiveness();
+}
+
+ReferenceSample hoverAt(const Vec3& r, double yaw) {
+    ReferenceSample s;
+    s.position = r;
+    s.yaw = yaw;
+    return s;
+}
+
+}  // namespace
+
+TEST_GROUP(TeamController){};
+
+TEST(TeamController, PositionReferenceCarriesEveryFieldOfTheSample) {
+    ReferenceSample s;
+    s.position = Vec3(1, 2, 3);
+    s.velocity = Vec3(4, 5, 6);
+    s.acceleration = Vec3(7, 8, 9);
+    s.jerk = Vec3(10, 11, 12);
+    s.yaw = 0.3;
+    s.yaw_rate = -0.1;
+    const PositionReference r = positionReference(s);
+    CHECK(r.position == s.position && r.velocity == s.velocity);
+    CHECK(r.acceleration == s.acceleration && r.jerk == s.jerk);
+    CHECK(r.snap == Vec3::Zero());
+    DOUBLES_EQUAL(0.3, r.yaw, 0.0);
+    DOUBLES_EQUAL(-0.1, r.yaw_rate, 0.0);
+}
+
+TEST(TeamController, AtRestOnItsReferenceItAsksForTheWeightLevelAtTheReferenceYaw) {
+    const TeamControllerParams p = pairParams(AllocatorKind::kPaper);
+    TeamController c(p, rotorMatrix());
+    const Vec3 r(0.2, -0.1, 0.6);
+    c.resetForTakeoff(r, Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(r, 0.4);
+    in.mocap_fresh = true;
+    in.measured_position = r;
+    c.positionStep(in);
+    // eq. 13 with zero error and zero disturbance: f_d = m g z_I.
+    const double weight = p.model.mass * 9.81;
+    CHECK((c.position().force - Vec3(0, 0, weight)).norm() < 1e-9 * weight);
+    // eq. 15: R_d level with the reference yaw.
+    CHECK((c.setpoint().rotation - rotationFromRollPitchYaw(0, 0, 0.4)).norm() < 1e-12);
+    // At R = R_d, Omega = 0: no torque, and f = R^T f_d is the weight along body z.
+    c.attitudeStep(c.setpoint().rotation, Vec3::Zero());
+    CHECK(c.attitude().torque.norm() < 1e-12);
+    CHECK((c.wrench().head<3>() - Vec3(0, 0, weight)).norm() < 1e-9 * weight);
+}
+
+TEST(TeamController, PaperAllocatorIsEquation27) {
+    TeamController c(pairParams(AllocatorKind::kPaper), rotorMatrix());
+    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(Vec3(0.1, 0.05, 0.7), 0.0);  // an error, so f_d tilts
+    in.mocap_fresh = true;
+    in.measured_position = Vec3(0, 0, 0.6);
+    c.positionStep(in);
+    const Mat3 R = rotationFromRollPitchYaw(0.02, -0.01, 0.0);
+    c.attitudeStep(R, Vec3(0.01, 0.0, -0.02));
+    const InputVector want = c.params().allocation.matrix * c.wrench();  // u = K [f; tau]
+    CHECK((c.u().head<8>() - want.head<8>()).norm() < 1e-12);
+    CHECK_FALSE(c.allocationSaturated());
+}
+
+TEST(TeamController, BoundedAllocatorGivesEquation27InsideTheRotorBounds) {
+    TeamController paper(pairParams(AllocatorKind::kPaper), rotorMatrix());
+    TeamController bounded(pairParams(AllocatorKind::kBounded), rotorMatrix());
+    for (TeamController* c : {&paper, &bounded}) {
+        c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+        TeamPositionInput in;
+        in.reference = hoverAt(Vec3(0, 0, 0.6), 0.0);
+        in.mocap_fresh = true;
+        in.measured_position = Vec3(0.01, 0, 0.6);
+        c->positionStep(in);
+        c->attitudeStep(rotationFromRollPitchYaw(0.01, 0, 0), Vec3::Zero());
+    }
+    // Hover thrust is about 6.2 N a vehicle, 1.6 N a rotor: well inside [0.1, 6.5].
+    CHECK((paper.u().head<8>() - bounded.u().head<8>()).norm() < 1e-9);
+    CHECK_FALSE(bounded.allocationSaturated());
+}
+
+TEST(TeamController, WithoutMotionCaptureTheDescentIsOpenLoopWithTheFrozenDisturbance) {
+    const TeamControllerParams p = pairParams(AllocatorKind::kBounded);
+    TeamController c(p, rotorMatrix());
+    const Vec3 r(0, 0, 0.6);
+    c.resetForTakeoff(r, Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(r, 0.0);
+    in.mocap_fresh = true;
+    in.measured_position = r;
+    // A constant push builds up a disturbance estimate.
+    for (int k = 0; k < 300; ++k) {
+        in.measured_position.z() = 0.6 + 0.02 * std::min(1.0, k / 50.0);
+        c.positionStep(in);
+    }
+    const Vec3 q3 = c.position().disturbance_estimate;
+    CHECK(std::abs(q3.z()) > 1e-3);
+    in.mocap_fresh = false;
+    in.open_loop_descent_acceleration = 0.5;
+    c.positionStep(in);
+    const double m = p.model.mass;
+    DOUBLES_EQUAL(m * (9.81 - 0.5) - m * q3.z(), c.position().force.z(), 1e-12);
+    DOUBLES_EQUAL(0.0, c.position().force.x(), 0.0);
+    DOUBLES_EQUAL(0.0, c.position().force.y(), 0.0);
+    CHECK(c.position().force_rate == Vec3::Zero());
+}
+
+TEST(TeamController, OnTheGroundIdleWhenArmedAndNothingOtherwise) {
+    TeamController c(pairParams(AllocatorKind::kBounded), rotorMatrix());
+    const Vec4 idle(0.8, 0, 0, 0);
+    c.groundStep(true, idle);
+    CHECK(c.u().segment<4>(0) == idle && c.u().segment<4>(4) == idle);
+    CHECK(c.u().segment<4>(8) == Vec4::Zero());  // no third vehicle
+    CHECK(c.wrench() == Wrench::Zero());
+    c.groundStep(false, idle);
+    CHECK(c.u() == InputVector::Zero());
+    c.holdLevel(0.25);
+    CHECK((c.setpoint().rotation - rotationFromRollPitchYaw(0, 0, 0.25)).norm() < 1e-15);
+}
+
+TEST(TeamController, TheAppliedWrenchFeedsTheDisturbanceObserver) {
+    // eq. 16 predicts Omega from the applied torque. Held at R = R_d with
+    // Omega measured 0: recording no torque leaves d2-hat at exactly 0; a
+    // recorded +x roll torque that did not turn the body is a disturbance of
+    // the opposite sign, about x. Gamma = 10 (not Table 2's 5e-4) so the
+    // observer moves within the test's 2 s.
+    TeamControllerParams p = pairParams(AllocatorKind::kPaper);
+    p.attitude.gamma = 10.0;
+    TeamController none(p, rotorMatrix()), roll(p, rotorMatrix());
+    Wrench w = Wrench::Zero();
+    w(3) = 0.3;  // N m about system x
+    const InputVector u_roll = p.allocation.matrix * w;
+    for (TeamController* c : {&none, &roll}) {
+        c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+        c->holdLevel(0.0);
+    }
+    for (int k = 0; k < 2000; ++k) {
+        none.recordApplied(InputVector::Zero(), Mat3::Identity());
+        roll.recordApplied(u_roll, Mat3::Identity());
+        none.attitudeStep(Mat3::Identity(), Vec3::Zero());
+        roll.attitudeStep(Mat3::Identity(), Vec3::Zero());
+    }
+    CHECK(none.attitude().disturbance_estimate == Vec3::Zero());
+    // As a torque (J d2-hat): J is not diagonal for this pair, so compare there.
+    const Vec3 d = roll.attitude().disturbance_torque;
+    CHECK(d.x() < 0.0);
+    CHECK(std::abs(d.y()) < 0.1 * std::abs(d.x()));
+    CHECK(std::abs(d.z()) < 0.1 * std::abs(d.x()));
+}

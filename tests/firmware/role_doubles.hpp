@@ -1,0 +1,81 @@
+// Devices for the roles' own unit tests. The links are the simulator's
+// bus-level datagram model (hal/host/sim_devices) with no latency, so the
+// roles' real encoders and receivers run; the IMU and motors are test
+// doubles (a still, level IMU and a recorder), because these tests are about
+// the shells' wiring, not the physics (the SIL flies the world).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "control/math.hpp"
+#include "firmware/link_protocol.hpp"
+#include "hal/host/lockstep_clock.hpp"
+#include "hal/host/sim_devices.hpp"
+#include "hal/imu.hpp"
+#include "hal/motors.hpp"
+
+namespace rigidlift::test {
+
+// Test double: reads a still IMU mounted at `mounting` on a level team.
+class StillImu final : public hal::Imu {
+  public:
+    StillImu(const hal::Clock& clock, const control::Mat3& mounting)
+        : clock_(clock), accel_(mounting.transpose() * control::Vec3(0, 0, 9.81)) {}
+    bool read(hal::ImuSample& s) noexcept override {
+        if (!alive) return false;
+        s.time = clock_.now();
+        s.gyro.setZero();
+        s.accel = accel_;
+        return true;
+    }
+    bool alive = true;
+
+  private:
+    const hal::Clock& clock_;
+    control::Vec3 accel_;
+};
+
+// Test double: remembers the last write.
+class RecordingMotors final : public hal::Motors {
+  public:
+    void write(const hal::RotorCommands& c, bool armed_now) noexcept override {
+        last = c;
+        armed = armed_now;
+        ++writes;
+    }
+    hal::RotorCommands last{};
+    bool armed = false;
+    int writes = 0;
+};
+
+inline hal::host::LinkParams instantLink() {
+    hal::host::LinkParams p;
+    p.latency = 0.0;
+    p.jitter = 0.0;
+    return p;
+}
+
+// Sends one message with its own sender stamp.
+template <class M>
+void sendMessage(hal::DatagramLink& to, firmware::link::SenderStamp& stamp,
+                 firmware::link::MessageType type, const M& m, hal::Nanoseconds now) {
+    std::array<std::uint8_t, firmware::link::kMaxDatagramSize> buf{};
+    const std::size_t n = firmware::link::encode(m, stamp.next(type, now), buf);
+    to.send(std::span<const std::uint8_t>(buf.data(), n));
+}
+
+// Drains a link; calls `f` with each decoded datagram.
+template <class F>
+void drainAll(hal::DatagramLink& from, F&& f) {
+    std::array<std::uint8_t, firmware::link::kMaxDatagramSize> buf{};
+    for (;;) {
+        const int n = from.receive(buf);
+        if (n <= 0) return;
+        f(firmware::link::decode(
+            std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n))));
+    }
+}
+
+}  // namespace rigidlift::test

@@ -1,0 +1,207 @@
+// The flight supervisor on its own: command merging, the modes' side effects
+// (ground height, descent start, kill latch, take-off), the descent reference
+// and landed detection, each against the rule in flight_supervisor.hpp.
+#include <cmath>
+
+#include "base/time.hpp"
+#include "firmware/flight_supervisor.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+using control::Vec3;
+
+namespace {
+
+constexpr hal::Nanoseconds kSlot = 10'000'000;  // 100 Hz
+constexpr hal::Nanoseconds kSecond = 1'000'000'000;
+constexpr double kLandSpeed = 0.3;
+
+ModeConditions healthy() {
+    ModeConditions c;
+    c.imu_healthy = c.mocap_fresh = c.estimator_converged = c.followers_ok = true;
+    return c;
+}
+
+struct Rig {
+    FlightSupervisor sup{SupervisorParams{kLandSpeed}};
+    SupervisorInput in;
+    Rig() {
+        in.health = healthy();
+        in.position = Vec3(0.1, -0.2, 0.05);
+    }
+    void step() {
+        sup.step(in);
+        in.now += kSlot;
+    }
+    void command(GroundCommandKind c) {
+        sup.request(c);
+        step();
+    }
+    void flyAt(double z) {
+        command(GroundCommandKind::kArm);
+        command(GroundCommandKind::kTakeoff);
+        in.position.z() = z;
+        step();
+    }
+};
+
+}  // namespace
+
+TEST_GROUP(FlightSupervisor){};
+
+TEST(FlightSupervisor, TheMostSafetyRelevantCommandBetweenSlotsWins) {
+    Rig r;
+    r.sup.request(GroundCommandKind::kArm);
+    r.step();
+    CHECK(r.sup.mode() == Mode::kArmed);
+    // takeoff and disarm in one slot: disarm (3) outranks takeoff (2).
+    r.sup.request(GroundCommandKind::kTakeoff);
+    r.sup.request(GroundCommandKind::kDisarm);
+    r.step();
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    // A command is used once: the next slot sees none.
+    r.sup.request(GroundCommandKind::kArm);
+    r.step();
+    r.step();
+    CHECK(r.sup.mode() == Mode::kArmed);
+}
+
+TEST(FlightSupervisor, ArmingMeasuresTheGroundAndTakeOffIsOneEvent) {
+    Rig r;
+    r.command(GroundCommandKind::kArm);
+    DOUBLES_EQUAL(0.05, r.sup.groundHeight(), 0.0);
+    CHECK_FALSE(r.sup.tookOff());
+    r.command(GroundCommandKind::kTakeoff);
+    CHECK(r.sup.mode() == Mode::kFlying);
+    CHECK(r.sup.tookOff());
+    r.step();
+    CHECK_FALSE(r.sup.tookOff());  // only on the step that entered flying
+}
+
+TEST(FlightSupervisor, PreArmFailuresRefuseArmingAndNameTheCause) {
+    Rig r;
+    r.in.health.estimator_converged = false;
+    r.command(GroundCommandKind::kArm);
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    LONGS_EQUAL(kFailEstimator, r.sup.failures());
+}
+
+TEST(FlightSupervisor, DescentReferenceGoesDownAtLandSpeedToTheGroundHeight) {
+    Rig r;
+    r.flyAt(1.0);
+    r.in.position = Vec3(0.4, 0.5, 1.0);
+    const hal::Nanoseconds start = r.in.now;
+    r.command(GroundCommandKind::kLand);
+    CHECK(r.sup.mode() == Mode::kLanding);
+    const control::ReferenceSample at0 = r.sup.descentReference(start, 0.7);
+    DOUBLES_EQUAL(0.4, at0.position.x(), 0.0);
+    DOUBLES_EQUAL(0.5, at0.position.y(), 0.0);
+    DOUBLES_EQUAL(1.0, at0.position.z(), 1e-12);
+    DOUBLES_EQUAL(-kLandSpeed, at0.velocity.z(), 0.0);
+    DOUBLES_EQUAL(0.7, at0.yaw, 0.0);
+    const control::ReferenceSample at2 = r.sup.descentReference(start + 2 * kSecond, 0.7);
+    DOUBLES_EQUAL(1.0 - 2 * kLandSpeed, at2.position.z(), 1e-9);
+    // After (1.0 - 0.05) / 0.3 = 3.17 s it rests at the ground height, still.
+    const control::ReferenceSample at5 = r.sup.descentReference(start + 5 * kSecond, 0.7);
+    DOUBLES_EQUAL(0.05, at5.position.z(), 0.0);
+    DOUBLES_EQUAL(0.0, at5.velocity.z(), 0.0);
+}
+
+TEST(FlightSupervisor, LandedAfterOneSecondLowAndSlowThenDisarmed) {
+    Rig r;
+    r.flyAt(1.0);
+    r.command(GroundCommandKind::kLand);
+    // Let the descent reference reach the ground: 0.95 m at 0.3 m/s.
+    for (int k = 0; k < 320; ++k) r.step();
+    r.in.position.z() = 0.05 + 0.04;  // within 5 cm
+    r.in.vertical_velocity = 0.05;    // below 0.1 m/s
+    // 1 s low counts from the first low slot: disarmed on the slot 1 s later.
+    int slots = 0;
+    while (r.sup.mode() == Mode::kLanding && slots < 200) {
+        r.step();
+        ++slots;
+    }
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    LONGS_EQUAL(101, slots);  // first low slot, then 100 more slots = 1 s
+}
+
+TEST(FlightSupervisor, MovingOrHighIsNotLanded) {
+    Rig r;
+    r.flyAt(1.0);
+    r.command(GroundCommandKind::kLand);
+    for (int k = 0; k < 320; ++k) r.step();
+    r.in.position.z() = 0.05 + 0.06;  // 6 cm above ground: not low
+    for (int k = 0; k < 300; ++k) r.step();
+    CHECK(r.sup.mode() == Mode::kLanding);
+    r.in.position.z() = 0.06;
+    r.in.vertical_velocity = -0.2;  // low but still sinking fast
+    for (int k = 0; k < 300; ++k) r.step();
+    CHECK(r.sup.mode() == Mode::kLanding);
+}
+
+TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeconds) {
+    Rig r;
+    r.flyAt(0.65);
+    r.in.health.mocap_fresh = false;  // failsafe now
+    const hal::Nanoseconds start = r.in.now;
+    r.step();
+    CHECK(r.sup.mode() == Mode::kFailsafe);
+    // fall 0.6 m at 0.3 m/s = 2 s, plus 3 s, then 1 s "low": 6 s from the start.
+    while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) r.step();
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    const double t = base::toSeconds(r.in.now - start);
+    DOUBLES_EQUAL(6.0, t, 0.03);
+}
+
+TEST(FlightSupervisor, OpenLoopDescentAcceleratesUntilLandSpeedThenHolds) {
+    Rig r;
+    r.flyAt(1.0);
+    r.in.health.mocap_fresh = false;
+    const hal::Nanoseconds start = r.in.now;
+    r.step();
+    // 0.5 m/s^2 for land_speed / 0.5 = 0.6 s.
+    DOUBLES_EQUAL(0.5, r.sup.openLoopDescentAcceleration(start + kSecond / 2), 0.0);
+    DOUBLES_EQUAL(0.0, r.sup.openLoopDescentAcceleration(start + 7 * kSecond / 10), 0.0);
+}
+
+TEST(FlightSupervisor, FailsafeIsLatchedUntilTheGround) {
+    Rig r;
+    r.flyAt(1.0);
+    r.in.health.followers_ok = false;
+    r.step();
+    CHECK(r.sup.mode() == Mode::kFailsafe);
+    LONGS_EQUAL(kFailFollowers, r.sup.failures());
+    r.in.health.followers_ok = true;  // the fault clears mid-descent
+    r.command(GroundCommandKind::kTakeoff);
+    CHECK(r.sup.mode() == Mode::kFailsafe);
+}
+
+TEST(FlightSupervisor, KillLatchesUntilArmedAgain) {
+    Rig r;
+    r.flyAt(1.0);
+    r.command(GroundCommandKind::kKill);
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    CHECK(r.sup.killLatched());
+    r.step();
+    CHECK(r.sup.killLatched());
+    r.command(GroundCommandKind::kArm);
+    CHECK(r.sup.mode() == Mode::kArmed);
+    CHECK_FALSE(r.sup.killLatched());
+}
+
+TEST(FlightSupervisor, ALandingThatFailsKeepsItsDescentStart) {
+    // landing -> failsafe continues the same descent (no jump in the reference).
+    Rig r;
+    r.flyAt(1.0);
+    r.in.position.z() = 1.0;
+    const hal::Nanoseconds start = r.in.now;
+    r.command(GroundCommandKind::kLand);
+    for (int k = 0; k < 100; ++k) r.step();
+    r.in.health.imu_healthy = false;
+    r.step();
+    CHECK(r.sup.mode() == Mode::kFailsafe);
+    const control::ReferenceSample ref = r.sup.descentReference(start + 2 * kSecond, 0.0);
+    DOUBLES_EQUAL(1.0 - 2 * kLandSpeed, ref.position.z(), 1e-9);
+}

@@ -1,0 +1,146 @@
+// The leader's shell on its own (no world): what comes in on the links
+// reaches the parts, what they decide goes out on the links and the motors,
+// in the task table's slots, and tunables change only at a tick boundary.
+#include <memory>
+#include <string>
+
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/role_params.hpp"
+#include "firmware/leader.hpp"
+#include "role_doubles.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+using rigidlift::test::sendMessage;
+
+namespace {
+
+constexpr hal::Nanoseconds kMs = 1'000'000;
+
+struct LeaderRig {
+    BoardConfig board =
+        loadBoardConfig(std::string(RIGIDLIFT_SOURCE_DIR) + "/board/qdrone-pair.toml");
+    LeaderParams params = makeLeaderParams(board);
+    hal::host::LockstepClock clock{5'000 * kMs};
+    test::StillImu imu{clock, params.estimation.mounting};
+    test::RecordingMotors motors;
+    hal::host::SimLinkPair ground{clock, test::instantLink(), 1};
+    hal::host::SimLinkPair follower{clock, test::instantLink(), 2};
+    link::SenderStamp ground_stamp{link::kGroundStationId, params.team.team_hash};
+    link::SenderStamp follower_stamp{static_cast<std::uint16_t>(params.team.ids[1]),
+                                     params.team.team_hash};
+    std::unique_ptr<LeaderCore> leader;
+    link::FollowerCommand last_command{};
+    int commands = 0;
+    int telemetry = 0;
+
+    LeaderRig() {
+        VehicleIo io;
+        io.clock = &clock;
+        io.imu = &imu;
+        io.motors = &motors;
+        io.ground = &ground.b();
+        io.peers[0] = &follower.a();
+        leader = std::make_unique<LeaderCore>(params, io);
+    }
+    // One 1 kHz tick with the ground station and the follower played here.
+    void tick(bool mocap = true) {
+        if (leader->status().ticks % 10 == 9) {
+            link::GroundToLeader g;
+            g.mocap_valid = mocap;
+            g.mocap_position = {0.0, 0.0, 0.05};
+            g.ref_position = {0.0, 0.0, 0.05};
+            sendMessage(ground.a(), ground_stamp, link::MessageType::kGroundToLeader, g,
+                        clock.now());
+            link::FollowerHealth h;
+            h.imu_healthy = true;
+            sendMessage(follower.b(), follower_stamp, link::MessageType::kFollowerHealth, h,
+                        clock.now());
+        }
+        leader->tick();
+        test::drainAll(follower.b(), [&](const link::DecodeResult& d) {
+            if (const auto* c = d.get<link::FollowerCommand>()) {
+                last_command = *c;
+                ++commands;
+            }
+        });
+        test::drainAll(ground.a(), [&](const link::DecodeResult& d) {
+            if (d.get<link::Telemetry>() != nullptr) ++telemetry;
+        });
+        clock.advance(kMs);
+    }
+    void command(link::Command c) {
+        link::GroundCommand g;
+        g.command_sequence = static_cast<std::uint32_t>(c) + 100;
+        g.command = c;
+        sendMessage(ground.a(), ground_stamp, link::MessageType::kGroundCommand, g, clock.now());
+    }
+};
+
+}  // namespace
+
+TEST_GROUP(LeaderCore){};
+
+TEST(LeaderCore, CommandsEachFollowerEveryTickAndReportsAt100Hz) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    LONGS_EQUAL(1000, r.commands);  // one FollowerCommand a tick
+    LONGS_EQUAL(100, r.telemetry);  // slot 5 of every ten
+    LONGS_EQUAL(r.params.team.ids[1], r.last_command.target_id);
+    CHECK(r.last_command.leader_mode == link::Mode::kDisarmed);
+    CHECK_FALSE(r.last_command.motors_enabled);
+    CHECK(r.leader->status().estimator_converged);
+    CHECK(r.leader->status().followers_ok);
+}
+
+TEST(LeaderCore, ArmedOnTheGroundEveryVehicleIdlesAndTheFollowerIsTold) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kArmed);
+    CHECK(r.last_command.leader_mode == link::Mode::kArmed);
+    CHECK(r.last_command.motors_enabled);
+    // u_i = [4 T(idle), 0, 0, 0] for the follower; the own motors at idle too.
+    DOUBLES_EQUAL(r.params.idle_input(0), r.last_command.u[0], 1e-6);
+    DOUBLES_EQUAL(0.0, r.last_command.u[1], 0.0);
+    CHECK(r.motors.armed);
+    DOUBLES_EQUAL(r.board.rotors.idle_command, r.motors.last[0], 1e-9);
+}
+
+TEST(LeaderCore, WithoutMotionCaptureItRefusesToArm) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick(false);
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick(false);
+    CHECK(r.leader->status().mode == Mode::kDisarmed);
+    CHECK((r.leader->status().failures & kFailMocap) != 0);
+}
+
+TEST(LeaderCore, KillIsSentToTheFollowersOnceDisarmed) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    r.command(link::Command::kKill);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kDisarmed);
+    CHECK(r.last_command.kill);
+    CHECK_FALSE(r.motors.armed);
+}
+
+TEST(LeaderCore, TunablesTakeEffectAtTheNextTickBoundary) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    CHECK(r.leader->status().followers_ok);
+    LeaderTunables t = r.leader->tunables();
+    t.follower_timeout = 0;  // any age is too old
+    CHECK(r.leader->proposeTunables(t));
+    CHECK(r.leader->tunables().follower_timeout != 0);  // not before the boundary
+    r.tick();
+    CHECK(r.leader->tunables().follower_timeout == 0);
+    for (int k = 0; k < 5; ++k) r.tick();
+    CHECK_FALSE(r.leader->status().followers_ok);
+}
