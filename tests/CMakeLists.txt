@@ -14,6 +14,14 @@ endfunction()
 
 rigidlift_add_test_suite(base_tests base rigidlift_base Threads::Threads)
 rigidlift_add_test_suite(control_tests control rigidlift_control)
+# The tests' reference linear algebra (Eigen's SVD, eigen solver, matrix
+# exponential; tests/control/linear_algebra.hpp says why it is one file) is
+# Eigen's code, not ours: not sanitized, not optimised, it builds in a third
+# of the time.
+if(RIGIDLIFT_SANITIZE)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/control/linear_algebra.cpp
+                              PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O0")
+endif()
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
                          rigidlift_gcs rigidlift_hal_host)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)

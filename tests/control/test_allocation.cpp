@@ -1,10 +1,8 @@
 // Weighted control allocation, Section 3.3 (eqs. 22-34).
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
-
 #include "control/allocation.hpp"
+#include "linear_algebra.hpp"
 #include "team_fixtures.hpp"
 
 // CppUTest last: its leak detector redefines `new` for everything after it.
@@ -102,8 +100,8 @@ TEST(Allocation, SolutionIsTheWeightedLeastNormOne) {
     t.vehicles[2].weight = Vec4(3.0, 1.0, 4.0, 0.2);
     const Built b = build(t);
     const Eigen::MatrixXd a = usedA(b);
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
-    const Eigen::MatrixXd null_space = svd.matrixV().rightCols(16 - 6);
+    const Eigen::MatrixXd null_space = test::nullSpace(a);
+    CHECK_EQUAL(16 - 6, null_space.cols());
     const Eigen::VectorXd w_diag = test::stackedWeights(t).head(16);
     const Wrench wrench = sampleWrench(3);
     InputVector u;

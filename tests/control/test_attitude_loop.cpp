@@ -3,9 +3,8 @@
 #include <cmath>
 #include <random>
 
-#include <Eigen/Eigenvalues>
-
 #include "control/attitude_loop.hpp"
+#include "linear_algebra.hpp"
 
 // CppUTest last: its leak detector redefines `new` for everything after it.
 #include <CppUTest/TestHarness.h>
@@ -352,12 +351,12 @@ TEST(AttitudeLoop, MuIntervalForTableTwoMatchesHandDerivation) {
 
     // Independent check of the closed form: eq. 20's matrix is positive
     // definite just inside the bound and not just outside it.
-    const Eigen::SelfAdjointEigenSolver<Mat3> eig(qdroneInertia());
-    const double l = 1.0 / eig.eigenvalues()(2), big_l = 1.0 / eig.eigenvalues()(0);
+    const Vec3 eig = rigidlift::test::symmetricEigenvalues(qdroneInertia());
+    const double l = 1.0 / eig(2), big_l = 1.0 / eig(0);
     auto minEig20 = [&](double m) {
         Eigen::Matrix2d w;
         w << 3.9 * m * l, -1.3 * m * big_l / 2, -1.3 * m * big_l / 2, 1.3 - 2 * m;
-        return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(w).eigenvalues()(0);
+        return rigidlift::test::smallestSymmetricEigenvalue(w);
     };
     CHECK(minEig20(mu.high * (1 - 1e-6)) > 0.0);
     CHECK(minEig20(mu.high * (1 + 1e-6)) < 0.0);

@@ -3,10 +3,8 @@
 #include <cstdio>
 #include <random>
 
-#include <Eigen/Eigenvalues>
-#include <unsupported/Eigen/MatrixFunctions>
-
 #include "control/position_loop.hpp"
+#include "linear_algebra.hpp"
 
 // CppUTest last: its leak detector redefines `new` for everything after it.
 #include <CppUTest/TestHarness.h>
@@ -103,7 +101,8 @@ TEST(PositionLoop, DiscreteErrorDynamicsHaveTriplePoleAtExpMinusW0T) {
         // Entries of E and of exp(D^-1 Abar D T) are O(1): round-off in the
         // coefficients is a few 1e-16; allow 1e-12.
         const Mat3 dm = Vec3(1.0, w0, w0 * w0).asDiagonal();
-        const Mat3 phi = (dm.inverse() * esoErrorMatrix(w0) * dm * kT).exp();
+        const Mat3 phi =
+            rigidlift::test::matrixExponential(dm.inverse() * esoErrorMatrix(w0) * dm * kT);
         const Vec3 ce = charPoly(e), cphi = charPoly(phi);
         for (int i = 0; i < 3; ++i) DOUBLES_EQUAL(cphi(i), ce(i), 1e-12);
         DOUBLES_EQUAL(-3.0 * p, ce(2), 1e-12);
@@ -111,10 +110,10 @@ TEST(PositionLoop, DiscreteErrorDynamicsHaveTriplePoleAtExpMinusW0T) {
         DOUBLES_EQUAL(-p * p * p, ce(0), 1e-12);
         // Eigenvalues directly: a defective triple eigenvalue moves by
         // (eps ||E||)^(1/3) ~ (1e-16 * 10)^(1/3) ~ 5e-6 under round-off.
-        Eigen::EigenSolver<Mat3> es(e);
+        const Eigen::Vector3cd lambda = rigidlift::test::eigenvalues(e);
         for (int i = 0; i < 3; ++i) {
-            DOUBLES_EQUAL(p, es.eigenvalues()(i).real(), 1e-4);
-            DOUBLES_EQUAL(0.0, es.eigenvalues()(i).imag(), 1e-4);
+            DOUBLES_EQUAL(p, lambda(i).real(), 1e-4);
+            DOUBLES_EQUAL(0.0, lambda(i).imag(), 1e-4);
         }
     }
 }
