@@ -3,7 +3,8 @@ project(rigidlift VERSION 0.1.0 LANGUAGES CXX)
 
 # rigidlift: flight firmware for n quadrotors rigidly fixed to one payload
 # (Chen, Shan, Liu 2022). Module dependency arrows, which must never point the
-# other way: firmware -> drivers -> hal -> control, and control -> Eigen only.
+# other way: firmware -> drivers -> hal -> control -> base, and control -> Eigen
+# only (docs/architecture.md; tests/layering.sh checks them).
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

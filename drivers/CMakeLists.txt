@@ -1,6 +1,6 @@
-# drivers/: devices spoken to through HAL transports (BMI160 over SPI, DroneCAN
-# ESCs over CAN, the link codec). Never includes hal/host: a driver cannot tell
-# a model from a chip.
+# drivers/: devices spoken to through HAL transports. Today it holds only the
+# DroneCAN transfer CRC; the BMI160 (SPI) and DroneCAN ESC (CAN) drivers are
+# issue 12. Never includes hal/host: a driver cannot tell a model from a chip.
 add_library(rigidlift_drivers STATIC
   dronecan/crc16.cpp
 )

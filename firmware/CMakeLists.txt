@@ -14,6 +14,7 @@ add_library(rigidlift_firmware STATIC
   follower_machine.cpp
   follower.cpp
   vehicle.cpp
+  shutdown.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_firmware PUBLIC rigidlift_base rigidlift_control rigidlift_hal)

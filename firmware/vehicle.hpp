@@ -4,6 +4,7 @@
 // both drive exactly this class.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 
 #include "firmware/flight_params.hpp"
@@ -20,6 +21,24 @@ class Vehicle {
     Role role() const noexcept { return role_; }
     int id() const noexcept { return id_; }
     void tick() noexcept;
+
+    // The role behind one interface (the shutdown sequence, the runtime).
+    std::uint64_t ticks() const noexcept;
+    // The leader's mode or the follower's state.
+    const char* stateName() const noexcept;
+    // Leader: airborne (flying, landing, failsafe); flying; armed on the ground.
+    bool airborne() const noexcept;
+    bool flying() const noexcept;
+    bool armedOnGround() const noexcept;
+    // Follower: following the leader's commands with its motors running.
+    bool followingLeader() const noexcept;
+    // Leader: the mode is disarmed. Follower: its motors are off.
+    bool safeToExit() const noexcept;
+    // Leader: a command as the ground station's; a follower has none.
+    void requestCommand(GroundCommandKind command) noexcept;
+    // Leader: kill (the followers get it with the next command). Follower:
+    // motors off now and whatever the leader sends.
+    void stopMotorsNow() noexcept;
 
     const LeaderCore* leader() const noexcept { return leader_ ? &*leader_ : nullptr; }
     const FollowerCore* follower() const noexcept { return follower_ ? &*follower_ : nullptr; }

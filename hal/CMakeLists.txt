@@ -1,4 +1,4 @@
-# hal/: device interfaces (clock, IMU, motors, datagram links, serial) and their
+# hal/: device interfaces (clock, IMU, motors, datagram links) and their
 # backends: linux/ for the board, host/ for software-in-the-loop. The
 # interfaces depend on control/ types only, never on firmware/.
 add_library(rigidlift_hal INTERFACE)

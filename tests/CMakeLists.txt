@@ -40,7 +40,7 @@ add_test(NAME noheap_tests COMMAND noheap_tests)
 # The firmware tests run rigidlift-inspect as a real process.
 add_dependencies(firmware_tests rigidlift-inspect rigidlift-gcs)
 
-# Architecture: the include arrows of docs/architecture (control -> nothing of ours, ...).
+# Architecture: the include arrows of docs/architecture.md (control -> nothing of ours, ...).
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT_SOURCE_DIR})
 
 # The real-time thread of rigidlift-fw allocates nothing after initialisation:

@@ -2,7 +2,7 @@
 //              [--hal linux|host] [--world HOST:PORT] [--log DIR]
 // One vehicle's flight firmware as a process: its role comes from the team
 // file at boot, its links are the team file's [network] endpoints (moved onto
-// loopback with --world, see firmware/network_config.hpp), its devices the
+// loopback with --world, see firmware/config/network_config.hpp), its devices the
 // board's (--hal linux) or a world served by `rigidlift-sim --serve`
 // (--hal host). SIGINT / SIGTERM land first when airborne (see
 // firmware/runtime/flight_runtime.hpp); a second one stops the motors.

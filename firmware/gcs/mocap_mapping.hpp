@@ -2,7 +2,7 @@
 // team's CoM C in the world frame and the system's yaw (Section 4: the
 // workstation sends the leader the whole system's position and yaw).
 //
-// Conventions (the team file's [mocap] table, firmware/mocap_config.hpp):
+// Conventions (the team file's [mocap] table, firmware/config/mocap_config.hpp):
 //   axes "z-up": the stream's axes are the world's.
 //   axes "y-up" (OptiTrack Motive's default): stream (X, Y up, Z) -> world
 //     (x, y, z) = (X, -Z, Y), i.e. A = Rx(+90 deg), a proper rotation. Motive

@@ -147,4 +147,37 @@ void writeAttitudeRow(CsvWriter& log, const AttitudeRecord& r) noexcept {
     log.endRow();
 }
 
+FollowerRecord followerRecord(const FollowerCore& follower, hal::Nanoseconds now,
+                              hal::Nanoseconds boot) noexcept {
+    const FollowerStatus& s = follower.status();
+    FollowerRecord r;
+    r.clock = now;
+    r.t = base::toSeconds(now - boot);
+    r.state = s.state;
+    r.u = s.u;
+    r.saturated = s.saturated;
+    r.imu_healthy = s.imu_healthy;
+    r.command_age = s.command_age;
+    return r;
+}
+
+void writeFollowerHeader(CsvWriter& log) {
+    for (const char* c : {"t", "clock_ns", "state", "f", "tx", "ty", "tz", "sat", "imu_ok",
+                          "command_age_ms", "lateness_max_us"})
+        log.text(c);
+    log.endRow();
+}
+
+void writeFollowerRow(CsvWriter& log, const FollowerRecord& r) noexcept {
+    log.number(r.t);
+    log.integer(r.clock);
+    log.text(followerStateName(r.state));
+    for (int k = 0; k < 4; ++k) log.number(r.u(k));
+    log.integer(r.saturated ? 1 : 0);
+    log.integer(r.imu_healthy ? 1 : 0);
+    log.number(r.command_age < 0 ? -1.0 : base::toMilliseconds(r.command_age));
+    log.number(base::toMicroseconds(r.lateness_max));
+    log.endRow();
+}
+
 }  // namespace rigidlift::firmware

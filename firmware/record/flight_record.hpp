@@ -13,6 +13,7 @@
 
 #include "control/math.hpp"
 #include "firmware/config/board_config.hpp"
+#include "firmware/follower.hpp"
 #include "firmware/leader.hpp"
 #include "firmware/modes.hpp"
 #include "firmware/record/csv_writer.hpp"
@@ -75,5 +76,22 @@ AttitudeRecord leaderAttitudeRecord(const LeaderCore& leader, hal::Nanoseconds n
                                     hal::Nanoseconds boot) noexcept;
 void writeAttitudeHeader(CsvWriter& log);
 void writeAttitudeRow(CsvWriter& log, const AttitudeRecord& r) noexcept;
+
+// A follower's 100 Hz row (follower.csv).
+struct FollowerRecord {
+    hal::Nanoseconds clock = 0;
+    double t = 0.0;
+    FollowerState state = FollowerState::kIdle;
+    control::Vec4 u = control::Vec4::Zero();
+    bool saturated = false;
+    bool imu_healthy = false;
+    hal::Nanoseconds command_age = 0;
+    hal::Nanoseconds lateness_max = 0;  // the board runtime's, since the previous row
+};
+
+FollowerRecord followerRecord(const FollowerCore& follower, hal::Nanoseconds now,
+                              hal::Nanoseconds boot) noexcept;
+void writeFollowerHeader(CsvWriter& log);
+void writeFollowerRow(CsvWriter& log, const FollowerRecord& r) noexcept;
 
 }  // namespace rigidlift::firmware

@@ -20,58 +20,12 @@ namespace {
 
 constexpr hal::Nanoseconds kFlushPeriod = 1'000'000'000;
 constexpr hal::Nanoseconds kLogPoll = 5'000'000;
-// After the vehicle is safe, keep ticking this long so the followers hear
-// "disarmed, motors off" (or the kill) from the leader before it goes silent.
-constexpr hal::Nanoseconds kSafeGrace = 50'000'000;
-
-// A follower's 100 Hz row (follower.csv).
-struct FollowerRecord {
-    hal::Nanoseconds clock = 0;
-    double t = 0.0;
-    FollowerState state = FollowerState::kIdle;
-    control::Vec4 u = control::Vec4::Zero();
-    bool saturated = false;
-    bool imu_healthy = false;
-    hal::Nanoseconds command_age = 0;
-    hal::Nanoseconds lateness_max = 0;
-};
-
-enum class EventKind : std::uint8_t {
-    kStopRequested,
-    kLanding,
-    kDisarming,
-    kKill,
-    kTimeout,
-    kStillFollowing,
-    kSafe
-};
 
 struct RuntimeEvent {
-    EventKind kind = EventKind::kStopRequested;
+    ShutdownEvent kind = ShutdownEvent::kStopRequested;
     hal::Nanoseconds clock = 0;
     const char* state = "";  // the leader's mode or the follower's state
 };
-
-const char* eventText(EventKind k) {
-    switch (k) {
-        case EventKind::kStopRequested:
-            return "stop requested";
-        case EventKind::kLanding:
-            return "airborne: landing before exit";
-        case EventKind::kDisarming:
-            return "armed on the ground: disarming before exit";
-        case EventKind::kKill:
-            return "second stop request: motors stopped at once";
-        case EventKind::kTimeout:
-            return "shutdown_landing timeout: motors stopped";
-        case EventKind::kStillFollowing:
-            return "shutdown_landing passed but the leader still flies the team: following on "
-                   "until it lands (a second signal stops the motors)";
-        case EventKind::kSafe:
-            return "motors off: exiting";
-    }
-    return "?";
-}
 
 }  // namespace
 
@@ -96,7 +50,8 @@ FlightRuntime::FlightRuntime(Vehicle& vehicle, const BoardConfig& config, const 
       clock_(clock),
       motors_(motors),
       options_(std::move(options)),
-      shared_(std::make_unique<Shared>()) {}
+      shared_(std::make_unique<Shared>()),
+      shutdown_(hal::toNanoseconds(config.timeouts.shutdown_landing)) {}
 
 FlightRuntime::~FlightRuntime() {
     requestStop();
@@ -127,11 +82,7 @@ bool FlightRuntime::start(std::string& error) {
             writeAttitudeHeader(*shared_->attitude_log);
         } else {
             if (!open("follower.csv", shared_->follower_log)) return false;
-            CsvWriter& f = *shared_->follower_log;
-            for (const char* c : {"t", "clock_ns", "state", "f", "tx", "ty", "tz", "sat", "imu_ok",
-                                  "command_age_ms", "lateness_max_us"})
-                f.text(c);
-            f.endRow();
+            writeFollowerHeader(*shared_->follower_log);
         }
     }
     shared_->boot = clock_.now();
@@ -143,89 +94,22 @@ bool FlightRuntime::start(std::string& error) {
 const RuntimeReport& FlightRuntime::join() {
     if (realtime_thread_.joinable()) realtime_thread_.join();
     if (log_thread_.joinable()) log_thread_.join();
-    report_.ticks = vehicle_.role() == Role::kLeader ? vehicle_.leader()->status().ticks
-                                                     : vehicle_.follower()->status().ticks;
+    report_.ticks = vehicle_.ticks();
     report_.deadline_misses = shared_->timer.deadlineMisses();
     report_.lateness = shared_->timer.lateness();
     report_.log_records_dropped = shared_->dropped.load();
     return report_;
 }
 
-bool FlightRuntime::stepShutdown(hal::Nanoseconds now) noexcept {
-    const int requests = stop_requests_.load(std::memory_order_relaxed);
-    LeaderCore* leader = vehicle_.leaderMutable();
-    FollowerCore* follower = vehicle_.followerMutable();
-    auto event = [&](EventKind k) {
+void FlightRuntime::reportShutdown(const ShutdownEvents& events, hal::Nanoseconds now) noexcept {
+    for (int k = 0; k < events.count; ++k) {
         RuntimeEvent e;
-        e.kind = k;
+        e.kind = events.events[k];
         e.clock = now;
-        e.state =
-            leader ? modeName(leader->status().mode) : followerStateName(follower->status().state);
+        e.state = vehicle_.stateName();
         if (!shared_->events.push(e)) shared_->dropped.fetch_add(1, std::memory_order_relaxed);
-    };
-    if (requests > stops_handled_) {
-        if (stops_handled_ == 0) {
-            stop_started_ = now;
-            event(EventKind::kStopRequested);
-            if (leader != nullptr) {
-                const Mode m = leader->status().mode;
-                if (airborneMode(m)) {
-                    leader->requestCommand(GroundCommandKind::kLand);
-                    event(EventKind::kLanding);
-                } else if (m == Mode::kArmed) {
-                    leader->requestCommand(GroundCommandKind::kDisarm);
-                    event(EventKind::kDisarming);
-                }
-            }
-        }
-        if (requests >= 2 && !killed_) {
-            killed_ = true;
-            if (leader != nullptr) leader->requestCommand(GroundCommandKind::kKill);
-            if (follower != nullptr) follower->stopMotors();
-            event(EventKind::kKill);
-        }
-        stops_handled_ = requests;
     }
-    if (stops_handled_ == 0) return false;
-
-    // Asked again every tick until it took: one request could meet a mode
-    // update that had to refuse it.
-    if (leader != nullptr && !killed_) {
-        if (leader->status().mode == Mode::kFlying) {
-            leader->requestCommand(GroundCommandKind::kLand);
-        } else if (leader->status().mode == Mode::kArmed) {
-            leader->requestCommand(GroundCommandKind::kDisarm);
-        }
-    }
-    if (!killed_ && now - stop_started_ > hal::toNanoseconds(config_.timeouts.shutdown_landing)) {
-        if (follower != nullptr && follower->status().state == FollowerState::kFollowing) {
-            // The leader still flies the team with this vehicle in it: stopping
-            // its motors in the air would bring everybody down. It keeps
-            // following until the leader lands, or a second signal.
-            if (!still_following_reported_) {
-                still_following_reported_ = true;
-                event(EventKind::kStillFollowing);
-            }
-        } else {
-            killed_ = true;
-            report_.shutdown_timed_out = true;
-            if (leader != nullptr) leader->requestCommand(GroundCommandKind::kKill);
-            if (follower != nullptr) follower->stopMotors();
-            event(EventKind::kTimeout);
-        }
-    }
-    const bool safe = leader != nullptr ? leader->status().mode == Mode::kDisarmed
-                                        : !follower->status().motors_enabled;
-    if (!safe) {
-        safe_since_ = -1;
-        return false;
-    }
-    if (safe_since_ < 0) {
-        safe_since_ = now;
-        event(EventKind::kSafe);
-    }
-    // A follower has nobody to tell; the leader lets its followers hear it.
-    return leader == nullptr || now - safe_since_ >= kSafeGrace;
+    report_.shutdown_timed_out = shutdown_.timedOut();
 }
 
 void FlightRuntime::realtimeLoop() noexcept {
@@ -244,14 +128,16 @@ void FlightRuntime::realtimeLoop() noexcept {
         const hal::Nanoseconds lateness = timer.wait();
         const hal::Nanoseconds start = clock_.now();
         lateness_max = std::max(lateness_max, lateness);
-        const bool done = stepShutdown(start);
         if (leader != nullptr) {
             link::LoopTiming timing;
             timing.deadline_misses = static_cast<std::uint32_t>(timer.deadlineMisses());
             timing.max_lateness = timer.lateness().max();
             leader->setLoopTiming(timing);
         }
-        vehicle_.tick();
+        ShutdownEvents events;
+        const bool done = tickVehicle(
+            vehicle_, shutdown_, stop_requests_.load(std::memory_order_relaxed), start, events);
+        reportShutdown(events, start);
         if (leader != nullptr) {
             if (!s.attitude.push(leaderAttitudeRecord(*leader, start, boot)))
                 s.dropped.fetch_add(1, std::memory_order_relaxed);
@@ -265,14 +151,7 @@ void FlightRuntime::realtimeLoop() noexcept {
                 r.tick_max = tick_window_max;
                 if (!s.flight.push(r)) s.dropped.fetch_add(1, std::memory_order_relaxed);
             } else {
-                FollowerRecord r;
-                r.clock = start;
-                r.t = base::toSeconds(start - boot);
-                r.state = follower->status().state;
-                r.u = follower->status().u;
-                r.saturated = follower->status().saturated;
-                r.imu_healthy = follower->status().imu_healthy;
-                r.command_age = follower->status().command_age;
+                FollowerRecord r = followerRecord(*follower, start, boot);
                 r.lateness_max = lateness_max;
                 if (!s.follower.push(r)) s.dropped.fetch_add(1, std::memory_order_relaxed);
             }
@@ -305,7 +184,8 @@ void FlightRuntime::logLoop() noexcept {
         const bool last_pass = s.realtime_done.load(std::memory_order_acquire);
         while (s.events.pop(event)) {
             std::fprintf(stderr, "rigidlift-fw: t = %.3f s (%s): %s\n",
-                         base::toSeconds(event.clock - s.boot), event.state, eventText(event.kind));
+                         base::toSeconds(event.clock - s.boot), event.state,
+                         shutdownEventText(event.kind));
         }
         while (s.flight.pop(flight)) {
             if (s.flight_log) writeFlightRow(*s.flight_log, flight, true);
@@ -314,17 +194,7 @@ void FlightRuntime::logLoop() noexcept {
             if (s.attitude_log) writeAttitudeRow(*s.attitude_log, attitude);
         }
         while (s.follower.pop(follower)) {
-            if (!s.follower_log) continue;
-            CsvWriter& f = *s.follower_log;
-            f.number(follower.t);
-            f.integer(follower.clock);
-            f.text(followerStateName(follower.state));
-            for (int k = 0; k < 4; ++k) f.number(follower.u(k));
-            f.integer(follower.saturated ? 1 : 0);
-            f.integer(follower.imu_healthy ? 1 : 0);
-            f.number(follower.command_age < 0 ? -1.0 : base::toMilliseconds(follower.command_age));
-            f.number(base::toMicroseconds(follower.lateness_max));
-            f.endRow();
+            if (s.follower_log) writeFollowerRow(*s.follower_log, follower);
         }
         const hal::Nanoseconds now = clock_.now();
         if (now - last_flush >= kFlushPeriod || last_pass) {

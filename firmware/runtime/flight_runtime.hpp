@@ -7,18 +7,9 @@
 // it is named kRealtimeThreadName from that moment on, which is how the
 // allocation-trap build (tests/noheap/rt_alloc_trap.cpp) finds it.
 //
-// Shutdown (requestStop, e.g. from SIGINT or SIGTERM):
-//   first request   leader disarmed: stop at once. Armed on the ground:
-//                   disarm, then stop. Airborne: land (the landing descent),
-//                   stop once disarmed after touch-down, or after
-//                   timeouts.shutdown_landing, then with the motors killed.
-//                   Follower: stop once its motors are off (the leader lands
-//                   the team); after the same timeout it stops its motors
-//                   unless the leader still flies the team with it (then it
-//                   follows on: stopping in the air would bring all down).
-//   second request  motors stopped at once (leader: kill, which the followers
-//                   get with their next command), then stop.
-// Either way the logs are drained, flushed and fsync'ed before run() returns.
+// Shutdown (requestStop, e.g. from SIGINT or SIGTERM): firmware/shutdown.hpp's
+// sequence, with timeouts.shutdown_landing, at the top of every tick. Either way the logs are
+// drained, flushed and fsync'ed before run() returns.
 #pragma once
 
 #include <atomic>
@@ -28,6 +19,7 @@
 #include <thread>
 
 #include "firmware/config/board_config.hpp"
+#include "firmware/shutdown.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/clock.hpp"
 #include "hal/linux/realtime.hpp"
@@ -74,8 +66,8 @@ class FlightRuntime {
     struct Shared;
     void realtimeLoop() noexcept;
     void logLoop() noexcept;
-    // The shutdown state machine, on the real-time thread; true when done.
-    bool stepShutdown(hal::Nanoseconds now) noexcept;
+    // The shutdown sequence's events to the log thread, on the real-time thread.
+    void reportShutdown(const ShutdownEvents& events, hal::Nanoseconds now) noexcept;
 
     Vehicle& vehicle_;
     const BoardConfig& config_;
@@ -90,11 +82,7 @@ class FlightRuntime {
     RuntimeReport report_;
 
     // Real-time thread state.
-    int stops_handled_ = 0;
-    hal::Nanoseconds stop_started_ = 0;
-    hal::Nanoseconds safe_since_ = -1;
-    bool killed_ = false;
-    bool still_following_reported_ = false;
+    ShutdownSequencer shutdown_;
 };
 
 }  // namespace rigidlift::firmware::runtime

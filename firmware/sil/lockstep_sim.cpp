@@ -12,6 +12,8 @@ namespace {
 using control::Vec3;
 using hal::Nanoseconds;
 
+constexpr std::size_t kMaxShutdownEvents = 16;
+
 // Each board's clock starts somewhere else (seconds since its own boot).
 constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
 constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
@@ -73,6 +75,14 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
                                               *mocap_source_, ground_clock.now());
     event_ends_.assign(scenario.events.size(), -1.0);
+    const hal::Nanoseconds landing_timeout = hal::toNanoseconds(board.timeouts.shutdown_landing);
+    for (int i = 0; i < board.vehicle_count; ++i) {
+        shutdown_.emplace_back(landing_timeout);
+        shutdown_events_.emplace_back();
+        shutdown_events_.back().reserve(kMaxShutdownEvents);
+    }
+    stop_requests_.assign(board.vehicle_count, 0);
+    exited_.assign(board.vehicle_count, false);
     // Section 4: the ground station starts streaming at t = 0 and asks to arm
     // (the operator's first update, in the first step).
 }
@@ -141,7 +151,17 @@ void LockstepSim::step() noexcept {
     // reads the leader's mode directly: the lockstep run has no telemetry lag.
     operator_.update(now, leader().status().mode, [this](link::Command c) { ground_->command(c); });
     ground_->tick();
-    for (auto& v : vehicles_) v->tick();
+    for (int i = 0; i < board_.vehicle_count; ++i) {
+        if (exited_[i]) continue;
+        ShutdownEvents events;
+        exited_[i] =
+            tickVehicle(*vehicles_[i], shutdown_[i], stop_requests_[i], clocks_[i]->now(), events);
+        std::vector<ShutdownEvent>& log = shutdown_events_[i];
+        for (int k = 0; k < events.count && log.size() < kMaxShutdownEvents; ++k)
+            log.push_back(events.events[k]);
+        // Its process has ended: nothing drives the motors any more.
+        if (exited_[i]) motors_[i]->write(hal::RotorCommands{}, false);
+    }
     ++ticks_;
 }
 

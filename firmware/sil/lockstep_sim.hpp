@@ -19,6 +19,7 @@
 #include "firmware/ground/ground_station.hpp"
 #include "firmware/record/csv_writer.hpp"
 #include "firmware/record/flight_record.hpp"
+#include "firmware/shutdown.hpp"
 #include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "firmware/sil/scenario_operator.hpp"
@@ -48,6 +49,15 @@ class LockstepSim {
 
     // Step-wise access, for tests.
     void step() noexcept;
+    // A stop request to vehicle `index`, as its process would get a SIGTERM:
+    // the board runtime's shutdown sequence (firmware/shutdown.hpp) runs in
+    // its tick; once it says done, the vehicle stops ticking, motors off.
+    void requestStop(int index) noexcept { ++stop_requests_[index]; }
+    bool exited(int index) const noexcept { return exited_[index]; }
+    // The shutdown events of vehicle `index` so far, in order (at most 16).
+    const std::vector<ShutdownEvent>& shutdownEvents(int index) const noexcept {
+        return shutdown_events_[index];
+    }
     double time() const noexcept;
     const hal::host::World& world() const noexcept { return *world_; }
     const Vehicle& vehicle(int index) const noexcept { return *vehicles_[index]; }
@@ -80,6 +90,11 @@ class LockstepSim {
     int leader_index_ = 0;
     std::vector<int>
         follower_slot_of_vehicle_;  // team index -> follower link slot, -1 for the leader
+
+    std::vector<ShutdownSequencer> shutdown_;
+    std::vector<int> stop_requests_;
+    std::vector<bool> exited_;
+    std::vector<std::vector<ShutdownEvent>> shutdown_events_;  // reserved: no heap in step()
 
     std::size_t next_event_ = 0;
     std::vector<double> event_ends_;  // per event: when its fault ends (or -1)

@@ -4,7 +4,7 @@
 // host` gets its vehicle's IMU samples and sends its rotor commands, the
 // ground station (`rigidlift-gcs --mocap world`) gets the motion-capture
 // frames. The wire is hal/host/world_wire.hpp, the ports the loopback map of
-// firmware/network_config.hpp (slot 0 ground station, 1 + team index each
+// firmware/config/network_config.hpp (slot 0 ground station, 1 + team index each
 // vehicle).
 //
 // Nothing moves until the ground station's StartFrame: world time 0 is the

@@ -1,6 +1,6 @@
 // The team's UDP endpoints ([network] and each vehicle's address) on the rig,
 // and the live SIL's move of them onto loopback ports, worked out by hand from
-// the rule in firmware/network_config.hpp.
+// the rule in firmware/config/network_config.hpp.
 #include <string>
 
 #include "board_text.hpp"
