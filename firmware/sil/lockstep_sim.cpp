@@ -14,10 +14,6 @@ using hal::Nanoseconds;
 
 constexpr std::size_t kMaxShutdownEvents = 16;
 
-// Each board's clock starts somewhere else (seconds since its own boot).
-constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
-constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
-
 }  // namespace
 
 LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed,
@@ -38,14 +34,10 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
 
     ground_link_ =
         std::make_unique<hal::host::SimLinkPair>(clock_, hal::host::groundLinkParams(p), seed + 13);
-    for (int i = 0; i < n; ++i) {
-        clocks_.push_back(
-            std::make_unique<hal::host::OffsetClock>(clock_, kVehicleClockOffset * (i + 1)));
-        imus_.push_back(
-            std::make_unique<hal::host::SimImu>(*world_, i, *clocks_[i], p, seed + 100 + i));
-        motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
-    }
-    clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kGroundClockOffset));
+    SimTeamDevices devices = makeTeamDevices(*world_, clock_, p, seed, true);
+    clocks_ = std::move(devices.clocks);
+    imus_ = std::move(devices.imus);
+    motors_ = std::move(devices.motors);
 
     follower_slot_of_vehicle_.assign(n, -1);
     for (int i = 0; i < n; ++i) {
@@ -74,7 +66,6 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
     ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
                                               *mocap_source_, ground_clock.now());
-    event_ends_.assign(scenario.events.size(), -1.0);
     const hal::Nanoseconds landing_timeout = hal::toNanoseconds(board.timeouts.shutdown_landing);
     for (int i = 0; i < board.vehicle_count; ++i) {
         shutdown_.emplace_back(landing_timeout);
@@ -98,46 +89,15 @@ const LeaderCore& LockstepSim::leader() const noexcept {
 }
 
 void LockstepSim::applyEvents(double t) noexcept {
-    const auto& events = scenario_.events;
-    for (; next_event_ < events.size() && events[next_event_].t <= t; ++next_event_) {
-        const ScenarioEvent& e = events[next_event_];
-        switch (e.kind) {
-            case EventKind::kArm:
-            case EventKind::kTakeoff:
-            case EventKind::kLand:
-            case EventKind::kDisarm:
-            case EventKind::kKill:
-                break;  // the operator's (ScenarioOperator, in step())
-            case EventKind::kMocapDropout:
-                break;  // scheduled in the mocap model
-            case EventKind::kFollowerLinkLoss:
-            case EventKind::kGroundLinkLoss:
-            case EventKind::kImuFault:
-                event_ends_[next_event_] = e.t + e.duration;
-                break;
-        }
-    }
-    // Faults with a duration: on while t is inside [t_event, t_event + duration).
-    bool ground_down = false;
-    std::array<bool, control::kMaxVehicles> follower_down{}, imu_failed{};
-    for (std::size_t k = 0; k < next_event_; ++k) {
-        const ScenarioEvent& e = events[k];
-        if (!(t < event_ends_[k])) continue;
-        int index = 0;
-        for (int i = 0; i < board_.vehicle_count; ++i) {
-            if (board_.vehicles[i].id == e.vehicle) index = i;
-        }
-        if (e.kind == EventKind::kGroundLinkLoss) ground_down = true;
-        if (e.kind == EventKind::kFollowerLinkLoss) follower_down[index] = true;
-        if (e.kind == EventKind::kImuFault) imu_failed[index] = true;
-    }
-    ground_link_->setDown(ground_down);
+    // The operator's commands are ScenarioOperator's (in step()), mocap
+    // dropouts are scheduled in the mocap model; here the faults with a duration.
+    const ActiveFaults f = activeFaults(scenario_, board_, t);
+    ground_link_->setDown(f.ground_link_down);
     for (int i = 0; i < board_.vehicle_count; ++i) {
-        imus_[i]->setFailed(imu_failed[i]);
+        imus_[i]->setFailed(f.imu_failed[i]);
         if (follower_slot_of_vehicle_[i] >= 0)
-            follower_links_[follower_slot_of_vehicle_[i]]->setDown(follower_down[i]);
+            follower_links_[follower_slot_of_vehicle_[i]]->setDown(f.follower_link_down[i]);
     }
-
     applyDisturbances(*world_, scenario_, t);
 }
 

@@ -96,8 +96,6 @@ class LockstepSim {
     std::vector<bool> exited_;
     std::vector<std::vector<ShutdownEvent>> shutdown_events_;  // reserved: no heap in step()
 
-    std::size_t next_event_ = 0;
-    std::vector<double> event_ends_;  // per event: when its fault ends (or -1)
     std::int64_t ticks_ = 0;
 
     FlightScore score_;

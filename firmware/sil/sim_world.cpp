@@ -61,4 +61,39 @@ bool SimMocapSource::poll(MocapFix& fix) noexcept {
     return true;
 }
 
+SimTeamDevices makeTeamDevices(hal::host::World& world, const hal::Clock& clock,
+                               const hal::host::SimParams& params, std::uint64_t seed,
+                               bool offset_clocks) {
+    SimTeamDevices d;
+    const int n = world.vehicleCount();
+    for (int i = 0; i < n; ++i) {
+        const hal::Clock* own = &clock;
+        if (offset_clocks) {
+            d.clocks.push_back(
+                std::make_unique<hal::host::OffsetClock>(clock, kVehicleClockOffset * (i + 1)));
+            own = d.clocks.back().get();
+        }
+        d.imus.push_back(
+            std::make_unique<hal::host::SimImu>(world, i, *own, params, seed + 100 + i));
+        d.motors.push_back(std::make_unique<hal::host::SimMotors>(world, i));
+    }
+    if (offset_clocks)
+        d.clocks.push_back(std::make_unique<hal::host::OffsetClock>(clock, kGroundClockOffset));
+    return d;
+}
+
+ActiveFaults activeFaults(const Scenario& scenario, const BoardConfig& board, double t) noexcept {
+    ActiveFaults f;
+    for (const ScenarioEvent& e : scenario.events) {
+        if (!(e.t <= t && t < e.t + e.duration)) continue;
+        for (int i = 0; i < board.vehicle_count; ++i) {
+            if (board.vehicles[i].id != e.vehicle) continue;
+            if (e.kind == EventKind::kFollowerLinkLoss) f.follower_link_down[i] = true;
+            if (e.kind == EventKind::kImuFault) f.imu_failed[i] = true;
+        }
+        if (e.kind == EventKind::kGroundLinkLoss) f.ground_link_down = true;
+    }
+    return f;
+}
+
 }  // namespace rigidlift::firmware::sil

@@ -4,12 +4,15 @@
 // true team, same noise.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "firmware/config/board_config.hpp"
 #include "firmware/ground/ground_station.hpp"
 #include "firmware/sil/scenario.hpp"
+#include "hal/host/offset_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
 
@@ -29,6 +32,36 @@ std::unique_ptr<hal::host::World> makeWorld(const BoardConfig& board, const Scen
 std::unique_ptr<hal::host::SimMocap> makeMocap(const hal::host::World& world,
                                                const hal::Clock& clock, const BoardConfig& board,
                                                const Scenario& scenario, std::uint64_t seed);
+
+// Each board's clock starts somewhere else (seconds since its own boot):
+// vehicle i at (i + 1) kVehicleClockOffset, the ground station at
+// kGroundClockOffset, so nothing can rely on synchronised clocks.
+inline constexpr hal::Nanoseconds kVehicleClockOffset = 3'700'000'000;
+inline constexpr hal::Nanoseconds kGroundClockOffset = -1'300'000'000;
+
+// The vehicles' simulated devices on one world, in file order.
+struct SimTeamDevices {
+    // Per vehicle, then the ground station's; empty when every device reads
+    // the world's own clock (the live SIL: each process has its own).
+    std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks;
+    std::vector<std::unique_ptr<hal::host::SimImu>> imus;
+    std::vector<std::unique_ptr<hal::host::SimMotors>> motors;
+};
+
+// IMU i's noise is seeded seed + 100 + i wherever a seed is flown, so the
+// lockstep run, the live SIL and the UDP team see the same samples.
+SimTeamDevices makeTeamDevices(hal::host::World& world, const hal::Clock& clock,
+                               const hal::host::SimParams& params, std::uint64_t seed,
+                               bool offset_clocks);
+
+// The scenario's faults with a duration (link losses, IMU faults) that are on
+// at scenario time t: each while t is in [t_event, t_event + duration).
+struct ActiveFaults {
+    bool ground_link_down = false;
+    std::array<bool, control::kMaxVehicles> follower_link_down{};  // by team index
+    std::array<bool, control::kMaxVehicles> imu_failed{};          // by team index
+};
+ActiveFaults activeFaults(const Scenario& scenario, const BoardConfig& board, double t) noexcept;
 
 // The scenario's disturbances acting at scenario time t.
 void applyDisturbances(hal::host::World& world, const Scenario& scenario, double t) noexcept;

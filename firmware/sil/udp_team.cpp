@@ -12,11 +12,6 @@ namespace {
 using hal::Nanoseconds;
 using hal::linux_board::UdpLink;
 
-// Each board's clock starts somewhere else (as in LockstepSim): the firmware
-// must not assume synchronised clocks, here either.
-constexpr Nanoseconds kVehicleClockOffset = 3'700'000'000;
-constexpr Nanoseconds kGroundClockOffset = -1'300'000'000;
-
 }  // namespace
 
 UdpPair openUdpPair(const std::string& host, std::string& error) {
@@ -74,14 +69,10 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
     mocap_source_ = std::make_unique<SimMocapSource>(*mocap_, kGroundClockOffset);
 
-    for (int i = 0; i < n; ++i) {
-        clocks_.push_back(
-            std::make_unique<hal::host::OffsetClock>(clock_, kVehicleClockOffset * (i + 1)));
-        imus_.push_back(
-            std::make_unique<hal::host::SimImu>(*world_, i, *clocks_[i], p, seed + 100 + i));
-        motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
-    }
-    clocks_.push_back(std::make_unique<hal::host::OffsetClock>(clock_, kGroundClockOffset));
+    SimTeamDevices devices = makeTeamDevices(*world_, clock_, p, seed, true);
+    clocks_ = std::move(devices.clocks);
+    imus_ = std::move(devices.imus);
+    motors_ = std::move(devices.motors);
 
     // Links: the ground link first, then one per follower in file order.
     for (int k = 0; k < n; ++k) {

@@ -64,10 +64,9 @@ WorldServer::WorldServer(const BoardConfig& board, const Scenario& scenario, std
     const hal::host::SimParams& p = scenario.sim;
     world_ = makeWorld(board, scenario, seed);
     mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
-    for (int i = 0; i < n_; ++i) {
-        imus_.push_back(std::make_unique<hal::host::SimImu>(*world_, i, clock_, p, seed + 100 + i));
-        motors_.push_back(std::make_unique<hal::host::SimMotors>(*world_, i));
-    }
+    SimTeamDevices devices = makeTeamDevices(*world_, clock_, p, seed, false);
+    imus_ = std::move(devices.imus);
+    motors_ = std::move(devices.motors);
 
     const LoopbackMap map{"127.0.0.1", world_port};
     slots_.resize(static_cast<std::size_t>(n_) + 1);
@@ -133,15 +132,9 @@ void WorldServer::drain(Nanoseconds now) noexcept {
 }
 
 void WorldServer::applyEvents(double t) noexcept {
-    // As LockstepSim::applyEvents: a fault is on while t is in [t_event, t_event + duration).
-    std::array<bool, control::kMaxVehicles> imu_failed{};
-    for (const ScenarioEvent& e : scenario_.events) {
-        if (e.kind != EventKind::kImuFault || t < e.t || !(t < e.t + e.duration)) continue;
-        for (int i = 0; i < n_; ++i) {
-            if (board_.vehicles[i].id == e.vehicle) imu_failed[i] = true;
-        }
-    }
-    for (int i = 0; i < n_; ++i) imus_[i]->setFailed(imu_failed[i]);
+    // IMU faults (the links' are refused in --serve: they are real sockets).
+    const ActiveFaults f = activeFaults(scenario_, board_, t);
+    for (int i = 0; i < n_; ++i) imus_[i]->setFailed(f.imu_failed[i]);
     applyDisturbances(*world_, scenario_, t);
 }
 
