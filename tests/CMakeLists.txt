@@ -46,7 +46,7 @@ add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT
 # The real-time thread of rigidlift-fw allocates nothing after initialisation:
 # the same firmware linked with an allocation trap (tests/noheap/rt_alloc_trap.cpp)
 # flies in the live SIL tests; the trap's own test proves it catches an allocation.
-add_executable(rigidlift-fw-alloctrap ${PROJECT_SOURCE_DIR}/firmware/apps/fw_main.cpp
+add_executable(rigidlift-fw-alloctrap $<TARGET_OBJECTS:rigidlift_fw_main>
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
 target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
