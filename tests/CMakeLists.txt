@@ -16,11 +16,12 @@ rigidlift_add_test_suite(base_tests base rigidlift_base Threads::Threads)
 rigidlift_add_test_suite(control_tests control rigidlift_control)
 # The tests' reference linear algebra (Eigen's SVD, eigen solver, matrix
 # exponential; tests/control/linear_algebra.hpp says why it is one file) is
-# Eigen's code, not ours: not sanitized, not optimised, it builds in a third
-# of the time.
+# Eigen's code, not ours: not optimised under the sanitizers. It stays
+# sanitized: Eigen's aligned allocator differs with and without ASan, and a
+# matrix allocated in one file is freed in another.
 if(RIGIDLIFT_SANITIZE)
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/control/linear_algebra.cpp
-                              PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O0")
+                              PROPERTIES COMPILE_OPTIONS "-O0")
 endif()
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
                          rigidlift_gcs rigidlift_hal_host)

@@ -3,8 +3,8 @@
 // checks a pole or a null space. Under the sanitizers at -O1 each of these
 // instantiations cost 30 to 50 s of build (EigenSolver<Matrix3d> 48 s,
 // MatrixExponential 30 s, measured with g++ 12 here); linear_algebra.cpp is
-// built without the sanitizers (tests/CMakeLists.txt): it is Eigen's code,
-// not ours, and it only computes the tests' expected values.
+// built at -O0 under the sanitizers (tests/CMakeLists.txt): it is Eigen's
+// code, not ours, and it only computes the tests' expected values.
 #pragma once
 
 #include <Eigen/Core>
