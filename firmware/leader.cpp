@@ -53,6 +53,14 @@ void LeaderCore::tick() noexcept {
 }
 
 void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
+    // Receive loops of ours that stopped at their bound so far (PROTOCOL.md,
+    // receive loops): one more after the drains below means this tick hit it.
+    const auto drains_at_bound = [&] {
+        std::uint32_t n = ground_rx_.counters().drains_at_bound;
+        for (int k = 0; k < follower_count_; ++k) n += follower_rx_[k].counters().drains_at_bound;
+        return n;
+    };
+    const std::uint32_t drains_at_bound_before = drains_at_bound();
     if (io_.ground != nullptr) {
         link::drain(*io_.ground, ground_rx_, buffer_, now, [&](const link::DecodeResult& d) {
             if (const auto* g = d.get<link::GroundToLeader>()) {
@@ -85,6 +93,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
             }
         });
     }
+    if (drains_at_bound() != drains_at_bound_before) ++drain_bound_ticks_;
     // Judged by our own clock: how long since each follower was last heard.
     const hal::Nanoseconds follower_timeout = tunables_.current().follower_timeout;
     bool ok = true;
@@ -223,6 +232,11 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.links.foreign = g.foreign;
     t.links.malformed = g.malformed;
     t.links.lost = g.lost;
+    t.links.drain_bound_ticks = drain_bound_ticks_;
+    std::uint64_t kernel_drops = io_.ground->kernelDrops();
+    for (int k = 0; k < follower_count_; ++k)
+        if (io_.peers[k] != nullptr) kernel_drops += io_.peers[k]->kernelDrops();
+    t.links.kernel_drops = static_cast<std::uint32_t>(kernel_drops);  // wraps like the others
     t.timing = loop_timing_;
     t.timing.tick_count = status_.ticks;
     const std::size_t size =

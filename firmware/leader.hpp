@@ -127,6 +127,7 @@ class LeaderCore {
     std::array<link::LinkReceiver, control::kMaxVehicles> follower_rx_;
     std::array<FollowerLink, control::kMaxVehicles> followers_{};
     int follower_count_ = 0;
+    std::uint32_t drain_bound_ticks_ = 0;  // ticks a receive loop stopped at its bound
 
     // Latest ground data.
     link::GroundToLeader ground_{};

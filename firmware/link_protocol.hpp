@@ -6,7 +6,8 @@
 // Everything here runs on the 1 kHz path: no heap, no exceptions, no locks.
 // Fields are written one by one in little-endian order (never a struct copied
 // onto the wire), so the layout does not depend on the compiler's padding or
-// the host's byte order.
+// the host's byte order. Each message's layout is one table (link_layout.hpp)
+// that the encoder, the decoder and the PROTOCOL.md check all read.
 #pragma once
 
 #include <array>
@@ -25,12 +26,14 @@ namespace rigidlift::firmware::link {
 // "RLNK" as bytes on the wire (0x52 0x4C 0x4E 0x4B), read as a little-endian u32.
 inline constexpr std::uint32_t kMagic = 0x4B4E4C52u;
 // Bumped on any change of a header or payload layout (PROTOCOL.md, version policy).
-inline constexpr std::uint8_t kProtocolVersion = 1;
+// 2: Telemetry gained drain_bound_ticks and kernel_drops (payload 212 -> 220 bytes).
+inline constexpr std::uint8_t kProtocolVersion = 2;
 inline constexpr std::size_t kHeaderSize = 32;
 inline constexpr std::size_t kCrcSize = 4;
 inline constexpr std::size_t kMinMessageSize = kHeaderSize + kCrcSize;
-// Receive buffers are this big. The largest message today is 248 bytes; the
-// rest leaves room for the future authentication tag (up to 255 bytes).
+// Receive buffers are this big. The largest message today is 256 bytes
+// (Telemetry); the rest leaves room for the future authentication tag (up to
+// 255 bytes).
 inline constexpr std::size_t kMaxDatagramSize = 512;
 // Vehicle ids are 1..65535 (team file); 0 names the ground station.
 inline constexpr std::uint16_t kGroundStationId = 0;
@@ -122,8 +125,9 @@ struct FollowerLinkStatus {
     std::uint32_t last_heard_age_ms = kNeverHeardMs;  // saturates below kNeverHeardMs
 };
 
-// Totals over all of the leader's receive links (LinkReceiver counters), and
-// its failed sends.
+// The leader's link health: the receive counters of its ground-station link
+// (LinkReceiver), its failed sends, and the load of its receive loops over
+// all its links.
 struct LinkCounterSummary {
     std::uint32_t accepted = 0;
     std::uint32_t duplicates = 0;
@@ -132,6 +136,12 @@ struct LinkCounterSummary {
     std::uint32_t malformed = 0;
     std::uint32_t lost = 0;
     std::uint32_t send_failures = 0;
+    // 1 kHz ticks in which a receive pass stopped at kMaxDatagramsPerDrain
+    // (link_receiver.hpp): datagrams may have been left waiting for the next tick.
+    std::uint32_t drain_bound_ticks = 0;
+    // Datagrams the kernel dropped on the leader's receive sockets (receive
+    // buffer full, SO_RXQ_OVFL); wraps at 2^32 like the other counters.
+    std::uint32_t kernel_drops = 0;
 };
 
 struct LoopTiming {
@@ -153,14 +163,8 @@ struct Telemetry {
     LoopTiming timing{};
 };
 
-// Payload sizes in bytes (PROTOCOL.md tables); each type has exactly one.
-inline constexpr std::size_t kGroundToLeaderPayload = 153;
-inline constexpr std::size_t kGroundCommandPayload = 5;
-inline constexpr std::size_t kFollowerCommandPayload = 20;
-inline constexpr std::size_t kFollowerHealthPayload = 20;
-inline constexpr std::size_t kTelemetryPayload = 212;
-
-// 0 for a code that names no message type.
+// Payload size in bytes of a message type, from its table (PROTOCOL.md; each
+// type has exactly one); 0 for a code that names no message type.
 std::size_t payloadSize(MessageType type) noexcept;
 // Header + payload + CRC of a message of that type (0 for an unknown type).
 std::size_t messageSize(MessageType type) noexcept;
@@ -200,6 +204,8 @@ class SenderStamp {
 // size, or 0 when it does not fit or a field cannot be represented on the wire
 // (non-finite number, |u_k| > FLT_MAX, enum out of range, negative age, more
 // than 8 followers): a peer never receives a message it would have to reject.
+// After a 0 the contents of `out` are unspecified. The layout is the
+// message's table in link_layout.hpp.
 std::size_t encode(const GroundToLeader& m, const SendHeader& h,
                    std::span<std::uint8_t> out) noexcept;
 std::size_t encode(const GroundCommand& m, const SendHeader& h,
@@ -232,6 +238,7 @@ const char* toString(DecodeStatus status) noexcept;
 
 // The header as decoded; trustworthy (CRC-checked) from kUnsupportedFlags on.
 struct Header {
+    std::uint32_t magic = 0;  // kMagic in every accepted datagram
     std::uint8_t version = 0;
     MessageType type{};
     std::uint8_t flags = 0;
@@ -243,6 +250,7 @@ struct Header {
     hal::Nanoseconds timestamp = 0;
 };
 
+// The alternatives in type-code order, as layout::Messages lists them.
 using Message = std::variant<std::monostate, GroundToLeader, GroundCommand, FollowerCommand,
                              FollowerHealth, Telemetry>;
 

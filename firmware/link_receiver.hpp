@@ -56,6 +56,8 @@ struct LinkCounters {
     // arrives later anyway is dropped as out of order and stays counted here.
     std::uint32_t lost = 0;
     std::uint32_t resyncs = 0;  // baselines taken after resync_after of silence
+    // drain() calls that read hal::kMaxDatagramsPerTick datagrams and stopped there.
+    std::uint32_t drains_at_bound = 0;
     // Decode rejections by reason, indexed by DecodeStatus (kOk stays 0).
     std::array<std::uint32_t, static_cast<std::size_t>(DecodeStatus::kCount)> rejected{};
 
@@ -117,8 +119,10 @@ class LinkReceiver {
     Reception receive(std::span<const std::uint8_t> datagram, hal::Nanoseconds now) noexcept;
     // Judges an already decoded datagram; receive() is decode() + judge().
     Verdict judge(const DecodeResult& decoded, hal::Nanoseconds now) noexcept;
-    // DatagramLink::receive() reported a datagram too big for the buffer (-1).
+    // DatagramLink::receive() reported a datagram too big for the buffer.
     void countOversize() noexcept;
+    // drain() stopped at hal::kMaxDatagramsPerTick.
+    void countDrainAtBound() noexcept { ++counters_.drains_at_bound; }
 
     // Receiver-clock time since the last accepted message (of any type, or of
     // `type`); kNeverAccepted before the first one.
@@ -161,23 +165,27 @@ class LinkReceiver {
     double sum_excess_ = 0.0;
 };
 
-// Drains every datagram waiting on `link` through `receiver` (judged at `now`)
-// and calls `on_accepted(const DecodeResult&)` for each one it accepts. The
-// loop every role runs each tick; `buffer` is the caller's fixed buffer.
+// Reads the datagrams waiting on `link` through `receiver` (judged at `now`),
+// at most hal::kMaxDatagramsPerTick of them, and calls
+// `on_accepted(const DecodeResult&)` for each one it accepts; the rest wait
+// in the socket for the next tick (PROTOCOL.md, "Receive loops"). Returns
+// true when it stopped at the bound (counted in drains_at_bound): a UDP
+// socket cannot tell how many are waiting, so more may be, or none. The loop
+// every role runs each tick; `buffer` is the caller's fixed buffer.
 template <class OnAccepted>
-void drain(hal::DatagramLink& link, LinkReceiver& receiver, std::span<std::uint8_t> buffer,
+bool drain(hal::DatagramLink& link, LinkReceiver& receiver, std::span<std::uint8_t> buffer,
            hal::Nanoseconds now, OnAccepted&& on_accepted) noexcept {
-    for (;;) {
+    for (int k = 0; k < hal::kMaxDatagramsPerTick; ++k) {
         const int n = link.receive(buffer);
-        if (n == 0) return;
-        if (n < 0) {
-            receiver.countOversize();
-            continue;
-        }
+        if (n == 0) return false;
+        if (n == hal::kDroppedOversize) receiver.countOversize();
+        if (n < 0) continue;  // a stranger's datagram: the link counts those
         const LinkReceiver::Reception r = receiver.receive(
             std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)), now);
         if (r.verdict == Verdict::kAccepted) on_accepted(r.decoded);
     }
+    receiver.countDrainAtBound();
+    return true;
 }
 
 }  // namespace rigidlift::firmware::link

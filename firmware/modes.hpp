@@ -21,6 +21,8 @@ enum class Mode : std::uint8_t {
     kLanding = 3,
     kFailsafe = 4
 };
+// The last code, so ranges (the link protocol's mode fields) follow the enum.
+inline constexpr Mode kLastMode = Mode::kFailsafe;
 
 enum class GroundCommandKind : std::uint8_t {
     kNone = 0,
@@ -30,6 +32,9 @@ enum class GroundCommandKind : std::uint8_t {
     kDisarm = 4,
     kKill = 5,
 };
+// The commands that travel on the link (GroundCommand): all but kNone.
+inline constexpr GroundCommandKind kFirstWireCommand = GroundCommandKind::kArm;
+inline constexpr GroundCommandKind kLastWireCommand = GroundCommandKind::kKill;
 
 // What the leader knows this tick. Each false condition names a failure.
 struct ModeConditions {

@@ -1,5 +1,5 @@
 // A datagram link (UDP over Wi-Fi on the board, a simulated channel in SIL).
-// Non-blocking both ways: the real-time loop drains it every tick.
+// Non-blocking both ways: the real-time loop reads it every tick.
 #pragma once
 
 #include <cstddef>
@@ -8,15 +8,32 @@
 
 namespace rigidlift::hal {
 
+// The most datagrams any receive loop reads from one link in one tick
+// (link::drain, the world client); the rest wait in the socket for the next
+// tick, so a flood costs each tick a bounded time instead of starving it.
+// The busiest legitimate stream is a follower's 1 kHz commands, about 3 a
+// tick at most when delivery jitter bunches them; at a few microseconds per
+// read (a recvmsg plus a decode) 8 reads on each of 9 links stay well inside
+// the 1 ms tick (firmware/PROTOCOL.md, "Receive loops").
+inline constexpr int kMaxDatagramsPerTick = 8;
+
+// What receive() returns when it read a datagram and dropped it.
+inline constexpr int kDroppedOversize = -1;  // larger than the caller's buffer
+inline constexpr int kDroppedForeign = -2;   // from a source other than the link's peer
+
 class DatagramLink {
   public:
     virtual ~DatagramLink() = default;
     // Queues one datagram; false when it could not be sent (counted by the caller).
     virtual bool send(std::span<const std::uint8_t> datagram) noexcept = 0;
-    // Copies the next received datagram into `buffer` and returns its size, or
-    // 0 when none is waiting. A datagram larger than the buffer is dropped and
-    // reported as -1.
+    // Reads one datagram: copies it into `buffer` and returns its size; 0 when
+    // none is waiting; kDroppedOversize or kDroppedForeign when the datagram
+    // read was dropped (each read counts towards kMaxDatagramsPerTick).
     virtual int receive(std::span<std::uint8_t> buffer) noexcept = 0;
+    // Datagrams the kernel dropped on this link's socket before they could be
+    // read (its receive buffer was full), since it was opened. A link without
+    // a kernel queue (the simulator's) drops nothing unseen: 0.
+    virtual std::uint64_t kernelDrops() const noexcept { return 0; }
 };
 
 }  // namespace rigidlift::hal

@@ -10,7 +10,8 @@ void WorldMocapSource::tick() noexcept {
         const int n = world_.receive(buffer_);
         if (n == 0) break;
         if (n < 0) {
-            ++counters_.oversize;
+            // A stranger's datagram is the link's to count.
+            if (n == hal::kDroppedOversize) ++counters_.oversize;
             continue;
         }
         const std::span<const std::uint8_t> datagram(buffer_.data(), static_cast<std::size_t>(n));

@@ -5,6 +5,7 @@
 
 #include "base/rates.hpp"
 #include "firmware/config/role_params.hpp"
+#include "firmware/link_layout.hpp"
 
 namespace rigidlift::firmware::sil {
 namespace {
@@ -13,6 +14,10 @@ using control::Vec3;
 using hal::Nanoseconds;
 
 constexpr std::size_t kMaxShutdownEvents = 16;
+
+// The simulated channels carry every link message; one that did not fit would
+// be refused at send (SimLinkPair::send), silently losing that message type.
+static_assert(link::layout::kLargestMessage <= hal::host::SimLinkPair::kDatagramSize);
 
 }  // namespace
 

@@ -14,30 +14,6 @@ using hal::linux_board::UdpLink;
 
 }  // namespace
 
-UdpPair openUdpPair(const std::string& host, std::string& error) {
-    auto addr = [&](int port) { return host + ":" + std::to_string(port); };
-    // Bind a to a free port (aimed anywhere), bind b to a free port aimed at
-    // a, then re-open a on its port aimed at b. Another process may take a's
-    // port in between: retry a few times.
-    for (int attempt = 0; attempt < 8; ++attempt) {
-        std::optional<UdpLink> probe = UdpLink::open(addr(0), addr(9), error);
-        if (!probe) return {};
-        const int port_a = probe->localPort();
-        std::optional<UdpLink> b = UdpLink::open(addr(0), addr(port_a), error);
-        if (!b) return {};
-        const int port_b = b->localPort();
-        probe.reset();
-        std::optional<UdpLink> a = UdpLink::open(addr(port_a), addr(port_b), error);
-        if (!a) continue;
-        UdpPair p;
-        p.a.emplace(std::move(*a));
-        p.b.emplace(std::move(*b));
-        return p;
-    }
-    error += " (8 attempts)";
-    return {};
-}
-
 Scenario timingHoverScenario(const std::vector<int>& vehicle_ids) {
     return parseScenario(R"(schema = 1
 name = "timing-hover"
@@ -77,7 +53,7 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     // Links: the ground link first, then one per follower in file order.
     for (int k = 0; k < n; ++k) {
         std::string error;
-        UdpPair pair = openUdpPair("127.0.0.1", error);
+        hal::linux_board::UdpLinkPair pair = hal::linux_board::openUdpLinkPair("127.0.0.1", error);
         if (!pair.a)
             throw std::runtime_error("UdpTeam: loopback link " + std::to_string(k) + ": " + error);
         leader_links_.push_back(std::make_unique<UdpLink>(std::move(*pair.a)));

@@ -36,13 +36,6 @@
 
 namespace rigidlift::firmware::sil {
 
-// Two UdpLinks on `host` (an IPv4 literal), bound to free ports and aimed at
-// each other. Empty optionals and `error` set when a socket cannot be opened.
-struct UdpPair {
-    std::optional<hal::linux_board::UdpLink> a, b;
-};
-UdpPair openUdpPair(const std::string& host, std::string& error);
-
 // Take off to 0.6 m above the start (minimum jerk, 4 s) and hover for a day:
 // the in-flight workload of the timing benchmarks, with no events.
 Scenario timingHoverScenario(const std::vector<int>& vehicle_ids);
@@ -73,6 +66,7 @@ class UdpTeam {
     int followerCount() const noexcept { return static_cast<int>(followers_.size()); }
     const FollowerCore& follower(int k) const noexcept { return *followers_[k]; }
     const hal::host::World& world() const noexcept { return *world_; }
+    const GroundStation& groundStation() const noexcept { return *ground_; }
     // The leader's sockets: [0] the ground link, then one per follower.
     const hal::linux_board::UdpLink& leaderLink(int k) const noexcept { return *leader_links_[k]; }
 

@@ -101,7 +101,7 @@ void WorldServer::drain(Nanoseconds now) noexcept {
         for (;;) {
             const int got = slot.link->receive(buffer);
             if (got == 0) break;
-            if (got < 0) {  // larger than any world datagram
+            if (got < 0) {  // larger than any world datagram, or a stranger's
                 ++stats_.rejected[s];
                 continue;
             }

@@ -192,7 +192,7 @@ int SimLinkPair::Endpoint::receive(std::span<std::uint8_t> buffer) noexcept {
         }
         if (slot.size > buffer.size()) {
             ++d.stats.too_large;
-            return -1;
+            return kDroppedOversize;
         }
         std::memcpy(buffer.data(), slot.data.data(), slot.size);
         ++d.stats.delivered;

@@ -5,7 +5,8 @@ namespace rigidlift::hal::host {
 bool WorldClient::read(ImuSample& sample) noexcept {
     bool fresh = false;
     wire::ImuFrame frame;
-    for (;;) {
+    int reads = 0;
+    for (; reads < kMaxDatagramsPerTick; ++reads) {
         const int n = link_.receive(buffer_);
         if (n == 0) break;
         if (n < 0 ||
@@ -23,6 +24,7 @@ bool WorldClient::read(ImuSample& sample) noexcept {
             sample.accel(k) = frame.accel[k];
         }
     }
+    if (reads == kMaxDatagramsPerTick) ++counters_.reads_at_bound;
     return fresh;
 }
 

@@ -21,6 +21,8 @@ class WorldClient final : public Imu, public Motors {
         std::uint64_t imu_frames = 0;
         std::uint64_t rejected = 0;  // failed a world-wire check, or meant for another slot
         std::uint64_t send_failures = 0;
+        // read() calls that stopped at hal::kMaxDatagramsPerTick datagrams.
+        std::uint64_t reads_at_bound = 0;
     };
 
     // `slot` is this process's (1 + team index); `clock` stamps the samples
@@ -28,7 +30,8 @@ class WorldClient final : public Imu, public Motors {
     WorldClient(DatagramLink& link, int slot, const Clock& clock) noexcept
         : link_(link), slot_(static_cast<std::uint8_t>(slot)), clock_(clock) {}
 
-    // Imu: drains the link; the newest sample since the last read.
+    // Imu: the newest sample among the datagrams read, at most
+    // kMaxDatagramsPerTick of them (the rest wait for the next read).
     bool read(ImuSample& sample) noexcept override;
     // Motors: one MotorFrame to the world.
     void write(const RotorCommands& commands, bool armed) noexcept override;

@@ -71,6 +71,14 @@ std::optional<UdpLink> UdpLink::open(const std::string& local, const std::string
         error = "socket: " + std::string(std::strerror(errno));
         return std::nullopt;
     }
+    // Every datagram read then carries the socket's count of datagrams the
+    // kernel dropped so far (socket(7), SO_RXQ_OVFL; Linux 2.6.33 and later).
+    const int one = 1;
+    if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
+        error = "setsockopt SO_RXQ_OVFL: " + std::string(std::strerror(errno));
+        ::close(fd);
+        return std::nullopt;
+    }
     if (::bind(fd, reinterpret_cast<const sockaddr*>(&l->storage), l->length) != 0) {
         error = "\"" + local + "\": bind: " + std::strerror(errno);
         ::close(fd);
@@ -80,7 +88,10 @@ std::optional<UdpLink> UdpLink::open(const std::string& local, const std::string
 }
 
 UdpLink::UdpLink(UdpLink&& other) noexcept
-    : fd_(other.fd_), peer_(other.peer_), counters_(other.counters_) {
+    : fd_(other.fd_),
+      peer_(other.peer_),
+      counters_(other.counters_),
+      drop_count_(other.drop_count_) {
     other.fd_ = -1;
 }
 
@@ -112,26 +123,50 @@ bool UdpLink::fromPeer(const sockaddr_storage& from) const noexcept {
            std::memcmp(&a.sin6_addr, &b.sin6_addr, sizeof a.sin6_addr) == 0;
 }
 
-int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
-    for (;;) {
-        sockaddr_storage from{};
-        socklen_t from_length = sizeof from;
-        // MSG_TRUNC: the return value is the datagram's real size, so an
-        // oversize one is recognised (and dropped) instead of read cut short.
-        const ssize_t n = ::recvfrom(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
-                                     reinterpret_cast<sockaddr*>(&from), &from_length);
-        if (n < 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
-        if (!fromPeer(from)) {
-            ++counters_.foreign;
+// The SO_RXQ_OVFL message is the socket's cumulative drop count as a u32
+// (socket(7)); Linux leaves it out while that count is 0. Differences
+// modulo 2^32 keep the 64-bit total right across its wrap.
+void UdpLink::noteKernelDrops(const msghdr& message) noexcept {
+    for (const cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr;
+         c = CMSG_NXTHDR(const_cast<msghdr*>(&message), const_cast<cmsghdr*>(c))) {
+        if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_RXQ_OVFL ||
+            c->cmsg_len < CMSG_LEN(sizeof(std::uint32_t)))
             continue;
-        }
-        if (static_cast<std::size_t>(n) > buffer.size()) {
-            ++counters_.oversize;
-            return -1;
-        }
-        ++counters_.received;
-        return static_cast<int>(n);
+        std::uint32_t count = 0;
+        std::memcpy(&count, CMSG_DATA(c), sizeof count);
+        counters_.kernel_drops += static_cast<std::uint32_t>(count - drop_count_);
+        drop_count_ = count;
     }
+}
+
+int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
+    sockaddr_storage from{};
+    iovec data{buffer.data(), buffer.size()};
+    alignas(cmsghdr) std::uint8_t control[CMSG_SPACE(sizeof(std::uint32_t))] = {};
+    msghdr message{};
+    message.msg_name = &from;
+    message.msg_namelen = sizeof from;
+    message.msg_iov = &data;
+    message.msg_iovlen = 1;
+    message.msg_control = control;
+    message.msg_controllen = sizeof control;
+    // MSG_TRUNC: the return value is the datagram's real size, so an
+    // oversize one is recognised (and dropped) instead of read cut short.
+    const ssize_t n = ::recvmsg(fd_, &message, MSG_DONTWAIT | MSG_TRUNC);
+    if (n < 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
+    noteKernelDrops(message);
+    // One datagram per call, a stranger's too, so the caller's bound on reads
+    // per tick holds whoever floods the socket.
+    if (!fromPeer(from)) {
+        ++counters_.foreign;
+        return kDroppedForeign;
+    }
+    if (static_cast<std::size_t>(n) > buffer.size()) {
+        ++counters_.oversize;
+        return kDroppedOversize;
+    }
+    ++counters_.received;
+    return static_cast<int>(n);
 }
 
 int UdpLink::localPort() const noexcept {
@@ -140,6 +175,30 @@ int UdpLink::localPort() const noexcept {
     if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&s), &len) != 0) return -1;
     if (s.ss_family == AF_INET) return ntohs(reinterpret_cast<sockaddr_in&>(s).sin_port);
     return ntohs(reinterpret_cast<sockaddr_in6&>(s).sin6_port);
+}
+
+UdpLinkPair openUdpLinkPair(const std::string& host, std::string& error) {
+    auto addr = [&](int port) { return host + ":" + std::to_string(port); };
+    // Bind a to a free port (aimed anywhere), bind b to a free port aimed at
+    // a, then re-open a on its port aimed at b. Another process may take a's
+    // port in between: retry a few times.
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        std::optional<UdpLink> probe = UdpLink::open(addr(0), addr(9), error);
+        if (!probe) return {};
+        const int port_a = probe->localPort();
+        std::optional<UdpLink> b = UdpLink::open(addr(0), addr(port_a), error);
+        if (!b) return {};
+        const int port_b = b->localPort();
+        probe.reset();
+        std::optional<UdpLink> a = UdpLink::open(addr(port_a), addr(port_b), error);
+        if (!a) continue;
+        UdpLinkPair p;
+        p.a.emplace(std::move(*a));
+        p.b.emplace(std::move(*b));
+        return p;
+    }
+    error += " (8 attempts)";
+    return {};
 }
 
 }  // namespace rigidlift::hal::linux_board

@@ -2,6 +2,8 @@
 // IPv4 or IPv6, non-blocking both ways, one fixed peer. Datagrams from any
 // other address are dropped and counted: the link protocol's team hash and
 // sender id are the real check, this only keeps strangers out of the ring.
+// The socket reports its kernel drops (SO_RXQ_OVFL, socket(7)): a full
+// receive buffer is the one loss a receiver could not otherwise see.
 #pragma once
 
 #include <netinet/in.h>
@@ -33,6 +35,10 @@ class UdpLink final : public DatagramLink {
         std::uint64_t received = 0;
         std::uint64_t oversize = 0;  // larger than the caller's buffer: dropped
         std::uint64_t foreign = 0;   // from an address other than the peer: dropped
+        // Dropped by the kernel (receive buffer full), as SO_RXQ_OVFL reports
+        // them: the count rides on each datagram read, so drops show once the
+        // next datagram after them is read.
+        std::uint64_t kernel_drops = 0;
     };
 
     // Binds `local` and sends to `peer` (same family). Empty optional and
@@ -47,6 +53,7 @@ class UdpLink final : public DatagramLink {
 
     bool send(std::span<const std::uint8_t> datagram) noexcept override;
     int receive(std::span<std::uint8_t> buffer) noexcept override;
+    std::uint64_t kernelDrops() const noexcept override { return counters_.kernel_drops; }
 
     const Counters& counters() const noexcept { return counters_; }
     // The port actually bound (useful with port 0).
@@ -55,10 +62,21 @@ class UdpLink final : public DatagramLink {
   private:
     UdpLink(int fd, const SocketAddress& peer) : fd_(fd), peer_(peer) {}
     bool fromPeer(const sockaddr_storage& from) const noexcept;
+    void noteKernelDrops(const msghdr& message) noexcept;
 
     int fd_ = -1;
     SocketAddress peer_;
     Counters counters_{};
+    std::uint32_t drop_count_ = 0;  // the socket's own count at the last datagram read
 };
+
+// Two links on one host, bound to free ports and aimed at each other (the
+// timing benchmarks' team on loopback, the tests of real sockets). `host` is
+// an IPv4 literal or a bracketed IPv6 one ("[::1]"). Empty optionals and
+// `error` set when a socket cannot be opened.
+struct UdpLinkPair {
+    std::optional<UdpLink> a, b;
+};
+UdpLinkPair openUdpLinkPair(const std::string& host, std::string& error);
 
 }  // namespace rigidlift::hal::linux_board

@@ -79,7 +79,7 @@ Telemetry sampleTelemetry() {
     m.followers[0] = {2, true, 1};
     m.followers[1] = {3, false, kNeverHeardMs};
     m.followers[2] = {65535, true, 0};
-    m.links = {1, 2, 3, 4, 5, 6, 7};
+    m.links = {1, 2, 3, 4, 5, 6, 7, 8, 9};
     m.timing = {0x0123456789ABCDEFull, 42, 87'000};
     return m;
 }
@@ -171,7 +171,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
     // the CRC computed independently (bitwise CRC-32C in Python).
     const Bytes expected = {
         0x52, 0x4C, 0x4E, 0x4B,                          // 0 magic "RLNK"
-        0x01,                                            // 4 version
+        0x02,                                            // 4 version
         0x03,                                            // 5 type FollowerCommand
         0x00,                                            // 6 flags
         0x00,                                            // 7 auth tag length
@@ -187,7 +187,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
         0x00, 0x00, 0x80, 0x3E,                          // +8 tau_x = 0.25f
         0x00, 0x00, 0x00, 0xBE,                          // +12 tau_y = -0.125f
         0x00, 0x00, 0x80, 0x3D,                          // +16 tau_z = 0.0625f
-        0x24, 0x70, 0x22, 0x21,                          // CRC-32C 0x21227024
+        0x28, 0x57, 0x59, 0x05,                          // CRC-32C 0x05595728
     };
     const Bytes actual = encoded(m);
     CHECK_EQUAL(expected.size(), actual.size());
@@ -205,14 +205,14 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
 
 TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x01, 0x02, 0x00, 0x00,  // magic, version, GroundCommand
+        0x52, 0x4C, 0x4E, 0x4B, 0x02, 0x02, 0x00, 0x00,  // magic, version 2, GroundCommand
         0x00, 0x00, 0x05, 0x00,                          // sender 0 (ground), length 5
         0x07, 0x00, 0x00, 0x00,                          // sequence 7
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
         0x00, 0xF2, 0x05, 0x2A, 0x01, 0x00, 0x00, 0x00,  // timestamp 5 s
         0x2A, 0x00, 0x00, 0x00,                          // +0 command sequence 42
         0x05,                                            // +4 command kill
-        0xC8, 0x71, 0xF5, 0x6C,                          // CRC-32C 0x6CF571C8
+        0xB9, 0x0C, 0xBE, 0x82,                          // CRC-32C 0x82BE0CB9
     };
     const Bytes actual = encoded(GroundCommand{42, Command::kKill},
                                  SendHeader{kGroundStationId, 7, kHash, 5'000'000'000});
@@ -224,7 +224,7 @@ TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
     CHECK_EQUAL(41u, messageSize(MessageType::kGroundCommand));
     CHECK_EQUAL(56u, messageSize(MessageType::kFollowerCommand));
     CHECK_EQUAL(56u, messageSize(MessageType::kFollowerHealth));
-    CHECK_EQUAL(248u, messageSize(MessageType::kTelemetry));
+    CHECK_EQUAL(256u, messageSize(MessageType::kTelemetry));
     CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(0)));
 }
 
@@ -241,7 +241,7 @@ TEST(LinkRoundTrip, HeaderFieldsTravelExactly) {
     CHECK_EQUAL(0xFFFFFFFFu, r.header.sequence);
     CHECK_EQUAL(0xFEDCBA9876543210ull, r.header.team_hash);
     CHECK_EQUAL(-42, r.header.timestamp);
-    CHECK_EQUAL(kGroundCommandPayload, r.header.payload_length);
+    CHECK_EQUAL(5u, r.header.payload_length);  // PROTOCOL.md, GroundCommand
 }
 
 TEST(LinkRoundTrip, GroundToLeaderIsExact) {
@@ -339,6 +339,8 @@ TEST(LinkRoundTrip, TelemetryIsExact) {
     CHECK_EQUAL(5u, d->links.malformed);
     CHECK_EQUAL(6u, d->links.lost);
     CHECK_EQUAL(7u, d->links.send_failures);
+    CHECK_EQUAL(8u, d->links.drain_bound_ticks);
+    CHECK_EQUAL(9u, d->links.kernel_drops);
     CHECK_EQUAL(0x0123456789ABCDEFull, d->timing.tick_count);
     CHECK_EQUAL(42u, d->timing.deadline_misses);
     CHECK_EQUAL(87'000, d->timing.max_lateness);
@@ -348,7 +350,7 @@ TEST(LinkRoundTrip, TelemetryUnusedSlotsAreWrittenAsZeros) {
     Telemetry m = sampleTelemetry();
     m.followers[5] = {9, true, 5};  // past follower_count: not sent
     const Bytes b = encoded(m);
-    for (std::size_t k = 32 + 148 + 8 * 3; k < 32 + 212; ++k) CHECK_EQUAL(0, b[k]);
+    for (std::size_t k = 32 + 156 + 8 * 3; k < 32 + 220; ++k) CHECK_EQUAL(0, b[k]);
     CHECK_EQUAL(0, decode(b).get<Telemetry>()->followers[5].id);
 }
 
@@ -440,9 +442,11 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
     reseal(b);
     expectStatus(DecodeStatus::kBadMagic, b);
     b = encoded(sampleFollowerCommand());
-    b[4] = 2;  // a newer version: its CRC may sit elsewhere, so it is not checked
+    b[4] = 3;  // a newer version: its CRC may sit elsewhere, so it is not checked
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
-    CHECK_EQUAL(2, decode(b).header.version);
+    CHECK_EQUAL(3, decode(b).header.version);
+    b[4] = 1;  // and the older one, whose Telemetry was 8 bytes shorter
+    expectStatus(DecodeStatus::kUnsupportedVersion, b);
 }
 
 TEST(LinkReject, AuthenticationTagAndUnknownFlagsAreUnsupported) {
@@ -557,13 +561,13 @@ TEST(LinkReject, FieldsOutOfRange) {
     expectField(DecodeStatus::kFieldOutOfRange, 12, withPayloadField(h, 12, std::int64_t{-2}));
     const Bytes t = encoded(sampleTelemetry());
     expectField(DecodeStatus::kFieldOutOfRange, 104, withPayloadField(t, 104, std::int64_t{-1}));
-    expectField(DecodeStatus::kFieldOutOfRange, 144, withPayloadField(t, 144, std::uint8_t{5}));
-    expectField(DecodeStatus::kFieldOutOfRange, 145, withPayloadField(t, 145, std::uint8_t{9}));
-    expectField(DecodeStatus::kFieldOutOfRange, 146, withPayloadField(t, 146, std::uint16_t{1}));
-    expectField(DecodeStatus::kFieldOutOfRange, 148, withPayloadField(t, 148, std::uint16_t{0}));
-    expectField(DecodeStatus::kFieldOutOfRange, 150, withPayloadField(t, 150, std::uint8_t{2}));
-    expectField(DecodeStatus::kFieldOutOfRange, 151, withPayloadField(t, 151, std::uint8_t{1}));
-    // A non-zero byte in an unused follower slot (slot 3 starts at 148 + 24).
-    expectField(DecodeStatus::kFieldOutOfRange, 172 + 4,
-                withPayloadField(t, 172 + 4, std::uint8_t{1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 152, withPayloadField(t, 152, std::uint8_t{5}));
+    expectField(DecodeStatus::kFieldOutOfRange, 153, withPayloadField(t, 153, std::uint8_t{9}));
+    expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint16_t{1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 156, withPayloadField(t, 156, std::uint16_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{2}));
+    expectField(DecodeStatus::kFieldOutOfRange, 159, withPayloadField(t, 159, std::uint8_t{1}));
+    // A non-zero byte in an unused follower slot (slot 3 starts at 156 + 24).
+    expectField(DecodeStatus::kFieldOutOfRange, 180 + 4,
+                withPayloadField(t, 180 + 4, std::uint8_t{1}));
 }

@@ -3,13 +3,16 @@
 // offset and drifting sender clock, and latency statistics under a known
 // latency pattern.
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <thread>
 #include <vector>
 
 #include "firmware/crc32c.hpp"
 #include "firmware/link_protocol.hpp"
 #include "firmware/link_receiver.hpp"
+#include "hal/linux/udp_link.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -343,4 +346,79 @@ TEST(LinkReceiver, ResetLatencyStatsKeepsTheOffset) {
     CHECK_EQUAL(offset, r.latency().offset_estimate);
     feed(r, command(5000, 0), 100 * kSec);
     CHECK_EQUAL(1u, r.latency().samples);
+}
+
+TEST_GROUP(LinkDrain){};
+
+namespace {
+
+// Sends FollowerHealth sequences [first, first + count) from kLeader.
+void flood(hal::DatagramLink& link, std::uint32_t first, int count) {
+    for (int k = 0; k < count; ++k) CHECK(link.send(health(first + static_cast<std::uint32_t>(k))));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // loopback has delivered
+}
+
+}  // namespace
+
+TEST(LinkDrain, AFloodOnARealSocketIsReadAtMostTheBoundPerTickTheRestNextTick) {
+    std::string error;
+    hal::linux_board::UdpLinkPair p = hal::linux_board::openUdpLinkPair("127.0.0.1", error);
+    CHECK(p.a && p.b);
+    const int bound = hal::kMaxDatagramsPerTick;
+    flood(*p.a, 0, 2 * bound + 3);
+    LinkReceiver rx(config());
+    std::array<std::uint8_t, kMaxDatagramSize> buffer{};
+    std::vector<std::uint32_t> seen;
+    const auto tick = [&](Nanoseconds now) {
+        return drain(*p.b, rx, buffer, now,
+                     [&](const DecodeResult& d) { seen.push_back(d.header.sequence); });
+    };
+    CHECK(tick(1 * kMs));  // stopped at the bound: the rest wait in the socket
+    CHECK_EQUAL(static_cast<std::size_t>(bound), seen.size());
+    CHECK(tick(2 * kMs));
+    CHECK_EQUAL(static_cast<std::size_t>(2 * bound), seen.size());
+    CHECK_FALSE(tick(3 * kMs));  // the last 3, then the socket is empty
+    CHECK_EQUAL(static_cast<std::size_t>(2 * bound + 3), seen.size());
+    CHECK_FALSE(tick(4 * kMs));
+    CHECK_EQUAL(static_cast<std::size_t>(2 * bound + 3), seen.size());
+    // Nothing lost or reordered by waiting: every one read, in order.
+    for (std::size_t k = 0; k < seen.size(); ++k) CHECK_EQUAL(k, seen[k]);
+    CHECK_EQUAL(0u, rx.counters().lost);
+    CHECK_EQUAL(2u, rx.counters().drains_at_bound);
+    // Exactly the bound's worth waiting also counts: a socket cannot tell
+    // that nothing more is behind them.
+    flood(*p.a, 100, bound);
+    CHECK(tick(5 * kMs));
+    CHECK_EQUAL(3u, rx.counters().drains_at_bound);
+    CHECK_FALSE(tick(6 * kMs));
+}
+
+TEST(LinkDrain, DroppedDatagramsCountTowardsTheBound) {
+    // Oversize datagrams and a stranger's are read too: they use up the
+    // tick's reads like any other, so no sender can make one tick unbounded.
+    std::string error;
+    hal::linux_board::UdpLinkPair p = hal::linux_board::openUdpLinkPair("127.0.0.1", error);
+    CHECK(p.a && p.b);
+    auto stranger = hal::linux_board::UdpLink::open(
+        "127.0.0.1:0", "127.0.0.1:" + std::to_string(p.b->localPort()), error);
+    CHECK(stranger.has_value());
+    const int bound = hal::kMaxDatagramsPerTick;
+    const std::vector<std::uint8_t> big(kMaxDatagramSize + 1, 0);
+    for (int k = 0; k < bound; ++k) CHECK(stranger->send(health(static_cast<std::uint32_t>(k))));
+    for (int k = 0; k < bound; ++k) CHECK(p.a->send(big));
+    flood(*p.a, 0, 1);
+    LinkReceiver rx(config());
+    std::array<std::uint8_t, kMaxDatagramSize> buffer{};
+    int accepted = 0;
+    const auto tick = [&](Nanoseconds now) {
+        return drain(*p.b, rx, buffer, now, [&](const DecodeResult&) { ++accepted; });
+    };
+    CHECK(tick(1 * kMs));  // the stranger's 8
+    CHECK_EQUAL(static_cast<std::uint64_t>(bound), p.b->counters().foreign);
+    CHECK_EQUAL(0u, rx.counters().datagrams);  // the link's to count, not the protocol's
+    CHECK(tick(2 * kMs));                      // the 8 oversize
+    CHECK_EQUAL(static_cast<std::uint32_t>(bound),
+                rx.counters().rejectedFor(DecodeStatus::kTooLong));
+    CHECK_FALSE(tick(3 * kMs));
+    CHECK_EQUAL(1, accepted);
 }

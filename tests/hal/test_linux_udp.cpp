@@ -1,7 +1,9 @@
 // UDP links over real sockets on loopback (IPv4 and IPv6): what the board's
 // leader and followers use, and the live SIL on one machine.
+#include <chrono>
 #include <cstring>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "hal/linux/udp_link.hpp"
@@ -12,28 +14,11 @@ using namespace rigidlift::hal::linux_board;
 
 namespace {
 
-// Two links bound to free ports and aimed at each other.
-struct Pair {
-    std::optional<UdpLink> a, b;
-};
+using Pair = UdpLinkPair;
 
 Pair pair(const std::string& host, bool bracket) {
     std::string error;
-    auto addr = [&](int port) {
-        return (bracket ? "[" + host + "]" : host) + ":" + std::to_string(port);
-    };
-    // Bind a first with port 0 to learn a free port, then b, then re-aim a at b.
-    std::optional<UdpLink> probe_a = UdpLink::open(addr(0), addr(9), error);
-    if (!probe_a) return {};
-    const int port_a = probe_a->localPort();
-    std::optional<UdpLink> b = UdpLink::open(addr(0), addr(port_a), error);
-    const int port_b = b->localPort();
-    probe_a.reset();
-    Pair p;
-    std::optional<UdpLink> a = UdpLink::open(addr(port_a), addr(port_b), error);
-    if (a) p.a.emplace(std::move(*a));
-    p.b.emplace(std::move(*b));
-    return p;
+    return openUdpLinkPair(bracket ? "[" + host + "]" : host, error);
 }
 
 void exchange(Pair& p) {
@@ -87,8 +72,40 @@ TEST(UdpLink, DatagramsFromAStrangerAreDroppedAndCounted) {
     std::uint8_t buffer[64];
     int n = 0;
     for (int k = 0; k < 1000 && p.b->counters().foreign == 0; ++k) n = p.b->receive(buffer);
-    CHECK_EQUAL(0, n);
+    CHECK_EQUAL(rigidlift::hal::kDroppedForeign, n);  // one read, so a flood of them stays bounded
     CHECK_EQUAL(1u, p.b->counters().foreign);
+    CHECK_EQUAL(0, p.b->receive(buffer));
+}
+
+TEST(UdpLink, KernelDropsOfAnOverrunReceiveBufferAreCounted) {
+    // Nothing read while far more is sent than the receive buffer holds (the
+    // default is about 200 KiB, and each queued datagram costs its payload
+    // plus about 1 KiB of bookkeeping): the kernel drops the rest, and
+    // SO_RXQ_OVFL reports how many with the datagrams read after the drops.
+    Pair p = pair("127.0.0.1", false);
+    CHECK(p.a && p.b);
+    const std::vector<std::uint8_t> datagram(256, 7);
+    for (int k = 0; k < 4000; ++k) p.a->send(datagram);
+    std::vector<std::uint8_t> buffer(512);
+    const auto readAll = [&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));  // loopback has delivered
+        std::uint64_t n = 0;
+        while (p.b->receive(buffer) == 256) ++n;
+        return n;
+    };
+    std::uint64_t read = readAll();
+    CHECK(read > 0);
+    CHECK(read < 4000);
+    // The drops ride on the next datagram read: one more, into the now empty buffer.
+    CHECK(p.a->send(datagram));
+    CHECK_EQUAL(1u, readAll());
+    ++read;
+    // Loopback loses nothing else: every datagram sent was read or dropped by the kernel.
+    CHECK_EQUAL(p.a->counters().sent, read + p.b->counters().kernel_drops);
+    CHECK_EQUAL(read, p.b->counters().received);
+    CHECK_EQUAL(p.b->counters().kernel_drops, p.b->kernelDrops());
+    CHECK(p.b->kernelDrops() > 0);
+    CHECK_EQUAL(0u, p.a->kernelDrops());
 }
 
 TEST(UdpLink, BadAddressesAreRejectedWithAReason) {

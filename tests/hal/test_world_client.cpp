@@ -2,13 +2,17 @@
 // newest sample of its own slot is taken and stamped on receipt, every other
 // datagram is counted and dropped, and each motor write becomes one frame.
 // The link here is the simulator's channel (no sockets needed to test the
-// framing; the live SIL tests run it over real UDP).
+// framing; the live SIL tests run it over real UDP), except for the flood,
+// which runs over a real socket on loopback.
 #include <array>
+#include <chrono>
+#include <thread>
 
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world_client.hpp"
 #include "hal/host/world_wire.hpp"
+#include "hal/linux/udp_link.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -72,4 +76,27 @@ TEST(WorldClient, EachWriteIsOneMotorFrameClampedToTheUnitRange) {
     DOUBLES_EQUAL(0.0, f.commands[2], 0.0);
     DOUBLES_EQUAL(0.25, f.commands[3], 0.0);
     LONGS_EQUAL(0, pair.a().receive(buffer));
+}
+
+TEST(WorldClient, AFloodIsReadAtMostTheBoundPerReadTheRestNextRead) {
+    std::string error;
+    linux_board::UdpLinkPair p = linux_board::openUdpLinkPair("127.0.0.1", error);
+    CHECK(p.a && p.b);
+    LockstepClock clock;
+    WorldClient client(*p.b, 2, clock);
+    const int bound = kMaxDatagramsPerTick;
+    for (int k = 1; k <= 2 * bound + 3; ++k) sendImu(*p.a, 2, k);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // loopback has delivered
+    ImuSample s;
+    // Each read takes the newest of the datagrams it read, not of all waiting.
+    CHECK(client.read(s));
+    DOUBLES_EQUAL(bound, s.gyro.x(), 0.0);
+    CHECK(client.read(s));
+    DOUBLES_EQUAL(2 * bound, s.gyro.x(), 0.0);
+    LONGS_EQUAL(2, client.counters().reads_at_bound);
+    CHECK(client.read(s));
+    DOUBLES_EQUAL(2 * bound + 3, s.gyro.x(), 0.0);
+    CHECK_FALSE(client.read(s));
+    LONGS_EQUAL(2 * bound + 3, client.counters().imu_frames);
+    LONGS_EQUAL(2, client.counters().reads_at_bound);
 }

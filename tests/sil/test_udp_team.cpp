@@ -2,6 +2,8 @@
 // the same host world, but every link a real UDP socket on loopback. It must
 // fly as the lockstep team does, or the benchmarks time the wrong tick.
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "firmware/sil/udp_team.hpp"
 #include "sim_run.hpp"
@@ -50,4 +52,40 @@ TEST(UdpTeam, FliesAndHoversOverRealSockets) {
         CHECK_EQUAL(0u, team.leaderLink(k).counters().foreign);
     }
     CHECK(team.leaderLink(0).counters().received > 0);  // the ground station's stream
+}
+
+TEST(UdpTeam, TheLeadersTelemetryCountsTicksAtTheReceiveBoundAndKernelDrops) {
+    const BoardConfig board = loadBoardConfig(test::source("board/qdrone-pair-tuned.toml"));
+    sil::UdpTeam team(board, sil::timingHoverScenario(test::idsOf(board)), 1);
+    while (team.time() < 1.0) team.step();
+    const link::Telemetry& before = team.groundStation().telemetry();
+    CHECK(team.groundStation().telemetrySeen());
+    CHECK_EQUAL(0u, before.links.drain_bound_ticks);
+    CHECK_EQUAL(0u, before.links.kernel_drops);
+    // A stranger floods the leader's ground socket, unread, far past its
+    // receive buffer: the kernel drops the rest, and the leader reads the
+    // queued ones kMaxDatagramsPerTick a tick (PROTOCOL.md, receive loops).
+    std::string error;
+    const hal::linux_board::UdpLink& ground = team.leaderLink(0);
+    auto stranger = hal::linux_board::UdpLink::open(
+        "127.0.0.1:0", "127.0.0.1:" + std::to_string(ground.localPort()), error);
+    CHECK(stranger.has_value());
+    const std::vector<std::uint8_t> junk(256, 0xEE);
+    for (int k = 0; k < 4000; ++k) stranger->send(junk);
+    const std::uint64_t stranger_sent = stranger->counters().sent;
+    const std::uint64_t ticks_before = team.leader().status().ticks;
+    while (team.time() < 2.0) team.step();
+    const std::uint64_t ticks = team.leader().status().ticks - ticks_before;
+    const link::Telemetry& after = team.groundStation().telemetry();
+    // Every queued stranger's datagram cost a read; a tick read at most the bound.
+    const std::uint64_t foreign = ground.counters().foreign;
+    CHECK(foreign > 10 * hal::kMaxDatagramsPerTick);  // the buffer held that many at least
+    CHECK(foreign + ground.counters().received <= ticks * hal::kMaxDatagramsPerTick);
+    CHECK(after.links.drain_bound_ticks + 1 >= foreign / hal::kMaxDatagramsPerTick);
+    CHECK(after.links.drain_bound_ticks <= ticks);
+    // What was not read was dropped by the kernel (the ground station's own
+    // datagrams in that time too), and the telemetry reports the socket's count.
+    CHECK(foreign + ground.kernelDrops() >= stranger_sent);
+    CHECK(after.links.kernel_drops > 0);
+    CHECK_EQUAL(ground.kernelDrops(), after.links.kernel_drops);
 }
