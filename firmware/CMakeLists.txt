@@ -42,6 +42,13 @@ target_link_libraries(rigidlift_record PUBLIC rigidlift_config)
 add_library(rigidlift_ground STATIC ground/ground_station.cpp)
 target_link_libraries(rigidlift_ground PUBLIC rigidlift_config)
 
+# scenario/: a scenario file as the operator reads it (pose, setpoints, events,
+# disturbances) and the operator that plays its commands: shared by the
+# lockstep simulator and rigidlift-gcs, and carrying no simulator code (the
+# world's [sim] parameters are sil/'s).
+add_library(rigidlift_scenario STATIC scenario/scenario.cpp scenario/scenario_operator.cpp)
+target_link_libraries(rigidlift_scenario PUBLIC rigidlift_config)
+
 add_executable(rigidlift-inspect apps/inspect_main.cpp)
 target_link_libraries(rigidlift-inspect PRIVATE rigidlift_config CLI11::CLI11)
 
@@ -50,13 +57,13 @@ target_link_libraries(rigidlift-inspect PRIVATE rigidlift_config CLI11::CLI11)
 add_library(rigidlift_sil STATIC
   sil/scenario.cpp
   sil/sim_overrides.cpp
-  sil/scenario_operator.cpp
   sil/lockstep_sim.cpp
   sil/summary_file.cpp
   sil/flight_score.cpp
   sil/sim_world.cpp
 )
-target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_hal_host)
+target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_scenario
+                      rigidlift_hal_host)
 
 # The live SIL's world server (real UDP, real time) and the merge of its logs.
 add_library(rigidlift_sil_live STATIC
@@ -91,8 +98,9 @@ add_executable(rigidlift-rtbench apps/rtbench_main.cpp)
 target_link_libraries(rigidlift-rtbench PRIVATE rigidlift_sil_udp CLI11::CLI11)
 
 # The ground station (rigidlift-gcs): the workstation side. It links the
-# simulator library for the scenario files and their operator, and the world
-# wire for the live SIL's motion capture.
+# scenario files and their operator (scenario/) and the world wire for the live
+# SIL's motion capture, but no simulator: neither rigidlift_sil nor
+# rigidlift_hal_host (the gcs_links_no_simulator test checks the binary).
 find_package(Threads REQUIRED)
 add_library(rigidlift_gcs STATIC
   gcs/gcs_options.cpp
@@ -102,7 +110,8 @@ add_library(rigidlift_gcs STATIC
   gcs/status_line.cpp
   gcs/world_mocap.cpp
 )
-target_link_libraries(rigidlift_gcs PUBLIC rigidlift_ground rigidlift_sil rigidlift_hal_linux CLI11::CLI11)
+target_link_libraries(rigidlift_gcs PUBLIC rigidlift_ground rigidlift_scenario rigidlift_world_wire
+                      rigidlift_hal_linux CLI11::CLI11)
 
 add_executable(rigidlift-gcs apps/gcs_main.cpp)
 target_link_libraries(rigidlift-gcs PRIVATE rigidlift_gcs Threads::Threads)

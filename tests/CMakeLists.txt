@@ -41,6 +41,42 @@ add_test(NAME noheap_tests COMMAND noheap_tests)
 # The firmware tests run rigidlift-inspect as a real process.
 add_dependencies(firmware_tests rigidlift-inspect rigidlift-gcs)
 
+# Every library `target` links, directly or through others (our targets only).
+function(rigidlift_link_closure target out)
+  set(seen "")
+  set(todo ${target})
+  while(todo)
+    list(POP_FRONT todo t)
+    string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" t "${t}")
+    if(NOT TARGET ${t} OR t IN_LIST seen)
+      continue()
+    endif()
+    list(APPEND seen ${t})
+    get_target_property(type ${t} TYPE)
+    set(deps "")
+    if(NOT type STREQUAL "INTERFACE_LIBRARY")
+      get_target_property(direct ${t} LINK_LIBRARIES)
+      if(direct)
+        list(APPEND deps ${direct})
+      endif()
+    endif()
+    get_target_property(interface ${t} INTERFACE_LINK_LIBRARIES)
+    if(interface)
+      list(APPEND deps ${interface})
+    endif()
+    list(APPEND todo ${deps})
+  endwhile()
+  list(REMOVE_ITEM seen ${target})
+  set(${out} ${seen} PARENT_SCOPE)
+endfunction()
+
+# rigidlift-gcs links no simulator (neither rigidlift_sil nor rigidlift_hal_host)
+# and its binary defines no simulator symbol; rigidlift-sim is the check's control.
+rigidlift_link_closure(rigidlift-gcs gcs_closure)
+add_test(NAME gcs_links_no_simulator
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/gcs_links_no_simulator.sh
+                 $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:rigidlift-sim> ${gcs_closure})
+
 # Architecture: the include arrows of docs/architecture.md (control -> nothing of ours, ...).
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT_SOURCE_DIR})
 

@@ -8,6 +8,9 @@
 #              -> the loader (firmware/config), logs, ground station, gcs, sil,
 #                 runtime, apps; hal/host, hal/linux; toml++, json, iostreams,
 #                 heap containers. It takes plain parameter structs at boot.
+#   firmware/scenario/, firmware/gcs/, rigidlift-gcs -> firmware/sil/, hal/host/
+#              (the ground station carries no simulator; the one exception is
+#              hal/host/world_wire.hpp, the served world's datagram format)
 # Also: control/ uses no I/O, threads, clocks or heap containers.
 root="$1"
 status=0
@@ -37,8 +40,8 @@ core_check() { # forbidden-regex, why
         status=1
     fi
 }
-core_check '#include *"firmware/(config|record|ground|gcs|sil|runtime|apps)/' \
-    "the flight core must not include the loader, logs, ground station, gcs, sil, runtime or apps"
+core_check '#include *"firmware/(config|record|ground|gcs|scenario|sil|runtime|apps)/' \
+    "the flight core must not include the loader, logs, ground station, gcs, scenarios, sil, runtime or apps"
 core_check '#include *"hal/(host|linux)/' "the flight core sees hal/ interfaces only, never a backend"
 core_check '#include *<(toml|nlohmann|iostream|fstream|sstream|string|vector|map|unordered_map|memory|list|deque|functional)>' \
     "the flight core knows no file format and uses no heap containers"
@@ -46,6 +49,16 @@ core_check '#include *<(toml|nlohmann|iostream|fstream|sstream|string|vector|map
 if sed -n '/^add_library(rigidlift_firmware /,/^target_link_libraries(rigidlift_firmware .*)/p' \
     "$root/firmware/CMakeLists.txt" | grep -qE 'toml|rigidlift_config|nlohmann'; then
     echo "layering: rigidlift_firmware (the flight core) must not link the loader or toml++" >&2
+    status=1
+fi
+check firmware/scenario '#include *"(firmware/sil|hal/host)/' \
+    "firmware/scenario/ (scenario files as the operator reads them) must not include the simulator"
+gcs_hits=$(grep -nE '#include *"(firmware/sil|hal/host)/' -r "$root/firmware/gcs" \
+    "$root/firmware/apps/gcs_main.cpp" --include='*.hpp' --include='*.cpp' 2>/dev/null |
+    grep -v '#include *"hal/host/world_wire.hpp"')
+if [ -n "$gcs_hits" ]; then
+    echo "layering: the ground station (firmware/gcs, gcs_main) must not include the simulator" >&2
+    echo "$gcs_hits" >&2
     status=1
 fi
 [ $status -eq 0 ] && echo "layering: all arrows point the right way"

@@ -4,8 +4,10 @@
 // to the leader at 100 Hz (firmware::GroundStation, ticked at 1 kHz on
 // absolute CLOCK_MONOTONIC deadlines), sends its commands and prints its
 // telemetry. With --scenario it plays the scenario's operator (the lockstep
-// simulator's, firmware/sil/scenario_operator.hpp) and exits at the
-// scenario's end: 0, or 1 when it never heard the leader. Without, it reads
+// simulator's, firmware/scenario/scenario_operator.hpp) and exits at the
+// scenario's end: 0, or 1 when it never heard the leader. The scenario's
+// [sim] table is the served world's (rigidlift-sim --serve reads and checks
+// it), so the gcs skips it and links no simulator. Without, it reads
 // commands from stdin (firmware/gcs/operator_line.hpp).
 //
 // Two threads: this one runs the 1 kHz loop (no heap, no lock, no blocking
@@ -38,8 +40,8 @@
 #include "firmware/gcs/status_line.hpp"
 #include "firmware/gcs/world_mocap.hpp"
 #include "firmware/ground/ground_station.hpp"
-#include "firmware/sil/scenario.hpp"
-#include "firmware/sil/scenario_operator.hpp"
+#include "firmware/scenario/scenario.hpp"
+#include "firmware/scenario/scenario_operator.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/realtime.hpp"
 #include "hal/linux/udp_link.hpp"
@@ -203,11 +205,11 @@ void console(bool interactive, double status_period) {
 
 int run(const GcsOptions& options) {
     const BoardConfig board = loadBoardConfig(options.board);
-    std::optional<sil::Scenario> scenario;
+    std::optional<scenario::Scenario> scenario;
     if (!options.scenario.empty()) {
         std::vector<int> ids;
         for (int i = 0; i < board.vehicle_count; ++i) ids.push_back(board.vehicles[i].id);
-        scenario = sil::loadScenario(options.scenario, ids);
+        scenario = scenario::loadScenario(options.scenario, ids);
     }
     LinkEndpoints ends = groundStationLink(board, options.world_given ? &options.world : nullptr);
     if (!options.leader.empty()) ends.peer = options.leader;
@@ -252,7 +254,7 @@ int run(const GcsOptions& options) {
 
     // The reference: the scenario's setpoints, or the prompt's gotos.
     std::optional<control::Trajectory> scenario_trajectory;
-    std::optional<sil::ScenarioOperator> scenario_operator;
+    std::optional<scenario::ScenarioOperator> scenario_operator;
     GotoPlanner planner(control::Vec3::Zero(), 0.0);
     if (scenario) {
         scenario_trajectory.emplace(scenario->start_position, scenario->start_yaw);

@@ -19,10 +19,10 @@
 #include "firmware/ground/ground_station.hpp"
 #include "firmware/record/csv_writer.hpp"
 #include "firmware/record/flight_record.hpp"
+#include "firmware/scenario/scenario_operator.hpp"
 #include "firmware/shutdown.hpp"
 #include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
-#include "firmware/sil/scenario_operator.hpp"
 #include "firmware/sil/sim_world.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/lockstep_clock.hpp"
@@ -75,7 +75,7 @@ class LockstepSim {
     const BoardConfig& board_;
     const Scenario& scenario_;
     control::Trajectory trajectory_;
-    ScenarioOperator operator_;
+    scenario::ScenarioOperator operator_;
     hal::host::LockstepClock clock_;
     std::unique_ptr<hal::host::World> world_;
     std::unique_ptr<hal::host::SimMocap> mocap_;

@@ -1,17 +1,17 @@
-// The scenario's operator (firmware/sil/scenario_operator.hpp), shared by the
+// The scenario's operator (firmware/scenario/scenario_operator.hpp), shared by the
 // lockstep simulator and rigidlift-gcs --scenario, against hand-derived
 // times: arm at 0 and every 0.5 s while disarmed, take-off on the first
 // "armed", events at their times, fault events ignored.
 #include <string>
 #include <vector>
 
-#include "firmware/sil/scenario_operator.hpp"
+#include "firmware/scenario/scenario_operator.hpp"
 
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
 using namespace rigidlift::firmware;
-using namespace rigidlift::firmware::sil;
+using namespace rigidlift::firmware::scenario;
 
 namespace {
 

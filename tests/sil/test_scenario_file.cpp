@@ -1,9 +1,13 @@
 // Scenario files: what loads, and every bad input rejected with file, key and reason,
-// by the parser and by rigidlift-sim (exit status 2).
+// by the parser and by rigidlift-sim (exit status 2). The operator's reading
+// (firmware/scenario, what rigidlift-gcs links) gives the same scenario but for
+// the world's [sim] table, which it leaves to the simulator.
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "firmware/config/config_error.hpp"
+#include "firmware/scenario/scenario.hpp"
 #include "firmware/sil/sim_overrides.hpp"
 #include "sim_run.hpp"
 
@@ -136,4 +140,88 @@ TEST(ScenarioFile, ReadmeNamesEverySimKeyAndEventKind) {
                              "follower_link_loss", "ground_link_loss", "imu_fault"}) {
         CHECK_TEXT(readme.find(std::string("`") + kind + "`") != std::string::npos, kind);
     }
+}
+
+namespace {
+
+void expectSameVec(const control::Vec3& a, const control::Vec3& b, const std::string& what) {
+    for (int k = 0; k < 3; ++k) DOUBLES_EQUAL_TEXT(a(k), b(k), 0.0, what.c_str());
+}
+
+// Every part the two readings share, field by field.
+void expectSameScenario(const sil::Scenario& a, const scenario::Scenario& b) {
+    const std::string& f = a.file;
+    STRCMP_EQUAL_TEXT(a.name.c_str(), b.name.c_str(), f.c_str());
+    DOUBLES_EQUAL_TEXT(a.duration, b.duration, 0.0, f.c_str());
+    CHECK_EQUAL_TEXT(a.seed, b.seed, f.c_str());
+    CHECK_EQUAL_TEXT(a.auto_takeoff, b.auto_takeoff, f.c_str());
+    expectSameVec(a.start_position, b.start_position, f);
+    DOUBLES_EQUAL_TEXT(a.start_yaw, b.start_yaw, 0.0, f.c_str());
+    CHECK_EQUAL_TEXT(a.setpoints.size(), b.setpoints.size(), f.c_str());
+    for (std::size_t k = 0; k < a.setpoints.size() && k < b.setpoints.size(); ++k) {
+        DOUBLES_EQUAL_TEXT(a.setpoints[k].t, b.setpoints[k].t, 0.0, f.c_str());
+        expectSameVec(a.setpoints[k].position, b.setpoints[k].position, f);
+        DOUBLES_EQUAL_TEXT(a.setpoints[k].yaw, b.setpoints[k].yaw, 0.0, f.c_str());
+        CHECK_TEXT(a.setpoints[k].shape == b.setpoints[k].shape, f.c_str());
+    }
+    CHECK_EQUAL_TEXT(a.events.size(), b.events.size(), f.c_str());
+    for (std::size_t k = 0; k < a.events.size() && k < b.events.size(); ++k) {
+        DOUBLES_EQUAL_TEXT(a.events[k].t, b.events[k].t, 0.0, f.c_str());
+        CHECK_TEXT(a.events[k].kind == b.events[k].kind, f.c_str());
+        DOUBLES_EQUAL_TEXT(a.events[k].duration, b.events[k].duration, 0.0, f.c_str());
+        CHECK_EQUAL_TEXT(a.events[k].vehicle, b.events[k].vehicle, f.c_str());
+    }
+    CHECK_EQUAL_TEXT(a.disturbances.size(), b.disturbances.size(), f.c_str());
+    for (std::size_t k = 0; k < a.disturbances.size() && k < b.disturbances.size(); ++k) {
+        DOUBLES_EQUAL_TEXT(a.disturbances[k].from, b.disturbances[k].from, 0.0, f.c_str());
+        DOUBLES_EQUAL_TEXT(a.disturbances[k].to, b.disturbances[k].to, 0.0, f.c_str());
+        expectSameVec(a.disturbances[k].force, b.disturbances[k].force, f);
+        expectSameVec(a.disturbances[k].torque, b.disturbances[k].torque, f);
+    }
+}
+
+}  // namespace
+
+TEST(ScenarioFile, TheOperatorReadsEveryShippedScenarioAsTheSimulatorDoes) {
+    const BoardConfig board = loadBoardConfig(test::source("board/quad-4.toml"));
+    int files = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(test::source("board/scenarios"))) {
+        const std::string path = entry.path().string();
+        expectSameScenario(sil::loadScenario(path, test::idsOf(board)),
+                           scenario::loadScenario(path, test::idsOf(board)));
+        ++files;
+    }
+    CHECK(files >= 11);  // README, board files: the shipped scenarios
+    expectSameScenario(sil::parseScenario(kScenario, "unit.toml", {1, 2}),
+                       scenario::parseScenario(kScenario, "unit.toml", {1, 2}));
+}
+
+TEST(ScenarioFile, TheOperatorLeavesTheSimTableToTheSimulator) {
+    // A [sim] key only the world knows, wrong here: the simulator rejects it,
+    // the operator's reading (rigidlift-gcs) does not read the table at all.
+    const std::string text = with("follower_latency = 0.005", "follower_latency = 0.005\nwarp = 9");
+    expectRejected(text, "sim.warp", "unknown key");
+    const scenario::Scenario s = scenario::parseScenario(text, "unit.toml", {1, 2});
+    STRCMP_EQUAL("unit", s.name.c_str());
+    CHECK_EQUAL(1u, s.events.size());
+    // A reader given for the table sees it, and may reject it.
+    int calls = 0;
+    try {
+        scenario::parseScenario(text, "unit.toml", {1, 2}, [&](TomlFields& sim) {
+            ++calls;
+            DOUBLES_EQUAL(0.03, sim.number("motor_time_constant"), 0.0);
+        });
+    } catch (const ConfigError&) {
+        FAIL("a reader that does not finish() rejects nothing");
+    }
+    CHECK_EQUAL(1, calls);
+    // Everything outside [sim] is still checked, with the same messages.
+    std::string m;
+    try {
+        scenario::parseScenario(with("vehicle = 2", "vehicle = 9"), "unit.toml", {1, 2});
+    } catch (const ConfigError& e) {
+        m = e.what();
+    }
+    CHECK_TEXT(m.find("unit.toml:") == 0, m.c_str());
+    CHECK_TEXT(m.find("event[1].vehicle: no vehicle with id 9") != std::string::npos, m.c_str());
 }

@@ -1,6 +1,6 @@
-#include "firmware/sil/scenario_operator.hpp"
+#include "firmware/scenario/scenario_operator.hpp"
 
-namespace rigidlift::firmware::sil {
+namespace rigidlift::firmware::scenario {
 
 bool ScenarioOperator::commandOf(EventKind kind, link::Command& c) noexcept {
     switch (kind) {
@@ -28,4 +28,4 @@ bool ScenarioOperator::commandOf(EventKind kind, link::Command& c) noexcept {
     return false;
 }
 
-}  // namespace rigidlift::firmware::sil
+}  // namespace rigidlift::firmware::scenario

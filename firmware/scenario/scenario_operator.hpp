@@ -15,10 +15,10 @@
 #include <cstddef>
 
 #include "firmware/link_protocol.hpp"
-#include "firmware/sil/scenario.hpp"
+#include "firmware/scenario/scenario.hpp"
 #include "hal/clock.hpp"
 
-namespace rigidlift::firmware::sil {
+namespace rigidlift::firmware::scenario {
 
 inline constexpr hal::Nanoseconds kArmRepeatPeriod = 500'000'000;  // 0.5 s
 
@@ -86,4 +86,4 @@ class ScenarioOperator {
     bool manual_ = false;
 };
 
-}  // namespace rigidlift::firmware::sil
+}  // namespace rigidlift::firmware::scenario
