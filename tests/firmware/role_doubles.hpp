@@ -50,6 +50,20 @@ class RecordingMotors final : public hal::Motors {
     int writes = 0;
 };
 
+// Test double: a link that passes everything through to `inner` and reports
+// `kernel_drops` as its socket's (the simulator's links have no kernel queue).
+class DroppingLink final : public hal::DatagramLink {
+  public:
+    explicit DroppingLink(hal::DatagramLink& inner) : inner_(inner) {}
+    bool send(std::span<const std::uint8_t> d) noexcept override { return inner_.send(d); }
+    int receive(std::span<std::uint8_t> b) noexcept override { return inner_.receive(b); }
+    std::uint64_t kernelDrops() const noexcept override { return kernel_drops; }
+    std::uint64_t kernel_drops = 0;
+
+  private:
+    hal::DatagramLink& inner_;
+};
+
 inline hal::host::LinkParams instantLink() {
     hal::host::LinkParams p;
     p.latency = 0.0;

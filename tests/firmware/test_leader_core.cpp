@@ -28,6 +28,8 @@ struct LeaderRig {
     test::RecordingMotors motors;
     hal::host::SimLinkPair ground{clock, test::instantLink(), 1};
     hal::host::SimLinkPair follower{clock, test::instantLink(), 2};
+    test::DroppingLink ground_end{ground.b()};  // the leader's ends
+    test::DroppingLink follower_end{follower.a()};
     link::SenderStamp ground_stamp{link::kGroundStationId, params.team.team_hash};
     link::SenderStamp follower_stamp{static_cast<std::uint16_t>(params.team.ids[1]),
                                      params.team.team_hash};
@@ -35,14 +37,15 @@ struct LeaderRig {
     link::FollowerCommand last_command{};
     int commands = 0;
     int telemetry = 0;
+    link::Telemetry last_telemetry{};
 
     LeaderRig() {
         VehicleIo io;
         io.clock = &clock;
         io.imu = &imu;
         io.motors = &motors;
-        io.ground = &ground.b();
-        io.peers[0] = &follower.a();
+        io.ground = &ground_end;
+        io.peers[0] = &follower_end;
         leader = std::make_unique<LeaderCore>(params, io);
     }
     // One 1 kHz tick with the ground station and the follower played here.
@@ -67,7 +70,10 @@ struct LeaderRig {
             }
         });
         test::drainAll(ground.a(), [&](const link::DecodeResult& d) {
-            if (d.get<link::Telemetry>() != nullptr) ++telemetry;
+            if (const auto* t = d.get<link::Telemetry>()) {
+                last_telemetry = *t;
+                ++telemetry;
+            }
         });
         clock.advance(kMs);
     }
@@ -143,4 +149,27 @@ TEST(LeaderCore, TunablesTakeEffectAtTheNextTickBoundary) {
     CHECK(r.leader->tunables().follower_timeout == 0);
     for (int k = 0; k < 5; ++k) r.tick();
     CHECK_FALSE(r.leader->status().followers_ok);
+}
+
+TEST(LeaderCore, TelemetryCountsTicksAtTheReceiveBoundAndTheKernelsDrops) {
+    // PROTOCOL.md, receive loops: at most kMaxDatagramsPerTick datagrams per
+    // link per tick; a tick counts once however many of its links hit it.
+    LeaderRig r;
+    for (int k = 0; k < 100; ++k) r.tick();
+    LONGS_EQUAL(0, r.last_telemetry.links.drain_bound_ticks);
+    LONGS_EQUAL(0, r.last_telemetry.links.kernel_drops);
+    const int bound = hal::kMaxDatagramsPerTick;
+    const std::array<std::uint8_t, 3> junk{1, 2, 3};  // malformed: read, counted, dropped
+    for (int k = 0; k < 2 * bound + 2; ++k) {
+        r.ground.a().send(junk);
+        r.follower.b().send(junk);
+    }
+    r.ground_end.kernel_drops = 5;
+    r.follower_end.kernel_drops = 7;
+    for (int k = 0; k < 20; ++k) r.tick();  // two ticks at the bound, then the rest
+    LONGS_EQUAL(2, r.last_telemetry.links.drain_bound_ticks);
+    LONGS_EQUAL(5 + 7, r.last_telemetry.links.kernel_drops);  // summed over the leader's links
+    LONGS_EQUAL(2 * bound + 2, r.leader->groundReceiver().counters().malformed);
+    LONGS_EQUAL(2, r.leader->groundReceiver().counters().drains_at_bound);
+    LONGS_EQUAL(2, r.leader->followerReceiver(0).counters().drains_at_bound);
 }
