@@ -1,8 +1,5 @@
 #include "firmware/follower.hpp"
 
-#include <algorithm>
-#include <cmath>
-
 #include "base/rates.hpp"
 
 namespace rigidlift::firmware {

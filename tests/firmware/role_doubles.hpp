@@ -8,8 +8,10 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string>
 
 #include "control/math.hpp"
+#include "firmware/config/board_config.hpp"
 #include "firmware/link_protocol.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
@@ -17,6 +19,11 @@
 #include "hal/motors.hpp"
 
 namespace rigidlift::test {
+
+// The paper's pair (Table 2), the team both shells' tests fly.
+inline firmware::BoardConfig pairBoard() {
+    return firmware::loadBoardConfig(std::string(RIGIDLIFT_SOURCE_DIR) + "/board/qdrone-pair.toml");
+}
 
 // Test double: reads a still IMU mounted at `mounting` on a level team.
 class StillImu final : public hal::Imu {

@@ -21,8 +21,7 @@ namespace {
 constexpr hal::Nanoseconds kMs = 1'000'000;
 
 struct FollowerRig {
-    BoardConfig board =
-        loadBoardConfig(std::string(RIGIDLIFT_SOURCE_DIR) + "/board/qdrone-pair.toml");
+    BoardConfig board = test::pairBoard();
     FollowerParams params = makeFollowerParams(board, board.vehicles[1].id);
     hal::host::LockstepClock clock{9'000 * kMs};
     test::StillImu imu{clock, control::Mat3::Identity()};

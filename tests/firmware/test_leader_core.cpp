@@ -20,8 +20,7 @@ namespace {
 constexpr hal::Nanoseconds kMs = 1'000'000;
 
 struct LeaderRig {
-    BoardConfig board =
-        loadBoardConfig(std::string(RIGIDLIFT_SOURCE_DIR) + "/board/qdrone-pair.toml");
+    BoardConfig board = test::pairBoard();
     LeaderParams params = makeLeaderParams(board);
     hal::host::LockstepClock clock{5'000 * kMs};
     test::StillImu imu{clock, params.estimation.mounting};
