@@ -1,9 +1,9 @@
 # hal/: device interfaces (clock, IMU, motors, datagram links) and their
 # backends: linux/ for the board, host/ for software-in-the-loop. The
 # interfaces depend on control/ types only, never on firmware/.
-add_library(rigidlift_hal INTERFACE)
-target_include_directories(rigidlift_hal INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(rigidlift_hal INTERFACE rigidlift_base rigidlift_control)
+add_library(rigidlift_hal STATIC device_faults.cpp)
+target_include_directories(rigidlift_hal PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rigidlift_hal PUBLIC rigidlift_base rigidlift_control)
 
 # host/: the software-in-the-loop backend (world, device models, the live SIL's
 # world wire and client). rigidlift-fw links it for `--hal host`; being a static

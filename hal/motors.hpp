@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 namespace rigidlift::hal {
 
@@ -11,11 +12,28 @@ inline constexpr int kRotorsPerVehicle = 4;
 
 using RotorCommands = std::array<double, kRotorsPerVehicle>;
 
+// Why the ESCs cannot be trusted: the driver's diagnosis from the ESCs' own
+// reports. On the ground the core refuses to arm, in flight it fails safe.
+enum class EscFault : std::uint8_t {
+    kNone = 0,
+    kMissing = 1,      // an ESC sent no status within its timeout
+    kErrorCount = 2,   // an ESC's error count rose
+    kRpmMismatch = 3,  // an ESC's speed disagrees with its command
+    kBusOff = 4,       // the bus itself is down
+};
+const char* escFaultName(EscFault fault) noexcept;
+
+struct EscHealth {
+    EscFault fault = EscFault::kNone;
+    int rotor = -1;  // the mixer's rotor (0..3) it concerns, -1 for the bus
+};
+
 class Motors {
   public:
     virtual ~Motors() = default;
     // armed = false stops every rotor whatever the commands say.
     virtual void write(const RotorCommands& commands, bool armed) noexcept = 0;
+    virtual EscHealth health() const noexcept = 0;
 };
 
 }  // namespace rigidlift::hal

@@ -34,6 +34,7 @@ class SimImu final : public Imu {
     // one (missed periods are skipped, as a FIFO-less driver would); stamped
     // with the clock's now and the world's state at that moment.
     bool read(ImuSample& sample) noexcept override;
+    ImuFault fault() const noexcept override { return ImuFault::kNone; }
 
     // imu_fault events: while failed, read() returns no samples.
     void setFailed(bool failed) noexcept { failed_ = failed; }
@@ -62,6 +63,7 @@ class SimMotors final : public Motors {
   public:
     SimMotors(World& world, int vehicle) : world_(world), vehicle_(vehicle) {}
     void write(const RotorCommands& commands, bool armed) noexcept override;
+    EscHealth health() const noexcept override { return {}; }
     const RotorCommands& lastCommands() const noexcept { return last_; }
     bool lastArmed() const noexcept { return armed_; }
 

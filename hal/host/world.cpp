@@ -189,6 +189,12 @@ void World::setRotorCommands(int vehicle, const RotorCommands& commands, bool ar
         thrust_target_[vehicle][k] = armed ? rotorThrust(commands[k], rotor_max_thrust_, kf) : 0.0;
 }
 
+void World::setRotorCommand(int vehicle, int rotor, double command, bool armed) noexcept {
+    if (vehicle < 0 || vehicle >= n_ || rotor < 0 || rotor >= kRotorsPerVehicle) return;
+    const double kf = geometry_[vehicle].thrust_model_factor;
+    thrust_target_[vehicle][rotor] = armed ? rotorThrust(command, rotor_max_thrust_, kf) : 0.0;
+}
+
 void World::kill(int vehicle) noexcept {
     if (vehicle < 0 || vehicle >= n_) return;
     thrust_[vehicle].fill(0.0);

@@ -162,6 +162,8 @@ class World {
     // Disarmed rotors aim at zero thrust through the motor lag (a spin-down);
     // kill() zeroes the thrust at once.
     void setRotorCommands(int vehicle, const RotorCommands& commands, bool armed) noexcept;
+    // One rotor alone (an ESC model driving its rotor), same rules.
+    void setRotorCommand(int vehicle, int rotor, double command, bool armed) noexcept;
     void kill(int vehicle) noexcept;
 
     // External disturbance held until changed: force in the world frame (N),

@@ -35,6 +35,8 @@ class WorldClient final : public Imu, public Motors {
     bool read(ImuSample& sample) noexcept override;
     // Motors: one MotorFrame to the world.
     void write(const RotorCommands& commands, bool armed) noexcept override;
+    ImuFault fault() const noexcept override { return ImuFault::kNone; }
+    EscHealth health() const noexcept override { return {}; }
 
     const Counters& counters() const noexcept { return counters_; }
 

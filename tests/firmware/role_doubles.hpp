@@ -37,7 +37,9 @@ class StillImu final : public hal::Imu {
         s.accel = accel_;
         return true;
     }
+    hal::ImuFault fault() const noexcept override { return reported_fault; }
     bool alive = true;
+    hal::ImuFault reported_fault = hal::ImuFault::kNone;
 
   private:
     const hal::Clock& clock_;
@@ -52,6 +54,8 @@ class RecordingMotors final : public hal::Motors {
         armed = armed_now;
         ++writes;
     }
+    hal::EscHealth health() const noexcept override { return reported_health; }
+    hal::EscHealth reported_health{};
     hal::RotorCommands last{};
     bool armed = false;
     int writes = 0;
