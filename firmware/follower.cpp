@@ -49,7 +49,9 @@ void FollowerCore::checkImu() noexcept {
     } else {
         ++ticks_without_imu_;
     }
-    status_.imu_healthy = imu_ever_ && ticks_without_imu_ <= params_.imu_tick_limit;
+    status_.imu_fault = io_.imu != nullptr ? io_.imu->fault() : hal::ImuFault::kNotFound;
+    status_.imu_healthy = imu_ever_ && ticks_without_imu_ <= params_.imu_tick_limit &&
+                          status_.imu_fault == hal::ImuFault::kNone;
 }
 
 void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
@@ -63,6 +65,7 @@ void FollowerCore::actuate(hal::Nanoseconds now) noexcept {
     hal::RotorCommands commands{};
     for (int k = 0; k < hal::kRotorsPerVehicle; ++k) commands[k] = enabled ? mix_.command(k) : 0.0;
     io_.motors->write(commands, enabled);
+    status_.esc = io_.motors->health();
     status_.u = u;
     status_.motors_enabled = enabled;
     status_.saturated = enabled && mix_.saturated;
@@ -87,6 +90,7 @@ void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
     h.protocol_version = link::kProtocolVersion;
     h.imu_healthy = status_.imu_healthy;
     h.mixer_saturated = status_.saturated;
+    h.esc_fault = status_.esc.fault;
     h.last_command_sequence = command_sequence_;
     h.commands_received = status_.commands_received;
     h.command_age = status_.command_age;

@@ -40,6 +40,8 @@ struct FollowerStatus {
     bool motors_enabled = false;
     bool saturated = false;
     bool imu_healthy = false;
+    hal::ImuFault imu_fault = hal::ImuFault::kStarting;  // the IMU driver's diagnosis
+    hal::EscHealth esc{};                                // the ESC driver's diagnosis
     std::uint32_t commands_received = 0;
     hal::Nanoseconds command_age = link::kNoCommandYet;
     std::uint64_t ticks = 0;

@@ -98,6 +98,8 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     const hal::Nanoseconds follower_timeout = tunables_.current().follower_timeout;
     bool ok = true;
     bool follower_saturated = false;
+    status_.own_esc = io_.motors->health();
+    status_.esc_fault_vehicle = status_.own_esc.fault != hal::EscFault::kNone ? params_.team.ids[own_index_] : 0;
     for (int k = 0; k < follower_count_; ++k) {
         const FollowerLink& f = followers_[k];
         const bool alive = f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth,
@@ -105,8 +107,13 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
         ok = ok && alive && f.health.protocol_version == link::kProtocolVersion &&
              f.health.imu_healthy;
         follower_saturated = follower_saturated || (alive && f.health.mixer_saturated);
+        // A follower not heard from is a follower fault, not an ESC fault: its
+        // last report counts only while it is alive.
+        if (alive && f.health.esc_fault != hal::EscFault::kNone && status_.esc_fault_vehicle == 0)
+            status_.esc_fault_vehicle = f.id;
     }
     status_.followers_ok = ok;
+    status_.escs_ok = status_.esc_fault_vehicle == 0;
     status_.mocap_fresh = mocap_ever_ && now - mocap_received_ <= params_.mocap_timeout;
     status_.any_saturated =
         status_.own_saturated || follower_saturated || status_.allocation_saturated;
@@ -116,7 +123,8 @@ void LeaderCore::estimateAttitude() noexcept {
     hal::ImuSample sample;
     const bool fresh = io_.imu->read(sample);
     estimation_.imuTick(fresh ? &sample : nullptr, ground_.mocap_yaw);
-    status_.imu_healthy = estimation_.imuHealthy();
+    status_.imu_fault = io_.imu->fault();
+    status_.imu_healthy = estimation_.imuHealthy() && status_.imu_fault == hal::ImuFault::kNone;
     status_.estimator_converged = estimation_.converged();
     status_.rotation = estimation_.estimate().rotation;
 }
@@ -133,6 +141,7 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
     in.health.mocap_fresh = status_.mocap_fresh;
     in.health.estimator_converged = status_.estimator_converged;
     in.health.followers_ok = status_.followers_ok;
+    in.health.escs_ok = status_.escs_ok;
     in.position = status_.position;
     in.vertical_velocity = controller_.position().velocity_estimate.z();
     supervisor_.step(in);

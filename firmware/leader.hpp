@@ -60,6 +60,10 @@ struct LeaderStatus {
     bool mocap_fresh = false;
     bool imu_healthy = false;
     bool followers_ok = false;
+    bool escs_ok = false;                                // no ESC fault on any vehicle
+    hal::ImuFault imu_fault = hal::ImuFault::kStarting;  // the own IMU driver's diagnosis
+    hal::EscHealth own_esc{};                            // the own ESC driver's diagnosis
+    int esc_fault_vehicle = 0;  // id of a vehicle with an ESC fault (the first), 0 for none
     bool landed = false;
     std::uint64_t ticks = 0;
 };

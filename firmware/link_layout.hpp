@@ -286,7 +286,7 @@ struct Layout<FollowerHealth> {
         v(u8("protocol_version", 1, atLeast(1)), m.protocol_version);
         v(flag("imu_healthy", 2, 0), m.imu_healthy);
         v(flag("mixer_saturated", 2, 1), m.mixer_saturated);
-        v(zeros("reserved", 3, 1));
+        v(u8("esc_fault", 3, enumCodes(hal::EscFault::kNone, hal::kLastEscFault)), m.esc_fault);
         v(u32("last_command_sequence", 4), m.last_command_sequence);
         v(u32("commands_received", 8), m.commands_received);
         v(i64("command_age", 12, atLeast(kNoCommandYet)), m.command_age);
@@ -424,7 +424,8 @@ constexpr bool fits(WireType t) {
     if constexpr (same_as<M, double>) return t == WireType::kF64 || t == WireType::kF32;
     if constexpr (same_as<M, bool>) return t == WireType::kBool || t == WireType::kFlags;
     if constexpr (same_as<M, Mode>) return t == WireType::kMode;
-    if constexpr (same_as<M, Command> || same_as<M, MessageType> || same_as<M, std::uint8_t>)
+    if constexpr (same_as<M, Command> || same_as<M, MessageType> || same_as<M, hal::EscFault> ||
+                  same_as<M, std::uint8_t>)
         return t == WireType::kU8;
     if constexpr (same_as<M, std::uint16_t>) return t == WireType::kU16;
     if constexpr (same_as<M, std::uint32_t>) return t == WireType::kU32;

@@ -20,6 +20,7 @@
 #include "control/math.hpp"
 #include "firmware/modes.hpp"
 #include "hal/clock.hpp"
+#include "hal/motors.hpp"
 
 namespace rigidlift::firmware::link {
 
@@ -27,7 +28,7 @@ namespace rigidlift::firmware::link {
 inline constexpr std::uint32_t kMagic = 0x4B4E4C52u;
 // Bumped on any change of a header or payload layout (PROTOCOL.md, version policy).
 // 2: Telemetry gained drain_bound_ticks and kernel_drops (payload 212 -> 220 bytes).
-inline constexpr std::uint8_t kProtocolVersion = 2;
+inline constexpr std::uint8_t kProtocolVersion = 3;
 inline constexpr std::size_t kHeaderSize = 32;
 inline constexpr std::size_t kCrcSize = 4;
 inline constexpr std::size_t kMinMessageSize = kHeaderSize + kCrcSize;
@@ -112,6 +113,7 @@ struct FollowerHealth {
     std::uint8_t protocol_version = kProtocolVersion;  // of the follower's firmware
     bool imu_healthy = false;
     bool mixer_saturated = false;
+    hal::EscFault esc_fault = hal::EscFault::kNone;  // the follower's ESC driver's diagnosis
     std::uint32_t last_command_sequence = 0;       // header sequence of the last accepted command
     std::uint32_t commands_received = 0;           // accepted FollowerCommands since boot
     hal::Nanoseconds command_age = kNoCommandYet;  // ns since it, follower's clock; -1 = none

@@ -13,6 +13,7 @@ std::uint8_t inFlightFailures(const ModeConditions& c) noexcept {
     if (!c.imu_healthy) bits |= kFailImu;
     if (!c.mocap_fresh) bits |= kFailMocap;
     if (!c.followers_ok) bits |= kFailFollowers;
+    if (!c.escs_ok) bits |= kFailEsc;
     return bits;
 }
 

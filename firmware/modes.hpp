@@ -42,6 +42,7 @@ struct ModeConditions {
     bool mocap_fresh = false;
     bool estimator_converged = false;
     bool followers_ok = false;  // every follower alive, same protocol version, same team-file hash
+    bool escs_ok = false;       // no ESC fault on any vehicle (each driver's hal::EscHealth)
     bool landed = false;        // on the ground after a landing or failsafe descent
 };
 
@@ -51,10 +52,13 @@ enum FailureBits : std::uint8_t {
     kFailMocap = 1u << 1,
     kFailEstimator = 1u << 2,
     kFailFollowers = 1u << 3,
+    kFailEsc = 1u << 4,
 };
 
 std::uint8_t preArmFailures(const ModeConditions& c) noexcept;
-// In the air only the sensors and the team matter (convergence was checked at arming).
+// In the air only the sensors, the ESCs and the team matter (convergence was
+// checked at arming). An ESC fault refuses arming on the ground and fails
+// safe in the air: the descent still flies on the remaining thrust.
 std::uint8_t inFlightFailures(const ModeConditions& c) noexcept;
 
 Mode nextMode(Mode current, const ModeConditions& conditions, GroundCommandKind command) noexcept;

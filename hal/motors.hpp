@@ -21,6 +21,7 @@ enum class EscFault : std::uint8_t {
     kRpmMismatch = 3,  // an ESC's speed disagrees with its command
     kBusOff = 4,       // the bus itself is down
 };
+inline constexpr EscFault kLastEscFault = EscFault::kBusOff;
 const char* escFaultName(EscFault fault) noexcept;
 
 struct EscHealth {

@@ -10,6 +10,7 @@
 #include "control/allocation.hpp"
 #include "control/team_controller.hpp"
 #include "control/team_model.hpp"
+#include "firmware/config/device_config.hpp"
 #include "firmware/config/mocap_config.hpp"
 #include "firmware/config/network_config.hpp"
 #include "firmware/config/parameters.hpp"
@@ -42,6 +43,7 @@ struct BoardConfig {
     NetworkConfig network;    // [network] and each vehicle's address
     RealtimeConfig realtime;  // [realtime]
     MocapConfig mocap;        // [mocap], how the ground station maps the tracked body
+    DeviceConfig devices;     // [imu] and [esc], the board's devices
     std::string text;         // the file's bytes, for the team-file hash the links carry
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;

@@ -191,6 +191,27 @@ std::string TomlFields::string(const std::string& key, const std::vector<std::st
     fail(key, "must be one of " + list + " (got \"" + v + "\")");
 }
 
+std::vector<std::string> TomlFields::strings(const std::string& key, std::size_t count) {
+    const toml::node& node = require(key);
+    const toml::array* array = node.as_array();
+    const std::string expected = "expected an array of " + std::to_string(count) + " strings";
+    if (array == nullptr) fail(key, expected + ", got " + typeName(node));
+    if (array->size() != count)
+        fail(key, expected + ", got " + std::to_string(array->size()) + " elements");
+    std::vector<std::string> out;
+    for (std::size_t k = 0; k < count; ++k) {
+        const toml::node& e = *array->get(k);
+        if (!e.is_string()) {
+            throw ConfigError(file_, keyPath(key) + "[" + std::to_string(k) + "]",
+                              "expected a string, got " + typeName(e),
+                              static_cast<int>(e.source().begin.line),
+                              static_cast<int>(e.source().begin.column));
+        }
+        out.push_back(e.as_string()->get());
+    }
+    return out;
+}
+
 bool TomlFields::boolean(const std::string& key) {
     const toml::node& node = require(key);
     if (!node.is_boolean()) fail(key, "expected true or false, got " + typeName(node));

@@ -51,6 +51,8 @@ class TomlFields {
     std::string string(const std::string& key);
     std::string string(const std::string& key, const std::vector<std::string>& allowed);
     bool boolean(const std::string& key);
+    // An array of exactly `count` strings.
+    std::vector<std::string> strings(const std::string& key, std::size_t count);
     // An array of exactly N numbers, each in range.
     template <int N>
     Eigen::Matrix<double, N, 1> vector(const std::string& key, Range range = {});

@@ -293,3 +293,65 @@ TEST(BoardConfig, AccelMatchIsZeroOrOne) {
     expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 0.5"),
                    "control.accel_match", "must be 0 or 1");
 }
+
+namespace {
+// kValidBoard with `tables` inserted before the first [[vehicle]].
+std::string boardWithDevices(const std::string& tables) {
+    return test::boardWith("[[vehicle]]", tables + "\n[[vehicle]]");
+}
+}  // namespace
+
+TEST(BoardConfig, DeviceTablesDefaultToTheDocumentedSetup) {
+    const BoardConfig c = parseBoardConfig(test::kValidBoard, "unit.toml");
+    STRCMP_EQUAL("/dev/spidev3.0", c.devices.imu.device.c_str());
+    LONGS_EQUAL(16, c.devices.imu.accel_range);
+    LONGS_EQUAL(2000, c.devices.imu.gyro_range);
+    LONGS_EQUAL(1600, c.devices.imu.rate);
+    CHECK(c.devices.imu.sensor_to_body.isIdentity(0.0));
+    STRCMP_EQUAL("can0", c.devices.esc.interface.c_str());
+    LONGS_EQUAL(1'000'000, c.devices.esc.bitrate);
+    LONGS_EQUAL(100, c.devices.esc.restart_ms);
+    for (int k = 0; k < 4; ++k) LONGS_EQUAL(k, c.devices.esc.index[k]);
+}
+
+TEST(BoardConfig, ImuAxesMapSensorAxesIntoTheBodyFrame) {
+    // A chip mounted upside down, x forward: body y = -sensor y, body z = -sensor z
+    // (a rotation by pi about x, det +1).
+    const BoardConfig c = parseBoardConfig(
+        boardWithDevices("[imu]\naxes = [\"x\", \"-y\", \"-z\"]\nrate = 800"), "unit.toml");
+    const control::Vec3 sensor(1.0, 2.0, 3.0);
+    const control::Vec3 body = c.devices.imu.sensor_to_body * sensor;
+    DOUBLES_EQUAL(1.0, body.x(), 0.0);
+    DOUBLES_EQUAL(-2.0, body.y(), 0.0);
+    DOUBLES_EQUAL(-3.0, body.z(), 0.0);
+    LONGS_EQUAL(800, c.devices.imu.rate);
+    // Rotated 90 deg about z: body x = sensor y, body y = -sensor x.
+    const BoardConfig r = parseBoardConfig(
+        boardWithDevices("[imu]\naxes = [\"y\", \"-x\", \"z\"]"), "unit.toml");
+    DOUBLES_EQUAL(1.0, r.devices.imu.sensor_to_body.determinant(), 1e-12);
+    DOUBLES_EQUAL(2.0, (r.devices.imu.sensor_to_body * sensor).x(), 0.0);
+    DOUBLES_EQUAL(-1.0, (r.devices.imu.sensor_to_body * sensor).y(), 0.0);
+}
+
+TEST(BoardConfig, DeviceKeysAreChecked) {
+    expectRejected(boardWithDevices("[imu]\naxes = [\"x\", \"y\", \"-z\"]"), "imu.axes",
+                   "reflection");
+    expectRejected(boardWithDevices("[imu]\naxes = [\"x\", \"x\", \"z\"]"), "imu.axes",
+                   "used twice");
+    expectRejected(boardWithDevices("[imu]\naxes = [\"x\", \"w\", \"z\"]"), "imu.axes",
+                   "not a sensor axis");
+    expectRejected(boardWithDevices("[imu]\nrate = 1000"), "imu.rate",
+                   "must be one of 800, 1600 Hz");
+    expectRejected(boardWithDevices("[imu]\naccel_range = 3"), "imu.accel_range", "must be one of");
+    expectRejected(boardWithDevices("[imu]\ndevice = \"spidev3.0\""), "imu.device", "absolute");
+    expectRejected(boardWithDevices("[esc]\nindex = [0, 1, 1, 3]"), "esc.index",
+                   "rotors 1 and 2 both drive ESC index 1");
+    expectRejected(boardWithDevices("[esc]\nindex = [0, 1, 2, 4]"), "esc.index[3]",
+                   "must be in [0, 3]");
+    expectRejected(boardWithDevices("[esc]\nbitrate = 800000"), "esc.bitrate", "must be one of");
+    expectRejected(boardWithDevices("[esc]\nnode_id = 0"), "esc.node_id", "must be in [1, 127]");
+    // 50 Hz Status: 20 ms a frame, so 30 ms would call an ESC missing after one late frame.
+    expectRejected(boardWithDevices("[esc]\nstatus_timeout = 0.03"), "esc.status_timeout",
+                   "two Status periods");
+    expectRejected(boardWithDevices("[esc]\ninterfce = \"can0\""), "esc.interfce", "unknown key");
+}

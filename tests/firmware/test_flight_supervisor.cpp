@@ -20,7 +20,7 @@ constexpr double kLandSpeed = 0.3;
 
 ModeConditions healthy() {
     ModeConditions c;
-    c.imu_healthy = c.mocap_fresh = c.estimator_converged = c.followers_ok = true;
+    c.imu_healthy = c.mocap_fresh = c.estimator_converged = c.followers_ok = c.escs_ok = true;
     return c;
 }
 

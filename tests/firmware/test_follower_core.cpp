@@ -87,6 +87,20 @@ TEST(FollowerCore, AppliesTheLeadersInputThroughItsMixerAndReportsHealth) {
     LONGS_EQUAL(91, r.health.commands_received);
 }
 
+TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {
+    FollowerRig r;
+    const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
+    for (int k = 0; k < 100; ++k) r.tick(&c);
+    CHECK(r.health.esc_fault == hal::EscFault::kNone);
+    CHECK(r.health.imu_healthy);
+    r.motors.reported_health = {hal::EscFault::kErrorCount, 1};
+    r.imu.reported_fault = hal::ImuFault::kErrorRegister;
+    for (int k = 0; k < 10; ++k) r.tick(&c);  // one health report
+    CHECK(r.health.esc_fault == hal::EscFault::kErrorCount);
+    CHECK_FALSE(r.health.imu_healthy);
+    CHECK(r.follower->status().imu_fault == hal::ImuFault::kErrorRegister);
+}
+
 TEST(FollowerCore, IgnoresCommandsForAnotherVehicle) {
     FollowerRig r;
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id + 1));

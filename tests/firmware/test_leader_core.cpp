@@ -37,6 +37,7 @@ struct LeaderRig {
     int commands = 0;
     int telemetry = 0;
     link::Telemetry last_telemetry{};
+    hal::EscFault follower_esc = hal::EscFault::kNone;  // what the follower reports
 
     LeaderRig() {
         VehicleIo io;
@@ -58,6 +59,7 @@ struct LeaderRig {
                         clock.now());
             link::FollowerHealth h;
             h.imu_healthy = true;
+            h.esc_fault = follower_esc;
             sendMessage(follower.b(), follower_stamp, link::MessageType::kFollowerHealth, h,
                         clock.now());
         }
@@ -122,6 +124,43 @@ TEST(LeaderCore, WithoutMotionCaptureItRefusesToArm) {
     for (int k = 0; k < 20; ++k) r.tick(false);
     CHECK(r.leader->status().mode == Mode::kDisarmed);
     CHECK((r.leader->status().failures & kFailMocap) != 0);
+}
+
+TEST(LeaderCore, AFollowersEscFaultRefusesArmingAndNamesTheVehicle) {
+    LeaderRig r;
+    r.follower_esc = hal::EscFault::kMissing;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kDisarmed);
+    CHECK((r.leader->status().failures & kFailEsc) != 0);
+    LONGS_EQUAL(r.params.team.ids[1], r.leader->status().esc_fault_vehicle);
+    CHECK(r.leader->status().followers_ok);  // alive and healthy otherwise
+}
+
+TEST(LeaderCore, AnOwnImuDriverFaultIsAnImuFaultAtOnce) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    CHECK(r.leader->status().imu_healthy);
+    r.imu.reported_fault = hal::ImuFault::kStuck;  // samples still come: the driver says no
+    r.tick();
+    CHECK_FALSE(r.leader->status().imu_healthy);
+    CHECK(r.leader->status().imu_fault == hal::ImuFault::kStuck);
+}
+
+TEST(LeaderCore, AnOwnEscFaultInTheAirFailsSafe) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    r.command(link::Command::kTakeoff);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kFlying);
+    r.motors.reported_health = {hal::EscFault::kRpmMismatch, 2};
+    for (int k = 0; k < 10; ++k) r.tick();  // one 100 Hz slot
+    CHECK(r.leader->status().mode == Mode::kFailsafe);
+    CHECK((r.leader->status().failures & kFailEsc) != 0);
+    LONGS_EQUAL(r.params.team.ids[0], r.leader->status().esc_fault_vehicle);
 }
 
 TEST(LeaderCore, KillIsSentToTheFollowersOnceDisarmed) {

@@ -118,7 +118,7 @@ const DocTable& docTable(const std::string& name) {
     return it->second;
 }
 
-// "version 2" in the document's title.
+// "version 3" in the document's title.
 int docVersion() {
     std::ifstream in(RIGIDLIFT_SOURCE_DIR "/firmware/PROTOCOL.md");
     std::string title;

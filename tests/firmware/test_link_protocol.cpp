@@ -62,6 +62,7 @@ FollowerHealth sampleFollowerHealth() {
     m.mode = Mode::kLanding;
     m.imu_healthy = true;
     m.mixer_saturated = true;
+    m.esc_fault = rigidlift::hal::EscFault::kBusOff;  // the last code, 4
     m.last_command_sequence = 0xFFFFFFFEu;
     m.commands_received = 123456;
     m.command_age = 1'500'000;
@@ -171,7 +172,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
     // the CRC computed independently (bitwise CRC-32C in Python).
     const Bytes expected = {
         0x52, 0x4C, 0x4E, 0x4B,                          // 0 magic "RLNK"
-        0x02,                                            // 4 version
+        0x03,                                            // 4 version
         0x03,                                            // 5 type FollowerCommand
         0x00,                                            // 6 flags
         0x00,                                            // 7 auth tag length
@@ -187,7 +188,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
         0x00, 0x00, 0x80, 0x3E,                          // +8 tau_x = 0.25f
         0x00, 0x00, 0x00, 0xBE,                          // +12 tau_y = -0.125f
         0x00, 0x00, 0x80, 0x3D,                          // +16 tau_z = 0.0625f
-        0x28, 0x57, 0x59, 0x05,                          // CRC-32C 0x05595728
+        0x2C, 0x4A, 0x70, 0x19,                          // CRC-32C 0x19704A2C
     };
     const Bytes actual = encoded(m);
     CHECK_EQUAL(expected.size(), actual.size());
@@ -205,14 +206,14 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
 
 TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x02, 0x02, 0x00, 0x00,  // magic, version 2, GroundCommand
+        0x52, 0x4C, 0x4E, 0x4B, 0x03, 0x02, 0x00, 0x00,  // magic, version 3, GroundCommand
         0x00, 0x00, 0x05, 0x00,                          // sender 0 (ground), length 5
         0x07, 0x00, 0x00, 0x00,                          // sequence 7
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
         0x00, 0xF2, 0x05, 0x2A, 0x01, 0x00, 0x00, 0x00,  // timestamp 5 s
         0x2A, 0x00, 0x00, 0x00,                          // +0 command sequence 42
         0x05,                                            // +4 command kill
-        0xB9, 0x0C, 0xBE, 0x82,                          // CRC-32C 0x82BE0CB9
+        0x96, 0x27, 0x87, 0xD8,                          // CRC-32C 0xD8872796
     };
     const Bytes actual = encoded(GroundCommand{42, Command::kKill},
                                  SendHeader{kGroundStationId, 7, kHash, 5'000'000'000});
@@ -305,6 +306,7 @@ TEST(LinkRoundTrip, FollowerHealthIsExact) {
     CHECK_EQUAL(kProtocolVersion, d->protocol_version);
     CHECK(d->imu_healthy);
     CHECK(d->mixer_saturated);
+    CHECK(d->esc_fault == rigidlift::hal::EscFault::kBusOff);
     CHECK_EQUAL(0xFFFFFFFEu, d->last_command_sequence);
     CHECK_EQUAL(123456u, d->commands_received);
     CHECK_EQUAL(1'500'000, d->command_age);
@@ -442,10 +444,12 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
     reseal(b);
     expectStatus(DecodeStatus::kBadMagic, b);
     b = encoded(sampleFollowerCommand());
-    b[4] = 3;  // a newer version: its CRC may sit elsewhere, so it is not checked
+    b[4] = kProtocolVersion + 1;  // a newer version: its CRC may sit elsewhere, so it is not checked
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
-    CHECK_EQUAL(3, decode(b).header.version);
-    b[4] = 1;  // and the older one, whose Telemetry was 8 bytes shorter
+    CHECK_EQUAL(kProtocolVersion + 1, decode(b).header.version);
+    b[4] = 2;  // and the older one, whose FollowerHealth had no esc_fault
+    expectStatus(DecodeStatus::kUnsupportedVersion, b);
+    b[4] = 1;  // and the first, whose Telemetry was 8 bytes shorter
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
 }
 
@@ -557,7 +561,8 @@ TEST(LinkReject, FieldsOutOfRange) {
     expectField(DecodeStatus::kFieldOutOfRange, 0, withPayloadField(h, 0, std::uint8_t{255}));
     expectField(DecodeStatus::kFieldOutOfRange, 1, withPayloadField(h, 1, std::uint8_t{0}));
     expectField(DecodeStatus::kFieldOutOfRange, 2, withPayloadField(h, 2, std::uint8_t{0x04}));
-    expectField(DecodeStatus::kFieldOutOfRange, 3, withPayloadField(h, 3, std::uint8_t{1}));
+    // esc_fault: 0..4 are hal::EscFault's codes (PROTOCOL.md), 5 is none.
+    expectField(DecodeStatus::kFieldOutOfRange, 3, withPayloadField(h, 3, std::uint8_t{5}));
     expectField(DecodeStatus::kFieldOutOfRange, 12, withPayloadField(h, 12, std::int64_t{-2}));
     const Bytes t = encoded(sampleTelemetry());
     expectField(DecodeStatus::kFieldOutOfRange, 104, withPayloadField(t, 104, std::int64_t{-1}));

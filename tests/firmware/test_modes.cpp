@@ -14,6 +14,7 @@ ModeConditions fromBits(unsigned bits) {
     c.estimator_converged = bits & 4u;
     c.followers_ok = bits & 8u;
     c.landed = bits & 16u;
+    c.escs_ok = bits & 32u;
     return c;
 }
 
@@ -30,11 +31,11 @@ TEST_GROUP(Modes){};
 TEST(Modes, EveryCombinationObeysTheSafetyRules) {
     int cases = 0;
     for (Mode m : kModes) {
-        for (unsigned bits = 0; bits < 32; ++bits) {
+        for (unsigned bits = 0; bits < 64; ++bits) {
             const ModeConditions c = fromBits(bits);
-            const bool all_ok =
-                c.imu_healthy && c.mocap_fresh && c.estimator_converged && c.followers_ok;
-            const bool flight_ok = c.imu_healthy && c.mocap_fresh && c.followers_ok;
+            const bool all_ok = c.imu_healthy && c.mocap_fresh && c.estimator_converged &&
+                                c.followers_ok && c.escs_ok;
+            const bool flight_ok = c.imu_healthy && c.mocap_fresh && c.followers_ok && c.escs_ok;
             for (GroundCommandKind cmd : kCommands) {
                 const Mode next = nextMode(m, c, cmd);
                 ++cases;
@@ -65,11 +66,11 @@ TEST(Modes, EveryCombinationObeysTheSafetyRules) {
             }
         }
     }
-    CHECK_EQUAL(5 * 32 * 6, cases);
+    CHECK_EQUAL(5 * 64 * 6, cases);
 }
 
 TEST(Modes, NominalMissionSequence) {
-    ModeConditions ok = fromBits(15);
+    ModeConditions ok = fromBits(15 | 32);
     Mode m = Mode::kDisarmed;
     m = nextMode(m, ok, GroundCommandKind::kArm);
     CHECK(m == Mode::kArmed);
@@ -87,7 +88,7 @@ TEST(Modes, NominalMissionSequence) {
 }
 
 TEST(Modes, PreArmFailuresNameTheCause) {
-    ModeConditions c = fromBits(15);
+    ModeConditions c = fromBits(15 | 32);
     CHECK_EQUAL(0, preArmFailures(c));
     c.mocap_fresh = false;
     CHECK_EQUAL(kFailMocap, preArmFailures(c));
@@ -95,6 +96,12 @@ TEST(Modes, PreArmFailuresNameTheCause) {
     CHECK_EQUAL(kFailMocap | kFailEstimator, preArmFailures(c));
     CHECK_EQUAL(kFailMocap, inFlightFailures(c));  // convergence is a pre-arm check only
     CHECK(nextMode(Mode::kDisarmed, c, GroundCommandKind::kArm) == Mode::kDisarmed);
+    c.mocap_fresh = c.estimator_converged = true;
+    c.escs_ok = false;  // an ESC fault: refused on the ground, failsafe in the air
+    CHECK_EQUAL(kFailEsc, preArmFailures(c));
+    CHECK_EQUAL(kFailEsc, inFlightFailures(c));
+    CHECK(nextMode(Mode::kDisarmed, c, GroundCommandKind::kArm) == Mode::kDisarmed);
+    CHECK(nextMode(Mode::kFlying, c, GroundCommandKind::kNone) == Mode::kFailsafe);
     STRCMP_EQUAL("failsafe", modeName(Mode::kFailsafe));
     STRCMP_EQUAL("disarmed", modeName(Mode::kDisarmed));
 }
