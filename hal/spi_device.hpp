@@ -21,7 +21,8 @@ class SpiDevice {
     // tx.size() == rx.size() <= kMaxTransfer. False on a bus error (an
     // ioctl that failed, a device that did not answer): rx is then undefined.
     // Never blocks beyond the transfer's own clocking time.
-    virtual bool transfer(std::span<const std::uint8_t> tx, std::span<std::uint8_t> rx) noexcept = 0;
+    virtual bool transfer(std::span<const std::uint8_t> tx,
+                          std::span<std::uint8_t> rx) noexcept = 0;
 };
 
 }  // namespace rigidlift::hal

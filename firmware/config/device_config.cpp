@@ -65,11 +65,11 @@ void readEsc(TomlFields& t, EscDeviceConfig& esc) {
         }
     }
     esc.status_rate = t.number("status_rate", esc.status_rate, Range::closed(1.0, 1000.0));
-    esc.status_timeout =
-        t.number("status_timeout", esc.status_timeout, Range::closed(0.002, 3.0));
+    esc.status_timeout = t.number("status_timeout", esc.status_timeout, Range::closed(0.002, 3.0));
     if (esc.status_timeout * esc.status_rate < 2.0) {
-        t.fail("status_timeout", "must cover at least two Status periods (1 / status_rate): a "
-                                 "single late frame would call an ESC missing");
+        t.fail("status_timeout",
+               "must cover at least two Status periods (1 / status_rate): a "
+               "single late frame would call an ESC missing");
     }
     esc.command_timeout =
         t.number("command_timeout", esc.command_timeout, Range::closed(0.002, 5.0));
@@ -102,8 +102,9 @@ bool axisMapping(const std::array<std::string, 3>& axes, control::Mat3& sensor_t
         m(k, s) = sign;  // body_k = sign * sensor_s
     }
     if (m.determinant() < 0.0) {
-        why = "the mapping is a reflection (determinant -1), not a rotation: flip the sign of "
-              "one axis";
+        why =
+            "the mapping is a reflection (determinant -1), not a rotation: flip the sign of "
+            "one axis";
         return false;
     }
     sensor_to_body = m;

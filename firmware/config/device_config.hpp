@@ -29,14 +29,14 @@ struct ImuDeviceConfig {
 };
 
 struct EscDeviceConfig {
-    std::string interface = "can0";  // SocketCAN interface of the ESC bus
-    int bitrate = 1'000'000;         // bit/s: 125000, 250000, 500000 or 1000000
-    int restart_ms = 100;            // bus-off automatic restart, ms (0: manual)
-    int node_id = 100;               // the firmware's own DroneCAN node id, 1..127
+    std::string interface = "can0";        // SocketCAN interface of the ESC bus
+    int bitrate = 1'000'000;               // bit/s: 125000, 250000, 500000 or 1000000
+    int restart_ms = 100;                  // bus-off automatic restart, ms (0: manual)
+    int node_id = 100;                     // the firmware's own DroneCAN node id, 1..127
     std::array<int, 4> index{0, 1, 2, 3};  // rotor k of the mixer is ESC index index[k]
-    double status_rate = 50.0;     // Hz, each ESC's esc.Status rate (set on the ESCs)
-    double status_timeout = 0.1;   // s, an ESC without a Status for this long is missing
-    double command_timeout = 0.2;  // s, the ESCs' own RawCommand timeout (AP_Periph, Sapog)
+    double status_rate = 50.0;             // Hz, each ESC's esc.Status rate (set on the ESCs)
+    double status_timeout = 0.1;           // s, an ESC without a Status for this long is missing
+    double command_timeout = 0.2;          // s, the ESCs' own RawCommand timeout (AP_Periph, Sapog)
 };
 
 struct DeviceConfig {

@@ -87,6 +87,7 @@ bool FlightRuntime::start(std::string& error) {
     }
     shared_->boot = clock_.now();
     log_thread_ = std::thread([this] { logLoop(); });
+    if (options_.devices != nullptr) device_thread_ = std::thread([this] { deviceLoop(); });
     realtime_thread_ = std::thread([this] { realtimeLoop(); });
     return true;
 }
@@ -94,6 +95,7 @@ bool FlightRuntime::start(std::string& error) {
 const RuntimeReport& FlightRuntime::join() {
     if (realtime_thread_.joinable()) realtime_thread_.join();
     if (log_thread_.joinable()) log_thread_.join();
+    if (device_thread_.joinable()) device_thread_.join();
     report_.ticks = vehicle_.ticks();
     report_.deadline_misses = shared_->timer.deadlineMisses();
     report_.lateness = shared_->timer.lateness();
@@ -138,6 +140,7 @@ void FlightRuntime::realtimeLoop() noexcept {
         const bool done = tickVehicle(
             vehicle_, shutdown_, stop_requests_.load(std::memory_order_relaxed), start, events);
         reportShutdown(events, start);
+        if (options_.devices != nullptr) options_.devices->afterTick(start);
         if (leader != nullptr) {
             if (!s.attitude.push(leaderAttitudeRecord(*leader, start, boot)))
                 s.dropped.fetch_add(1, std::memory_order_relaxed);
@@ -169,6 +172,25 @@ void FlightRuntime::realtimeLoop() noexcept {
     report_.tick_max = tick_max;
     s.realtime_done.store(true, std::memory_order_release);
     finished_.store(true, std::memory_order_release);
+}
+
+// The drivers' start-up and retries at normal priority: the BMI160's waits
+// (tens of milliseconds) never sit in the 1 kHz thread. Woken at least every
+// kDeviceServiceMaxSleep so it notices the end of the flight, and sleeping
+// at least kDeviceServiceMinSleep so a driver asking "now" cannot spin a CPU.
+void FlightRuntime::deviceLoop() noexcept {
+    constexpr hal::Nanoseconds kDeviceServiceMaxSleep = 10'000'000;
+    constexpr hal::Nanoseconds kDeviceServiceMinSleep = 100'000;
+    ::pthread_setname_np(::pthread_self(), "rl-dev");
+    while (!shared_->realtime_done.load(std::memory_order_acquire)) {
+        const hal::Nanoseconds now = clock_.now();
+        const hal::Nanoseconds next = options_.devices->service(now);
+        const hal::Nanoseconds wait = std::clamp<hal::Nanoseconds>(
+            next - now, kDeviceServiceMinSleep, kDeviceServiceMaxSleep);
+        const timespec ts{static_cast<time_t>(wait / 1'000'000'000),
+                          static_cast<long>(wait % 1'000'000'000)};
+        ::nanosleep(&ts, nullptr);
+    }
 }
 
 void FlightRuntime::logLoop() noexcept {

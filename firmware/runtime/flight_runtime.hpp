@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "firmware/config/board_config.hpp"
+#include "firmware/device_tasks.hpp"
 #include "firmware/shutdown.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/clock.hpp"
@@ -32,6 +33,9 @@ inline constexpr const char* kRealtimeThreadName = "rl-rt";
 struct RuntimeOptions {
     hal::linux_board::RealtimeSettings realtime;
     std::string log_dir;  // empty: no on-board log
+    // The drivers' background work and after-tick hook (firmware/device_tasks.hpp);
+    // null when the devices need none.
+    DeviceTasks* devices = nullptr;
 };
 
 struct RuntimeReport {
@@ -66,6 +70,7 @@ class FlightRuntime {
     struct Shared;
     void realtimeLoop() noexcept;
     void logLoop() noexcept;
+    void deviceLoop() noexcept;
     // The shutdown sequence's events to the log thread, on the real-time thread.
     void reportShutdown(const ShutdownEvents& events, hal::Nanoseconds now) noexcept;
 
@@ -77,6 +82,7 @@ class FlightRuntime {
     std::unique_ptr<Shared> shared_;
     std::thread realtime_thread_;
     std::thread log_thread_;
+    std::thread device_thread_;
     std::atomic<int> stop_requests_{0};
     std::atomic<bool> finished_{false};
     RuntimeReport report_;

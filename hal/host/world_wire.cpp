@@ -9,7 +9,7 @@ namespace {
 
 // Header: magic u32, version u8, type u8, then the payload.
 constexpr std::size_t kHeader = 6;
-constexpr std::size_t kImuSize = kHeader + 1 + 8 + 6 * 8;
+constexpr std::size_t kImuSize = kHeader + 1 + 8 + 6 * 8 + 1 + 3 * 8 + 2 * 8 + 8;
 constexpr std::size_t kMotorSize = kHeader + 1 + 1 + 4 * 8;
 constexpr std::size_t kMocapSize = kHeader + 8 + 3 * 8 + 8 + 9 * 8 + 1;
 constexpr std::size_t kStartSize = kHeader + 1;
@@ -104,6 +104,11 @@ std::size_t encode(const ImuFrame& m, std::span<std::uint8_t> out) noexcept {
     w.u64(static_cast<std::uint64_t>(m.world_time));
     for (double v : m.gyro) w.f64(v);
     for (double v : m.accel) w.f64(v);
+    w.u8(m.failed ? 1 : 0);
+    for (double v : m.gyro_bias) w.f64(v);
+    w.f64(m.gyro_noise_density);
+    w.f64(m.accel_noise_density);
+    w.u64(m.noise_seed);
     return w.done();
 }
 
@@ -156,7 +161,15 @@ Status decode(std::span<const std::uint8_t> d, ImuFrame& m) noexcept {
     out.world_time = static_cast<Nanoseconds>(r.u64());
     for (double& v : out.gyro) v = r.f64();
     for (double& v : out.accel) v = r.f64();
-    if (!r.finite() || out.slot == 0 || out.world_time < 0) return Status::kBadField;
+    const std::uint8_t failed = r.u8();
+    for (double& v : out.gyro_bias) v = r.f64();
+    out.gyro_noise_density = r.f64();
+    out.accel_noise_density = r.f64();
+    out.noise_seed = r.u64();
+    if (!r.finite() || out.slot == 0 || out.world_time < 0 || failed > 1 ||
+        out.gyro_noise_density < 0.0 || out.accel_noise_density < 0.0)
+        return Status::kBadField;
+    out.failed = failed == 1;
     m = out;
     return Status::kOk;
 }

@@ -1,6 +1,8 @@
 // The live SIL's wire between the world (`rigidlift-sim --serve`) and the
-// processes it serves: each `rigidlift-fw --hal host` gets its IMU samples
-// from the world and sends it its rotor commands; the ground station
+// processes it serves: each `rigidlift-fw --hal host` gets its vehicle's IMU
+// truth (and the sensor's errors the world drew for it) and sends back the
+// thrust commands its ESC models drive the rotors with: the BMI160 and ESC
+// bus models run inside that process, under the real drivers; the ground station
 // (`rigidlift-gcs --mocap world`) gets the motion-capture frames (and, for
 // the logs only, the world's truth). Loopback only, so the checks are for
 // mistakes, not adversaries: magic, version, type, exact size, a sender slot
@@ -18,7 +20,8 @@
 namespace rigidlift::hal::host::wire {
 
 inline constexpr std::uint32_t kMagic = 0x44574C52u;  // "RLWD" on the wire
-inline constexpr std::uint8_t kVersion = 1;
+// 2: ImuFrame carries truth and the sensor's errors (was: a noisy sample).
+inline constexpr std::uint8_t kVersion = 2;
 inline constexpr std::size_t kMaxSize = 256;
 
 enum class Type : std::uint8_t {
@@ -31,8 +34,16 @@ enum class Type : std::uint8_t {
 struct ImuFrame {
     std::uint8_t slot = 0;          // the receiving process's slot (1 + team index)
     Nanoseconds world_time = 0;     // ns since the world started
-    std::array<double, 3> gyro{};   // rad/s, the vehicle's body frame
-    std::array<double, 3> accel{};  // m/s^2, specific force
+    std::array<double, 3> gyro{};   // rad/s, the vehicle's body frame, TRUE
+    std::array<double, 3> accel{};  // m/s^2, specific force, TRUE
+    // The scenario's imu_fault: the chip stops answering on its bus.
+    bool failed = false;
+    // The errors of this vehicle's sensor as the world drew them ([sim]), for
+    // the process's BMI160 model: the same in every frame.
+    std::array<double, 3> gyro_bias{};  // rad/s, sensor axes as the body's
+    double gyro_noise_density = 0.0;    // rad/s/sqrt(Hz)
+    double accel_noise_density = 0.0;   // m/s^2/sqrt(Hz)
+    std::uint64_t noise_seed = 0;       // the model's random source
 };
 
 struct MotorFrame {

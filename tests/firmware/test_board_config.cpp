@@ -326,8 +326,8 @@ TEST(BoardConfig, ImuAxesMapSensorAxesIntoTheBodyFrame) {
     DOUBLES_EQUAL(-3.0, body.z(), 0.0);
     LONGS_EQUAL(800, c.devices.imu.rate);
     // Rotated 90 deg about z: body x = sensor y, body y = -sensor x.
-    const BoardConfig r = parseBoardConfig(
-        boardWithDevices("[imu]\naxes = [\"y\", \"-x\", \"z\"]"), "unit.toml");
+    const BoardConfig r =
+        parseBoardConfig(boardWithDevices("[imu]\naxes = [\"y\", \"-x\", \"z\"]"), "unit.toml");
     DOUBLES_EQUAL(1.0, r.devices.imu.sensor_to_body.determinant(), 1e-12);
     DOUBLES_EQUAL(2.0, (r.devices.imu.sensor_to_body * sensor).x(), 0.0);
     DOUBLES_EQUAL(-1.0, (r.devices.imu.sensor_to_body * sensor).y(), 0.0);
