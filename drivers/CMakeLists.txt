@@ -3,6 +3,7 @@
 # issue 12. Never includes hal/host: a driver cannot tell a model from a chip.
 add_library(rigidlift_drivers STATIC
   dronecan/crc16.cpp
+  bmi160.cpp
 )
 target_include_directories(rigidlift_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_drivers PUBLIC rigidlift_hal)

@@ -27,6 +27,8 @@ rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_co
                          rigidlift_gcs rigidlift_hal_host)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
+# The BMI160 driver tests run the driver against its register model (hal/host).
+target_link_libraries(drivers_tests PRIVATE rigidlift_hal_host)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.
 rigidlift_add_test_suite(sil_tests sil rigidlift_sil_live rigidlift_sil_udp)
 add_dependencies(sil_tests rigidlift-sim)
