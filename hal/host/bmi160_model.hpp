@@ -61,6 +61,11 @@
 // ERR_REG value (ORed into the register), and transfers that fail outright (as
 // an ioctl error would). All randomness comes from one SimRandom seeded at
 // construction: runs are deterministic. No heap after construction.
+//
+// Noise is off by default (the tests' exact values). A SIL must give it the
+// SimParams densities: a vehicle at rest has a constant truth, and with no
+// noise the frames are identical, which the driver rightly calls stuck after
+// 100 of them (a real chip is never that quiet).
 #pragma once
 
 #include <cstdint>
