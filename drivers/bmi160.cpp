@@ -340,7 +340,10 @@ bool Bmi160::read(hal::ImuSample& sample) noexcept {
         bump(counters_.fifo_flushes);
         tx_[0] = bmi160::kCmd;
         tx_[1] = bmi160::kCmdFifoFlush;
-        if (!transfer(2)) failRead(ImuFault::kBusError, now);
+        if (!transfer(2)) {
+            failRead(ImuFault::kBusError, now);  // the bus is service()'s now: touch nothing
+            return false;
+        }
         next_health_ = std::min(next_health_, now);  // check the chip at the next read
         return false;
     }
