@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "base/time.hpp"
+
 #include "firmware/config/board_config.hpp"
 
 namespace rigidlift::firmware {
@@ -73,6 +75,9 @@ void readEsc(TomlFields& t, EscDeviceConfig& esc) {
     }
     esc.command_timeout =
         t.number("command_timeout", esc.command_timeout, Range::closed(0.002, 5.0));
+    esc.full_rpm = t.number("full_rpm", esc.full_rpm, Range::closed(0.0, 200000.0));
+    esc.rpm_tolerance =
+        t.number("rpm_tolerance", esc.rpm_tolerance, Range::closed(1.0, 200000.0));
 }
 
 }  // namespace
@@ -109,6 +114,25 @@ bool axisMapping(const std::array<std::string, 3>& axes, control::Mat3& sensor_t
     }
     sensor_to_body = m;
     return true;
+}
+
+drivers::Bmi160Config bmi160Config(const ImuDeviceConfig& imu) {
+    drivers::Bmi160Config c;
+    c.accel_range_g = imu.accel_range;
+    c.gyro_range_dps = imu.gyro_range;
+    c.odr_hz = imu.rate;
+    c.sensor_to_body = imu.sensor_to_body;
+    return c;
+}
+
+drivers::DroneCanEscConfig droneCanEscConfig(const EscDeviceConfig& esc) {
+    drivers::DroneCanEscConfig c;
+    c.node_id = esc.node_id;
+    c.esc_index = esc.index;
+    c.status_timeout = base::toNanoseconds(esc.status_timeout);
+    c.rpm_per_command = esc.full_rpm;
+    c.rpm_tolerance = esc.rpm_tolerance;
+    return c;
 }
 
 void readDevices(TomlFields& root, BoardConfig& config) {

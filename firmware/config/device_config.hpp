@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "control/math.hpp"
+#include "drivers/bmi160.hpp"
+#include "drivers/dronecan_escs.hpp"
 #include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
@@ -37,6 +39,11 @@ struct EscDeviceConfig {
     double status_rate = 50.0;             // Hz, each ESC's esc.Status rate (set on the ESCs)
     double status_timeout = 0.1;           // s, an ESC without a Status for this long is missing
     double command_timeout = 0.2;          // s, the ESCs' own RawCommand timeout (AP_Periph, Sapog)
+    // The rpm check: an ESC running at command c should report about
+    // full_rpm * c; off by more than rpm_tolerance for longer than the
+    // driver's grace time is an ESC fault. full_rpm = 0 turns the check off.
+    double full_rpm = 20000.0;      // rpm at command 1 (a 5-inch propeller on 4S, loaded)
+    double rpm_tolerance = 3000.0;  // rpm
 };
 
 struct DeviceConfig {
@@ -47,6 +54,10 @@ struct DeviceConfig {
 // Reads [imu] and [esc] (both optional: absent keys keep the defaults above,
 // which the README's board reference lists with their reasons).
 void readDevices(TomlFields& root, BoardConfig& config);
+
+// The drivers' own configs (drivers/ sees no team file).
+drivers::Bmi160Config bmi160Config(const ImuDeviceConfig& imu);
+drivers::DroneCanEscConfig droneCanEscConfig(const EscDeviceConfig& esc);
 
 // Body axis k = sign * sensor axis: "x", "-y", ...; false when a name is not
 // one of x, y, z with an optional sign, an axis repeats, or the result is a

@@ -48,11 +48,21 @@ std::int16_t quantise(double value, double lsb) noexcept {
 Bmi160Model::Bmi160Model(const ImuTruthSource& truth, const Clock& clock,
                          const Bmi160ModelParams& params)
     : truth_(truth), clock_(clock), params_(params), rng_(params.seed) {
-    for (int k = 0; k < 3; ++k)
-        gyro_bias_[k] = (rng_.uniform() < 0.5 ? -1.0 : 1.0) * params.gyro_bias;
+    setSensorErrors(params.gyro_noise_density, params.accel_noise_density, params.gyro_bias,
+                    params.seed);
     powered_at_ = clock.now();
     reset(powered_at_);
     busy_until_ = powered_at_ + params_.power_up_time;
+}
+
+void Bmi160Model::setSensorErrors(double gyro_noise_density, double accel_noise_density,
+                                  double gyro_bias, std::uint64_t seed) noexcept {
+    params_.gyro_noise_density = gyro_noise_density;
+    params_.accel_noise_density = accel_noise_density;
+    params_.gyro_bias = gyro_bias;
+    params_.seed = seed;
+    rng_ = SimRandom(seed);
+    for (int k = 0; k < 3; ++k) gyro_bias_[k] = (rng_.uniform() < 0.5 ? -1.0 : 1.0) * gyro_bias;
 }
 
 void Bmi160Model::reset(Nanoseconds now) noexcept {

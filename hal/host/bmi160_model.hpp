@@ -110,6 +110,13 @@ class Bmi160Model final : public SpiDevice {
     // Powered at construction: the power-up time counts from clock.now().
     Bmi160Model(const ImuTruthSource& truth, const Clock& clock, const Bmi160ModelParams& params);
 
+    // The sensor's errors, replaced whole (the live SIL learns them from the
+    // world's first frame): the same seed gives the same bias signs and noise
+    // as a model constructed with these params.
+    void setSensorErrors(double gyro_noise_density, double accel_noise_density, double gyro_bias,
+                         std::uint64_t seed) noexcept;
+    const Bmi160ModelParams& params() const noexcept { return params_; }
+
     bool transfer(std::span<const std::uint8_t> tx, std::span<std::uint8_t> rx) noexcept override;
 
     // Fault injection.

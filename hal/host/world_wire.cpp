@@ -9,7 +9,7 @@ namespace {
 
 // Header: magic u32, version u8, type u8, then the payload.
 constexpr std::size_t kHeader = 6;
-constexpr std::size_t kImuSize = kHeader + 1 + 8 + 6 * 8 + 1 + 3 * 8 + 2 * 8 + 8;
+constexpr std::size_t kImuSize = kHeader + 1 + 8 + 6 * 8 + 1 + 3 * 8 + 8;
 constexpr std::size_t kMotorSize = kHeader + 1 + 1 + 4 * 8;
 constexpr std::size_t kMocapSize = kHeader + 8 + 3 * 8 + 8 + 9 * 8 + 1;
 constexpr std::size_t kStartSize = kHeader + 1;
@@ -105,7 +105,7 @@ std::size_t encode(const ImuFrame& m, std::span<std::uint8_t> out) noexcept {
     for (double v : m.gyro) w.f64(v);
     for (double v : m.accel) w.f64(v);
     w.u8(m.failed ? 1 : 0);
-    for (double v : m.gyro_bias) w.f64(v);
+    w.f64(m.gyro_bias);
     w.f64(m.gyro_noise_density);
     w.f64(m.accel_noise_density);
     w.u64(m.noise_seed);
@@ -162,12 +162,12 @@ Status decode(std::span<const std::uint8_t> d, ImuFrame& m) noexcept {
     for (double& v : out.gyro) v = r.f64();
     for (double& v : out.accel) v = r.f64();
     const std::uint8_t failed = r.u8();
-    for (double& v : out.gyro_bias) v = r.f64();
+    out.gyro_bias = r.f64();
     out.gyro_noise_density = r.f64();
     out.accel_noise_density = r.f64();
     out.noise_seed = r.u64();
     if (!r.finite() || out.slot == 0 || out.world_time < 0 || failed > 1 ||
-        out.gyro_noise_density < 0.0 || out.accel_noise_density < 0.0)
+        out.gyro_bias < 0.0 || out.gyro_noise_density < 0.0 || out.accel_noise_density < 0.0)
         return Status::kBadField;
     out.failed = failed == 1;
     m = out;

@@ -40,10 +40,10 @@ struct ImuFrame {
     bool failed = false;
     // The errors of this vehicle's sensor as the world drew them ([sim]), for
     // the process's BMI160 model: the same in every frame.
-    std::array<double, 3> gyro_bias{};  // rad/s, sensor axes as the body's
-    double gyro_noise_density = 0.0;    // rad/s/sqrt(Hz)
-    double accel_noise_density = 0.0;   // m/s^2/sqrt(Hz)
-    std::uint64_t noise_seed = 0;       // the model's random source
+    double gyro_bias = 0.0;            // rad/s on each axis, signs drawn from noise_seed
+    double gyro_noise_density = 0.0;   // rad/s/sqrt(Hz)
+    double accel_noise_density = 0.0;  // m/s^2/sqrt(Hz)
+    std::uint64_t noise_seed = 0;      // the model's random source
 };
 
 struct MotorFrame {

@@ -20,7 +20,7 @@ using Buffer = std::array<std::uint8_t, kMaxSize>;
 // Header 4 (magic) + 1 (version) + 1 (type), then the payload field by field.
 constexpr std::size_t kHeader = 6;
 // ImuFrame: slot, time, gyro, accel, failed, gyro bias, two densities, seed.
-constexpr std::size_t kImuBytes = kHeader + 1 + 8 + 3 * 8 + 3 * 8 + 1 + 3 * 8 + 8 + 8 + 8;
+constexpr std::size_t kImuBytes = kHeader + 1 + 8 + 3 * 8 + 3 * 8 + 1 + 8 + 8 + 8 + 8;
 constexpr std::size_t kMotorBytes = kHeader + 1 + 1 + 4 * 8;
 constexpr std::size_t kMocapBytes = kHeader + 8 + 3 * 8 + 8 + 3 * 8 + 3 * 8 + 3 * 8 + 1;
 constexpr std::size_t kStartBytes = kHeader + 1;
@@ -64,7 +64,7 @@ TEST(WorldWire, RoundTripsKeepEveryField) {
     Buffer b{};
     ImuFrame imu{3, 123'456'789, {0.1, -0.2, 0.3}, {-1.0, 2.0, 9.81}};
     imu.failed = true;
-    imu.gyro_bias = {0.001, -0.002, 0.003};
+    imu.gyro_bias = 0.0017;
     imu.gyro_noise_density = 1.2e-4;
     imu.accel_noise_density = 1.8e-3;
     imu.noise_seed = 0xFEDCBA9876543210ull;
@@ -72,7 +72,7 @@ TEST(WorldWire, RoundTripsKeepEveryField) {
     CHECK(decode(view(b, encode(imu, b)), imu_back) == Status::kOk);
     CHECK_EQUAL(3, imu_back.slot);
     CHECK(imu_back.failed);
-    for (int k = 0; k < 3; ++k) DOUBLES_EQUAL(imu.gyro_bias[k], imu_back.gyro_bias[k], 0.0);
+    DOUBLES_EQUAL(0.0017, imu_back.gyro_bias, 0.0);
     DOUBLES_EQUAL(1.2e-4, imu_back.gyro_noise_density, 0.0);
     DOUBLES_EQUAL(1.8e-3, imu_back.accel_noise_density, 0.0);
     CHECK(imu_back.noise_seed == 0xFEDCBA9876543210ull);
@@ -181,7 +181,7 @@ TEST(WorldWire, FieldFaultsAreRefused) {
     CHECK(decode(view(b, m), mocap) == Status::kBadField);
 
     // ImuFrame: failed sits after header, slot, time, gyro, accel (6 + 1 + 8 + 48 = 63);
-    // the gyro noise density after it and the bias (64 + 24 = 88).
+    // the gyro noise density after it and the bias (64 + 8 = 72).
     const std::size_t i = encode(ImuFrame{1, 0, {}, {}}, b);
     ImuFrame imu;
     CHECK(decode(view(b, i), imu) == Status::kOk);
@@ -190,6 +190,6 @@ TEST(WorldWire, FieldFaultsAreRefused) {
     CHECK(decode(view(f, i), imu) == Status::kBadField);
     f = b;
     const std::uint64_t negative = std::bit_cast<std::uint64_t>(-1e-4);
-    for (int j = 0; j < 8; ++j) f[88 + j] = static_cast<std::uint8_t>(negative >> (8 * j));
+    for (int j = 0; j < 8; ++j) f[72 + j] = static_cast<std::uint8_t>(negative >> (8 * j));
     CHECK(decode(view(f, i), imu) == Status::kBadField);  // a density is never negative
 }
