@@ -3,6 +3,9 @@
 # issue 12. Never includes hal/host: a driver cannot tell a model from a chip.
 add_library(rigidlift_drivers STATIC
   dronecan/crc16.cpp
+  dronecan/transport.cpp
+  dronecan/messages.cpp
+  dronecan_escs.cpp
 )
 target_include_directories(rigidlift_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_drivers PUBLIC rigidlift_hal)

@@ -23,6 +23,6 @@ target_link_libraries(rigidlift_world_wire PUBLIC rigidlift_hal)
 
 # The board backend: CLOCK_MONOTONIC, UDP links, the real-time thread. Never
 # includes hal/host (the board build carries no simulator).
-add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/realtime.cpp)
+add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/realtime.cpp linux/socketcan.cpp)
 target_include_directories(rigidlift_hal_linux PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_hal_linux PUBLIC rigidlift_hal)

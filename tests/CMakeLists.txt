@@ -26,7 +26,7 @@ endif()
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
                          rigidlift_gcs rigidlift_hal_host)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
-rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers)
+rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers rigidlift_hal_host)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.
 rigidlift_add_test_suite(sil_tests sil rigidlift_sil_live rigidlift_sil_udp)
 add_dependencies(sil_tests rigidlift-sim)
