@@ -1,6 +1,7 @@
-# drivers/: devices spoken to through HAL transports. Today it holds only the
-# DroneCAN transfer CRC; the BMI160 (SPI) and DroneCAN ESC (CAN) drivers are
-# issue 12. Never includes hal/host: a driver cannot tell a model from a chip.
+# drivers/: devices spoken to through HAL transports: the DroneCAN transport
+# (ids, transfers, CRC, receiver) and message codecs, and the DroneCAN ESC
+# driver (hal::Motors over hal::CanBus); the BMI160 (SPI) is issue 12's other
+# half. Never includes hal/host: a driver cannot tell a model from a chip.
 add_library(rigidlift_drivers STATIC
   dronecan/crc16.cpp
   dronecan/transport.cpp

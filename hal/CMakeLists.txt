@@ -21,7 +21,7 @@ add_library(rigidlift_world_wire STATIC host/world_wire.cpp)
 target_include_directories(rigidlift_world_wire PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_world_wire PUBLIC rigidlift_hal)
 
-# The board backend: CLOCK_MONOTONIC, UDP links, the real-time thread. Never
+# The board backend: CLOCK_MONOTONIC, UDP links, SocketCAN, the real-time thread. Never
 # includes hal/host (the board build carries no simulator).
 add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/realtime.cpp linux/socketcan.cpp)
 target_include_directories(rigidlift_hal_linux PUBLIC ${PROJECT_SOURCE_DIR})
