@@ -1,7 +1,7 @@
 # drivers/: devices spoken to through HAL transports: the DroneCAN transport
 # (ids, transfers, CRC, receiver) and message codecs, and the DroneCAN ESC
-# driver (hal::Motors over hal::CanBus); the BMI160 (SPI) is issue 12's other
-# half. Never includes hal/host: a driver cannot tell a model from a chip.
+# driver (hal::Motors over hal::CanBus), and the BMI160 IMU driver (hal::Imu
+# over hal::SpiDevice). Never includes hal/host: a driver cannot tell a model from a chip.
 add_library(rigidlift_drivers STATIC
   dronecan/crc16.cpp
   bmi160.cpp

@@ -32,7 +32,7 @@ add_library(rigidlift_config STATIC
   config/team_report.cpp
   config/role_params.cpp
 )
-target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware tomlplusplus::tomlplusplus
+target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware rigidlift_drivers tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
 
 # record/: the flight logs' rows and their CSV files.
@@ -53,6 +53,12 @@ target_link_libraries(rigidlift_scenario PUBLIC rigidlift_config)
 add_executable(rigidlift-inspect apps/inspect_main.cpp)
 target_link_libraries(rigidlift-inspect PRIVATE rigidlift_config CLI11::CLI11)
 
+# A vehicle's real drivers over their bus models (sil/bus_devices): what every
+# SIL mode flies, the lockstep simulator and `rigidlift-fw --hal host` alike.
+add_library(rigidlift_bus_devices STATIC sil/bus_devices.cpp)
+target_link_libraries(rigidlift_bus_devices PUBLIC rigidlift_config rigidlift_drivers
+                      rigidlift_hal_host)
+
 # Software-in-the-loop: the lockstep simulator around the firmware and the host
 # world. The board build links rigidlift_firmware only and carries no simulator.
 add_library(rigidlift_sil STATIC
@@ -64,7 +70,7 @@ add_library(rigidlift_sil STATIC
   sil/sim_world.cpp
 )
 target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_scenario
-                      rigidlift_hal_host)
+                      rigidlift_bus_devices)
 
 # The live SIL's world server (real UDP, real time) and the merge of its logs.
 add_library(rigidlift_sil_live STATIC
@@ -77,16 +83,18 @@ add_executable(rigidlift-sim apps/sim_main.cpp)
 target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil_live CLI11::CLI11)
 
 # The board runtime: the real-time thread, the log thread, signals. Its
-# devices are the board's (hal/linux) or a served world (hal/host world client).
-add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp)
-target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_hal_linux)
+# devices are the board's (runtime/board_devices: the drivers over hal/linux)
+# or bus models fed by a served world (sil/bus_devices).
+add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp runtime/board_devices.cpp)
+target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_config rigidlift_drivers
+                      rigidlift_hal_linux)
 
 # fw_main is compiled once: rigidlift-fw and the allocation-trap build
 # (tests/noheap) link the same object.
 add_library(rigidlift_fw_main OBJECT apps/fw_main.cpp)
-target_link_libraries(rigidlift_fw_main PUBLIC rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
+target_link_libraries(rigidlift_fw_main PUBLIC rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
 add_executable(rigidlift-fw $<TARGET_OBJECTS:rigidlift_fw_main>)
-target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
+target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
 
 # The same team with its links on real UDP sockets over loopback (hal/linux):
 # what the timing benchmarks run (tests/bench, rigidlift-rtbench).

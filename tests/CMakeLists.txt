@@ -87,7 +87,7 @@ add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT
 add_executable(rigidlift-fw-alloctrap $<TARGET_OBJECTS:rigidlift_fw_main>
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
-target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_hal_host CLI11::CLI11)
+target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
 add_executable(rt_alloc_trap_selftest ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap_selftest.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
@@ -124,3 +124,7 @@ add_test(NAME campaign_tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # Every core: alone.
 set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+# A paper-y flight's CAN bus log (candump -l) read back by python-can: RawCommand
+# at 1 kHz whose commands give back log.csv's thrusts (tests/sil/test_can_log.py).
+add_test(NAME can_log_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sil/test_can_log.py --sim ${campaign_sim})

@@ -26,6 +26,8 @@
 #include "firmware/config/role_params.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/vehicle.hpp"
+#include "firmware/runtime/board_devices.hpp"
+#include "firmware/sil/bus_devices.hpp"
 #include "hal/host/world_client.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/udp_link.hpp"
@@ -128,17 +130,21 @@ int main(int argc, char** argv) {
                 std::cerr << "rigidlift-fw: " << error << "\n";
                 return kExitBadInput;
             }
-        } else {
-            // The board's BMI160 (SPI) and DroneCAN ESC drivers come with the
-            // device-driver issue; until then only a served world can fly.
-            std::cerr << "rigidlift-fw: --hal linux: this build has no IMU or ESC drivers yet "
-                         "(BMI160 over spidev and DroneCAN over SocketCAN are the device-driver "
-                         "issue); use --hal host --world HOST:PORT\n";
-            return kExitBadInput;
         }
 
         const VehicleLinks plan = vehicleLinks(board, vehicle_id, map ? &*map : nullptr);
         hal::linux_board::MonotonicClock clock;
+        // The board's devices, opened before anything else starts: a board
+        // without them exits 2 naming the device and the reason.
+        std::unique_ptr<runtime::BoardDevices> board_devices;
+        if (!map) {
+            std::string error;
+            board_devices = runtime::BoardDevices::open(board, clock, error);
+            if (!board_devices) {
+                std::cerr << "rigidlift-fw: " << error << "\n";
+                return kExitBadInput;
+            }
+        }
         std::vector<UdpLink> links;
         links.reserve(control::kMaxVehicles + 2);
         VehicleIo io;
@@ -151,13 +157,26 @@ int main(int argc, char** argv) {
             links.push_back(openLink(plan.peers[k], "team link"));
             io.peers[k] = &links.back();
         }
-        const int slot = vehicleSlot(team_index);
-        links.push_back(openLink(
-            LinkEndpoints{worldLinkClientEndpoint(*map, slot), worldLinkServerEndpoint(*map, slot)},
-            "world link"));
-        hal::host::WorldClient world_client(links.back(), slot, clock);
-        io.imu = &world_client;
-        io.motors = &world_client;
+        // --hal host: the same drivers over bus models fed by the served world.
+        std::optional<hal::host::WorldClient> world_client;
+        std::optional<sil::LiveBusDevices> host_devices;
+        DeviceTasks* device_tasks = board_devices.get();
+        if (map) {
+            const int slot = vehicleSlot(team_index);
+            links.push_back(openLink(LinkEndpoints{worldLinkClientEndpoint(*map, slot),
+                                                   worldLinkServerEndpoint(*map, slot)},
+                                     "world link"));
+            world_client.emplace(links.back(), slot);
+            // The sensor errors come with the world's first frame.
+            host_devices.emplace(*world_client, clock,
+                                 sil::busDeviceSetup(board, hal::host::SimParams{}, 0, team_index));
+            io.imu = &host_devices->imu();
+            io.motors = &host_devices->motors();
+            device_tasks = &*host_devices;
+        } else {
+            io.imu = &board_devices->imu();
+            io.motors = &board_devices->motors();
+        }
 
         Vehicle vehicle(makeVehicleParams(board, vehicle_id), io);
         runtime::RuntimeOptions options;
@@ -169,7 +188,8 @@ int main(int argc, char** argv) {
         // A sanitizer's shadow memory is terabytes of reservations: never mlockall it.
         options.realtime.lock_memory = !kSanitizerBuild;
         options.log_dir = log_dir;
-        runtime::FlightRuntime runtime(vehicle, board, clock, world_client, options);
+        options.devices = device_tasks;
+        runtime::FlightRuntime runtime(vehicle, board, clock, *io.motors, options);
         std::string error;
         if (!runtime.start(error)) {
             std::cerr << "rigidlift-fw: " << error << "\n";
@@ -197,8 +217,11 @@ int main(int argc, char** argv) {
                   << " us, p99.9 <= " << us(r.lateness.quantileUpperBound(0.999)) << " us, max "
                   << us(r.lateness.max()) << " us; longest tick " << us(r.tick_max) << " us; "
                   << r.log_records_dropped
-                  << " log records dropped; world link: " << world_client.counters().rejected
-                  << " datagrams rejected\n";
+                  << " log records dropped";
+        if (world_client)
+            std::cerr << "; world link: " << world_client->counters().rejected
+                      << " datagrams rejected";
+        std::cerr << "\n";
         if (r.log_write_error) {
             std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
             return kExitFailure;

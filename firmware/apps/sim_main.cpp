@@ -79,7 +79,7 @@ int report(const sil::SimSummary& summary, const sil::Scenario& scenario, const 
 }
 
 int lockstep(const BoardConfig& board, const sil::Scenario& scenario, std::uint64_t seed,
-             const std::string& out_dir) {
+             const std::string& out_dir, bool can_log) {
     if (!makeDirectory(out_dir)) return kExitBadInput;
     CsvWriter log(out_dir + "/log.csv");
     if (!log.ok()) {
@@ -87,9 +87,15 @@ int lockstep(const BoardConfig& board, const sil::Scenario& scenario, std::uint6
         return kExitBadInput;
     }
     sil::LockstepSim sim(board, scenario, seed);
+    std::string error;
+    if (can_log && !sim.logBuses(out_dir, error)) {
+        std::cerr << "rigidlift-sim: " << error << "\n";
+        return kExitBadInput;
+    }
     sil::LockstepSim::writeHeader(log, board);
     const sil::SimSummary summary = sim.run(&log);
     if (!log.close()) std::cerr << "rigidlift-sim: warning: write error on log.csv\n";
+    if (!sim.closeBusLogs()) std::cerr << "rigidlift-sim: warning: write error on a can-ID.log\n";
     return report(summary, scenario, board, seed, out_dir);
 }
 
@@ -146,6 +152,7 @@ int main(int argc, char** argv) {
     std::int64_t seed = -1;
     int port = 20000;
     bool serve_mode = false, merge_mode = false, check_only = false;
+    std::string can_log = "on";
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
     app.add_option("--scenario", scenario_path, "scenario file (board/scenarios/*.toml)")
         ->required();
@@ -157,6 +164,10 @@ int main(int argc, char** argv) {
                    "sim.KEY=VALUE: override a world parameter of the scenario's [sim] table "
                    "(repeatable; applied after the table, same keys and ranges)")
         ->take_all();
+    app.add_option("--can-log", can_log,
+                   "write each vehicle's CAN bus to OUT/can-ID.log (candump -l format): on "
+                   "(the default for one run) or off (what campaigns pass)")
+        ->check(CLI::IsMember({"on", "off"}));
     app.add_flag("--check", check_only,
                  "only load and check the board, the scenario and the --set values (exit 0 or 2)");
     app.add_flag("--serve", serve_mode, "serve the world to live SIL processes in real time");
@@ -194,7 +205,7 @@ int main(int argc, char** argv) {
         if (check_only) return 0;
         if (serve_mode) return serve(board, scenario, used_seed, port, out_dir);
         if (merge_mode) return merge(board, scenario, used_seed, world_log, flight_log, out_dir);
-        return lockstep(board, scenario, used_seed, out_dir);
+        return lockstep(board, scenario, used_seed, out_dir, can_log == "on");
     } catch (const ConfigError& e) {
         std::cerr << "rigidlift-sim: " << e.what() << "\n";
         return kExitBadInput;

@@ -1,6 +1,8 @@
 #include "firmware/sil/lockstep_sim.hpp"
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 
 #include "base/rates.hpp"
@@ -39,10 +41,8 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
 
     ground_link_ =
         std::make_unique<hal::host::SimLinkPair>(clock_, hal::host::groundLinkParams(p), seed + 13);
-    SimTeamDevices devices = makeTeamDevices(*world_, clock_, p, seed, true);
-    clocks_ = std::move(devices.clocks);
-    imus_ = std::move(devices.imus);
-    motors_ = std::move(devices.motors);
+    devices_ = makeTeamDevices(*world_, clock_, board, p, seed);
+    clocks_ = std::move(devices_.clocks);
 
     follower_slot_of_vehicle_.assign(n, -1);
     for (int i = 0; i < n; ++i) {
@@ -54,8 +54,8 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     for (int i = 0; i < n; ++i) {
         VehicleIo io;
         io.clock = clocks_[i].get();
-        io.imu = imus_[i].get();
-        io.motors = motors_[i].get();
+        io.imu = &devices_.devices[i]->imu();
+        io.motors = &devices_.devices[i]->motors();
         if (i == leader_index_) {
             io.ground = &ground_link_->b();
             for (std::size_t k = 0; k < follower_links_.size(); ++k)
@@ -83,7 +83,35 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     // (the operator's first update, in the first step).
 }
 
-LockstepSim::~LockstepSim() = default;
+LockstepSim::~LockstepSim() {
+    closeBusLogs();
+}
+
+bool LockstepSim::logBuses(const std::string& dir, std::string& error) {
+    for (int i = 0; i < board_.vehicle_count; ++i) {
+        const std::string path = dir + "/can-" + std::to_string(board_.vehicles[i].id) + ".log";
+        std::FILE* f = std::fopen(path.c_str(), "w");
+        if (f == nullptr) {
+            error = path + ": " + std::strerror(errno);
+            return false;
+        }
+        bus_logs_.push_back(f);
+        // Each vehicle's bus is its own can0 (the file name says whose),
+        // stamped in simulated time: log.csv's t, not the vehicle's own clock.
+        devices_.devices[i]->logBusTo(f, "can0", -kVehicleClockOffset * (i + 1));
+    }
+    return true;
+}
+
+bool LockstepSim::closeBusLogs() {
+    bool ok = true;
+    for (std::size_t i = 0; i < bus_logs_.size(); ++i) {
+        ok = devices_.devices[i]->flushLog() && ok;
+        ok = std::fclose(bus_logs_[i]) == 0 && ok;
+    }
+    bus_logs_.clear();
+    return ok;
+}
 
 double LockstepSim::time() const noexcept {
     return hal::toSeconds(clock_.now());
@@ -99,7 +127,7 @@ void LockstepSim::applyEvents(double t) noexcept {
     const ActiveFaults f = activeFaults(scenario_, board_, t);
     ground_link_->setDown(f.ground_link_down);
     for (int i = 0; i < board_.vehicle_count; ++i) {
-        imus_[i]->setFailed(f.imu_failed[i]);
+        devices_.devices[i]->setImuFailed(f.imu_failed[i]);
         if (follower_slot_of_vehicle_[i] >= 0)
             follower_links_[follower_slot_of_vehicle_[i]]->setDown(f.follower_link_down[i]);
     }
@@ -117,15 +145,21 @@ void LockstepSim::step() noexcept {
     operator_.update(now, leader().status().mode, [this](link::Command c) { ground_->command(c); });
     ground_->tick();
     for (int i = 0; i < board_.vehicle_count; ++i) {
-        if (exited_[i]) continue;
+        VehicleBusDevices& devices = *devices_.devices[i];
+        if (exited_[i]) {
+            devices.stepBus();  // the ESCs outlive the firmware's process
+            continue;
+        }
         ShutdownEvents events;
-        exited_[i] =
-            tickVehicle(*vehicles_[i], shutdown_[i], stop_requests_[i], clocks_[i]->now(), events);
+        const hal::Nanoseconds own_now = clocks_[i]->now();
+        exited_[i] = tickVehicle(*vehicles_[i], shutdown_[i], stop_requests_[i], own_now, events);
         std::vector<ShutdownEvent>& log = shutdown_events_[i];
         for (int k = 0; k < events.count && log.size() < kMaxShutdownEvents; ++k)
             log.push_back(events.events[k]);
-        // Its process has ended: nothing drives the motors any more.
-        if (exited_[i]) motors_[i]->write(hal::RotorCommands{}, false);
+        // Its process has ended: as the board runtime does on its way out,
+        // the last write stops the motors (zeros, then ArmingStatus 0).
+        if (exited_[i]) devices.motors().write(hal::RotorCommands{}, false);
+        devices.afterTick(own_now);
     }
     ++ticks_;
 }

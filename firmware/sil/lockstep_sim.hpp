@@ -5,11 +5,15 @@
 //   2. the world integrates 1 ms, the clock advances 1 ms
 //   3. motion capture samples the world; the ground station streams
 //   4. every vehicle's firmware runs one 1 kHz tick (its IMU read, links, motors)
+//      through the real drivers, then its devices' after-tick work: the
+//      BMI160 start-up step when due, the CAN bus to the ESC models
+//      (firmware/sil/bus_devices.hpp), which set the world's rotors
 //   5. every 10 ms a log row
 // Each vehicle and the ground station sees its own clock (the simulated time
 // plus an offset), because boards' clocks are never synchronised.
 #pragma once
 
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -60,6 +64,13 @@ class LockstepSim {
     }
     double time() const noexcept;
     const hal::host::World& world() const noexcept { return *world_; }
+    VehicleBusDevices& devices(int index) noexcept { return *devices_.devices[index]; }
+    // Every frame on vehicle i's CAN bus to DIR/can-ID.log (candump -l, as
+    // can-utils and python-can read it; times are log.csv's t); false and
+    // `error` when a file cannot be opened. Call before run(); closeBusLogs()
+    // flushes and closes them.
+    bool logBuses(const std::string& dir, std::string& error);
+    bool closeBusLogs();
     const Vehicle& vehicle(int index) const noexcept { return *vehicles_[index]; }
     const LeaderCore& leader() const noexcept;
     const GroundStation& groundStation() const noexcept { return *ground_; }
@@ -83,8 +94,7 @@ class LockstepSim {
     std::unique_ptr<hal::host::SimLinkPair> ground_link_;
     std::vector<std::unique_ptr<hal::host::SimLinkPair>> follower_links_;  // by follower slot
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground
-    std::vector<std::unique_ptr<hal::host::SimImu>> imus_;
-    std::vector<std::unique_ptr<hal::host::SimMotors>> motors_;
+    SimTeamDevices devices_;
     std::vector<std::unique_ptr<Vehicle>> vehicles_;
     std::unique_ptr<GroundStation> ground_;
     int leader_index_ = 0;
@@ -95,6 +105,7 @@ class LockstepSim {
     std::vector<int> stop_requests_;
     std::vector<bool> exited_;
     std::vector<std::vector<ShutdownEvent>> shutdown_events_;  // reserved: no heap in step()
+    std::vector<std::FILE*> bus_logs_;
 
     std::int64_t ticks_ = 0;
 

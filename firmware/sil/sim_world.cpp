@@ -62,23 +62,19 @@ bool SimMocapSource::poll(MocapFix& fix) noexcept {
 }
 
 SimTeamDevices makeTeamDevices(hal::host::World& world, const hal::Clock& clock,
-                               const hal::host::SimParams& params, std::uint64_t seed,
-                               bool offset_clocks) {
+                               const BoardConfig& board, const hal::host::SimParams& params,
+                               std::uint64_t seed) {
     SimTeamDevices d;
     const int n = world.vehicleCount();
     for (int i = 0; i < n; ++i) {
-        const hal::Clock* own = &clock;
-        if (offset_clocks) {
-            d.clocks.push_back(
-                std::make_unique<hal::host::OffsetClock>(clock, kVehicleClockOffset * (i + 1)));
-            own = d.clocks.back().get();
-        }
-        d.imus.push_back(
-            std::make_unique<hal::host::SimImu>(world, i, *own, params, seed + 100 + i));
-        d.motors.push_back(std::make_unique<hal::host::SimMotors>(world, i));
+        d.clocks.push_back(
+            std::make_unique<hal::host::OffsetClock>(clock, kVehicleClockOffset * (i + 1)));
+        d.world_ends.push_back(std::make_unique<hal::host::WorldVehicle>(world, i));
+        hal::host::WorldVehicle& end = *d.world_ends.back();
+        d.devices.push_back(std::make_unique<VehicleBusDevices>(
+            end, end, *d.clocks.back(), busDeviceSetup(board, params, seed, i)));
     }
-    if (offset_clocks)
-        d.clocks.push_back(std::make_unique<hal::host::OffsetClock>(clock, kGroundClockOffset));
+    d.clocks.push_back(std::make_unique<hal::host::OffsetClock>(clock, kGroundClockOffset));
     return d;
 }
 

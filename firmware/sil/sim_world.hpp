@@ -11,8 +11,10 @@
 
 #include "firmware/config/board_config.hpp"
 #include "firmware/ground/ground_station.hpp"
+#include "firmware/sil/bus_devices.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "hal/host/offset_clock.hpp"
+#include "hal/host/device_truth.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
 
@@ -39,20 +41,21 @@ std::unique_ptr<hal::host::SimMocap> makeMocap(const hal::host::World& world,
 inline constexpr hal::Nanoseconds kVehicleClockOffset = 3'700'000'000;
 inline constexpr hal::Nanoseconds kGroundClockOffset = -1'300'000'000;
 
-// The vehicles' simulated devices on one world, in file order.
+// The vehicles' devices on one world, in file order: each vehicle's real
+// drivers over its bus models (firmware/sil/bus_devices.hpp).
 struct SimTeamDevices {
-    // Per vehicle, then the ground station's; empty when every device reads
-    // the world's own clock (the live SIL: each process has its own).
+    // Per vehicle, then the ground station's.
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks;
-    std::vector<std::unique_ptr<hal::host::SimImu>> imus;
-    std::vector<std::unique_ptr<hal::host::SimMotors>> motors;
+    std::vector<std::unique_ptr<hal::host::WorldVehicle>> world_ends;
+    std::vector<std::unique_ptr<VehicleBusDevices>> devices;
 };
 
-// IMU i's noise is seeded seed + 100 + i wherever a seed is flown, so the
-// lockstep run, the live SIL and the UDP team see the same samples.
+// Vehicle i's clock starts at (i + 1) kVehicleClockOffset; its IMU noise is
+// seeded seed + 100 + i wherever a seed is flown (busDeviceSetup), so the
+// lockstep run, the live SIL and the UDP team see the same sensor.
 SimTeamDevices makeTeamDevices(hal::host::World& world, const hal::Clock& clock,
-                               const hal::host::SimParams& params, std::uint64_t seed,
-                               bool offset_clocks);
+                               const BoardConfig& board, const hal::host::SimParams& params,
+                               std::uint64_t seed);
 
 // The scenario's faults with a duration (link losses, IMU faults) that are on
 // at scenario time t: each while t is in [t_event, t_event + duration).

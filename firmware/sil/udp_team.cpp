@@ -45,10 +45,8 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
     mocap_source_ = std::make_unique<SimMocapSource>(*mocap_, kGroundClockOffset);
 
-    SimTeamDevices devices = makeTeamDevices(*world_, clock_, p, seed, true);
-    clocks_ = std::move(devices.clocks);
-    imus_ = std::move(devices.imus);
-    motors_ = std::move(devices.motors);
+    devices_ = makeTeamDevices(*world_, clock_, board, p, seed);
+    clocks_ = std::move(devices_.clocks);
 
     // Links: the ground link first, then one per follower in file order.
     for (int k = 0; k < n; ++k) {
@@ -62,8 +60,8 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
 
     VehicleIo leader_io;
     leader_io.clock = clocks_[leader_index].get();
-    leader_io.imu = imus_[leader_index].get();
-    leader_io.motors = motors_[leader_index].get();
+    leader_io.imu = &devices_.devices[leader_index]->imu();
+    leader_io.motors = &devices_.devices[leader_index]->motors();
     leader_io.ground = leader_links_[0].get();
     for (int k = 1; k < n; ++k) leader_io.peers[k - 1] = leader_links_[k].get();
     leader_ = std::make_unique<LeaderCore>(makeLeaderParams(board), leader_io);
@@ -73,8 +71,9 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
         if (i == leader_index) continue;
         VehicleIo io;
         io.clock = clocks_[i].get();
-        io.imu = imus_[i].get();
-        io.motors = motors_[i].get();
+        io.imu = &devices_.devices[i]->imu();
+        io.motors = &devices_.devices[i]->motors();
+        follower_index_.push_back(i);
         io.peers[0] = far_links_[slot].get();
         followers_.push_back(
             std::make_unique<FollowerCore>(makeFollowerParams(board, board.vehicles[i].id), io));
@@ -94,7 +93,15 @@ void UdpTeam::tickLeader() noexcept {
 }
 
 void UdpTeam::stepOthers() noexcept {
-    for (auto& f : followers_) f->tick();
+    // The leader's devices after its (timed) tick, then each follower's tick
+    // and devices, as LockstepSim orders them.
+    const int leader_index = board_.leader_index;
+    devices_.devices[leader_index]->afterTick(clocks_[leader_index]->now());
+    for (std::size_t k = 0; k < followers_.size(); ++k) {
+        followers_[k]->tick();
+        const int i = follower_index_[k];
+        devices_.devices[i]->afterTick(clocks_[i]->now());
+    }
     world_->step();
     clock_.advance(base::kTickPeriod);
     mocap_->tick();

@@ -30,7 +30,6 @@
 #include "firmware/sil/sim_world.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/offset_clock.hpp"
-#include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
 #include "hal/linux/udp_link.hpp"
 
@@ -78,8 +77,8 @@ class UdpTeam {
     std::unique_ptr<hal::host::SimMocap> mocap_;
     std::unique_ptr<SimMocapSource> mocap_source_;
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground
-    std::vector<std::unique_ptr<hal::host::SimImu>> imus_;
-    std::vector<std::unique_ptr<hal::host::SimMotors>> motors_;
+    SimTeamDevices devices_;  // the drivers over their bus models
+    std::vector<int> follower_index_;  // team index of each follower
     // Sockets: leader ends (ground first, then per follower) and the far ends.
     std::vector<std::unique_ptr<hal::linux_board::UdpLink>> leader_links_;
     std::vector<std::unique_ptr<hal::linux_board::UdpLink>> far_links_;

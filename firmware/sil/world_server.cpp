@@ -64,9 +64,10 @@ WorldServer::WorldServer(const BoardConfig& board, const Scenario& scenario, std
     const hal::host::SimParams& p = scenario.sim;
     world_ = makeWorld(board, scenario, seed);
     mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
-    SimTeamDevices devices = makeTeamDevices(*world_, clock_, p, seed, false);
-    imus_ = std::move(devices.imus);
-    motors_ = std::move(devices.motors);
+    // The sensors themselves run in each firmware process (its bus models);
+    // the world draws their errors exactly as the lockstep run does.
+    for (int i = 0; i < n_; ++i) imu_errors_.push_back(busDeviceSetup(board, p, seed, i).imu_model);
+    imu_failed_.assign(static_cast<std::size_t>(n_), false);
 
     const LoopbackMap map{"127.0.0.1", world_port};
     slots_.resize(static_cast<std::size_t>(n_) + 1);
@@ -134,7 +135,7 @@ void WorldServer::drain(Nanoseconds now) noexcept {
 void WorldServer::applyEvents(double t) noexcept {
     // IMU faults (the links' are refused in --serve: they are real sockets).
     const ActiveFaults f = activeFaults(scenario_, board_, t);
-    for (int i = 0; i < n_; ++i) imus_[i]->setFailed(f.imu_failed[i]);
+    for (int i = 0; i < n_; ++i) imu_failed_[i] = f.imu_failed[i];
     applyDisturbances(*world_, scenario_, t);
 }
 
@@ -150,7 +151,7 @@ void WorldServer::applyMotors(Nanoseconds now) noexcept {
             stats_.last_motor_t_before_timeout[1 + i] = slot.last_rx_world_t;
         }
         const bool armed = slot.heard && !slot.timed_out && slot.armed;
-        motors_[i]->write(slot.commands, armed);
+        world_->setRotorCommands(i, slot.commands, armed);
     }
 }
 
@@ -166,15 +167,20 @@ void WorldServer::step(Nanoseconds now) noexcept {
     mocap_->tick();
     std::array<std::uint8_t, wire::kMaxSize> buffer{};
     for (int i = 0; i < n_; ++i) {
-        hal::ImuSample sample;
-        if (!imus_[i]->read(sample)) continue;
+        const hal::host::ImuTruth truth = world_->imuTruth(i);
+        const hal::host::Bmi160ModelParams& e = imu_errors_[i];
         wire::ImuFrame f;
         f.slot = static_cast<std::uint8_t>(1 + i);
-        f.world_time = sample.time;
+        f.world_time = clock_.now();
         for (int k = 0; k < 3; ++k) {
-            f.gyro[k] = sample.gyro[k];
-            f.accel[k] = sample.accel[k];
+            f.gyro[k] = truth.gyro[k];
+            f.accel[k] = truth.accel[k];
         }
+        f.failed = imu_failed_[i];
+        f.gyro_bias = e.gyro_bias;
+        f.gyro_noise_density = e.gyro_noise_density;
+        f.accel_noise_density = e.accel_noise_density;
+        f.noise_seed = e.seed;
         send(1 + i, std::span(buffer.data(), wire::encode(f, buffer)));
     }
     hal::host::MocapSample m;

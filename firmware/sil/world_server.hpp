@@ -32,6 +32,7 @@
 #include "firmware/record/csv_writer.hpp"
 #include "firmware/sil/scenario.hpp"
 #include "hal/host/lockstep_clock.hpp"
+#include "hal/host/bmi160_model.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
 #include "hal/linux/udp_link.hpp"
@@ -105,8 +106,10 @@ class WorldServer {
     hal::host::LockstepClock clock_;
     std::unique_ptr<hal::host::World> world_;
     std::unique_ptr<hal::host::SimMocap> mocap_;
-    std::vector<std::unique_ptr<hal::host::SimImu>> imus_;
-    std::vector<std::unique_ptr<hal::host::SimMotors>> motors_;
+    // Per vehicle: the IMU's errors as busDeviceSetup draws them for this
+    // seed (sent in every ImuFrame), and the scenario's imu_fault now.
+    std::vector<hal::host::Bmi160ModelParams> imu_errors_;
+    std::vector<bool> imu_failed_;
     std::vector<Slot> slots_;
     bool started_ = false;
     hal::Nanoseconds start_ns_ = 0;  // CLOCK_MONOTONIC of world time 0 (moved on by slips)

@@ -1,7 +1,13 @@
-// A `rigidlift-fw --hal host` process's devices: the IMU and the ESCs of its
-// vehicle in the world served by `rigidlift-sim --serve`, over one datagram
-// link (UDP on loopback; hal/host/world_wire.hpp). Same interfaces as the
-// board's drivers, so the firmware cannot tell them apart. No allocation.
+// A `rigidlift-fw --hal host` process's end of the world served by
+// `rigidlift-sim --serve`, over one datagram link (UDP on loopback;
+// hal/host/world_wire.hpp). It is what the process's bus models see of the
+// world: the vehicle's IMU truth (ImuTruthSource, for the BMI160 model) and
+// its rotors (RotorSink, driven by the ESC models). The drivers above the
+// models cannot tell them from the board's chips. No allocation.
+//
+// Per tick (firmware/sil/bus_devices.hpp's after-tick, on the tick's thread):
+// poll() takes the newest world frame, the bus models run, flush() sends the
+// rotors' commands as one MotorFrame.
 #pragma once
 
 #include <array>
@@ -9,42 +15,47 @@
 
 #include "hal/clock.hpp"
 #include "hal/datagram_link.hpp"
+#include "hal/host/device_truth.hpp"
 #include "hal/host/world_wire.hpp"
-#include "hal/imu.hpp"
-#include "hal/motors.hpp"
 
 namespace rigidlift::hal::host {
 
-class WorldClient final : public Imu, public Motors {
+class WorldClient final : public ImuTruthSource, public RotorSink {
   public:
     struct Counters {
         std::uint64_t imu_frames = 0;
         std::uint64_t rejected = 0;  // failed a world-wire check, or meant for another slot
         std::uint64_t send_failures = 0;
-        // read() calls that stopped at hal::kMaxDatagramsPerTick datagrams.
+        // poll() calls that stopped at hal::kMaxDatagramsPerTick datagrams.
         std::uint64_t reads_at_bound = 0;
     };
 
-    // `slot` is this process's (1 + team index); `clock` stamps the samples
-    // on receipt, as a driver stamps its data-ready interrupt.
-    WorldClient(DatagramLink& link, int slot, const Clock& clock) noexcept
-        : link_(link), slot_(static_cast<std::uint8_t>(slot)), clock_(clock) {}
+    // `slot` is this process's (1 + team index).
+    WorldClient(DatagramLink& link, int slot) noexcept
+        : link_(link), slot_(static_cast<std::uint8_t>(slot)) {}
 
-    // Imu: the newest sample among the datagrams read, at most
-    // kMaxDatagramsPerTick of them (the rest wait for the next read).
-    bool read(ImuSample& sample) noexcept override;
-    // Motors: one MotorFrame to the world.
-    void write(const RotorCommands& commands, bool armed) noexcept override;
-    ImuFault fault() const noexcept override { return ImuFault::kNone; }
-    EscHealth health() const noexcept override { return {}; }
+    // Reads at most kMaxDatagramsPerTick datagrams (the rest wait for the
+    // next poll) and keeps the newest frame; true when one arrived.
+    bool poll() noexcept;
+    // The newest frame's truth (zero before the first).
+    ImuTruth imuTruth() const noexcept override { return truth_; }
+    void setRotor(int rotor, double command, bool running) noexcept override;
+    // One MotorFrame with the four rotors as the ESC models last set them.
+    void flush() noexcept;
 
+    bool heard() const noexcept { return counters_.imu_frames > 0; }
+    // The newest frame's other fields: the scenario's IMU fault and the
+    // sensor's errors as the world drew them.
+    const wire::ImuFrame& lastFrame() const noexcept { return frame_; }
     const Counters& counters() const noexcept { return counters_; }
 
   private:
     DatagramLink& link_;
     std::uint8_t slot_;
-    const Clock& clock_;
     std::array<std::uint8_t, wire::kMaxSize> buffer_{};
+    wire::ImuFrame frame_{};
+    ImuTruth truth_{};
+    std::array<double, kRotorsPerVehicle> rotors_{};
     Counters counters_{};
 };
 

@@ -1,9 +1,9 @@
-// A `rigidlift-fw --hal host` process's IMU and ESCs over the world link: the
-// newest sample of its own slot is taken and stamped on receipt, every other
-// datagram is counted and dropped, and each motor write becomes one frame.
-// The link here is the simulator's channel (no sockets needed to test the
-// framing; the live SIL tests run it over real UDP), except for the flood,
-// which runs over a real socket on loopback.
+// A `rigidlift-fw --hal host` process's end of the world link: the newest
+// frame of its own slot gives the truth the bus models read, every other
+// datagram is counted and dropped, and flush() sends the rotors the ESC
+// models set as one frame. The link here is the simulator's channel (no
+// sockets needed to test the framing; the live SIL tests run it over real
+// UDP), except for the flood, which runs over a real socket on loopback.
 #include <array>
 #include <chrono>
 #include <thread>
@@ -21,12 +21,15 @@ using namespace rigidlift::hal::host;
 
 namespace {
 
-void sendImu(DatagramLink& link, int slot, double gyro_x) {
+void sendImu(DatagramLink& link, int slot, double gyro_x, bool failed = false) {
     wire::ImuFrame f;
     f.slot = static_cast<std::uint8_t>(slot);
     f.world_time = 5;
     f.gyro = {gyro_x, 0.0, 0.0};
     f.accel = {0.0, 0.0, 9.81};
+    f.failed = failed;
+    f.gyro_noise_density = 1e-4;
+    f.noise_seed = 77;
     std::array<std::uint8_t, wire::kMaxSize> buffer{};
     const std::size_t n = wire::encode(f, buffer);
     CHECK(n > 0);
@@ -37,32 +40,40 @@ void sendImu(DatagramLink& link, int slot, double gyro_x) {
 
 TEST_GROUP(WorldClient){};
 
-TEST(WorldClient, TakesTheNewestSampleOfItsOwnSlot) {
+TEST(WorldClient, TakesTheNewestFrameOfItsOwnSlot) {
     LockstepClock clock;
     SimLinkPair pair(clock, LinkParams{0.0, 0.0, 0.0}, 1);
-    WorldClient client(pair.b(), 2, clock);
-    ImuSample s;
-    CHECK_FALSE(client.read(s));
+    WorldClient client(pair.b(), 2);
+    CHECK_FALSE(client.poll());
+    CHECK_FALSE(client.heard());
     sendImu(pair.a(), 2, 0.1);
     sendImu(pair.a(), 3, 0.7);  // another vehicle's
-    sendImu(pair.a(), 2, 0.2);
+    sendImu(pair.a(), 2, 0.2, true);
     const std::array<std::uint8_t, 3> junk{1, 2, 3};
     pair.a().send(junk);
     clock.advance(1'000'000);
-    CHECK(client.read(s));
-    DOUBLES_EQUAL(0.2, s.gyro.x(), 0.0);
-    DOUBLES_EQUAL(9.81, s.accel.z(), 0.0);
-    LONGS_EQUAL(1'000'000, s.time);  // stamped on receipt, on the process's clock
+    CHECK(client.poll());
+    DOUBLES_EQUAL(0.2, client.imuTruth().gyro.x(), 0.0);
+    DOUBLES_EQUAL(9.81, client.imuTruth().accel.z(), 0.0);
+    CHECK(client.lastFrame().failed);
+    DOUBLES_EQUAL(1e-4, client.lastFrame().gyro_noise_density, 0.0);
+    CHECK_EQUAL(77u, client.lastFrame().noise_seed);
     LONGS_EQUAL(2, client.counters().imu_frames);
     LONGS_EQUAL(2, client.counters().rejected);
-    CHECK_FALSE(client.read(s));
+    CHECK_FALSE(client.poll());
+    DOUBLES_EQUAL(0.2, client.imuTruth().gyro.x(), 0.0);  // kept until the next frame
 }
 
-TEST(WorldClient, EachWriteIsOneMotorFrameClampedToTheUnitRange) {
+TEST(WorldClient, FlushSendsTheRotorsAsOneMotorFrame) {
     LockstepClock clock;
     SimLinkPair pair(clock, LinkParams{0.0, 0.0, 0.0}, 1);
-    WorldClient client(pair.b(), 1, clock);
-    client.write(RotorCommands{0.5, 1.2, -0.1, 0.25}, true);
+    WorldClient client(pair.b(), 1);
+    client.setRotor(0, 0.5, true);
+    client.setRotor(1, 1.2, true);   // clamped to the unit range
+    client.setRotor(2, -0.1, true);  // likewise
+    client.setRotor(3, 0.25, false);  // a stopped ESC: 0
+    client.setRotor(4, 0.9, true);    // no such rotor: ignored
+    client.flush();
     std::array<std::uint8_t, wire::kMaxSize> buffer{};
     const int n = pair.a().receive(buffer);
     CHECK(n > 0);
@@ -70,33 +81,30 @@ TEST(WorldClient, EachWriteIsOneMotorFrameClampedToTheUnitRange) {
     CHECK(wire::decode(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
                        f) == wire::Status::kOk);
     LONGS_EQUAL(1, f.slot);
-    CHECK(f.armed);
     DOUBLES_EQUAL(0.5, f.commands[0], 0.0);
     DOUBLES_EQUAL(1.0, f.commands[1], 0.0);
     DOUBLES_EQUAL(0.0, f.commands[2], 0.0);
-    DOUBLES_EQUAL(0.25, f.commands[3], 0.0);
+    DOUBLES_EQUAL(0.0, f.commands[3], 0.0);
     LONGS_EQUAL(0, pair.a().receive(buffer));
 }
 
-TEST(WorldClient, AFloodIsReadAtMostTheBoundPerReadTheRestNextRead) {
+TEST(WorldClient, AFloodIsReadAtMostTheBoundPerPollTheRestNextPoll) {
     std::string error;
     linux_board::UdpLinkPair p = linux_board::openUdpLinkPair("127.0.0.1", error);
     CHECK(p.a && p.b);
-    LockstepClock clock;
-    WorldClient client(*p.b, 2, clock);
+    WorldClient client(*p.b, 2);
     const int bound = kMaxDatagramsPerTick;
     for (int k = 1; k <= 2 * bound + 3; ++k) sendImu(*p.a, 2, k);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // loopback has delivered
-    ImuSample s;
-    // Each read takes the newest of the datagrams it read, not of all waiting.
-    CHECK(client.read(s));
-    DOUBLES_EQUAL(bound, s.gyro.x(), 0.0);
-    CHECK(client.read(s));
-    DOUBLES_EQUAL(2 * bound, s.gyro.x(), 0.0);
+    // Each poll takes the newest of the datagrams it read, not of all waiting.
+    CHECK(client.poll());
+    DOUBLES_EQUAL(bound, client.imuTruth().gyro.x(), 0.0);
+    CHECK(client.poll());
+    DOUBLES_EQUAL(2 * bound, client.imuTruth().gyro.x(), 0.0);
     LONGS_EQUAL(2, client.counters().reads_at_bound);
-    CHECK(client.read(s));
-    DOUBLES_EQUAL(2 * bound + 3, s.gyro.x(), 0.0);
-    CHECK_FALSE(client.read(s));
+    CHECK(client.poll());
+    DOUBLES_EQUAL(2 * bound + 3, client.imuTruth().gyro.x(), 0.0);
+    CHECK_FALSE(client.poll());
     LONGS_EQUAL(2 * bound + 3, client.counters().imu_frames);
     LONGS_EQUAL(2, client.counters().reads_at_bound);
 }

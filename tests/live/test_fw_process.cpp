@@ -54,8 +54,14 @@ TEST(FwProcess, BadBootInputIsNamedAndExitsTwo) {
         runFw({"--board", board, "--vehicle", "1", "--hal", "host", "--world", "127.0.0.1:65400"},
               "port"),
         "the port must be 1..64536");
-    expectBadInput(runFw({"--board", board, "--vehicle", "1", "--hal", "linux"}, "linux"),
-                   "no IMU or ESC drivers yet");
+    // --hal linux opens the team file's devices ([imu] device defaults to
+    // /dev/spidev3.0); this machine has no spidev, and the message says which
+    // device and why, nothing about drivers.
+    {
+        const Result r = runFw({"--board", board, "--vehicle", "1", "--hal", "linux"}, "linux");
+        expectBadInput(r, "rigidlift-fw: /dev/spidev3.0: No such file or directory");
+        CHECK_TEXT(r.output.find("driver") == std::string::npos, r.output.c_str());
+    }
     const std::string id_file = "/tmp/rigidlift-fw-" + std::to_string(::getpid()) + ".id";
     std::ofstream(id_file) << "two\n";
     expectBadInput(runFw({"--board", board, "--vehicle-file", id_file, "--hal", "host", "--world",
