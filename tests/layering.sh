@@ -28,12 +28,13 @@ check control '#include *"(hal|drivers|firmware)/' "control/ must not include ha
 check control '#include *<(iostream|fstream|cstdio|thread|mutex|chrono|vector|string|map|memory|functional)>' \
     "control/ is pure math: no I/O, threads, clocks or heap containers"
 check control '(\bnew [A-Za-z_:<]|\bmalloc\(|\bthrow\b)' "control/ must not allocate or throw"
-check hal '#include *"firmware/' "hal/ must not include firmware/"
+check hal '#include *"(firmware|drivers)/' "hal/ must not include firmware/ or drivers/ (the bus models speak the protocols themselves)"
 check hal/linux '#include *"hal/host/' "hal/linux must not include hal/host (the board build carries no simulator)"
-check drivers '#include *"(hal/host|firmware)/' "drivers/ must not include hal/host/ or firmware/"
+check drivers '#include *"(hal/host|hal/linux|firmware)/' "drivers/ must not include a HAL backend or firmware/ (a driver cannot tell a model from a chip)"
 core_files=$(find "$root/firmware" -maxdepth 1 \( -name '*.hpp' -o -name '*.cpp' \))
 core_check() { # forbidden-regex, why
-    hits=$(grep -nE "$1" $core_files "$root"/drivers/*/*.hpp "$root"/drivers/*/*.cpp 2>/dev/null)
+    hits=$(grep -nE "$1" $core_files "$root"/drivers/*.hpp "$root"/drivers/*.cpp \
+        "$root"/drivers/*/*.hpp "$root"/drivers/*/*.cpp 2>/dev/null)
     if [ -n "$hits" ]; then
         echo "layering: $2" >&2
         echo "$hits" >&2

@@ -24,10 +24,10 @@
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/network_config.hpp"
 #include "firmware/config/role_params.hpp"
-#include "firmware/runtime/flight_runtime.hpp"
-#include "firmware/vehicle.hpp"
 #include "firmware/runtime/board_devices.hpp"
+#include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/sil/bus_devices.hpp"
+#include "firmware/vehicle.hpp"
 #include "hal/host/world_client.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/udp_link.hpp"
@@ -216,8 +216,7 @@ int main(int argc, char** argv) {
                   << " us, p99 <= " << us(r.lateness.quantileUpperBound(0.99))
                   << " us, p99.9 <= " << us(r.lateness.quantileUpperBound(0.999)) << " us, max "
                   << us(r.lateness.max()) << " us; longest tick " << us(r.tick_max) << " us; "
-                  << r.log_records_dropped
-                  << " log records dropped";
+                  << r.log_records_dropped << " log records dropped";
         if (world_client)
             std::cerr << "; world link: " << world_client->counters().rejected
                       << " datagrams rejected";

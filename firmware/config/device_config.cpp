@@ -76,8 +76,7 @@ void readEsc(TomlFields& t, EscDeviceConfig& esc) {
     esc.command_timeout =
         t.number("command_timeout", esc.command_timeout, Range::closed(0.002, 5.0));
     esc.full_rpm = t.number("full_rpm", esc.full_rpm, Range::closed(0.0, 200000.0));
-    esc.rpm_tolerance =
-        t.number("rpm_tolerance", esc.rpm_tolerance, Range::closed(1.0, 200000.0));
+    esc.rpm_tolerance = t.number("rpm_tolerance", esc.rpm_tolerance, Range::closed(1.0, 200000.0));
 }
 
 }  // namespace

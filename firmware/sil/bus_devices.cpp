@@ -65,8 +65,7 @@ void VehicleBusDevices::setImuFailed(bool failed) noexcept {
                                   : hal::host::Bmi160Model::Presence::kPresent);
 }
 
-void VehicleBusDevices::logBusTo(std::FILE* out, const char* interface,
-                                 hal::Nanoseconds epoch) {
+void VehicleBusDevices::logBusTo(std::FILE* out, const char* interface, hal::Nanoseconds epoch) {
     candump_ = std::make_unique<hal::host::CandumpLog>(out, interface, epoch);
     bus_.setObserver(candump_.get());
 }

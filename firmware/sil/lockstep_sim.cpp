@@ -2,8 +2,8 @@
 
 #include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 
 #include "base/rates.hpp"
 #include "firmware/config/role_params.hpp"

@@ -13,8 +13,8 @@
 #include "firmware/ground/ground_station.hpp"
 #include "firmware/sil/bus_devices.hpp"
 #include "firmware/sil/scenario.hpp"
-#include "hal/host/offset_clock.hpp"
 #include "hal/host/device_truth.hpp"
+#include "hal/host/offset_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
 

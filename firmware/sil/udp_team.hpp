@@ -77,7 +77,7 @@ class UdpTeam {
     std::unique_ptr<hal::host::SimMocap> mocap_;
     std::unique_ptr<SimMocapSource> mocap_source_;
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground
-    SimTeamDevices devices_;  // the drivers over their bus models
+    SimTeamDevices devices_;           // the drivers over their bus models
     std::vector<int> follower_index_;  // team index of each follower
     // Sockets: leader ends (ground first, then per follower) and the far ends.
     std::vector<std::unique_ptr<hal::linux_board::UdpLink>> leader_links_;

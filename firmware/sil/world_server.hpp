@@ -1,7 +1,9 @@
 // The live SIL's world (`rigidlift-sim --serve`): the host world of the
-// lockstep simulator (World, the true team, SimImu, SimMocap) served in REAL
+// lockstep simulator (World, the true team, SimMocap) served in REAL
 // time over UDP on loopback to separate processes: every `rigidlift-fw --hal
-// host` gets its vehicle's IMU samples and sends its rotor commands, the
+// host` gets its vehicle's IMU truth and sensor errors (its BMI160 model and
+// the driver run in that process) and sends the rotor commands its ESC models
+// drive; the
 // ground station (`rigidlift-gcs --mocap world`) gets the motion-capture
 // frames. The wire is hal/host/world_wire.hpp, the ports the loopback map of
 // firmware/config/network_config.hpp (slot 0 ground station, 1 + team index each
@@ -12,10 +14,11 @@
 // time equals the real time elapsed since the start (a late wake-up catches
 // up, at most kMaxCatchUp steps; beyond that the world slips behind real time
 // and the slip is counted). Each world step, in order:
-//   1. scenario disturbances and faults due now (imu_fault: no IMU frames)
+//   1. scenario disturbances and faults due now (imu_fault: the frames say
+//      so, and the process's BMI160 model stops answering on its bus)
 //   2. every vehicle's latest rotor commands into the world (ESC timeout below)
 //   3. the world integrates 1 ms, the world clock advances 1 ms
-//   4. every vehicle gets its IMU sample; the ground station any mocap frame
+//   4. every vehicle gets its IMU truth; the ground station any mocap frame
 //   5. a world.csv row
 #pragma once
 
@@ -31,8 +34,8 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/record/csv_writer.hpp"
 #include "firmware/sil/scenario.hpp"
-#include "hal/host/lockstep_clock.hpp"
 #include "hal/host/bmi160_model.hpp"
+#include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
 #include "hal/linux/udp_link.hpp"

@@ -29,46 +29,6 @@ double wrapAngle(double a) {
 
 }  // namespace
 
-// ---------------------------------------------------------------- SimImu
-
-SimImu::SimImu(const World& world, int vehicle, const Clock& clock, const SimParams& params,
-               std::uint64_t seed)
-    : world_(world),
-      vehicle_(vehicle),
-      clock_(clock),
-      rng_(mixSeed(seed, 0)),
-      period_(periodOf(params.imu_rate)),
-      next_due_(clock.now()),
-      // sigma_d = density * sqrt(rate) (see the class comment).
-      gyro_sigma_(params.gyro_noise_density * std::sqrt(params.imu_rate)),
-      accel_sigma_(params.accel_noise_density * std::sqrt(params.imu_rate)) {
-    for (int k = 0; k < 3; ++k)
-        gyro_bias_[k] = (rng_.uniform() < 0.5 ? -1.0 : 1.0) * params.gyro_bias;
-}
-
-bool SimImu::read(ImuSample& sample) noexcept {
-    const Nanoseconds now = clock_.now();
-    if (now < next_due_) return false;
-    // Next boundary strictly after now, on the grid: skipped periods are lost.
-    next_due_ += ((now - next_due_) / period_ + 1) * period_;
-    if (failed_) return false;
-    const ImuTruth truth = world_.imuTruth(vehicle_);
-    sample.time = now;
-    for (int k = 0; k < 3; ++k) {
-        sample.gyro[k] = truth.gyro[k] + gyro_bias_[k] + gyro_sigma_ * rng_.normal();
-        sample.accel[k] = truth.accel[k] + accel_sigma_ * rng_.normal();
-    }
-    return true;
-}
-
-// ---------------------------------------------------------------- SimMotors
-
-void SimMotors::write(const RotorCommands& commands, bool armed) noexcept {
-    last_ = commands;
-    armed_ = armed;
-    world_.setRotorCommands(vehicle_, commands, armed);
-}
-
 // ---------------------------------------------------------------- SimMocap
 
 SimMocap::SimMocap(const World& world, const Clock& clock, const SimParams& params,

@@ -1,5 +1,7 @@
-// Simulated devices over the World, behind the same HAL interfaces as the
-// board's drivers: the firmware core cannot tell them apart. Every model is
+// Simulated devices over the World that the firmware does not reach through a
+// driver: the motion capture (the ground station's) and the Wi-Fi links. The
+// IMU and the ESCs are bus models under the real drivers
+// (hal/host/bmi160_model, esc_model; firmware/sil/bus_devices). Every model is
 // judged on the lockstep clock, owns its seeded random source (same seed, same
 // output bit for bit) and allocates nothing after construction.
 // The defaults live in SimParams (hal/host/world.hpp), one name each.
@@ -17,62 +19,6 @@
 #include "hal/motors.hpp"
 
 namespace rigidlift::hal::host {
-
-// Vehicle i's IMU: the world's true gyro and specific force at that vehicle
-// (World::imuTruth, its own body frame, lever arm included) plus white noise
-// and a constant gyro bias. The per-sample sigma is density * sqrt(imu_rate):
-// the discrete equivalent of continuous white noise of that density sampled
-// every 1/imu_rate s (sigma_d = sigma_c / sqrt(dt), the Allan-variance
-// convention of the datasheets). The bias is gyro_bias on each axis with a
-// sign drawn from the seed.
-class SimImu final : public Imu {
-  public:
-    SimImu(const World& world, int vehicle, const Clock& clock, const SimParams& params,
-           std::uint64_t seed);
-
-    // A new sample when a 1/imu_rate period boundary has passed since the last
-    // one (missed periods are skipped, as a FIFO-less driver would); stamped
-    // with the clock's now and the world's state at that moment.
-    bool read(ImuSample& sample) noexcept override;
-    ImuFault fault() const noexcept override { return ImuFault::kNone; }
-
-    // imu_fault events: while failed, read() returns no samples.
-    void setFailed(bool failed) noexcept { failed_ = failed; }
-    void setGyroBias(const Vec3& bias) noexcept { gyro_bias_ = bias; }
-    const Vec3& gyroBias() const noexcept { return gyro_bias_; }
-    double gyroSigma() const noexcept { return gyro_sigma_; }    // rad/s per sample
-    double accelSigma() const noexcept { return accel_sigma_; }  // m/s^2 per sample
-
-  private:
-    const World& world_;
-    int vehicle_;
-    const Clock& clock_;
-    SimRandom rng_;
-    Nanoseconds period_;
-    Nanoseconds next_due_;
-    double gyro_sigma_;
-    double accel_sigma_;
-    Vec3 gyro_bias_;
-    bool failed_ = false;
-};
-
-// Vehicle i's four ESCs: forwards the commands to the world's rotors.
-// write(..., false) spins the rotors down through the motor lag; the
-// simulator calls World::kill() for a kill that stops them at once.
-class SimMotors final : public Motors {
-  public:
-    SimMotors(World& world, int vehicle) : world_(world), vehicle_(vehicle) {}
-    void write(const RotorCommands& commands, bool armed) noexcept override;
-    EscHealth health() const noexcept override { return {}; }
-    const RotorCommands& lastCommands() const noexcept { return last_; }
-    bool lastArmed() const noexcept { return armed_; }
-
-  private:
-    World& world_;
-    int vehicle_;
-    RotorCommands last_{};
-    bool armed_ = false;
-};
 
 struct MocapSample {
     Nanoseconds time = 0;          // when the cameras took it (clock time)

@@ -67,7 +67,6 @@ struct SimParams {
     double mocap_yaw_noise = 0.002;        // rad, 1 sigma
 
     // IMU (BMI160 typical figures).
-    double imu_rate = 1000.0;                          // Hz
     double gyro_noise_density = 0.007 * M_PI / 180.0;  // rad/s/sqrt(Hz) (0.007 deg/s/sqrt(Hz))
     double accel_noise_density = 180e-6 * 9.80665;     // m/s^2/sqrt(Hz) (180 micro-g/sqrt(Hz))
     double gyro_bias = 0.1 * M_PI / 180.0;             // rad/s per axis (0.1 deg/s), random sign

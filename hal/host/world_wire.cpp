@@ -166,8 +166,8 @@ Status decode(std::span<const std::uint8_t> d, ImuFrame& m) noexcept {
     out.gyro_noise_density = r.f64();
     out.accel_noise_density = r.f64();
     out.noise_seed = r.u64();
-    if (!r.finite() || out.slot == 0 || out.world_time < 0 || failed > 1 ||
-        out.gyro_bias < 0.0 || out.gyro_noise_density < 0.0 || out.accel_noise_density < 0.0)
+    if (!r.finite() || out.slot == 0 || out.world_time < 0 || failed > 1 || out.gyro_bias < 0.0 ||
+        out.gyro_noise_density < 0.0 || out.accel_noise_density < 0.0)
         return Status::kBadField;
     out.failed = failed == 1;
     m = out;

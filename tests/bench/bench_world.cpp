@@ -1,7 +1,9 @@
 // World cost per 1 kHz lockstep tick: one World::step() plus what the
-// simulator does around it every tick (every vehicle's motor write and IMU
-// read, the mocap tick and read, one follower link datagram each way), for
+// simulator does around it every tick (every vehicle's rotor commands and IMU
+// truth, the mocap tick and read, one follower link datagram each way), for
 // n = 2, 4, 8 vehicles on a ring, tilted alternately, hovering in the air.
+// The drivers and bus models between the world and the firmware are
+// BM_VehicleBusDevicesTick (bench_devices.cpp).
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -28,13 +30,6 @@ void BM_WorldStep(benchmark::State& state) {
     const control::TeamDescription team = trueTeam(ringTeam(n), params, 1);
     LockstepClock clock;
     World world(team, params, Vec3::Zero(), 0.0);
-    // Devices hold references: built once, in place (setup, not measured).
-    std::array<std::unique_ptr<SimImu>, kMaxVehicles> imus;
-    std::array<std::unique_ptr<SimMotors>, kMaxVehicles> motors;
-    for (int i = 0; i < n; ++i) {
-        imus[i] = std::make_unique<SimImu>(world, i, clock, params, 10 + i);
-        motors[i] = std::make_unique<SimMotors>(world, i);
-    }
     SimMocap mocap(world, clock, params, 2);
     SimLinkPair link(clock, followerLinkParams(params), 3);
     world.setState(Vec3(0, 0, 1e6), Vec3::Zero(), control::Mat3::Identity(), Vec3::Zero());
@@ -44,14 +39,13 @@ void BM_WorldStep(benchmark::State& state) {
         world.mass().mass * team.gravity / (n * team.max_thrust);  // per rotor, kf = 0
     std::array<std::uint8_t, 64> datagram{};
     std::array<std::uint8_t, 256> rx{};
-    ImuSample sample;
     MocapSample frame;
     for (auto _ : state) {
         for (int i = 0; i < n; ++i)
-            motors[i]->write({hover + 0.01, hover - 0.01, hover, hover}, true);
+            world.setRotorCommands(i, {hover + 0.01, hover - 0.01, hover, hover}, true);
         world.step();
         clock.advance(kNanosecondsPerSecond / 1000);
-        for (int i = 0; i < n; ++i) benchmark::DoNotOptimize(imus[i]->read(sample));
+        for (int i = 0; i < n; ++i) benchmark::DoNotOptimize(world.imuTruth(i));
         mocap.tick();
         benchmark::DoNotOptimize(mocap.read(frame));
         link.a().send(datagram);

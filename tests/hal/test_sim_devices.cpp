@@ -1,4 +1,4 @@
-// Simulated devices over the world: IMU, motors, motion capture, links.
+// Simulated devices over the world: motion capture, links.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -49,97 +49,6 @@ std::uint32_t seqOf(const std::array<std::uint8_t, 256>& b) {
 }
 
 }  // namespace
-
-TEST_GROUP(SimImu){};
-
-TEST(SimImu, NoiseAndBiasMatchTheDatasheetDensities) {
-    // At rest on the ground the truth is gyro 0, accel (0, 0, g) (level vehicle).
-    // Expected from the BMI160 figures alone: sigma = density sqrt(1000 Hz):
-    //   gyro  0.007 deg/s/sqrt(Hz) -> 1.2217e-4 * 31.623 = 3.8633e-3 rad/s
-    //   accel 180 ug/sqrt(Hz)      -> 1.7652e-3 * 31.623 = 5.5821e-2 m/s^2
-    // and |bias| = 0.1 deg/s = 1.7453e-3 rad/s on each axis.
-    // With N = 100000 samples: a mean is within 5 sigma/sqrt(N) = 0.0158 sigma,
-    // a sample sigma within 5/sqrt(2N) = 1.1 % (5-sigma bounds: no flakiness).
-    const World world(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);
-    LockstepClock clock;
-    SimImu imu(world, 0, clock, SimParams{}, 42);
-    const double gyro_sigma = 0.007 * M_PI / 180.0 * std::sqrt(1000.0);
-    const double accel_sigma = 180e-6 * 9.80665 * std::sqrt(1000.0);
-    const double bias = 0.1 * M_PI / 180.0;
-    constexpr int kN = 100000;
-    std::array<Moments, 3> g{}, a{};
-    ImuSample s;
-    for (int k = 0; k < kN; ++k) {
-        CHECK(imu.read(s));
-        CHECK_EQUAL(clock.now(), s.time);
-        for (int i = 0; i < 3; ++i) {
-            g[i].add(s.gyro[i]);
-            a[i].add(s.accel[i]);
-        }
-        clock.advance(kMs);
-    }
-    const double n_sqrt = std::sqrt(static_cast<double>(kN));
-    for (int i = 0; i < 3; ++i) {
-        DOUBLES_EQUAL(bias, std::abs(g[i].mean), 5.0 * gyro_sigma / n_sqrt);
-        DOUBLES_EQUAL(gyro_sigma, g[i].sigma(), gyro_sigma * 5.0 / std::sqrt(2.0 * kN));
-        DOUBLES_EQUAL(accel_sigma, a[i].sigma(), accel_sigma * 5.0 / std::sqrt(2.0 * kN));
-    }
-    DOUBLES_EQUAL(0.0, a[0].mean, 5.0 * accel_sigma / n_sqrt);
-    DOUBLES_EQUAL(0.0, a[1].mean, 5.0 * accel_sigma / n_sqrt);
-    DOUBLES_EQUAL(9.81, a[2].mean, 5.0 * accel_sigma / n_sqrt);
-}
-
-TEST(SimImu, SamplesAtOneKilohertzOnTheLockstepClock) {
-    const World world(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);
-    LockstepClock clock;
-    SimImu imu(world, 1, clock, SimParams{}, 1);
-    ImuSample s;
-    int samples = 0;
-    for (int k = 0; k < 4000; ++k) {  // 1 s polled every 0.25 ms
-        if (imu.read(s)) ++samples;
-        CHECK_FALSE(imu.read(s));  // at most one per period
-        clock.advance(kMs / 4);
-    }
-    CHECK_EQUAL(1000, samples);
-    imu.setFailed(true);
-    clock.advance(kMs);
-    CHECK_FALSE(imu.read(s));
-}
-
-TEST(SimImu, SameSeedSameSamplesOtherSeedOthers) {
-    const World world(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);
-    LockstepClock clock;
-    SimImu a(world, 0, clock, SimParams{}, 9), b(world, 0, clock, SimParams{}, 9),
-        c(world, 0, clock, SimParams{}, 10);
-    ImuSample sa, sb, sc;
-    bool any_difference = false;
-    for (int k = 0; k < 1000; ++k) {
-        CHECK(a.read(sa) && b.read(sb) && c.read(sc));
-        CHECK(sa.gyro == sb.gyro);  // bit-identical
-        CHECK(sa.accel == sb.accel);
-        any_difference = any_difference || !(sa.gyro == sc.gyro);
-        clock.advance(kMs);
-    }
-    CHECK(any_difference);
-}
-
-TEST_GROUP(SimMotors){};
-
-TEST(SimMotors, ForwardsCommandsToTheWorldRotors) {
-    World world(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);
-    SimMotors motors(world, 1);
-    Motors& m = motors;
-    m.write({0.1, 0.2, 0.3, 0.4}, true);
-    world.settleMotors();
-    // kf = 0: thrust = 10 N * c on vehicle 1 only.
-    for (int k = 0; k < 4; ++k) {
-        DOUBLES_EQUAL(1.0 * (k + 1), world.rotorThrustState(1, k), 1e-12);
-        DOUBLES_EQUAL(0.0, world.rotorThrustState(0, k), 0.0);
-    }
-    m.write({0.1, 0.2, 0.3, 0.4}, false);  // disarmed: aims at zero
-    world.settleMotors();
-    for (int k = 0; k < 4; ++k) DOUBLES_EQUAL(0.0, world.rotorThrustState(1, k), 0.0);
-}
 
 TEST_GROUP(SimMocap){};
 

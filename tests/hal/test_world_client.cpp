@@ -69,8 +69,8 @@ TEST(WorldClient, FlushSendsTheRotorsAsOneMotorFrame) {
     SimLinkPair pair(clock, LinkParams{0.0, 0.0, 0.0}, 1);
     WorldClient client(pair.b(), 1);
     client.setRotor(0, 0.5, true);
-    client.setRotor(1, 1.2, true);   // clamped to the unit range
-    client.setRotor(2, -0.1, true);  // likewise
+    client.setRotor(1, 1.2, true);    // clamped to the unit range
+    client.setRotor(2, -0.1, true);   // likewise
     client.setRotor(3, 0.25, false);  // a stopped ESC: 0
     client.setRotor(4, 0.9, true);    // no such rotor: ignored
     client.flush();
