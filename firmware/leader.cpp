@@ -223,12 +223,14 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.attitude = toWire(control::rollPitchYawFromRotation(status_.rotation));
     t.position_error = toWire(status_.position - status_.reference.position);
     t.follower_count = static_cast<std::uint8_t>(follower_count_);
+    t.failures = status_.failures;
     const hal::Nanoseconds follower_timeout = tunables_.current().follower_timeout;
     for (int k = 0; k < follower_count_; ++k) {
         link::FollowerLinkStatus& s = t.followers[k];
         s.id = static_cast<std::uint16_t>(followers_[k].id);
         const hal::Nanoseconds age = follower_rx_[k].age(link::MessageType::kFollowerHealth, now);
         s.alive = followers_[k].heard && age <= follower_timeout;
+        s.esc_fault = followers_[k].health.esc_fault;
         s.last_heard_age_ms = followers_[k].heard
                                   ? static_cast<std::uint32_t>(std::min<hal::Nanoseconds>(
                                         age / base::kNanosecondsPerMillisecond, 0xFFFFFFFEll))

@@ -301,7 +301,7 @@ struct Layout<FollowerLinkStatus> {
     static constexpr void fields(V& v, M& m) {
         v(u16("id", 0, atLeast(1)), m.id);
         v(flag("alive", 2, 0), m.alive);
-        v(zeros("reserved", 3, 1));
+        v(u8("esc_fault", 3, enumCodes(hal::EscFault::kNone, hal::kLastEscFault)), m.esc_fault);
         v(u32("last_heard_age_ms", 4), m.last_heard_age_ms);
     }
 };
@@ -331,7 +331,8 @@ struct Layout<Telemetry> {
         v(u32("kernel_drops", 148), m.links.kernel_drops);
         v(mode("mode", 152), m.mode);
         v(u8("follower_count", 153, between(0, kMaxFollowers)), m.follower_count);
-        v(zeros("reserved", 154, 2));
+        v(u8("failures", 154, between(0, kAllFailureBits)), m.failures);
+        v(zeros("reserved", 155, 1));
         v(slots("followers", 156, kMaxFollowers, 8, "follower_count"), m.followers,
           m.follower_count);
     }

@@ -125,6 +125,7 @@ struct FollowerLinkStatus {
     std::uint16_t id = 0;  // vehicle id (1..65535) of a used slot
     bool alive = false;
     std::uint32_t last_heard_age_ms = kNeverHeardMs;  // saturates below kNeverHeardMs
+    hal::EscFault esc_fault = hal::EscFault::kNone;   // its last FollowerHealth's
 };
 
 // The leader's link health: the receive counters of its ground-station link
@@ -160,6 +161,7 @@ struct Telemetry {
     Vec3Wire attitude{};              // roll, pitch, yaw of R (eq. 21), rad
     Vec3Wire position_error{};        // m, estimate minus reference
     std::uint8_t follower_count = 0;  // used slots of `followers`, 0..8
+    std::uint8_t failures = 0;        // the leader's FailureBits (modes.hpp) of its last mode update
     std::array<FollowerLinkStatus, kMaxFollowers> followers{};
     LinkCounterSummary links{};
     LoopTiming timing{};

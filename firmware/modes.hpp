@@ -54,6 +54,8 @@ enum FailureBits : std::uint8_t {
     kFailFollowers = 1u << 3,
     kFailEsc = 1u << 4,
 };
+inline constexpr std::uint8_t kAllFailureBits =
+    kFailImu | kFailMocap | kFailEstimator | kFailFollowers | kFailEsc;
 
 std::uint8_t preArmFailures(const ModeConditions& c) noexcept;
 // In the air only the sensors, the ESCs and the team matter (convergence was

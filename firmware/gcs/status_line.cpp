@@ -36,6 +36,19 @@ std::string formatStatus(const GcsSnapshot& s) {
                           f.last_heard_age_ms);
         }
         out += buffer;
+        if (f.esc_fault != hal::EscFault::kNone) {
+            out += "/ESC ";
+            out += hal::escFaultName(f.esc_fault);
+        }
+    }
+    if (m.failures != 0) {
+        // Why the leader refuses to arm (or failed safe), by FailureBits name.
+        out += "  failing:";
+        if (m.failures & kFailImu) out += " imu";
+        if (m.failures & kFailMocap) out += " mocap";
+        if (m.failures & kFailEstimator) out += " estimator";
+        if (m.failures & kFailFollowers) out += " followers";
+        if (m.failures & kFailEsc) out += " esc";
     }
     const link::LinkCounterSummary& l = m.links;
     std::snprintf(buffer, sizeof buffer,

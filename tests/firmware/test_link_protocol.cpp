@@ -80,6 +80,8 @@ Telemetry sampleTelemetry() {
     m.followers[0] = {2, true, 1};
     m.followers[1] = {3, false, kNeverHeardMs};
     m.followers[2] = {65535, true, 0};
+    m.followers[1].esc_fault = rigidlift::hal::EscFault::kMissing;
+    m.failures = kFailImu | kFailEsc;
     m.links = {1, 2, 3, 4, 5, 6, 7, 8, 9};
     m.timing = {0x0123456789ABCDEFull, 42, 87'000};
     return m;
@@ -329,10 +331,12 @@ TEST(LinkRoundTrip, TelemetryIsExact) {
     checkVec(m.attitude, d->attitude);
     checkVec(m.position_error, d->position_error);
     CHECK_EQUAL(3, d->follower_count);
+    CHECK_EQUAL(kFailImu | kFailEsc, d->failures);
     for (int k = 0; k < kMaxFollowers; ++k) {
         CHECK_EQUAL(m.followers[k].id, d->followers[k].id);
         CHECK_EQUAL(m.followers[k].alive, d->followers[k].alive);
         CHECK_EQUAL(m.followers[k].last_heard_age_ms, d->followers[k].last_heard_age_ms);
+        CHECK(m.followers[k].esc_fault == d->followers[k].esc_fault);
     }
     CHECK_EQUAL(1u, d->links.accepted);
     CHECK_EQUAL(2u, d->links.duplicates);
@@ -568,10 +572,12 @@ TEST(LinkReject, FieldsOutOfRange) {
     expectField(DecodeStatus::kFieldOutOfRange, 104, withPayloadField(t, 104, std::int64_t{-1}));
     expectField(DecodeStatus::kFieldOutOfRange, 152, withPayloadField(t, 152, std::uint8_t{5}));
     expectField(DecodeStatus::kFieldOutOfRange, 153, withPayloadField(t, 153, std::uint8_t{9}));
-    expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint16_t{1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint8_t{32}));
+    expectField(DecodeStatus::kFieldOutOfRange, 155, withPayloadField(t, 155, std::uint8_t{1}));
     expectField(DecodeStatus::kFieldOutOfRange, 156, withPayloadField(t, 156, std::uint16_t{0}));
     expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{2}));
-    expectField(DecodeStatus::kFieldOutOfRange, 159, withPayloadField(t, 159, std::uint8_t{1}));
+    // Slot 0's esc_fault: 0..4, 5 is no hal::EscFault.
+    expectField(DecodeStatus::kFieldOutOfRange, 159, withPayloadField(t, 159, std::uint8_t{5}));
     // A non-zero byte in an unused follower slot (slot 3 starts at 156 + 24).
     expectField(DecodeStatus::kFieldOutOfRange, 180 + 4,
                 withPayloadField(t, 180 + 4, std::uint8_t{1}));

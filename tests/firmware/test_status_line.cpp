@@ -50,6 +50,24 @@ TEST(StatusLine, ShowsModeErrorsFollowersLinksAndTiming) {
     CHECK_TEXT(contains(text, "\n"), context.c_str());  // two lines
 }
 
+TEST(StatusLine, NamesWhyArmingIsRefusedAndWhichFollowersEscFailed) {
+    GcsSnapshot s;
+    s.started = true;
+    s.telemetry_seen = true;
+    link::Telemetry& m = s.telemetry;
+    m.mode = Mode::kDisarmed;
+    m.follower_count = 1;
+    m.followers[0] = {2, true, 3};
+    m.followers[0].esc_fault = hal::EscFault::kMissing;
+    m.failures = kFailMocap | kFailEsc;
+    const std::string text = formatStatus(s);
+    const std::string context = "'" + text + "'";
+    CHECK_TEXT(contains(text, "2:alive/3ms/ESC missing"), context.c_str());
+    CHECK_TEXT(contains(text, "failing: mocap esc"), context.c_str());
+    m.failures = 0;
+    CHECK_FALSE(contains(formatStatus(s), "failing"));
+}
+
 TEST(StatusLine, BeforeTheStartAndBeforeTelemetry) {
     GcsSnapshot s;
     CHECK(contains(formatStatus(s), "waiting for the world"));
