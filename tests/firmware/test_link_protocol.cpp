@@ -448,7 +448,8 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
     reseal(b);
     expectStatus(DecodeStatus::kBadMagic, b);
     b = encoded(sampleFollowerCommand());
-    b[4] = kProtocolVersion + 1;  // a newer version: its CRC may sit elsewhere, so it is not checked
+    b[4] =
+        kProtocolVersion + 1;  // a newer version: its CRC may sit elsewhere, so it is not checked
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
     CHECK_EQUAL(kProtocolVersion + 1, decode(b).header.version);
     b[4] = 2;  // and the older one, whose FollowerHealth had no esc_fault
