@@ -8,13 +8,18 @@
 // firmware/runtime/flight_runtime.hpp); a second one stops the motors.
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
 #include <signal.h>
+#include <sys/stat.h>
 #include <time.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -64,6 +69,43 @@ int readVehicleIdFile(const std::string& path) {
     }
     return static_cast<int>(id);
 }
+
+// --hal host --log DIR: the bus models' frames in DIR/can-ID.log (candump -l,
+// stamped with CLOCK_MONOTONIC as flight.csv's clock_ns), written by this
+// thread from the ring the 1 kHz thread fills, every 50 ms and at the end.
+class BusLogWriter {
+  public:
+    BusLogWriter(std::FILE* file, sil::BusLogRing& ring)
+        : file_(file), ring_(ring), log_(file, "can0") {
+        thread_ = std::thread([this] {
+            while (!stop_.load(std::memory_order_acquire)) {
+                ring_.drainTo(log_);
+                log_.flush();
+                std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            }
+        });
+    }
+    BusLogWriter(const BusLogWriter&) = delete;
+    BusLogWriter& operator=(const BusLogWriter&) = delete;
+    ~BusLogWriter() {
+        if (thread_.joinable()) finish();
+    }
+    // The last frames and the file closed; false on a write error.
+    bool finish() {
+        stop_.store(true, std::memory_order_release);
+        thread_.join();
+        ring_.drainTo(log_);
+        const bool flushed = log_.flush();
+        return std::fclose(file_) == 0 && flushed;
+    }
+
+  private:
+    std::FILE* file_;
+    sil::BusLogRing& ring_;
+    hal::host::CandumpLog log_;
+    std::atomic<bool> stop_{false};
+    std::thread thread_;
+};
 
 UdpLink openLink(const LinkEndpoints& e, const char* what) {
     std::string error;
@@ -160,6 +202,8 @@ int main(int argc, char** argv) {
         // --hal host: the same drivers over bus models fed by the served world.
         std::optional<hal::host::WorldClient> world_client;
         std::optional<sil::LiveBusDevices> host_devices;
+        sil::BusLogRing bus_ring;
+        std::optional<BusLogWriter> bus_log;
         DeviceTasks* device_tasks = board_devices.get();
         if (map) {
             const int slot = vehicleSlot(team_index);
@@ -173,6 +217,14 @@ int main(int argc, char** argv) {
             io.imu = &host_devices->imu();
             io.motors = &host_devices->motors();
             device_tasks = &*host_devices;
+            if (!log_dir.empty()) {
+                ::mkdir(log_dir.c_str(), 0755);  // the runtime reports it if this failed
+                const std::string path = log_dir + "/can-" + std::to_string(vehicle_id) + ".log";
+                std::FILE* f = std::fopen(path.c_str(), "w");
+                if (f == nullptr) throw ConfigError(path, "--log", std::strerror(errno));
+                host_devices->logBusTo(bus_ring);
+                bus_log.emplace(f, bus_ring);
+            }
         } else {
             io.imu = &board_devices->imu();
             io.motors = &board_devices->motors();
@@ -221,6 +273,12 @@ int main(int argc, char** argv) {
             std::cerr << "; world link: " << world_client->counters().rejected
                       << " datagrams rejected";
         std::cerr << "\n";
+        if (bus_log && !bus_log->finish()) {
+            std::cerr << "rigidlift-fw: a CAN bus log write failed (disk full?)\n";
+            return kExitFailure;
+        }
+        if (bus_ring.dropped() > 0)
+            std::cerr << "rigidlift-fw: " << bus_ring.dropped() << " CAN log frames dropped\n";
         if (r.log_write_error) {
             std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
             return kExitFailure;

@@ -74,6 +74,16 @@ bool VehicleBusDevices::flushLog() noexcept {
     return candump_ == nullptr || candump_->flush();
 }
 
+std::size_t BusLogRing::drainTo(hal::host::CandumpLog& log) noexcept {
+    std::size_t n = 0;
+    Entry e;
+    while (ring_.pop(e)) {
+        log.write(e.time, e.frame);
+        ++n;
+    }
+    return n;
+}
+
 LiveBusDevices::LiveBusDevices(hal::host::WorldClient& world, const hal::Clock& clock,
                                const BusDeviceSetup& setup)
     : world_(world), devices_(world, world, clock, setup) {}

@@ -15,10 +15,12 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
 
+#include "base/spsc_ring.hpp"
 #include "drivers/bmi160.hpp"
 #include "drivers/dronecan_escs.hpp"
 #include "firmware/config/board_config.hpp"
@@ -87,6 +89,31 @@ class VehicleBusDevices final : public DeviceTasks {
     std::unique_ptr<hal::host::CandumpLog> candump_;
 };
 
+// The bus's frames handed from the tick's thread to a writer thread: the
+// live SIL's fw process must not write a file on its 1 kHz thread. The tick's
+// side only pushes into a fixed ring (a full ring drops and counts); the
+// writer drains it into a candump log.
+class BusLogRing final : public hal::host::CanFrameObserver {
+  public:
+    // About 2 frames a tick (RawCommand, Status, the 10 Hz and 1 Hz ones): 4096
+    // is 2 s of slack for a writer woken every 50 ms.
+    static constexpr std::size_t kCapacity = 4096;
+    void onBusFrame(hal::Nanoseconds now, const hal::CanFrame& frame, bool) noexcept override {
+        if (!ring_.push(Entry{now, frame})) dropped_.fetch_add(1, std::memory_order_relaxed);
+    }
+    // The writer thread: every waiting frame into `log`; how many.
+    std::size_t drainTo(hal::host::CandumpLog& log) noexcept;
+    std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+
+  private:
+    struct Entry {
+        hal::Nanoseconds time = 0;
+        hal::CanFrame frame;
+    };
+    base::SpscRing<Entry, kCapacity> ring_;
+    std::atomic<std::uint64_t> dropped_{0};
+};
+
 // A `rigidlift-fw --hal host` process's devices: its vehicle's bus devices
 // over the world link (hal/host/world_client). After each tick: the newest
 // world frame (its truth for the BMI160 model; its imu_fault; the sensor's
@@ -103,6 +130,8 @@ class LiveBusDevices final : public DeviceTasks {
     }
     void afterTick(hal::Nanoseconds now) noexcept override;
     VehicleBusDevices& devices() noexcept { return devices_; }
+    // Every frame of the bus into `ring` (set before the runtime starts).
+    void logBusTo(BusLogRing& ring) noexcept { devices_.canBus().setObserver(&ring); }
 
   private:
     hal::host::WorldClient& world_;

@@ -5,6 +5,7 @@
 #include <fcntl.h>
 
 #include <cmath>
+#include <fstream>
 #include <string>
 
 #include "firmware/config/board_config.hpp"
@@ -97,6 +98,37 @@ TEST(LiveFlights, TwoVehicleHoverReachesFlyingAndLands) {
     }
     CHECK_TEXT(rows > 200, std::to_string(rows).c_str());  // > 2 s of hover at 100 Hz
     CHECK_TEXT(worst < 0.10, std::to_string(worst).c_str());
+
+    // The follower's bus, written by its process from the 1 kHz thread's ring
+    // (candump -l): its RawCommand (data type 1030 from node 100: id
+    // 0x07040664) once a tick while the process ran, none dropped.
+    {
+        std::ifstream can(team.vehicleDir(2) + "/can-2.log");
+        CHECK_TEXT(can.good(), "no can-2.log");
+        std::string line;
+        double first = -1.0, last_t = -1.0;
+        long raw = 0;
+        while (std::getline(can, line)) {
+            if (line.find(" can0 07040664#") == std::string::npos) continue;
+            const double t = std::stod(line.substr(1, line.find(')') - 1));
+            if (first < 0) first = t;
+            last_t = t;
+            ++raw;
+        }
+        // One RawCommand a tick: as many as the ticks the process reports
+        // (skipped deadlines skip a tick and its RawCommand alike), plus the
+        // motors-off write on the way out.
+        const std::string& out = team.vehicle(1).output();
+        const auto at = out.rfind(" ticks, ");
+        CHECK_TEXT(at != std::string::npos, out.c_str());
+        const long ticks = std::stol(out.substr(out.rfind(' ', at - 1) + 1));
+        CHECK_TEXT(raw == ticks || raw == ticks + 1,
+                   (std::to_string(raw) + " RawCommands, " + std::to_string(ticks) + " ticks")
+                       .c_str());
+        CHECK_TEXT(raw > 10000 && last_t - first > 10.0, std::to_string(raw).c_str());
+        CHECK_TEXT(team.vehicle(1).output().find("CAN log frames dropped") == std::string::npos,
+                   team.vehicle(1).output().c_str());
+    }
 
     // The world's truth: the team ended on the ground, not crashed.
     const Csv world = test::readCsv(dir + "/world.csv");
