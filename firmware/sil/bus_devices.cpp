@@ -35,6 +35,7 @@ BusDeviceSetup busDeviceSetup(const BoardConfig& board, const hal::host::SimPara
         m.status_period = base::toNanoseconds(1.0 / esc.status_rate);
         m.command_timeout = base::toNanoseconds(esc.command_timeout);
         m.rpm_per_command = esc.full_rpm;
+        m.hold_on_timeout = sim.esc_hold_on_timeout == 1.0;
     }
     return s;
 }

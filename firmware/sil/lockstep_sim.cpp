@@ -79,6 +79,7 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     }
     stop_requests_.assign(board.vehicle_count, 0);
     exited_.assign(board.vehicle_count, false);
+    hung_.assign(board.vehicle_count, false);
     // Section 4: the ground station starts streaming at t = 0 and asks to arm
     // (the operator's first update, in the first step).
 }
@@ -146,7 +147,7 @@ void LockstepSim::step() noexcept {
     ground_->tick();
     for (int i = 0; i < board_.vehicle_count; ++i) {
         VehicleBusDevices& devices = *devices_.devices[i];
-        if (exited_[i]) {
+        if (exited_[i] || hung_[i]) {
             devices.stepBus();  // the ESCs outlive the firmware's process
             continue;
         }

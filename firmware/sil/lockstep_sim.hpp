@@ -58,6 +58,10 @@ class LockstepSim {
     // its tick; once it says done, the vehicle stops ticking, motors off.
     void requestStop(int index) noexcept { ++stop_requests_[index]; }
     bool exited(int index) const noexcept { return exited_[index]; }
+    // Vehicle `index`'s firmware hangs (a stuck process, a kernel panic): it
+    // stops ticking and writes nothing more, while its ESCs run on and do
+    // whatever their command timeout says ([sim] esc_hold_on_timeout).
+    void hang(int index) noexcept { hung_[index] = true; }
     // The shutdown events of vehicle `index` so far, in order (at most 16).
     const std::vector<ShutdownEvent>& shutdownEvents(int index) const noexcept {
         return shutdown_events_[index];
@@ -104,6 +108,7 @@ class LockstepSim {
     std::vector<ShutdownSequencer> shutdown_;
     std::vector<int> stop_requests_;
     std::vector<bool> exited_;
+    std::vector<bool> hung_;
     std::vector<std::vector<ShutdownEvent>> shutdown_events_;  // reserved: no heap in step()
     std::vector<std::FILE*> bus_logs_;
 

@@ -45,6 +45,9 @@ const SimParamSpec kSimParams[] = {
      "accelerometer white noise (BMI160: 180 ug/sqrt(Hz))"},
     {"gyro_bias", "rad/s", kNonNeg, &P::gyro_bias, "constant gyro bias per axis, random sign"},
 };
+// An integer switch, not a number: 1 the ESC models hold the last throttle
+// when RawCommand stops, 0 they stop after esc.command_timeout.
+constexpr const char* kEscHold = "esc_hold_on_timeout";
 
 }  // namespace
 
@@ -56,6 +59,8 @@ void applySimOverrides(TomlFields& sim, hal::host::SimParams& params) {
     for (const SimParamSpec& s : kSimParams) {
         if (sim.has(s.key)) params.*(s.field) = sim.number(s.key, s.range);
     }
+    if (sim.has(kEscHold))
+        params.esc_hold_on_timeout = static_cast<double>(sim.integer(kEscHold, 0, 1));
     if (sim.has(kSubsteps))
         params.physics_substeps = static_cast<int>(sim.integer(kSubsteps, 1, 100));
 }
@@ -68,8 +73,8 @@ void applySimSetting(const std::string& setting, hal::host::SimParams& params) {
         throw ConfigError(option, "", "expected sim.KEY=VALUE");
     const std::string key = setting.substr(prefix.size(), eq - prefix.size());
     const std::string value = setting.substr(eq + 1);
-    bool known = key == kSubsteps;
-    std::string keys = kSubsteps;
+    bool known = key == kSubsteps || key == kEscHold;
+    std::string keys = std::string(kSubsteps) + ", " + kEscHold;
     for (const SimParamSpec& s : kSimParams) {
         known = known || key == s.key;
         keys += std::string(", ") + s.key;

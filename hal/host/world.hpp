@@ -70,6 +70,10 @@ struct SimParams {
     double gyro_noise_density = 0.007 * M_PI / 180.0;  // rad/s/sqrt(Hz) (0.007 deg/s/sqrt(Hz))
     double accel_noise_density = 180e-6 * 9.80665;     // m/s^2/sqrt(Hz) (180 micro-g/sqrt(Hz))
     double gyro_bias = 0.1 * M_PI / 180.0;             // rad/s per axis (0.1 deg/s), random sign
+
+    // The ESC models: 1 keeps the last throttle when RawCommand stops (what
+    // AM32's code does, on a reading of it), 0 stops after esc.command_timeout.
+    double esc_hold_on_timeout = 0.0;
 };
 
 // A small deterministic random source owned by each simulated object: the

@@ -122,9 +122,9 @@ TEST(LiveFlights, TwoVehicleHoverReachesFlyingAndLands) {
         const auto at = out.rfind(" ticks, ");
         CHECK_TEXT(at != std::string::npos, out.c_str());
         const long ticks = std::stol(out.substr(out.rfind(' ', at - 1) + 1));
-        CHECK_TEXT(raw == ticks || raw == ticks + 1,
-                   (std::to_string(raw) + " RawCommands, " + std::to_string(ticks) + " ticks")
-                       .c_str());
+        CHECK_TEXT(
+            raw == ticks || raw == ticks + 1,
+            (std::to_string(raw) + " RawCommands, " + std::to_string(ticks) + " ticks").c_str());
         CHECK_TEXT(raw > 10000 && last_t - first > 10.0, std::to_string(raw).c_str());
         CHECK_TEXT(team.vehicle(1).output().find("CAN log frames dropped") == std::string::npos,
                    team.vehicle(1).output().c_str());

@@ -76,3 +76,46 @@ TEST(DeviceFaults, AnErrorFlagInTheFollowersImuFailsTheTeamSafeWithinAHealthPeri
     CHECK_TEXT(r.sim.time() - t0 <= 0.125, std::to_string(r.sim.time() - t0).c_str());
     CHECK((r.leader().failures & kFailFollowers) != 0);
 }
+
+namespace {
+
+// Flies the hover, hangs the follower's firmware at 8 s, returns its four
+// rotors' thrust 0.5 s later (after the ESCs' 0.2 s command timeout and ten
+// 20 ms motor lags) and before the hang.
+struct HangResult {
+    double before = 0.0, after = 0.0;  // summed rotor thrust of the follower, N
+};
+HangResult hangTheFollower(double hold) {
+    Rig r;
+    r.scenario.sim.esc_hold_on_timeout = hold;
+    sil::LockstepSim sim(r.board, r.scenario, 1);
+    const auto thrust = [&] {
+        double t = 0.0;
+        for (int k = 0; k < 4; ++k) t += sim.world().rotorThrustState(kFollower, k);
+        return t;
+    };
+    while (sim.time() < 8.0 && !sim.world().crashed()) sim.step();
+    HangResult out;
+    out.before = thrust();
+    sim.hang(kFollower);
+    while (sim.time() < 8.5 && !sim.world().crashed()) sim.step();
+    out.after = thrust();
+    return out;
+}
+
+}  // namespace
+
+TEST(DeviceFaults, AHungFirmwaresEscsStopAfterTheirTimeoutOrHoldAsConfigured) {
+    // Hovering, each vehicle carries about half the team's weight:
+    // (2 x 1.121 + 0.453) kg x 9.81 / 2 = 13.2 N.
+    const HangResult stop = hangTheFollower(0.0);
+    DOUBLES_EQUAL(13.2, stop.before, 2.0);
+    // Stopped 0.2 s after the last RawCommand, then 0.3 s of 20 ms lag:
+    // e^-15 of the thrust left.
+    CHECK_TEXT(stop.after < 0.01, std::to_string(stop.after).c_str());
+    // An ESC that holds keeps the hover thrust it was last given (the thrust
+    // before the hang lags that command by 20 ms of a hover's small changes).
+    const HangResult hold = hangTheFollower(1.0);
+    DOUBLES_EQUAL(13.2, hold.after, 2.0);
+    DOUBLES_EQUAL(hold.before, hold.after, 0.5);
+}

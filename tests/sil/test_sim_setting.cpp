@@ -55,6 +55,8 @@ TEST(SimSetting, SetOverridesOneWorldParameter) {
     DOUBLES_EQUAL(-0.1, p.mass_error, 0.0);
     sil::applySimSetting("sim.physics_substeps=4", p);
     CHECK_EQUAL(4, p.physics_substeps);
+    sil::applySimSetting("sim.esc_hold_on_timeout=1", p);
+    DOUBLES_EQUAL(1.0, p.esc_hold_on_timeout, 0.0);
     sil::applySimSetting("sim.gyro_bias=0", p);  // an integer is a number too
     DOUBLES_EQUAL(0.0, p.gyro_bias, 0.0);
     // Every key of the [sim] table is settable.
@@ -80,6 +82,8 @@ TEST(SimSetting, BadSettingsNameTheOptionAndTheReason) {
     expectRejected("sim.mass_error=nan", "must be finite");
     expectRejected("sim.physics_substeps=2.5", "expected an integer");
     expectRejected("sim.physics_substeps=0", "must be in [1, 100]");
+    expectRejected("sim.esc_hold_on_timeout=0.5", "sim.esc_hold_on_timeout: expected an integer");
+    expectRejected("sim.esc_hold_on_timeout=2", "sim.esc_hold_on_timeout: must be in [0, 1]");
 }
 
 TEST(SimSetting, TheToolAppliesSetsAfterTheScenarioTable) {
