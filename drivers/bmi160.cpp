@@ -294,6 +294,17 @@ void Bmi160::failRead(ImuFault fault, Nanoseconds now) noexcept {
     phase_.store(Phase::kNeedsReinit, std::memory_order_release);
 }
 
+bool Bmi160::readTransferFailed(Nanoseconds now) noexcept {
+    // One failed ioctl (a transient controller error) costs this tick's
+    // sample, not the ~0.2 s of a re-initialisation; kReadFailuresToFault in
+    // a row are a bus error (then the bus is service()'s: touch nothing).
+    if (++read_transfer_failures_ >= kReadFailuresToFault) {
+        read_transfer_failures_ = 0;
+        failRead(ImuFault::kBusError, now);
+    }
+    return false;
+}
+
 bool Bmi160::healthCheck(Nanoseconds now) noexcept {
     // One 5-byte burst from CHIP_ID: 0x00 CHIP_ID, 0x01 (reserved), 0x02
     // ERR_REG, 0x03 PMU_STATUS.
@@ -301,10 +312,7 @@ bool Bmi160::healthCheck(Nanoseconds now) noexcept {
     next_health_ = now + config_.health_period;
     tx_[0] = bmi160::kReadBit | bmi160::kChipId;
     std::memset(tx_ + 1, 0, 4);
-    if (!transfer(5)) {
-        failRead(ImuFault::kBusError, now);
-        return false;
-    }
+    if (!transfer(5)) return readTransferFailed(now);
     if (rx_[1] != bmi160::kChipIdValue) {  // no answer (0xFF / 0x00) or another chip
         failRead(ImuFault::kNotFound, now);
         return false;
@@ -326,13 +334,13 @@ bool Bmi160::read(hal::ImuSample& sample) noexcept {
     // FIFO_LENGTH: 11-bit byte count, LSB first.
     tx_[0] = bmi160::kReadBit | bmi160::kFifoLength0;
     tx_[1] = tx_[2] = 0;
-    if (!transfer(3)) {
-        failRead(ImuFault::kBusError, now);
-        return false;
-    }
+    if (!transfer(3)) return readTransferFailed(now);
     const int length = rx_[1] | ((rx_[2] & 0x07) << 8);
     int frames = length / bmi160::kFrameBytes;
-    if (frames == 0) return false;
+    if (frames == 0) {
+        read_transfer_failures_ = 0;  // every transfer this read needed went through
+        return false;
+    }
     if (frames > kMaxFramesPerRead || length > bmi160::kFifoBytes) {
         // Too late (or an impossible length, e.g. a corrupted transfer): the
         // data is stale; flush and start fresh at the next tick. The periodic
@@ -340,10 +348,7 @@ bool Bmi160::read(hal::ImuSample& sample) noexcept {
         bump(counters_.fifo_flushes);
         tx_[0] = bmi160::kCmd;
         tx_[1] = bmi160::kCmdFifoFlush;
-        if (!transfer(2)) {
-            failRead(ImuFault::kBusError, now);  // the bus is service()'s now: touch nothing
-            return false;
-        }
+        if (!transfer(2)) return readTransferFailed(now);
         next_health_ = std::min(next_health_, now);  // check the chip at the next read
         return false;
     }
@@ -351,10 +356,8 @@ bool Bmi160::read(hal::ImuSample& sample) noexcept {
     const int n = 1 + frames * bmi160::kFrameBytes;
     tx_[0] = bmi160::kReadBit | bmi160::kFifoData;
     std::memset(tx_ + 1, 0, static_cast<std::size_t>(n - 1));
-    if (!transfer(n)) {
-        failRead(ImuFault::kBusError, now);
-        return false;
-    }
+    if (!transfer(n)) return readTransferFailed(now);
+    read_transfer_failures_ = 0;
 
     std::int32_t sum[6] = {0, 0, 0, 0, 0, 0};
     int used = 0;

@@ -148,6 +148,10 @@ class Bmi160 final : public hal::Imu {
     // flushed and counted: data that old is of no use to a 1 kHz loop.
     static constexpr int kMaxFramesPerRead =
         static_cast<int>((hal::SpiDevice::kMaxTransfer - 1) / bmi160::kFrameBytes);
+    // Reads in a row with a failed transfer that make a bus error (3 ms at
+    // 1 kHz, inside timeouts.imu's 10 ms): one transient failure costs a
+    // sample, not a re-initialisation.
+    static constexpr int kReadFailuresToFault = 3;
     static constexpr hal::Nanoseconds kNever = std::numeric_limits<hal::Nanoseconds>::max();
     // While running, how often service() wants a call to notice a read fault.
     static constexpr hal::Nanoseconds kRunningPoll = 10'000'000;
@@ -217,6 +221,7 @@ class Bmi160 final : public hal::Imu {
     bool transfer(int length) noexcept;
     // Read side.
     void failRead(hal::ImuFault fault, hal::Nanoseconds now) noexcept;
+    bool readTransferFailed(hal::Nanoseconds now) noexcept;
     bool healthCheck(hal::Nanoseconds now) noexcept;
     static void bump(std::atomic<std::uint64_t>& counter) noexcept {
         counter.store(counter.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
@@ -254,6 +259,7 @@ class Bmi160 final : public hal::Imu {
     hal::Nanoseconds next_health_ = 0;
     int stuck_run_ = 0;
     int saturation_run_ = 0;
+    int read_transfer_failures_ = 0;  // reads in a row with a failed transfer
     bool have_last_frame_ = false;
     std::uint8_t last_frame_[bmi160::kFrameBytes]{};
 

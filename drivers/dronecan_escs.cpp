@@ -92,7 +92,7 @@ bool DroneCanEscs::sendTransfer(int data_type_id, std::uint64_t signature, int p
     return ok;
 }
 
-void DroneCanEscs::sendRawCommand(const hal::RotorCommands& commands, bool armed) noexcept {
+bool DroneCanEscs::sendRawCommand(const hal::RotorCommands& commands, bool armed) noexcept {
     std::array<int, 4> values{};
     for (int k = 0; k < 4; ++k) {
         double c = commands[k];
@@ -103,20 +103,24 @@ void DroneCanEscs::sendRawCommand(const hal::RotorCommands& commands, bool armed
     last_raw_ = values;
     std::uint8_t payload[35];
     const std::size_t size = dc::encodeRawCommand(values.data(), 4, payload);
-    sendTransfer(dc::kRawCommandId, dc::kRawCommandSignature, config_.priority, payload, size,
-                 tid_raw_);
     ++counters_.raw_commands;
+    return sendTransfer(dc::kRawCommandId, dc::kRawCommandSignature, config_.priority, payload,
+                        size, tid_raw_);
 }
 
-void DroneCanEscs::sendArming(bool armed, hal::Nanoseconds now) noexcept {
+bool DroneCanEscs::sendArming(bool armed, hal::Nanoseconds now) noexcept {
     std::uint8_t payload[1];
     dc::encodeArmingStatus(armed ? dc::kArmingFullyArmed : dc::kArmingDisarmed, payload);
-    sendTransfer(dc::kArmingStatusId, dc::kArmingStatusSignature, config_.priority, payload, 1,
-                 tid_arming_);
     ++counters_.arming_statuses;
+    // Only a status that left counts as said: a change lost to a full queue
+    // is sent again next tick, not a period later.
+    if (!sendTransfer(dc::kArmingStatusId, dc::kArmingStatusSignature, config_.priority, payload, 1,
+                      tid_arming_))
+        return false;
     arming_sent_ = true;
     armed_sent_ = armed;
     last_arming_ = now;
+    return true;
 }
 
 void DroneCanEscs::sendNodeStatus(hal::Nanoseconds now) noexcept {
@@ -145,10 +149,10 @@ void DroneCanEscs::write(const hal::RotorCommands& commands, bool armed) noexcep
     evaluate(commands, armed, now);
 }
 
-void DroneCanEscs::stop() noexcept {
+bool DroneCanEscs::stop() noexcept {
     const hal::Nanoseconds now = clock_.now();
-    sendRawCommand(hal::RotorCommands{}, false);
-    sendArming(false, now);
+    const bool zeros = sendRawCommand(hal::RotorCommands{}, false);
+    return sendArming(false, now) && zeros;
 }
 
 void DroneCanEscs::drain(hal::Nanoseconds now) noexcept {
@@ -214,7 +218,7 @@ void DroneCanEscs::evaluate(const hal::RotorCommands& commands, bool armed,
         if (armed && config_.rpm_per_command > 0.0 && c >= config_.rpm_check_min_command) {
             const double expected = config_.rpm_per_command * c;
             if (std::abs(std::abs(static_cast<double>(esc.telemetry.rpm)) - expected) >
-                config_.rpm_tolerance) {
+                config_.rpm_tolerance * expected) {
                 if (esc.mismatch_since < 0) esc.mismatch_since = now;
                 if (now - esc.mismatch_since > config_.rpm_grace)
                     faults[k] = hal::EscFault::kRpmMismatch;

@@ -28,8 +28,9 @@
 //    error_window passes with fewer rises;
 //  - kRpmMismatch: only while armed, the rotor's command >= rpm_check_min_command
 //    and rpm_per_command > 0: |rpm| differs from rpm_per_command * c by more
-//    than rpm_tolerance continuously for longer than rpm_grace (the spin-up
-//    after a command step is not a fault).
+//    than rpm_tolerance of it (a fraction: a duty-command ESC's speed follows
+//    the battery, whose sag from 16.8 to 14 V on 4S is 17 %) continuously for
+//    longer than rpm_grace (the spin-up after a command step is not a fault).
 // The first rotor (0..3) with a fault is reported.
 //
 // No heap, locks, exceptions or blocking calls after construction.
@@ -51,8 +52,8 @@ struct DroneCanEscConfig {
     int priority = dronecan::kPriorityHigh - 1;  // RawCommand and ArmingStatus (ArduPilot's 7)
     int node_status_priority = dronecan::kPriorityLow;
     hal::Nanoseconds status_timeout = 200 * base::kNanosecondsPerMillisecond;
-    double rpm_per_command = 0.0;   // rpm at command 1.0; 0 disables the rpm check
-    double rpm_tolerance = 2000.0;  // rpm
+    double rpm_per_command = 0.0;  // rpm at command 1.0; 0 disables the rpm check
+    double rpm_tolerance = 0.3;    // fraction of the expected rpm
     double rpm_check_min_command = 0.15;
     hal::Nanoseconds rpm_grace = 500 * base::kNanosecondsPerMillisecond;
     int error_rises = 2;  // 1..kMaxErrorRises
@@ -100,7 +101,9 @@ class DroneCanEscs final : public hal::Motors {
     hal::EscHealth health() const noexcept override { return health_; }
 
     // Zero commands, then ArmingStatus 0, at once (whatever the periods say).
-    void stop() noexcept;
+    // True when both went onto the bus (false: a full transmit queue or bus
+    // off; call it again: the board runtime does, on its way out).
+    bool stop() noexcept;
 
     EscTelemetry telemetry(int rotor) const noexcept;
     const DroneCanEscCounters& counters() const noexcept { return counters_; }
@@ -120,8 +123,8 @@ class DroneCanEscs final : public hal::Motors {
 
     bool sendTransfer(int data_type_id, std::uint64_t signature, int priority,
                       const std::uint8_t* payload, std::size_t size, int& transfer_id) noexcept;
-    void sendRawCommand(const hal::RotorCommands& commands, bool armed) noexcept;
-    void sendArming(bool armed, hal::Nanoseconds now) noexcept;
+    bool sendRawCommand(const hal::RotorCommands& commands, bool armed) noexcept;
+    bool sendArming(bool armed, hal::Nanoseconds now) noexcept;
     void sendNodeStatus(hal::Nanoseconds now) noexcept;
     void drain(hal::Nanoseconds now) noexcept;
     void onStatus(const dronecan::Transfer& transfer, hal::Nanoseconds now) noexcept;

@@ -127,9 +127,15 @@ bool Receiver::accept(const hal::CanFrame& frame, hal::Nanoseconds now, Transfer
     const bool timed_out = !fresh && now - slot->last_frame > kTransferIdTimeout;
 
     if (tail.start) {
-        const bool forward =
-            transferIdForwardDistance(slot->expected_tid, tail.transfer_id) < kTransferIdCount / 2;
-        if (!fresh && !timed_out && !forward) {
+        // The specification's reset rule (4.1): a start frame whose transfer
+        // id is not the previous one begins a new transfer. Only a repeat of
+        // the transfer just delivered is a duplicate; an older id is a sender
+        // that restarted its counter (an ESC that rebooted starts at 0) and
+        // must be heard at once, not after the 2 s timeout.
+        const std::uint8_t previous = static_cast<std::uint8_t>(
+            (slot->expected_tid + kTransferIdCount - 1) % kTransferIdCount);
+        const bool repeat = !slot->in_progress && tail.transfer_id == previous;
+        if (!fresh && !timed_out && repeat) {
             ++counters_.unexpected_tid;
             return false;
         }

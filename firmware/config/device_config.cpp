@@ -76,7 +76,22 @@ void readEsc(TomlFields& t, EscDeviceConfig& esc) {
     esc.command_timeout =
         t.number("command_timeout", esc.command_timeout, Range::closed(0.002, 5.0));
     esc.full_rpm = t.number("full_rpm", esc.full_rpm, Range::closed(0.0, 200000.0));
-    esc.rpm_tolerance = t.number("rpm_tolerance", esc.rpm_tolerance, Range::closed(1.0, 200000.0));
+    esc.rpm_tolerance = t.number("rpm_tolerance", esc.rpm_tolerance, Range::closed(0.05, 1.0));
+    // The bus must carry what the driver and the ESCs send: RawCommand every
+    // 1 kHz tick (8 data bytes) and each ESC's esc.Status (3 frames: 8, 8, 3
+    // bytes). An extended frame of n bytes is 67 + 8 n bits, 20 % more with
+    // bit stuffing at worst. Above 70 % load a low-priority Status waits
+    // behind RawCommand and the ESCs look missing.
+    const auto bits = [](int bytes) { return 1.2 * (67.0 + 8.0 * bytes); };
+    const double load =
+        (1000.0 * bits(8) + 4.0 * esc.status_rate * (2.0 * bits(8) + bits(3))) / esc.bitrate;
+    if (load > 0.7) {
+        t.fail(t.has("bitrate") ? "bitrate" : "status_rate",
+               "the ESC traffic (1 kHz RawCommand, four ESCs' Status at " +
+                   std::to_string(static_cast<int>(esc.status_rate)) + " Hz) would load a " +
+                   std::to_string(esc.bitrate) + " bit/s bus to " +
+                   std::to_string(static_cast<int>(load * 100.0 + 0.5)) + " %; keep it under 70 %");
+    }
 }
 
 }  // namespace

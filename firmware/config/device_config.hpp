@@ -40,10 +40,10 @@ struct EscDeviceConfig {
     double status_timeout = 0.1;           // s, an ESC without a Status for this long is missing
     double command_timeout = 0.2;          // s, the ESCs' own RawCommand timeout (AP_Periph, Sapog)
     // The rpm check: an ESC running at command c should report about
-    // full_rpm * c; off by more than rpm_tolerance for longer than the
+    // full_rpm * c; off by more than rpm_tolerance of that for longer than the
     // driver's grace time is an ESC fault. full_rpm = 0 turns the check off.
-    double full_rpm = 20000.0;      // rpm at command 1 (a 5-inch propeller on 4S, loaded)
-    double rpm_tolerance = 3000.0;  // rpm
+    double full_rpm = 20000.0;   // rpm at command 1 (a 5-inch propeller on 4S, loaded)
+    double rpm_tolerance = 0.3;  // fraction of full_rpm * c (battery sag on 4S: 17 %)
 };
 
 struct DeviceConfig {

@@ -114,6 +114,10 @@ void FlightRuntime::reportShutdown(const ShutdownEvents& events, hal::Nanosecond
     report_.shutdown_timed_out = shutdown_.timedOut();
 }
 
+namespace {
+constexpr int kExitMotorWrites = 10;
+}  // namespace
+
 void FlightRuntime::realtimeLoop() noexcept {
     report_.realtime_warnings = hal::linux_board::prepareRealtimeThread(options_.realtime);
     Shared& s = *shared_;
@@ -167,8 +171,15 @@ void FlightRuntime::realtimeLoop() noexcept {
         tick_window_max = std::max(tick_window_max, duration);
         if (done) break;
     }
-    // Whatever the firmware last wrote, the motors are off on the way out.
-    motors_.write(hal::RotorCommands{}, false);
+    // Whatever the firmware last wrote, the motors are off on the way out:
+    // ten writes 1 ms apart, so that a zero command or a disarm lost to a full
+    // transmit queue goes out again (never rely on an ESC's timeout: some hold
+    // the last throttle). The loop is over: sleeping here delays nothing.
+    for (int k = 0; k < kExitMotorWrites; ++k) {
+        motors_.write(hal::RotorCommands{}, false);
+        const timespec one_ms{0, 1'000'000};
+        ::nanosleep(&one_ms, nullptr);
+    }
     report_.tick_max = tick_max;
     s.realtime_done.store(true, std::memory_order_release);
     finished_.store(true, std::memory_order_release);

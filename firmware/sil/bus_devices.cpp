@@ -75,6 +75,13 @@ bool VehicleBusDevices::flushLog() noexcept {
     return candump_ == nullptr || candump_->flush();
 }
 
+bool VehicleBusDevices::stopLog() noexcept {
+    const bool ok = flushLog();
+    bus_.setObserver(nullptr);
+    candump_.reset();  // before its file is closed: nothing may write to it after
+    return ok;
+}
+
 std::size_t BusLogRing::drainTo(hal::host::CandumpLog& log) noexcept {
     std::size_t n = 0;
     Entry e;

@@ -73,6 +73,8 @@ class VehicleBusDevices final : public DeviceTasks {
     // the file; flushLog() before closing it).
     void logBusTo(std::FILE* out, const char* interface, hal::Nanoseconds epoch);
     bool flushLog() noexcept;
+    // Flushes the log and detaches it: call before closing its file.
+    bool stopLog() noexcept;
 
     drivers::Bmi160& imuDriver() noexcept { return imu_driver_; }
     drivers::DroneCanEscs& escDriver() noexcept { return esc_driver_; }

@@ -107,7 +107,7 @@ bool LockstepSim::logBuses(const std::string& dir, std::string& error) {
 bool LockstepSim::closeBusLogs() {
     bool ok = true;
     for (std::size_t i = 0; i < bus_logs_.size(); ++i) {
-        ok = devices_.devices[i]->flushLog() && ok;
+        ok = devices_.devices[i]->stopLog() && ok;
         ok = std::fclose(bus_logs_[i]) == 0 && ok;
     }
     bus_logs_.clear();

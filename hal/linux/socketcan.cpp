@@ -105,7 +105,12 @@ void SocketCanBus::onErrorFrame(const can_frame& frame) noexcept {
 }
 
 bool SocketCanBus::receive(CanFrame& frame) noexcept {
-    for (;;) {
+    // Error, remote, standard and malformed frames are skipped here, but
+    // each costs a recvmsg: a bus with no node to acknowledge reports error
+    // frames by the thousand, so at most kMaxReadsPerReceive reads a call
+    // (the caller's own bound, CanBus::kMaxFramesPerTick, counts frames
+    // returned). The rest wait for the next tick.
+    for (int reads = 0; reads < kMaxReadsPerReceive; ++reads) {
         can_frame in{};
         iovec iov{&in, sizeof in};
         alignas(cmsghdr) char control[CMSG_SPACE(sizeof(std::uint32_t))];
@@ -154,6 +159,8 @@ bool SocketCanBus::receive(CanFrame& frame) noexcept {
         ++counters_.received;
         return true;
     }
+    ++counters_.read_bound_hits;
+    return false;
 }
 
 }  // namespace rigidlift::hal::linux_board

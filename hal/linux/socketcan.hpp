@@ -50,7 +50,11 @@ class SocketCanBus final : public CanBus {
         std::uint64_t remote_dropped = 0;    // RTR frames
         std::uint64_t malformed = 0;         // short reads, dlc > 8
         std::uint64_t read_errors = 0;       // read failed other than EAGAIN
+        std::uint64_t read_bound_hits = 0;   // receive() calls that stopped at kMaxReadsPerReceive
     };
+    // The most recvmsg calls one receive() makes while skipping frames that
+    // are not extended data frames.
+    static constexpr int kMaxReadsPerReceive = 16;
 
     // Takes ownership of `fd` (closed by the destructor). The descriptor must
     // deliver one struct can_frame per record and be non-blocking.

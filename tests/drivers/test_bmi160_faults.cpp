@@ -101,12 +101,33 @@ TEST(Bmi160Faults, FailedTransfersAreBusErrorsAtStartAndWhileRunning) {
     CHECK(ticksUntilRecovered(rig, 1000) > 0);
     const auto errors = rig.imu.counters().bus_errors;
     CHECK(errors >= 1);
-    // While running: the next read's transfer fails.
+    // While running: every read's transfer fails; the third read in a row
+    // is a bus error (Bmi160::kReadFailuresToFault).
     rig.model.setTransferFailure(true);
-    CHECK(ticksUntilFault(rig, ImuFault::kBusError, 2) > 0);
+    CHECK(ticksUntilFault(rig, ImuFault::kBusError, Bmi160::kReadFailuresToFault + 1) > 0);
     CHECK(rig.imu.phase() != Bmi160::Phase::kRunning);
     rig.model.setTransferFailure(false);
     CHECK(ticksUntilRecovered(rig, 1000) > 0);
+}
+
+TEST(Bmi160Faults, OneFailedTransferCostsASampleNotTheImu) {
+    Rig rig(Bmi160Config{}, noisy());
+    runningRig(rig);
+    for (int failing = 1; failing < Bmi160::kReadFailuresToFault; ++failing) {
+        rig.model.setTransferFailure(true);
+        ImuSample s;
+        for (int k = 0; k < failing; ++k) {
+            rig.clock.advance(kMs);
+            rig.imu.service(rig.clock.now());
+            CHECK_FALSE(rig.imu.read(s));  // no sample from a failed read
+        }
+        CHECK(rig.imu.fault() == ImuFault::kNone);
+        rig.model.setTransferFailure(false);
+        rig.clock.advance(kMs);
+        rig.imu.service(rig.clock.now());
+        CHECK(rig.imu.read(s));  // the next read has the frames the failed one left
+        CHECK(rig.imu.phase() == Bmi160::Phase::kRunning);
+    }
 }
 
 TEST(Bmi160Faults, StuckDataAfterOneHundredIdenticalFrames) {

@@ -305,3 +305,33 @@ TEST(DroneCanEscs, ModelRequiresArming) {
     bus2.step();
     CHECK(sink2.running[0]);
 }
+
+TEST(DroneCanEscs, ADisarmLostOnTheBusIsSentAgainAtTheNextWrite) {
+    const hal::RotorCommands c{0.3, 0.3, 0.3, 0.3};
+    tick(c, true, 20);
+    for (EscModel* m : models) CHECK(m->armed());
+    // The disarm's frames cannot go out (bus off): RawCommand zeros and
+    // ArmingStatus 0 both fail.
+    bus.setBusOff(true);
+    escs->write({}, false);
+    bus.setBusOff(false);
+    bus.step();
+    for (EscModel* m : models) CHECK(m->armed());  // nothing reached them
+    // The next write says it again at once, not one arming period (100 ms) later.
+    recorder.from_driver.clear();
+    clock.advance(kMs);
+    tick({}, false, 1);
+    int arming = 0;
+    for (const hal::CanFrame& f : recorder.from_driver)
+        arming += dataType(f) == drivers::dronecan::kArmingStatusId;
+    CHECK_EQUAL(1, arming);
+    for (EscModel* m : models) {
+        CHECK_FALSE(m->armed());
+        DOUBLES_EQUAL(0.0, m->throttle(), 0.0);
+    }
+    // stop() reports whether both frames left.
+    bus.setBusOff(true);
+    CHECK_FALSE(escs->stop());
+    bus.setBusOff(false);
+    CHECK(escs->stop());
+}

@@ -1,6 +1,7 @@
 // The DroneCAN receive side (protocols.md A2 receiver rules): a multi-frame
 // esc.Status reassembled; corrupted CRC, wrong toggle, missing frames,
-// repeated and stale transfer ids and short frames dropped and counted; the
+// repeated transfer ids and short frames dropped and counted (a restarted
+// counter heard at once); the
 // transfer-id wrap 31 -> 0 accepted; the 2 s transfer-id timeout.
 #include "drivers/dronecan/messages.hpp"
 #include "drivers/dronecan/transport.hpp"
@@ -128,22 +129,28 @@ TEST(DroneCanReceiver, TransferIdWrapIsAccepted) {
     CHECK_EQUAL(0u, rx.counters().unexpected_tid);
 }
 
-TEST(DroneCanReceiver, RepeatedAndStaleTransferIdsAreDroppedUntilTheTimeout) {
+TEST(DroneCanReceiver, ARepeatIsDroppedUntilTheTimeoutARestartedCounterIsHeardAtOnce) {
     const StatusFrames s5 = status(10, 5);
     CHECK_EQUAL(1, feedAll(s5));
-    // The same transfer again (a duplicate): its start is behind the expected
-    // id 6 (distance 31 >= 16); its continuations then have no transfer.
+    // The same transfer again (a duplicate, the previous id 5): dropped; its
+    // continuations then have no transfer.
     CHECK_EQUAL(0, feedAll(s5));
     CHECK_EQUAL(1u, rx.counters().unexpected_tid);
     CHECK_EQUAL(2u, rx.counters().missed_start);
-    // An older id (3) 1 s later: still refused.
+    // 1 s later it is still a repeat; more than 2 s after the last frame of
+    // that state (the transfer-id timeout) it is a new transfer.
     now += 1000 * kMs;
-    CHECK_EQUAL(0, feedAll(status(10, 3)));
+    CHECK_EQUAL(0, feedAll(s5));
     CHECK_EQUAL(2u, rx.counters().unexpected_tid);
-    // More than 2 s after the last frame of that state, id 3 starts afresh.
     now += 2001 * kMs;
-    CHECK_EQUAL(1, feedAll(status(10, 3)));
-    CHECK_EQUAL(3, t.transfer_id);
+    CHECK_EQUAL(1, feedAll(s5));
+    // An ESC that rebooted starts its counter again at 0: "a start frame whose
+    // transfer id is not the previous one" starts a new transfer (spec 4.1),
+    // at once, not 2 s later.
+    now += 20 * kMs;
+    CHECK_EQUAL(1, feedAll(status(10, 0)));
+    CHECK_EQUAL(0, t.transfer_id);
+    CHECK_EQUAL(2u, rx.counters().unexpected_tid);
 }
 
 TEST(DroneCanReceiver, ContinuationWithAnotherTransferIdIsUnexpected) {

@@ -354,4 +354,12 @@ TEST(BoardConfig, DeviceKeysAreChecked) {
     expectRejected(boardWithDevices("[esc]\nstatus_timeout = 0.03"), "esc.status_timeout",
                    "two Status periods");
     expectRejected(boardWithDevices("[esc]\ninterfce = \"can0\""), "esc.interfce", "unknown key");
+    // 1 kHz RawCommand: 1.2 (67 + 64) = 157 bits a frame, 157 kbit/s; four
+    // ESCs' Status at 50 Hz: 4 x 50 x 1.2 (131 + 131 + 91) = 85 kbit/s. 242 kbit/s
+    // is 97 % of 250 kbit/s (refused), 48 % of 500 kbit/s (accepted).
+    expectRejected(boardWithDevices("[esc]\nbitrate = 250000"), "esc.bitrate", "to 97 %");
+    CHECK_EQUAL(500000, parseBoardConfig(boardWithDevices("[esc]\nbitrate = 500000"), "unit.toml")
+                            .devices.esc.bitrate);
+    // At 1 Mbit/s the Status rate may reach (700 - 157) / 1.696 = 320 Hz.
+    expectRejected(boardWithDevices("[esc]\nstatus_rate = 400"), "esc.status_rate", "under 70 %");
 }

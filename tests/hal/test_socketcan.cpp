@@ -149,3 +149,22 @@ TEST(SocketCanBusIo, FullTransmitQueueCountsSendFailures) {
     CHECK(sent > 0);
     CHECK(bus->status().send_failures >= 1u);
 }
+
+TEST(SocketCanBusIo, AnErrorFrameFloodCostsABoundedNumberOfReadsACall) {
+    // A bus with no node to acknowledge: the controller reports error frames
+    // by the thousand. One receive() reads at most kMaxReadsPerReceive of them
+    // and returns; the data frame behind them comes on a later call.
+    constexpr int kFlood = 3 * SocketCanBus::kMaxReadsPerReceive;
+    for (int k = 0; k < kFlood; ++k) put(CAN_ERR_FLAG | CAN_ERR_ACK, {0, 0, 0, 0, 0, 0, 0, 0});
+    put(0x18040A0Au | CAN_EFF_FLAG, {7});
+    CanFrame in;
+    CHECK_FALSE(bus->receive(in));
+    CHECK_EQUAL(static_cast<std::uint64_t>(SocketCanBus::kMaxReadsPerReceive),
+                bus->status().error_frames);
+    CHECK_FALSE(bus->receive(in));
+    CHECK_FALSE(bus->receive(in));
+    CHECK(bus->receive(in));  // the 49th record
+    CHECK_EQUAL(7, in.data[0]);
+    CHECK_EQUAL(static_cast<std::uint64_t>(kFlood), bus->status().error_frames);
+    CHECK_EQUAL(3u, bus->counters().read_bound_hits);
+}
