@@ -99,7 +99,8 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     bool ok = true;
     bool follower_saturated = false;
     status_.own_esc = io_.motors->health();
-    status_.esc_fault_vehicle = status_.own_esc.fault != hal::EscFault::kNone ? params_.team.ids[own_index_] : 0;
+    status_.esc_fault_vehicle =
+        status_.own_esc.fault != hal::EscFault::kNone ? params_.team.ids[own_index_] : 0;
     for (int k = 0; k < follower_count_; ++k) {
         const FollowerLink& f = followers_[k];
         const bool alive = f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth,

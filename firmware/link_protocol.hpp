@@ -114,9 +114,9 @@ struct FollowerHealth {
     bool imu_healthy = false;
     bool mixer_saturated = false;
     hal::EscFault esc_fault = hal::EscFault::kNone;  // the follower's ESC driver's diagnosis
-    std::uint32_t last_command_sequence = 0;       // header sequence of the last accepted command
-    std::uint32_t commands_received = 0;           // accepted FollowerCommands since boot
-    hal::Nanoseconds command_age = kNoCommandYet;  // ns since it, follower's clock; -1 = none
+    std::uint32_t last_command_sequence = 0;         // header sequence of the last accepted command
+    std::uint32_t commands_received = 0;             // accepted FollowerCommands since boot
+    hal::Nanoseconds command_age = kNoCommandYet;    // ns since it, follower's clock; -1 = none
 };
 
 inline constexpr std::uint32_t kNeverHeardMs = 0xFFFFFFFFu;
@@ -161,7 +161,7 @@ struct Telemetry {
     Vec3Wire attitude{};              // roll, pitch, yaw of R (eq. 21), rad
     Vec3Wire position_error{};        // m, estimate minus reference
     std::uint8_t follower_count = 0;  // used slots of `followers`, 0..8
-    std::uint8_t failures = 0;        // the leader's FailureBits (modes.hpp) of its last mode update
+    std::uint8_t failures = 0;  // the leader's FailureBits (modes.hpp) of its last mode update
     std::array<FollowerLinkStatus, kMaxFollowers> followers{};
     LinkCounterSummary links{};
     LoopTiming timing{};
