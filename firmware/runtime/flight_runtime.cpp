@@ -114,10 +114,6 @@ void FlightRuntime::reportShutdown(const ShutdownEvents& events, hal::Nanosecond
     report_.shutdown_timed_out = shutdown_.timedOut();
 }
 
-namespace {
-constexpr int kExitMotorWrites = 10;
-}  // namespace
-
 void FlightRuntime::realtimeLoop() noexcept {
     report_.realtime_warnings = hal::linux_board::prepareRealtimeThread(options_.realtime);
     Shared& s = *shared_;

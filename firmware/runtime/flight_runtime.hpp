@@ -29,6 +29,9 @@
 namespace rigidlift::firmware::runtime {
 
 inline constexpr const char* kRealtimeThreadName = "rl-rt";
+// Motors-off writes on the way out, 1 ms apart: a zero command or a disarm
+// lost to a full transmit queue goes out again.
+inline constexpr int kExitMotorWrites = 10;
 
 struct RuntimeOptions {
     hal::linux_board::RealtimeSettings realtime;

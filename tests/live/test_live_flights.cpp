@@ -9,6 +9,7 @@
 #include <string>
 
 #include "firmware/config/board_config.hpp"
+#include "firmware/runtime/flight_runtime.hpp"
 #include "live_team.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -117,13 +118,13 @@ TEST(LiveFlights, TwoVehicleHoverReachesFlyingAndLands) {
         }
         // One RawCommand a tick: as many as the ticks the process reports
         // (skipped deadlines skip a tick and its RawCommand alike), plus the
-        // motors-off write on the way out.
+        // runtime's motors-off writes on the way out.
         const std::string& out = team.vehicle(1).output();
         const auto at = out.rfind(" ticks, ");
         CHECK_TEXT(at != std::string::npos, out.c_str());
         const long ticks = std::stol(out.substr(out.rfind(' ', at - 1) + 1));
         CHECK_TEXT(
-            raw == ticks || raw == ticks + 1,
+            raw == ticks + firmware::runtime::kExitMotorWrites,
             (std::to_string(raw) + " RawCommands, " + std::to_string(ticks) + " ticks").c_str());
         CHECK_TEXT(raw > 10000 && last_t - first > 10.0, std::to_string(raw).c_str());
         CHECK_TEXT(team.vehicle(1).output().find("CAN log frames dropped") == std::string::npos,
