@@ -17,6 +17,17 @@ namespace rigidlift::test {
 inline constexpr hal::Nanoseconds kUs = 1'000;
 inline constexpr hal::Nanoseconds kMs = 1'000'000;
 
+// A small board IMU's noise (only used where identical frames would
+// otherwise look stuck): gyro 1e-4 rad/s/sqrt(Hz), sigma 4e-3 rad/s at
+// 1600 Hz, ~4 LSB; accel 2e-3 m/s^2/sqrt(Hz), sigma 0.08 m/s^2, ~17 LSB at 16 g.
+inline hal::host::Bmi160ModelParams noisyModel(std::uint64_t seed) {
+    hal::host::Bmi160ModelParams p;
+    p.gyro_noise_density = 1e-4;
+    p.accel_noise_density = 2e-3;
+    p.seed = seed;
+    return p;
+}
+
 class FixedTruth final : public hal::host::ImuTruthSource {
   public:
     hal::host::ImuTruth truth;

@@ -24,13 +24,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Noise as SimImu's defaults would give a small board IMU (only used where
-// identical frames would otherwise look stuck).
 Bmi160ModelParams noisy() {
-    Bmi160ModelParams p;
-    p.gyro_noise_density = 1e-4;   // rad/s/sqrt(Hz): sigma 4e-3 rad/s at 1600 Hz, ~4 LSB
-    p.accel_noise_density = 2e-3;  // m/s^2/sqrt(Hz): sigma 0.08 m/s^2, ~17 LSB at 16 g
-    return p;
+    return noisyModel(Bmi160ModelParams{}.seed);
 }
 
 Bmi160Config noStuckCheck() {

@@ -21,11 +21,7 @@ using hal::host::Bmi160ModelParams;
 namespace {
 
 Bmi160ModelParams noisy() {
-    Bmi160ModelParams p;
-    p.gyro_noise_density = 1e-4;
-    p.accel_noise_density = 2e-3;
-    p.seed = 7;
-    return p;
+    return noisyModel(7);
 }
 
 // Ticks of 1 ms (service then read) until the fault shows; the time it took,

@@ -10,6 +10,7 @@
 #include "hal/host/bmi160_model.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/world.hpp"
+#include "moments.hpp"
 
 // CppUTest last: its leak detector redefines `new` for everything after it.
 #include <CppUTest/TestHarness.h>
@@ -17,6 +18,7 @@
 using namespace rigidlift;
 using namespace rigidlift::hal;
 using namespace rigidlift::hal::host;
+using rigidlift::test::Moments;
 
 namespace {
 
@@ -26,18 +28,6 @@ struct AtRest final : ImuTruthSource {
         t.accel = control::Vec3(0.0, 0.0, 9.81);
         return t;
     }
-};
-
-struct Moments {
-    long n = 0;
-    double mean = 0.0, m2 = 0.0;
-    void add(double x) {
-        ++n;
-        const double d = x - mean;
-        mean += d / static_cast<double>(n);
-        m2 += d * (x - mean);
-    }
-    double sigma() const { return std::sqrt(m2 / static_cast<double>(n - 1)); }
 };
 
 void writeRegister(Bmi160Model& m, LockstepClock& clock, std::uint8_t reg, std::uint8_t value) {

@@ -7,6 +7,7 @@
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/host/world.hpp"
+#include "moments.hpp"
 #include "world_fixtures.hpp"
 
 // CppUTest last: its leak detector redefines `new` for everything after it.
@@ -21,20 +22,8 @@ namespace {
 
 constexpr Nanoseconds kMs = 1'000'000;
 
+using test::Moments;
 using test::pairTeam;
-
-// Mean and standard deviation accumulated in one pass (Welford).
-struct Moments {
-    long n = 0;
-    double mean = 0.0, m2 = 0.0;
-    void add(double x) {
-        ++n;
-        const double d = x - mean;
-        mean += d / static_cast<double>(n);
-        m2 += d * (x - mean);
-    }
-    double sigma() const { return std::sqrt(m2 / static_cast<double>(n - 1)); }
-};
 
 std::array<std::uint8_t, 8> packet(std::uint32_t seq) {
     std::array<std::uint8_t, 8> p{};
