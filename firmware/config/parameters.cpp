@@ -21,118 +21,175 @@ constexpr Range kNonNegative{0.0, 1e300, true, true};
 
 const ParamSpec kParams[] = {
     // Table 2 of the paper: required, no defaults.
-    {"control", "w0", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr, "boot",
-     "ESO bandwidth w0 (eq. 9); Table 2: 1.5", RL_FIELD(&c.gains.w0)},
-    {"control", "kp", ParamShape::kVec3, "N/m", kPositive, true, 0, nullptr, "boot",
-     "K_p of eq. 13, x y z; Table 2: 6.9, 5.56, 35", RL_FIELD(c.gains.kp.data())},
-    {"control", "ki", ParamShape::kVec3, "N/(m s)", kPositive, true, 0, nullptr, "boot",
-     "K_i of eq. 13, x y z; Table 2: 0.492, 0.588, 2.8", RL_FIELD(c.gains.ki.data())},
-    {"control", "kd", ParamShape::kVec3, "N s/m", kPositive, true, 0, nullptr, "boot",
-     "K_d of eq. 13, x y z; Table 2: 10.8, 7.87, 23.3", RL_FIELD(c.gains.kd.data())},
-    {"control", "gamma", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr, "boot",
-     "Gamma of the disturbance observer (eq. 16); Table 2: 0.0005", RL_FIELD(&c.gains.gamma)},
-    {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr, "boot",
-     "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r)},
-    {"control", "k_omega", ParamShape::kScalar, "N m s/rad", kPositive, true, 0, nullptr, "boot",
-     "k_Omega of eq. 19; Table 2: 1.3", RL_FIELD(&c.gains.k_omega)},
+    {"control", "w0", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr,
+     ParamApply::kPositionStep, "ESO bandwidth w0 (eq. 9); Table 2: 1.5", RL_FIELD(&c.gains.w0),
+     ParamGuard::kDisarmed,
+     "the ESO state was estimated with the old bandwidth: a new M in flight kicks the disturbance "
+     "estimate"},
+    {"control", "kp", ParamShape::kVec3, "N/m", kPositive, true, 0, nullptr,
+     ParamApply::kPositionStep, "K_p of eq. 13, x y z; Table 2: 6.9, 5.56, 35",
+     RL_FIELD(c.gains.kp.data()), ParamGuard::kAnytime, nullptr},
+    {"control", "ki", ParamShape::kVec3, "N/(m s)", kPositive, true, 0, nullptr,
+     ParamApply::kPositionStep, "K_i of eq. 13, x y z; Table 2: 0.492, 0.588, 2.8",
+     RL_FIELD(c.gains.ki.data()), ParamGuard::kAnytime, nullptr},
+    {"control", "kd", ParamShape::kVec3, "N s/m", kPositive, true, 0, nullptr,
+     ParamApply::kPositionStep, "K_d of eq. 13, x y z; Table 2: 10.8, 7.87, 23.3",
+     RL_FIELD(c.gains.kd.data()), ParamGuard::kAnytime, nullptr},
+    {"control", "gamma", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "Gamma of the disturbance observer (eq. 16); Table 2: 0.0005", RL_FIELD(&c.gains.gamma),
+     ParamGuard::kAnytime, nullptr},
+    {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr,
+     ParamApply::kTick, "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r), ParamGuard::kAnytime,
+     nullptr},
+    {"control", "k_omega", ParamShape::kScalar, "N m s/rad", kPositive, true, 0, nullptr,
+     ParamApply::kTick, "k_Omega of eq. 19; Table 2: 1.3", RL_FIELD(&c.gains.k_omega),
+     ParamGuard::kAnytime, nullptr},
     {"control", "max_tilt", ParamShape::kScalar, "rad", Range{0.0, M_PI / 2, false, false}, true, 0,
-     nullptr, "boot", "largest tilt of R_d from the world z axis (eq. 15 is clamped to it)",
-     RL_FIELD(&c.gains.max_tilt)},
-    {"control", "integral_limit", ParamShape::kScalar, "N", kNonNegative, true, 0, nullptr, "boot",
+     nullptr, ParamApply::kPositionStep,
+     "largest tilt of R_d from the world z axis (eq. 15 is clamped to it)",
+     RL_FIELD(&c.gains.max_tilt), ParamGuard::kAnytime, nullptr},
+    {"control", "integral_limit", ParamShape::kScalar, "N", kNonNegative, true, 0, nullptr,
+     ParamApply::kPositionStep,
      "clamp on each axis of K_i * integral in eq. 13 (anti-windup; the paper has none)",
-     RL_FIELD(&c.gains.integral_limit)},
-    {"control", "max_force", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr, "boot",
-     "limit on |f_d|; default 90 % of n * max_thrust", RL_FIELD(&c.gains.max_force)},
+     RL_FIELD(&c.gains.integral_limit), ParamGuard::kAnytime, nullptr},
+    {"control", "max_force", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr,
+     ParamApply::kPositionStep, "limit on |f_d|; default 90 % of n * max_thrust",
+     RL_FIELD(&c.gains.max_force), ParamGuard::kAnytime, nullptr},
     {"control", "disturbance_limit", ParamShape::kScalar, "N", kPositive, false, -1.0, nullptr,
-     "boot",
+     ParamApply::kPositionStep,
      "clamp on each axis of m q3-hat, the ESO's disturbance estimate (it would otherwise learn the "
      "ground "
      "reaction before take-off); default 25 % of m g",
-     RL_FIELD(&c.gains.disturbance_limit)},
-    {"control", "estimator_kp", ParamShape::kScalar, "1/s", kPositive, false, 1.0, nullptr, "boot",
-     "attitude estimator: accelerometer/yaw correction gain", RL_FIELD(&c.gains.estimator_kp)},
+     RL_FIELD(&c.gains.disturbance_limit), ParamGuard::kAnytime, nullptr},
+    {"control", "estimator_kp", ParamShape::kScalar, "1/s", kPositive, false, 1.0, nullptr,
+     ParamApply::kTick, "attitude estimator: accelerometer/yaw correction gain",
+     RL_FIELD(&c.gains.estimator_kp), ParamGuard::kAnytime, nullptr},
     {"control", "estimator_ki", ParamShape::kScalar, "1/s^2", kNonNegative, false, 0.02, nullptr,
-     "boot", "attitude estimator: gyro-bias integral gain", RL_FIELD(&c.gains.estimator_ki)},
+     ParamApply::kTick, "attitude estimator: gyro-bias integral gain",
+     RL_FIELD(&c.gains.estimator_ki), ParamGuard::kAnytime, nullptr},
     {"control", "accel_rejection", ParamShape::kScalar, "m/s^2", kPositive, false, 1.5, nullptr,
-     "boot", "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
-     RL_FIELD(&c.gains.accel_rejection)},
+     ParamApply::kTick,
+     "attitude estimator ignores the accelerometer when | |a| - g | exceeds this",
+     RL_FIELD(&c.gains.accel_rejection), ParamGuard::kAnytime, nullptr},
     {"control", "accel_filter_w0", ParamShape::kScalar, "1/s", kNonNegative, false, 20.0, nullptr,
-     "boot",
+     ParamApply::kTick,
      "attitude estimator: bandwidth of the motion-capture acceleration estimate that compensates "
      "the "
      "accelerometer (a multirotor's accelerometer reads thrust, not gravity); 0 turns it off (the "
      "paper's IMU attitude)",
-     RL_FIELD(&c.gains.accel_filter_w0)},
+     RL_FIELD(&c.gains.accel_filter_w0), ParamGuard::kDisarmed,
+     "the acceleration filter holds state at the old bandwidth: a new one in flight steps the "
+     "attitude estimate"},
     {"control", "min_rotor_thrust", ParamShape::kScalar, "N", kNonNegative, false, -1.0, nullptr,
-     "boot",
+     ParamApply::kTick,
      "bounded allocator: least rotor thrust while airborne (an ESC restarts a stopped rotor "
      "slowly); below max_thrust / 4; default the thrust of airframe.idle_command",
-     RL_FIELD(&c.gains.min_rotor_thrust)},
+     RL_FIELD(&c.gains.min_rotor_thrust), ParamGuard::kAnytime, nullptr},
     {"control", "accel_match", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, false, 0.0,
-     nullptr, "boot",
+     nullptr, ParamApply::kTick,
      "attitude estimator: 1 passes the accelerometer through the same filter as the "
      "motion-capture acceleration it is compared with (no lag between them; docs/robustness.md), "
      "0 compares the raw sample; 0 or 1. Default 0: with no lag the pitch-only x axis of the "
      "paper's pair rings",
-     RL_FIELD(&c.gains.accel_match)},
+     RL_FIELD(&c.gains.accel_match), ParamGuard::kDisarmed,
+     "switches the accelerometer path of the attitude estimator: in flight it steps the attitude "
+     "estimate"},
     {"control", "reference_bandwidth", ParamShape::kScalar, "1/s", kNonNegative, false, 0.0,
-     nullptr, "boot",
+     nullptr, ParamApply::kPositionStep,
      "reference shaper: a velocity step of the reference becomes a transient decaying at this "
      "rate (triple pole; smooth references pass unchanged); 0 = off, the paper's reference",
-     RL_FIELD(&c.gains.reference_bandwidth)},
+     RL_FIELD(&c.gains.reference_bandwidth), ParamGuard::kDisarmed,
+     "the shaper holds the reference transient at the old rate: a new one in flight steps the "
+     "reference"},
     // The X airframe.
-    {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr, "boot",
-     "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length)},
+    {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr,
+     ParamApply::kBoot, "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length),
+     ParamGuard::kAnytime, nullptr},
     {"airframe", "yaw_moment_per_thrust", ParamShape::kScalar, "m", kPositive, true, 0, nullptr,
-     "boot", "rotor reaction torque per newton of its thrust",
-     RL_FIELD(&c.rotors.yaw_moment_per_thrust)},
+     ParamApply::kBoot, "rotor reaction torque per newton of its thrust",
+     RL_FIELD(&c.rotors.yaw_moment_per_thrust), ParamGuard::kAnytime, nullptr},
     {"airframe", "thrust_model_factor", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, true,
-     0, nullptr, "boot", "k of rotor thrust = (max_thrust/4)((1-k)c + k c^2) (PX4 THR_MDL_FAC)",
-     RL_FIELD(&c.rotors.thrust_model_factor)},
+     0, nullptr, ParamApply::kBoot,
+     "k of rotor thrust = (max_thrust/4)((1-k)c + k c^2) (PX4 THR_MDL_FAC)",
+     RL_FIELD(&c.rotors.thrust_model_factor), ParamGuard::kAnytime, nullptr},
     {"airframe", "rotor_azimuth", ParamShape::kVec4, "rad", Range{-M_PI, M_PI, true, true}, false,
-     0, kQuadXAzimuth, "boot",
+     0, kQuadXAzimuth, ParamApply::kBoot,
      "rotors 1-4: angle from body +x, counter-clockwise; default PX4 quad-X (-45, 135, 45, -135 "
      "deg)",
-     RL_FIELD(c.rotors.rotor_azimuth.data())},
+     RL_FIELD(c.rotors.rotor_azimuth.data()), ParamGuard::kAnytime, nullptr},
     {"airframe", "rotor_spin", ParamShape::kVec4, "-", Range{-1.0, 1.0, true, true}, false, 0,
-     kQuadXSpin, "boot",
+     kQuadXSpin, ParamApply::kBoot,
      "rotors 1-4: +1 counter-clockwise seen from above, -1 clockwise; default 1, 1, -1, -1",
-     RL_FIELD(c.rotors.rotor_spin.data())},
+     RL_FIELD(c.rotors.rotor_spin.data()), ParamGuard::kAnytime, nullptr},
     {"airframe", "idle_command", ParamShape::kScalar, "-", Range{0.0, 0.3, true, true}, false, 0.05,
-     nullptr, "boot", "normalised rotor command while armed on the ground",
-     RL_FIELD(&c.rotors.idle_command)},
+     nullptr, ParamApply::kTick, "normalised rotor command while armed on the ground",
+     RL_FIELD(&c.rotors.idle_command), ParamGuard::kDisarmed,
+     "pushed to every follower, which must confirm it before the team arms"},
     // Timeouts and failsafe timing.
-    {"timeouts", "mocap", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
-     "leader: motion capture older than this is lost (10 frames at 100 Hz)",
-     RL_FIELD(&c.timeouts.mocap)},
-    {"timeouts", "imu", ParamShape::kScalar, "s", kPositive, false, 0.01, nullptr, "boot",
+    {"timeouts", "mocap", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr,
+     ParamApply::kTick, "leader: motion capture older than this is lost (10 frames at 100 Hz)",
+     RL_FIELD(&c.timeouts.mocap), ParamGuard::kDisarmed,
+     "a failsafe timing changed in flight could trigger or mask a failsafe at once"},
+    {"timeouts", "imu", ParamShape::kScalar, "s", kPositive, false, 0.01, nullptr,
+     ParamApply::kBoot,
      "an IMU that delivers no sample for this long is unhealthy (10 samples at 1 kHz)",
-     RL_FIELD(&c.timeouts.imu)},
-    {"timeouts", "follower", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr, "boot",
-     "leader: a follower whose health reports stop this long is lost",
-     RL_FIELD(&c.timeouts.follower)},
-    {"timeouts", "command", ParamShape::kScalar, "s", kPositive, false, 0.02, nullptr, "boot",
-     "follower: leader commands older than this are lost (20 ticks at 1 kHz)",
-     RL_FIELD(&c.timeouts.command)},
-    {"timeouts", "command_hold", ParamShape::kScalar, "s", kPositive, false, 2.0, nullptr, "boot",
+     RL_FIELD(&c.timeouts.imu), ParamGuard::kAnytime, nullptr},
+    {"timeouts", "follower", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr,
+     ParamApply::kTick, "leader: a follower whose health reports stop this long is lost",
+     RL_FIELD(&c.timeouts.follower), ParamGuard::kDisarmed,
+     "a failsafe timing changed in flight could trigger or mask a failsafe at once"},
+    {"timeouts", "command", ParamShape::kScalar, "s", kPositive, false, 0.02, nullptr,
+     ParamApply::kTick, "follower: leader commands older than this are lost (20 ticks at 1 kHz)",
+     RL_FIELD(&c.timeouts.command), ParamGuard::kDisarmed,
+     "pushed to every follower, which must confirm it before the team arms"},
+    {"timeouts", "command_hold", ParamShape::kScalar, "s", kPositive, false, 2.0, nullptr,
+     ParamApply::kTick,
      "follower: after losing commands it ramps its thrust down over this time, torques zero, then "
      "stops",
-     RL_FIELD(&c.timeouts.command_hold)},
+     RL_FIELD(&c.timeouts.command_hold), ParamGuard::kDisarmed,
+     "pushed to every follower, which must confirm it before the team arms"},
     {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3,
-     nullptr, "boot", "descent speed of a landing (commanded or failsafe)",
-     RL_FIELD(&c.timeouts.land_speed)},
+     nullptr, ParamApply::kPositionStep, "descent speed of a landing (commanded or failsafe)",
+     RL_FIELD(&c.timeouts.land_speed), ParamGuard::kAnytime, nullptr},
     {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr,
-     "boot", "after SIGTERM in flight: longest wait for touch-down before exiting",
-     RL_FIELD(&c.timeouts.shutdown_landing)},
+     ParamApply::kBoot, "after SIGTERM in flight: longest wait for touch-down before exiting",
+     RL_FIELD(&c.timeouts.shutdown_landing), ParamGuard::kAnytime, nullptr},
 };
 
 #undef RL_FIELD
 
 int widthOf(ParamShape shape) {
-    return shape == ParamShape::kScalar ? 1 : shape == ParamShape::kVec3 ? 3 : 4;
+    return paramWidth(shape);
 }
 
 }  // namespace
+
+int paramWidth(ParamShape shape) noexcept {
+    return shape == ParamShape::kScalar ? 1 : shape == ParamShape::kVec3 ? 3 : 4;
+}
+
+const char* paramApplyName(ParamApply apply) noexcept {
+    switch (apply) {
+        case ParamApply::kBoot:
+            return "boot";
+        case ParamApply::kPositionStep:
+            return "next 100 Hz step";
+        case ParamApply::kTick:
+            return "next tick";
+    }
+    return "?";
+}
+
+const ParamSpec* findParameter(std::string_view name) noexcept {
+    for (const ParamSpec& p : kParams) {
+        const std::size_t table_length = std::strlen(p.table);
+        if (name.size() == table_length + 1 + std::strlen(p.key) &&
+            name.compare(0, table_length, p.table) == 0 && name[table_length] == '.' &&
+            name.substr(table_length + 1) == p.key)
+            return &p;
+    }
+    return nullptr;
+}
 
 std::span<const ParamSpec> parameterTable() noexcept {
     return kParams;
@@ -167,7 +224,8 @@ void readParameters(TomlFields& fields, const char* table_name, BoardConfig& con
 
 std::string parameterReferenceMarkdown() {
     std::ostringstream s;
-    s << "| key | unit | range | default | takes effect | meaning |\n|---|---|---|---|---|---|\n";
+    s << "| key | unit | range | default | takes effect | refused while armed | meaning "
+         "|\n|---|---|---|---|---|---|---|\n";
     for (const ParamSpec& p : kParams) {
         s << "| `" << p.table << "." << p.key << "` | " << p.unit << " | "
           << p.range.describe().substr(8) << " | ";
@@ -180,7 +238,9 @@ std::string parameterReferenceMarkdown() {
         } else {
             s << p.default_value;
         }
-        s << " | " << p.takes_effect << " | " << p.description << " |\n";
+        s << " | " << paramApplyName(p.apply) << " | "
+          << (p.guard == ParamGuard::kDisarmed ? std::string("yes: ") + p.guard_reason : "no")
+          << " | " << p.description << " |\n";
     }
     return s.str();
 }

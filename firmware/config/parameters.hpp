@@ -6,6 +6,7 @@
 
 #include <span>
 #include <string>
+#include <string_view>
 
 #include "control/math.hpp"
 #include "firmware/config/toml_fields.hpp"
@@ -63,6 +64,21 @@ struct Timeouts {
 
 enum class ParamShape { kScalar, kVec3, kVec4 };
 
+// When a change made at run time (the console, an overlay at boot) takes effect.
+enum class ParamApply {
+    kBoot,          // read once at boot: not settable at run time
+    kPositionStep,  // from the next 100 Hz position-loop step
+    kTick,          // from the next 1 kHz tick
+};
+// When a run-time change is refused (ParamSpec::guard_reason says why).
+enum class ParamGuard {
+    kAnytime,   // on the ground or in flight
+    kDisarmed,  // refused while armed or airborne
+};
+
+const char* paramApplyName(ParamApply apply) noexcept;
+int paramWidth(ParamShape shape) noexcept;
+
 struct ParamSpec {
     const char* table;  // "control", "airframe", "timeouts"
     const char* key;
@@ -72,12 +88,21 @@ struct ParamSpec {
     bool required;
     double default_value;  // used when !required and the key is absent (every element for vectors)
     const double* default_vector;  // element defaults for vectors, or nullptr
-    const char* takes_effect;      // "boot" (a reboot or reload applies it) or "next tick"
+    ParamApply apply;
     const char* description;
     double* (*field)(BoardConfig&);  // where the value lives
+    ParamGuard guard;
+    const char* guard_reason;  // why it is refused while armed, or nullptr
+
+    bool tunable() const noexcept { return apply != ParamApply::kBoot; }
+    const double* value(const BoardConfig& config) const noexcept {
+        return field(const_cast<BoardConfig&>(config));
+    }
 };
 
 std::span<const ParamSpec> parameterTable() noexcept;
+// The spec of "table.key", or nullptr.
+const ParamSpec* findParameter(std::string_view name) noexcept;
 
 // Reads every parameter of `table_name` from `fields` into `config`.
 void readParameters(TomlFields& fields, const char* table_name, BoardConfig& config);
