@@ -1,0 +1,34 @@
+// The checks a set of parameter values must pass before it flies, shared by
+// the board loader's run-time counterparts: the console's `set` (through the
+// parameter store) and the saved overlay at boot. Each value is checked
+// against its table entry; the set as a whole against the rules that span
+// several parameters, and against Theorem 4 (eq. 14's poles).
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+
+#include "firmware/config/parameters.hpp"
+
+namespace rigidlift::firmware {
+
+struct BoardConfig;
+
+struct ParamProblem {
+    std::string key;     // "control.kd", or "control.kd[1]" for one element
+    std::string reason;  // why, with the numbers
+};
+
+// One value for `spec`: the right number of elements, each finite and in range.
+std::optional<ParamProblem> checkParamValue(const ParamSpec& spec, std::span<const double> value);
+
+// A whole set, each value already in range:
+//  - control.accel_match is 0 or 1;
+//  - control.min_rotor_thrust is below airframe.max_thrust / 4;
+//  - eq. 14 is stable on every axis (Theorem 4 needs a Hurwitz matrix): the
+//    first pole with Re >= 0 is named, with the Routh-Hurwitz condition it breaks;
+//  - the linearised attitude loop (Theorem 8, eq. C.2) is stable.
+std::optional<ParamProblem> checkParameterSet(const BoardConfig& config);
+
+}  // namespace rigidlift::firmware
