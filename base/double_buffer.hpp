@@ -41,6 +41,25 @@ class DoubleBuffer {
         return true;
     }
 
+    // Reader, at its tick boundary: a pending value becomes current only if
+    // accept(value) says so; otherwise it is dropped (the writer sees
+    // rejected() grow and may propose again).
+    template <class Accept>
+    bool swapAtBoundaryIf(Accept accept) noexcept {
+        if (!pending_.load(std::memory_order_acquire)) return false;
+        const int spare = 1 - current_.load(std::memory_order_relaxed);
+        const bool take = accept(static_cast<const T&>(slots_[spare]));
+        if (take) {
+            current_.store(spare, std::memory_order_relaxed);
+        } else {
+            rejected_.fetch_add(1, std::memory_order_relaxed);
+        }
+        pending_.store(false, std::memory_order_release);
+        return take;
+    }
+    // Writer: proposals the reader dropped so far (after pending() went false).
+    unsigned rejected() const noexcept { return rejected_.load(std::memory_order_acquire); }
+
     // Reader: the value in force since the last boundary.
     const T& current() const noexcept { return slots_[current_.load(std::memory_order_relaxed)]; }
     bool pending() const noexcept { return pending_.load(std::memory_order_acquire); }
@@ -49,6 +68,7 @@ class DoubleBuffer {
     std::array<T, 2> slots_;
     std::atomic<int> current_{0};
     std::atomic<bool> pending_{false};
+    std::atomic<unsigned> rejected_{0};
 };
 
 }  // namespace rigidlift::base

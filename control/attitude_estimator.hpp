@@ -71,6 +71,10 @@ class AttitudeEstimator {
 
     AttitudeEstimatorOutput step(const AttitudeEstimatorInput& in) noexcept;
 
+    // New gains from the next step() (nothing is derived from them); the
+    // attitude and bias estimates are kept.
+    void setParams(const AttitudeEstimatorParams& params) noexcept { params_ = params; }
+
   private:
     AttitudeEstimatorParams params_;
     Eigen::Quaterniond leader_ = Eigen::Quaterniond::Identity();  // R_leader, unit

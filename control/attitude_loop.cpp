@@ -41,13 +41,13 @@ bool symmetricPositiveDefinite(const Mat3& j) {
 
 }  // namespace
 
-AttitudeLoop::AttitudeLoop(const AttitudeLoopParams& params) : params_(params) {
+AttitudeLoopGains::AttitudeLoopGains(const AttitudeLoopParams& p) : params(p) {
     const double g = params.gamma, h = params.dt;
-    params_valid_ = symmetricPositiveDefinite(params.inertia) && std::isfinite(params.k_r) &&
-                    params.k_r >= 0.0 && std::isfinite(params.k_omega) && params.k_omega >= 0.0 &&
-                    std::isfinite(g) && g >= 0.0 && std::isfinite(h) && h > 0.0;
-    if (!params_valid_) return;
-    inertia_inverse_ = params.inertia.inverse();
+    valid = symmetricPositiveDefinite(params.inertia) && std::isfinite(params.k_r) &&
+            params.k_r >= 0.0 && std::isfinite(params.k_omega) && params.k_omega >= 0.0 &&
+            std::isfinite(g) && g >= 0.0 && std::isfinite(h) && h > 0.0;
+    if (!valid) return;
+    inertia_inverse = params.inertia.inverse();
 
     // Discretisation of eq. 16. Per axis (Gamma is a scalar, so the axes
     // decouple once the model term is a known input), with x = [Omega-hat; d2-hat]:
@@ -66,15 +66,17 @@ AttitudeLoop::AttitudeLoop(const AttitudeLoopParams& params) : params_(params) {
     // unbiased for a constant disturbance (the steady-state of the error
     // equation under a ramp is [s dt / 2; 0]), and uses no stale data.
     const double u = g * h, e = std::exp(-u);
-    phi_[0][0] = e * (1.0 - u);
-    phi_[0][1] = e * h;
-    phi_[1][0] = -e * g * u;
-    phi_[1][1] = e * (1.0 + u);
-    psi_omega_[0] = -std::expm1(-u) + u * e;  // 1 - Phi_00, without cancellation
-    psi_omega_[1] = e * g * u;                // -Phi_10
-    psi_a_[0] = h * (phi1(u) - u * phi2(u));
-    psi_a_[1] = -u * u * phi2(u);
+    phi[0][0] = e * (1.0 - u);
+    phi[0][1] = e * h;
+    phi[1][0] = -e * g * u;
+    phi[1][1] = e * (1.0 + u);
+    psi_omega[0] = -std::expm1(-u) + u * e;  // 1 - Phi_00, without cancellation
+    psi_omega[1] = e * g * u;                // -Phi_10
+    psi_a[0] = h * (phi1(u) - u * phi2(u));
+    psi_a[1] = -u * u * phi2(u);
 }
+
+AttitudeLoop::AttitudeLoop(const AttitudeLoopParams& params) : gains_(params) {}
 
 void AttitudeLoop::reset(const Vec3& angular_velocity) noexcept {
     omega_hat_ = angular_velocity.allFinite() ? angular_velocity : Vec3::Zero();
@@ -83,12 +85,12 @@ void AttitudeLoop::reset(const Vec3& angular_velocity) noexcept {
 }
 
 AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
-    if (!params_valid_ || !finite(in)) {
+    if (!gains_.valid || !finite(in)) {
         AttitudeLoopOutput held = last_;
         held.fault = true;
         return held;
     }
-    const Mat3& j = params_.inertia;
+    const Mat3& j = gains_.params.inertia;
     const Vec3& omega = in.angular_velocity;
     const Vec3 j_omega = j * omega;
 
@@ -96,12 +98,12 @@ AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
     // its update law: a misprint, eq. 17 is its error dynamics). Updated first,
     // so that the controller uses d2-hat at t_k.
     Vec3 omega_hat = omega_hat_, d2_hat = d2_hat_;
-    if (params_.observer_enabled) {
-        const Vec3 a = inertia_inverse_ * (in.applied_torque - omega.cross(j_omega));
-        omega_hat =
-            phi_[0][0] * omega_hat_ + phi_[0][1] * d2_hat_ + psi_omega_[0] * omega + psi_a_[0] * a;
-        d2_hat =
-            phi_[1][0] * omega_hat_ + phi_[1][1] * d2_hat_ + psi_omega_[1] * omega + psi_a_[1] * a;
+    if (gains_.params.observer_enabled) {
+        const Vec3 a = gains_.inertia_inverse * (in.applied_torque - omega.cross(j_omega));
+        omega_hat = gains_.phi[0][0] * omega_hat_ + gains_.phi[0][1] * d2_hat_ +
+                    gains_.psi_omega[0] * omega + gains_.psi_a[0] * a;
+        d2_hat = gains_.phi[1][0] * omega_hat_ + gains_.phi[1][1] * d2_hat_ +
+                 gains_.psi_omega[1] * omega + gains_.psi_a[1] * a;
     }
 
     // Errors. q = R^T R_d. e_R exactly as the paper defines it, without Lee et
@@ -123,8 +125,8 @@ AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
     // hold exactly. eq. 19 prints "- J d2-dot"; eq. C.1 and eq. 16 show it is
     // the estimate, "- J d2-hat" (issue 3's list of misprints).
     const Vec3 feed_forward = j * (q * in.angular_acceleration_desired - omega.cross(omega_d_body));
-    const Vec3 tau = omega.cross(j_omega) - params_.k_r * e_r - params_.k_omega * e_omega +
-                     feed_forward - j * d2_hat;
+    const Vec3 tau = omega.cross(j_omega) - gains_.params.k_r * e_r -
+                     gains_.params.k_omega * e_omega + feed_forward - j * d2_hat;
 
     AttitudeLoopOutput out;
     out.torque = tau;

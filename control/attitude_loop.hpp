@@ -40,29 +40,41 @@ struct AttitudeLoopOutput {
     bool fault = false;                        // non-finite input or invalid params: output held
 };
 
+// The loop's parameters with what is derived from them (J^-1 and the exact
+// discretisation of eq. 16), built off the real-time thread and handed to
+// AttitudeLoop::setGains() whole.
+struct AttitudeLoopGains {
+    AttitudeLoopParams params;
+    Mat3 inertia_inverse = Mat3::Identity();
+    bool valid = false;  // see AttitudeLoop::paramsValid()
+    // [Omega-hat; d2-hat]_k = phi [Omega-hat; d2-hat]_{k-1} + psi_omega Omega_k + psi_a a_k.
+    double phi[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
+    double psi_omega[2] = {0.0, 0.0};
+    double psi_a[2] = {0.0, 0.0};
+
+    AttitudeLoopGains() = default;
+    explicit AttitudeLoopGains(const AttitudeLoopParams& params);
+};
+
 class AttitudeLoop {
   public:
     explicit AttitudeLoop(const AttitudeLoopParams& params);
+
+    // New gains from the next step(); the observer's state is kept.
+    void setGains(const AttitudeLoopGains& gains) noexcept { gains_ = gains; }
 
     // Observer state: Omega-hat = angular_velocity, d2-hat = 0; output cleared.
     void reset(const Vec3& angular_velocity) noexcept;
 
     AttitudeLoopOutput step(const AttitudeLoopInput& in) noexcept;
 
-    const AttitudeLoopParams& params() const noexcept { return params_; }
+    const AttitudeLoopParams& params() const noexcept { return gains_.params; }
     // False when the inertia is not symmetric positive definite or a gain is
     // negative / non-finite; step() then only ever returns a faulted zero torque.
-    bool paramsValid() const noexcept { return params_valid_; }
+    bool paramsValid() const noexcept { return gains_.valid; }
 
   private:
-    AttitudeLoopParams params_;
-    Mat3 inertia_inverse_ = Mat3::Identity();
-    bool params_valid_ = false;
-    // Exact zero-order-hold discretisation of eq. 16 per axis (see .cpp):
-    // [Omega-hat; d2-hat]_k = phi [Omega-hat; d2-hat]_{k-1} + psi_omega Omega_k + psi_a a_k.
-    double phi_[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
-    double psi_omega_[2] = {0.0, 0.0};
-    double psi_a_[2] = {0.0, 0.0};
+    AttitudeLoopGains gains_;  // exact zero-order-hold discretisation of eq. 16 (see .cpp)
     Vec3 omega_hat_ = Vec3::Zero();
     Vec3 d2_hat_ = Vec3::Zero();
     AttitudeLoopOutput last_{};

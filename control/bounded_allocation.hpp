@@ -98,6 +98,9 @@ class BoundedAllocator {
     const Mat4& costBlock(int i) const noexcept { return q_[i]; }
     const Vec6& damping() const noexcept { return lambda_; }
     const BoundedAllocationParams& params() const noexcept { return params_; }
+    // New rotor bounds from the next allocate() (nothing is derived from them;
+    // the warm start is projected onto them as every solve's first step).
+    void setParams(const BoundedAllocationParams& params) noexcept { params_ = params; }
 
   private:
     enum Bound : std::uint8_t { kFree = 0, kLower = 1, kUpper = 2 };

@@ -71,11 +71,14 @@ ForceJet limitForce(const ForceJet& f, double max_force, bool& saturated) noexce
 // Matching (z - p)^3 = (a + b)^3, b = 1 - p, gives k1 = 3b, k3 = b^3 / T^2,
 // k2 = (3 b^2 - b^3 / 2) / T, and M = F^-1 K gives the closed form in the header.
 // (I - M C) F is similar to F - F M C, so both have the poles p, p, p.
-ExtendedStateObserver::ExtendedStateObserver(double w0, double dt) noexcept : dt_(dt) {
+Vec3 esoCorrectionGains(double w0, double dt) noexcept {
     const double p = std::exp(-w0 * dt);
     const double b = 1.0 - p;
-    gain_ = Vec3(1.0 - p * p * p, 1.5 * b * b * (1.0 + p) / dt, b * b * b / (dt * dt));
+    return Vec3(1.0 - p * p * p, 1.5 * b * b * (1.0 + p) / dt, b * b * b / (dt * dt));
 }
+
+ExtendedStateObserver::ExtendedStateObserver(double w0, double dt) noexcept
+    : dt_(dt), gain_(esoCorrectionGains(w0, dt)) {}
 
 void ExtendedStateObserver::reset(const Vec3& position, const Vec3& velocity,
                                   const Vec3& disturbance) noexcept {
@@ -129,6 +132,11 @@ bool positionLoopParamsValid(const PositionLoopParams& p) noexcept {
 PositionLoop::PositionLoop(const PositionLoopParams& params) noexcept
     : params_(params), eso_(params.w0, params.dt) {
     reset(Vec3::Zero());
+}
+
+void PositionLoop::setGains(const PositionLoopGains& gains) noexcept {
+    params_ = gains.params;
+    eso_.setGains(gains.eso_gain);
 }
 
 void PositionLoop::reset(const Vec3& position) noexcept {

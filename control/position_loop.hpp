@@ -117,10 +117,17 @@ struct PositionLoopOutput {
     bool fault = false;                        // non-finite input: last valid output held
 };
 
+// M of the current-estimator form above for bandwidth w0 at period dt (the
+// same on each axis). A run-time gain change computes it off the 1 kHz thread.
+Vec3 esoCorrectionGains(double w0, double dt) noexcept;
+
 // Per axis (the same for x, y, z), in the current-estimator form described above.
 class ExtendedStateObserver {
   public:
     ExtendedStateObserver(double w0, double dt) noexcept;
+
+    // New correction gains (esoCorrectionGains at this observer's dt); the state is kept.
+    void setGains(const Vec3& gains) noexcept { gain_ = gains; }
 
     void reset(const Vec3& position, const Vec3& velocity = Vec3::Zero(),
                const Vec3& disturbance = Vec3::Zero()) noexcept;
@@ -151,9 +158,24 @@ Mat3 esoErrorMatrix(double w0) noexcept;
 // [int(e), e, e'], the closed loop without observer error (eq. B.3).
 Mat3 positionErrorMatrix(const PositionLoopParams& params, int axis) noexcept;
 
+// A position loop's parameters with what is derived from them (the ESO's M),
+// built off the real-time thread and handed to setGains() whole.
+struct PositionLoopGains {
+    PositionLoopParams params;
+    Vec3 eso_gain = Vec3::Zero();  // esoCorrectionGains(params.w0, params.dt)
+
+    PositionLoopGains() = default;
+    explicit PositionLoopGains(const PositionLoopParams& p) noexcept
+        : params(p), eso_gain(esoCorrectionGains(p.w0, p.dt)) {}
+};
+
 class PositionLoop {
   public:
     explicit PositionLoop(const PositionLoopParams& params) noexcept;
+
+    // New gains and limits from the next step(); the observer's state and the
+    // integral are kept (the period must be the same).
+    void setGains(const PositionLoopGains& gains) noexcept;
 
     // Observer at `position` with zero velocity and disturbance, zero
     // integral, output at hover (f_d = m g z_I).

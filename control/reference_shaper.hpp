@@ -31,6 +31,8 @@ class ReferenceShaper {
     bool enabled() const noexcept { return params_.bandwidth > 0.0; }
     // Start on `reference` exactly (take-off: no transient).
     void reset(const ReferenceSample& reference) noexcept;
+    // New bandwidth from the next step(); the shaped state is kept.
+    void setParams(const ReferenceShaperParams& params) noexcept { params_ = params; }
     ReferenceSample step(const ReferenceSample& reference) noexcept;
 
   private:

@@ -21,6 +21,25 @@ TeamController::TeamController(const TeamControllerParams& params, const Mat4& r
       bounded_(params.model.effectiveness, params.weights, params.allocation, rotor_effectiveness,
                params.bounded) {}
 
+TeamControllerGains::TeamControllerGains(const TeamControllerParams& params)
+    : position(params.position),
+      reference(params.reference),
+      attitude(params.attitude),
+      bounded(params.bounded),
+      shaper(params.shaper) {}
+
+void TeamController::setGains(const TeamControllerGains& gains) noexcept {
+    params_.position = gains.position.params;
+    params_.reference = gains.reference;
+    params_.attitude = gains.attitude.params;
+    params_.bounded = gains.bounded;
+    params_.shaper = gains.shaper;
+    position_loop_.setGains(gains.position);
+    attitude_loop_.setGains(gains.attitude);
+    bounded_.setParams(gains.bounded);
+    shaper_.setParams(gains.shaper);
+}
+
 void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept {
     position_loop_.reset(position);
     attitude_loop_.reset(angular_velocity);

@@ -42,6 +42,21 @@ struct TeamControllerParams {
     ReferenceShaperParams shaper;
 };
 
+// What may change in flight, with what is derived from it, built off the
+// real-time thread (the constructor does the derivations) and handed to
+// TeamController::setGains() whole. The model, the weights and the
+// allocation matrix are fixed at boot.
+struct TeamControllerGains {
+    PositionLoopGains position;
+    AttitudeReferenceParams reference;
+    AttitudeLoopGains attitude;
+    BoundedAllocationParams bounded;
+    ReferenceShaperParams shaper;
+
+    TeamControllerGains() = default;
+    explicit TeamControllerGains(const TeamControllerParams& params);
+};
+
 struct TeamPositionInput {
     ReferenceSample reference;              // what the team is asked to track
     bool mocap_fresh = false;               // false: the open-loop descent below
@@ -59,6 +74,11 @@ class TeamController {
   public:
     // `rotor_effectiveness`: one airframe's mixer matrix M (u_i = M T_i).
     TeamController(const TeamControllerParams& params, const Mat4& rotor_effectiveness);
+
+    // New gains: the position loop's and eq. 15's from the next positionStep(),
+    // the attitude loop's and the allocator's from the next attitudeStep().
+    // No state is reset. The same period and model as at construction.
+    void setGains(const TeamControllerGains& gains) noexcept;
 
     // Take-off: observers at the team's state, integrals cleared, the shaper
     // restarted on the next reference, the allocator's warm start forgotten.

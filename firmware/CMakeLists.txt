@@ -29,11 +29,17 @@ add_library(rigidlift_config STATIC
   config/mocap_config.cpp
   config/device_config.cpp
   config/parameters.cpp
+  config/param_checks.cpp
   config/team_report.cpp
   config/role_params.cpp
 )
 target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware rigidlift_drivers tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
+
+# tuning/: the run-time parameter store and the console's commands (issue 13),
+# off the real-time thread. Linked by the composition roots.
+add_library(rigidlift_tuning STATIC tuning/param_store.cpp tuning/console_commands.cpp)
+target_link_libraries(rigidlift_tuning PUBLIC rigidlift_config)
 
 # record/: the flight logs' rows and their CSV files.
 add_library(rigidlift_record STATIC record/csv_writer.cpp record/flight_record.cpp)

@@ -5,7 +5,9 @@
 //
 // Parameters that may change at run time are apart (the *Tunables structs):
 // the roles keep them in a base::DoubleBuffer and take a new set at a tick
-// boundary, never in the middle of one.
+// boundary, never in the middle of one. A set is built whole off the
+// real-time thread (firmware/config/role_params), with everything derived
+// from it, by the parameter store (firmware/tuning) the console drives.
 #pragma once
 
 #include <array>
@@ -30,10 +32,44 @@ struct TeamIdentity {
     std::array<int, control::kMaxVehicles> ids{};  // file order
 };
 
-// The leader's run-time tunables.
+// What a follower runs on that can change at run time. The leader pushes it
+// (link::FollowerParams) and each follower confirms the revision it applied.
+struct FollowerTunables {
+    FollowerMachineParams machine;  // timeouts.command, timeouts.command_hold
+    double idle_command = 0.0;      // airframe.idle_command
+    std::uint32_t revision = 0;     // 0: the follower's own boot values, never confirmed
+};
+
+// One accepted parameter change, as the logs and the telemetry report it.
+inline constexpr int kMaxParamChanges = 32;  // parameters one change may set (the table has 31)
+inline constexpr std::size_t kParamNameSize = 32;
+struct ParamChange {
+    std::array<char, kParamNameSize> name{};  // "control.kp", NUL-terminated
+    int width = 1;                            // values used below
+    std::array<double, 4> old_value{};
+    std::array<double, 4> new_value{};
+};
+struct ParamChangeSet {
+    int count = 0;
+    std::array<ParamChange, kMaxParamChanges> changes{};
+};
+
+// The leader's run-time tunables: one revision of the parameter set.
 struct LeaderTunables {
+    std::uint32_t revision = 1;  // 1: the values at boot; +1 for each accepted change
+    control::TeamControllerGains control;
+    LeaderEstimationGains estimation;
+    SupervisorParams supervisor;
+    hal::Nanoseconds mocap_timeout = 0;  // timeouts.mocap
     hal::Nanoseconds follower_timeout =
         0;  // timeouts.follower: a follower unheard this long is lost
+    // u_i of every vehicle armed on the ground: each rotor at idle_command, no torque.
+    control::Vec4 idle_input = control::Vec4::Zero();
+    FollowerTunables followers;  // pushed to every follower; revision == this revision
+    ParamChangeSet changes;      // what this revision changed (none at boot)
+    // It changes a ParamGuard::kDisarmed parameter: the leader takes it only
+    // while disarmed, and drops it otherwise (the team armed meanwhile).
+    bool requires_disarmed = false;
 };
 
 struct LeaderParams {
@@ -42,15 +78,7 @@ struct LeaderParams {
     control::MixerParams mixer;  // its own vehicle's
     LeaderEstimationParams estimation;
     SupervisorParams supervisor;
-    hal::Nanoseconds mocap_timeout = 0;  // timeouts.mocap
-    // u_i of every vehicle armed on the ground: each rotor at idle_command, no torque.
-    control::Vec4 idle_input = control::Vec4::Zero();
-    LeaderTunables tunables;
-};
-
-// A follower's run-time tunables (the leader will push them: the console issue).
-struct FollowerTunables {
-    FollowerMachineParams machine;  // timeouts.command, timeouts.command_hold
+    LeaderTunables tunables;  // the boot set: in force from the first tick
 };
 
 struct FollowerParams {

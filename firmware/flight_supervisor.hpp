@@ -41,6 +41,8 @@ struct SupervisorInput {
 class FlightSupervisor {
   public:
     explicit FlightSupervisor(const SupervisorParams& params) noexcept : params_(params) {}
+    // From the next step() (a landing under way continues at the new speed).
+    void setParams(const SupervisorParams& params) noexcept { params_ = params; }
 
     // Between slots: the most safety-relevant command since the last step wins.
     void request(GroundCommandKind command) noexcept;

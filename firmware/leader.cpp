@@ -38,10 +38,24 @@ LeaderCore::LeaderCore(const LeaderParams& params, const VehicleIo& io)
             link::ReceiverConfig{static_cast<std::uint16_t>(f.id), params.team.team_hash});
         ++follower_count_;
     }
+    applyTunables();
+}
+
+void LeaderCore::applyTunables() noexcept {
+    const LeaderTunables& t = tunables_.current();
+    controller_.setGains(t.control);
+    estimation_.setGains(t.estimation);
+    supervisor_.setParams(t.supervisor);
+    tunables_tick_ = status_.ticks;
 }
 
 void LeaderCore::tick() noexcept {
-    tunables_.swapAtBoundary();
+    // A set that changes a parameter refused while armed is taken only while
+    // disarmed: the console checked the mode, but the team may have armed since.
+    if (tunables_.swapAtBoundaryIf([this](const LeaderTunables& t) {
+            return !t.requires_disarmed || status_.mode == Mode::kDisarmed;
+        }))
+        applyTunables();
     const hal::Nanoseconds now = io_.clock->now();
     receiveLinks(now);
     estimateAttitude();
@@ -115,7 +129,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     }
     status_.followers_ok = ok;
     status_.escs_ok = status_.esc_fault_vehicle == 0;
-    status_.mocap_fresh = mocap_ever_ && now - mocap_received_ <= params_.mocap_timeout;
+    status_.mocap_fresh = mocap_ever_ && now - mocap_received_ <= tunables_.current().mocap_timeout;
     status_.any_saturated =
         status_.own_saturated || follower_saturated || status_.allocation_saturated;
 }
@@ -177,7 +191,7 @@ void LeaderCore::attitudeAndAllocation() noexcept {
         const control::AttitudeEstimatorOutput& e = estimation_.estimate();
         controller_.attitudeStep(e.rotation, e.angular_velocity);
     } else {
-        controller_.groundStep(status_.mode == Mode::kArmed, params_.idle_input);
+        controller_.groundStep(status_.mode == Mode::kArmed, tunables_.current().idle_input);
     }
     status_.u = controller_.u();
     status_.wrench = controller_.wrench();

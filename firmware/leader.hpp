@@ -84,7 +84,12 @@ class LeaderCore {
     // Another thread: new tunables, in force from the next tick boundary
     // (false while the previous proposal is still pending).
     bool proposeTunables(const LeaderTunables& t) noexcept { return tunables_.propose(t); }
+    // Another thread: proposals dropped because they need the team disarmed and it was not.
+    unsigned tunablesRejected() const noexcept { return tunables_.rejected(); }
+    bool tunablesPending() const noexcept { return tunables_.pending(); }
     const LeaderTunables& tunables() const noexcept { return tunables_.current(); }
+    // The tick whose task table first ran on tunables() (0: the boot set).
+    std::uint64_t tunablesTick() const noexcept { return tunables_tick_; }
 
     const LeaderStatus& status() const noexcept { return status_; }
     const control::MixerOutput& ownMixer() const noexcept { return own_mix_; }
@@ -109,6 +114,8 @@ class LeaderCore {
     const LeaderParams& params() const noexcept { return params_; }
 
   private:
+    // The current tunables into the parts (a tick boundary: nothing runs).
+    void applyTunables() noexcept;
     void receiveLinks(hal::Nanoseconds now) noexcept;
     void estimateAttitude() noexcept;
     void superviseAndPosition(hal::Nanoseconds now) noexcept;
@@ -118,6 +125,7 @@ class LeaderCore {
 
     LeaderParams params_;
     base::DoubleBuffer<LeaderTunables> tunables_;
+    std::uint64_t tunables_tick_ = 0;
     VehicleIo io_;
     int own_index_;
     link::SenderStamp stamp_;

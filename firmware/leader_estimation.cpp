@@ -18,6 +18,17 @@ double observerBandwidth(const LeaderEstimationParams& p) noexcept {
 
 }  // namespace
 
+LeaderEstimationGains::LeaderEstimationGains(const LeaderEstimationParams& p) noexcept
+    : params(p),
+      observer_gain(control::esoCorrectionGains(observerBandwidth(p), 1.0 / base::kSlowRateHz)) {}
+
+void LeaderEstimation::setGains(const LeaderEstimationGains& gains) noexcept {
+    params_ = gains.params;
+    estimator_.setParams(gains.params.estimator);
+    kinematic_.setGains(gains.observer_gain);
+    matched_.setGains(gains.observer_gain);
+}
+
 LeaderEstimation::LeaderEstimation(const LeaderEstimationParams& params)
     : params_(params),
       estimator_(params.estimator),

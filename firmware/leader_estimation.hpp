@@ -35,9 +35,23 @@ struct LeaderEstimationParams {
     std::int64_t imu_tick_limit = 0;
 };
 
+// The parameters with what is derived from them (the motion-capture
+// observers' correction gains), built off the real-time thread.
+struct LeaderEstimationGains {
+    LeaderEstimationParams params;
+    control::Vec3 observer_gain = control::Vec3::Zero();  // kinematic_'s and matched_'s M
+
+    LeaderEstimationGains() = default;
+    explicit LeaderEstimationGains(const LeaderEstimationParams& p) noexcept;
+};
+
 class LeaderEstimation {
   public:
     explicit LeaderEstimation(const LeaderEstimationParams& params);
+
+    // New gains from the next tick; every estimate is kept. The mounting and
+    // gravity must be the boot ones.
+    void setGains(const LeaderEstimationGains& gains) noexcept;
 
     // A new motion-capture sample arrived (its yaw goes to the next estimator step).
     void noteMocap() noexcept;

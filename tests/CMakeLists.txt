@@ -25,6 +25,8 @@ if(RIGIDLIFT_SANITIZE)
 endif()
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
                          rigidlift_gcs rigidlift_hal_host)
+# The parameter store and the console's commands (issue 13).
+rigidlift_add_test_suite(tuning_tests tuning rigidlift_tuning)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 # The driver tests run the drivers against their bus models (hal/host).
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers rigidlift_hal_host)

@@ -150,7 +150,9 @@ const ParamSpec kParams[] = {
      "pushed to every follower, which must confirm it before the team arms"},
     {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3,
      nullptr, ParamApply::kPositionStep, "descent speed of a landing (commanded or failsafe)",
-     RL_FIELD(&c.timeouts.land_speed), ParamGuard::kAnytime, nullptr},
+     RL_FIELD(&c.timeouts.land_speed), ParamGuard::kDisarmed,
+     "a descent's reference is its start minus speed x elapsed time: a new speed during a landing "
+     "steps it"},
     {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr,
      ParamApply::kBoot, "after SIGTERM in flight: longest wait for touch-down before exiting",
      RL_FIELD(&c.timeouts.shutdown_landing), ParamGuard::kAnytime, nullptr},

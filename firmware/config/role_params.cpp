@@ -96,11 +96,30 @@ LeaderParams makeLeaderParams(const BoardConfig& config) {
     e.imu_tick_limit = imuTickLimit(config.timeouts.imu);
 
     p.supervisor.land_speed = config.timeouts.land_speed;
-    p.mocap_timeout = hal::toNanoseconds(config.timeouts.mocap);
-    p.idle_input = control::Vec4(
-        control::kRotors * rotorThrustAt(config, config.rotors.idle_command), 0, 0, 0);
-    p.tunables.follower_timeout = hal::toNanoseconds(config.timeouts.follower);
+    p.tunables = makeLeaderTunables(p, config);
     return p;
+}
+
+FollowerTunables makeFollowerTunables(const BoardConfig& config) {
+    FollowerTunables t;
+    t.machine.command_timeout = hal::toNanoseconds(config.timeouts.command);
+    t.machine.command_hold = config.timeouts.command_hold;
+    t.idle_command = config.rotors.idle_command;
+    return t;
+}
+
+LeaderTunables makeLeaderTunables(const LeaderParams& boot, const BoardConfig& config) {
+    LeaderTunables t;
+    t.control = control::TeamControllerGains(boot.control);
+    t.estimation = LeaderEstimationGains(boot.estimation);
+    t.supervisor = boot.supervisor;
+    t.mocap_timeout = hal::toNanoseconds(config.timeouts.mocap);
+    t.follower_timeout = hal::toNanoseconds(config.timeouts.follower);
+    t.idle_input = control::Vec4(
+        control::kRotors * rotorThrustAt(config, config.rotors.idle_command), 0, 0, 0);
+    t.followers = makeFollowerTunables(config);
+    t.followers.revision = t.revision;
+    return t;
 }
 
 FollowerParams makeFollowerParams(const BoardConfig& config, int vehicle_id) {
@@ -109,8 +128,7 @@ FollowerParams makeFollowerParams(const BoardConfig& config, int vehicle_id) {
     p.own_id = vehicle_id;
     p.mixer = makeMixerParams(config);
     p.imu_tick_limit = imuTickLimit(config.timeouts.imu);
-    p.tunables.machine.command_timeout = hal::toNanoseconds(config.timeouts.command);
-    p.tunables.machine.command_hold = config.timeouts.command_hold;
+    p.tunables = makeFollowerTunables(config);
     return p;
 }
 

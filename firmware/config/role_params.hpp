@@ -1,5 +1,6 @@
 // From the team file to what each role flies with (firmware/flight_params.hpp):
-// the one place where board keys meet equations. Runs once at boot; the
+// the one place where board keys meet equations. Runs at boot, and off the
+// real-time thread for each run-time parameter change (the tunables); the
 // flight core never sees the BoardConfig.
 #pragma once
 
@@ -20,6 +21,11 @@ control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config
 control::MixerParams makeMixerParams(const BoardConfig& config);
 LeaderParams makeLeaderParams(const BoardConfig& config);
 FollowerParams makeFollowerParams(const BoardConfig& config, int vehicle_id);
+// The run-time tunables of `config`, everything derived included: the
+// leader's (from its parameters built from the same config) and what it
+// pushes to the followers. Revision 1, no changes.
+LeaderTunables makeLeaderTunables(const LeaderParams& params, const BoardConfig& config);
+FollowerTunables makeFollowerTunables(const BoardConfig& config);
 
 // The role of vehicle `vehicle_id` with its parameters. Throws ConfigError
 // when the id is not in the team file (boot time).

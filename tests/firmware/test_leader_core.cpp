@@ -111,7 +111,7 @@ TEST(LeaderCore, ArmedOnTheGroundEveryVehicleIdlesAndTheFollowerIsTold) {
     CHECK(r.last_command.leader_mode == link::Mode::kArmed);
     CHECK(r.last_command.motors_enabled);
     // u_i = [4 T(idle), 0, 0, 0] for the follower; the own motors at idle too.
-    DOUBLES_EQUAL(r.params.idle_input(0), r.last_command.u[0], 1e-6);
+    DOUBLES_EQUAL(r.params.tunables.idle_input(0), r.last_command.u[0], 1e-6);
     DOUBLES_EQUAL(0.0, r.last_command.u[1], 0.0);
     CHECK(r.motors.armed);
     DOUBLES_EQUAL(r.board.rotors.idle_command, r.motors.last[0], 1e-9);
