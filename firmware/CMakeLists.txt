@@ -133,3 +133,12 @@ if(RIGIDLIFT_SANITIZE)
                               apps/gcs_main.cpp apps/rtbench_main.cpp gcs/gcs_options.cpp
                               PROPERTIES COMPILE_OPTIONS "-O0")
 endif()
+
+# console/: the serial console's transport (issue 13): the line editor (pure),
+# the bounded output buffer and the console server's thread. It works on a
+# descriptor the composition root opens (hal/linux/serial_console), so it links
+# no HAL backend; the flight core never includes it (tests/layering.sh).
+add_library(rigidlift_console STATIC console/line_editor.cpp console/output_buffer.cpp
+                                     console/console_server.cpp)
+target_include_directories(rigidlift_console PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rigidlift_console PUBLIC Threads::Threads)

@@ -26,6 +26,9 @@ endif()
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
                          rigidlift_gcs rigidlift_hal_host)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
+# The serial console over real pseudo-terminals: the line editor, the server's
+# thread, and hal/linux's device and pty opening.
+rigidlift_add_test_suite(console_tests console rigidlift_console rigidlift_hal_linux Threads::Threads)
 # The driver tests run the drivers against their bus models (hal/host).
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers rigidlift_hal_host)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.

@@ -6,8 +6,10 @@
 #   drivers/   -> hal/host, firmware/
 #   the flight core (control/, drivers/ and the files directly in firmware/)
 #              -> the loader (firmware/config), logs, ground station, gcs, sil,
-#                 runtime, apps; hal/host, hal/linux; toml++, json, iostreams,
-#                 heap containers. It takes plain parameter structs at boot.
+#                 runtime, console, apps; hal/host, hal/linux; toml++, json,
+#                 iostreams, heap containers. It takes plain parameter structs at boot.
+#   firmware/console/'s line editor and output buffer -> I/O, threads, hal/
+#              (pure: every byte rule is unit-tested without a terminal)
 #   firmware/scenario/, firmware/gcs/, rigidlift-gcs -> firmware/sil/, hal/host/
 #              (the ground station carries no simulator; the one exception is
 #              hal/host/world_wire.hpp, the served world's datagram format)
@@ -41,8 +43,8 @@ core_check() { # forbidden-regex, why
         status=1
     fi
 }
-core_check '#include *"firmware/(config|record|ground|gcs|scenario|sil|runtime|apps)/' \
-    "the flight core must not include the loader, logs, ground station, gcs, scenarios, sil, runtime or apps"
+core_check '#include *"firmware/(config|record|ground|gcs|scenario|sil|runtime|console|apps)/' \
+    "the flight core must not include the loader, logs, ground station, gcs, scenarios, sil, runtime, console or apps"
 core_check '#include *"hal/(host|linux)/' "the flight core sees hal/ interfaces only, never a backend"
 core_check '#include *<(toml|nlohmann|iostream|fstream|sstream|string|vector|map|unordered_map|memory|list|deque|functional)>' \
     "the flight core knows no file format and uses no heap containers"
@@ -51,6 +53,16 @@ if sed -n '/^add_library(rigidlift_firmware /,/^target_link_libraries(rigidlift_
     "$root/firmware/CMakeLists.txt" | grep -qE 'toml|rigidlift_config|nlohmann'; then
     echo "layering: rigidlift_firmware (the flight core) must not link the loader or toml++" >&2
     status=1
+fi
+console_pure=$(ls "$root"/firmware/console/line_editor.* "$root"/firmware/console/output_buffer.* 2>/dev/null)
+if [ -n "$console_pure" ]; then
+    hits=$(grep -nE '#include *(<(thread|mutex|atomic|chrono|iostream|fstream|cstdio|string|vector|unistd\.h|poll\.h|fcntl\.h|termios\.h|sys/[a-z]+\.h)>|"hal/)' \
+        $console_pure)
+    if [ -n "$hits" ]; then
+        echo "layering: the console's line editor and output buffer are pure (no I/O, threads, clocks, strings or hal/)" >&2
+        echo "$hits" >&2
+        status=1
+    fi
 fi
 check firmware/scenario '#include *"(firmware/sil|hal/host)/' \
     "firmware/scenario/ (scenario files as the operator reads them) must not include the simulator"
