@@ -29,6 +29,8 @@ add_library(rigidlift_config STATIC
   config/mocap_config.cpp
   config/device_config.cpp
   config/parameters.cpp
+  config/param_checks.cpp
+  config/param_overlay.cpp
   config/team_report.cpp
   config/role_params.cpp
 )
