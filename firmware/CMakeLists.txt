@@ -39,7 +39,8 @@ target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware rigidlift_drive
 
 # tuning/: the run-time parameter store and the console's commands (issue 13),
 # off the real-time thread. Linked by the composition roots.
-add_library(rigidlift_tuning STATIC tuning/param_store.cpp tuning/console_commands.cpp)
+add_library(rigidlift_tuning STATIC tuning/param_store.cpp tuning/console_commands.cpp
+            tuning/status_report.cpp tuning/change_log.cpp)
 target_link_libraries(rigidlift_tuning PUBLIC rigidlift_config)
 
 # record/: the flight logs' rows and their CSV files.
@@ -92,9 +93,10 @@ target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil_live CLI11::CLI11)
 # The board runtime: the real-time thread, the log thread, signals. Its
 # devices are the board's (runtime/board_devices: the drivers over hal/linux)
 # or bus models fed by a served world (sil/bus_devices).
-add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp runtime/board_devices.cpp)
+add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp runtime/board_devices.cpp
+            runtime/runtime_console.cpp)
 target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_config rigidlift_drivers
-                      rigidlift_hal_linux)
+                      rigidlift_hal_linux rigidlift_tuning rigidlift_console)
 
 # fw_main is compiled once: rigidlift-fw and the allocation-trap build
 # (tests/noheap) link the same object.

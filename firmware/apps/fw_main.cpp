@@ -1,11 +1,16 @@
 // rigidlift-fw --board BOARD.toml [--vehicle ID | --vehicle-file PATH]
 //              [--hal linux|host] [--world HOST:PORT] [--log DIR]
+//              [--console DEVICE|pty]
 // One vehicle's flight firmware as a process: its role comes from the team
 // file at boot, its links are the team file's [network] endpoints (moved onto
 // loopback with --world, see firmware/config/network_config.hpp), its devices the
 // board's (--hal linux) or a world served by `rigidlift-sim --serve`
 // (--hal host). SIGINT / SIGTERM land first when airborne (see
 // firmware/runtime/flight_runtime.hpp); a second one stops the motors.
+// The leader's console (--console: a serial device at [console] baud, or a
+// new pseudo-terminal whose name goes to stderr) tunes the parameters at run
+// time; `save` writes BOARD.params.toml beside the team file, which this
+// program (and no other) applies at boot, whole or not at all.
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
 #include <signal.h>
 #include <sys/stat.h>
@@ -28,13 +33,16 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/network_config.hpp"
+#include "firmware/config/param_overlay.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/runtime/board_devices.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
+#include "firmware/runtime/runtime_console.hpp"
 #include "firmware/sil/bus_devices.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/world_client.hpp"
 #include "hal/linux/monotonic_clock.hpp"
+#include "hal/linux/serial_console.hpp"
 #include "hal/linux/udp_link.hpp"
 
 namespace {
@@ -118,7 +126,7 @@ UdpLink openLink(const LinkEndpoints& e, const char* what) {
 
 int main(int argc, char** argv) {
     CLI::App app{"rigidlift flight firmware: one vehicle of the team"};
-    std::string board_path, hal_name = "linux", world, log_dir;
+    std::string board_path, hal_name = "linux", world, log_dir, console_device;
     std::string vehicle_file = "/etc/rigidlift/vehicle-id";
     int vehicle_id = 0;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
@@ -134,6 +142,9 @@ int main(int argc, char** argv) {
     app.add_option("--log", log_dir,
                    "directory for flight.csv and attitude.csv (leader) or "
                    "follower.csv");
+    app.add_option("--console", console_device,
+                   "the leader's tuning console: a serial device (at [console] baud) or \"pty\" "
+                   "(a new pseudo-terminal, named on stderr)");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -150,7 +161,12 @@ int main(int argc, char** argv) {
     ::pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
     try {
-        const BoardConfig board = loadBoardConfig(board_path);
+        const BoardConfig team_file = loadBoardConfig(board_path);
+        // The saved parameters (console `save`), whole or not at all.
+        BoardConfig board = team_file;
+        const OverlayResult overlay = applyOverlay(overlayPathFor(board_path), board);
+        if (overlay.status != OverlayResult::Status::kAbsent)
+            std::cerr << "rigidlift-fw: " << overlay.message << "\n";
         if (id_option->count() == 0) vehicle_id = readVehicleIdFile(vehicle_file);
         const VehicleEntry* me = board.findVehicle(vehicle_id);
         if (me == nullptr) {
@@ -242,10 +258,57 @@ int main(int argc, char** argv) {
         options.log_dir = log_dir;
         options.devices = device_tasks;
         runtime::FlightRuntime runtime(vehicle, board, clock, *io.motors, options);
+        if (!console_device.empty() && me->role != Role::kLeader) {
+            std::cerr << "rigidlift-fw: --console: the console runs on the leader (vehicle "
+                      << board.vehicles[board.leader_index].id << "), not on follower "
+                      << vehicle_id << "\n";
+            return kExitBadInput;
+        }
+        // The console's descriptor is opened before the threads start: a
+        // missing device is bad input, like a missing IMU.
+        int console_fd = -1;
+        std::string console_where;
+        if (!console_device.empty()) {
+            std::string error;
+            console_fd = console_device == "pty"
+                             ? hal::linux_board::openConsolePty(console_where, error)
+                             : hal::linux_board::openSerialConsole(console_device,
+                                                                   board.console.baud, error);
+            if (console_device != "pty") console_where = console_device;
+            if (console_fd < 0) {
+                std::cerr << "rigidlift-fw: --console: " << error << "\n";
+                return kExitBadInput;
+            }
+        }
         std::string error;
         if (!runtime.start(error)) {
             std::cerr << "rigidlift-fw: " << error << "\n";
             return kExitBadInput;
+        }
+        // The console: its own normal-priority thread, declared after the
+        // runtime so that it stops first.
+        std::optional<tuning::ParamStore> store;
+        std::optional<tuning::ParamChangeLog> change_log;
+        std::optional<runtime::RuntimeConsole> console_target;
+        std::optional<tuning::ConsoleCommands> console_commands;
+        std::optional<runtime::ConsoleLines> console_lines;
+        std::optional<console::ConsoleServer> console_server;
+        if (console_fd >= 0) {
+            store.emplace(board, team_file);
+            if (!log_dir.empty()) {
+                change_log.emplace();
+                if (!change_log->open(log_dir + "/params.csv", error)) {
+                    std::cerr << "rigidlift-fw: " << error << "\n";
+                    change_log.reset();
+                }
+            }
+            console_target.emplace(runtime, *vehicle.leaderMutable(), overlayPathFor(board_path),
+                                   change_log ? &*change_log : nullptr);
+            console_commands.emplace(*store, *console_target, board.console.allow_flight_commands);
+            console_lines.emplace(*console_commands);
+            console_server.emplace(console_fd, *console_lines);
+            console_server->start();
+            std::cerr << "console: " << console_where << std::endl;
         }
         std::cerr << "rigidlift-fw: vehicle " << vehicle_id << " ("
                   << (me->role == Role::kLeader ? "leader" : "follower") << ") of \"" << board.name

@@ -26,6 +26,28 @@ void readVehicle(TomlFields& v, VehicleEntry& out) {
     out.weight = v.vector<4>("weight", Range::positive());
 }
 
+// The standard rates a USB-serial adapter and termios both know.
+constexpr long long kConsoleBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
+
+void readConsole(TomlFields& root, ConsoleConfig& out) {
+    auto table = root.optionalTable("console");
+    if (!table) return;
+    if (table->has("baud")) {
+        const long long baud = table->integer("baud", 1, 10'000'000);
+        bool standard = false;
+        for (long long b : kConsoleBauds) standard = standard || b == baud;
+        if (!standard)
+            table->fail("baud",
+                        "must be a standard rate: 9600, 19200, 38400, 57600, 115200, "
+                        "230400, 460800 or 921600 (got " +
+                            std::to_string(baud) + ")");
+        out.baud = static_cast<int>(baud);
+    }
+    if (table->has("allow_flight_commands"))
+        out.allow_flight_commands = table->boolean("allow_flight_commands");
+    table->finish();
+}
+
 }  // namespace
 
 const VehicleEntry* BoardConfig::findVehicle(int id) const {
@@ -115,6 +137,7 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     readNetwork(root, vehicles, cfg);
     readMocap(root, cfg);
     readDevices(root, cfg);
+    readConsole(root, cfg.console);
     for (TomlFields& v : vehicles) v.finish();
     root.finish();
 

@@ -31,6 +31,12 @@ struct VehicleEntry {
     control::Vec4 weight = control::Vec4::Ones();    // diagonal of w_i (eq. 22)
 };
 
+// [console]: the leader's serial console (rigidlift-fw --console).
+struct ConsoleConfig {
+    int baud = 115200;                   // a serial device's rate (8N1, no flow control)
+    bool allow_flight_commands = false;  // arm, disarm and kill from the console
+};
+
 struct BoardConfig {
     std::string file;  // where it was loaded from, for messages
     std::string name;
@@ -44,6 +50,7 @@ struct BoardConfig {
     RealtimeConfig realtime;  // [realtime]
     MocapConfig mocap;        // [mocap], how the ground station maps the tracked body
     DeviceConfig devices;     // [imu] and [esc], the board's devices
+    ConsoleConfig console;    // [console]
     std::string text;         // the file's bytes, for the team-file hash the links carry
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;

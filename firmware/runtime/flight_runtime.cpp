@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "base/latest_value.hpp"
 #include "base/rates.hpp"
 #include "base/spsc_ring.hpp"
 #include "base/time.hpp"
@@ -20,6 +21,7 @@ namespace {
 
 constexpr hal::Nanoseconds kFlushPeriod = 1'000'000'000;
 constexpr hal::Nanoseconds kLogPoll = 5'000'000;
+constexpr std::uint64_t kStatusEveryTicks = 100;  // the console's status at 10 Hz
 
 struct RuntimeEvent {
     ShutdownEvent kind = ShutdownEvent::kStopRequested;
@@ -36,6 +38,7 @@ struct FlightRuntime::Shared {
     base::SpscRing<RuntimeEvent, 64> events;
     std::atomic<std::uint64_t> dropped{0};
     std::atomic<bool> realtime_done{false};
+    base::LatestValue<tuning::StatusSnapshot> status;
     std::unique_ptr<CsvWriter> flight_log;
     std::unique_ptr<CsvWriter> attitude_log;
     std::unique_ptr<CsvWriter> follower_log;
@@ -136,6 +139,10 @@ void FlightRuntime::realtimeLoop() noexcept {
             timing.max_lateness = timer.lateness().max();
             leader->setLoopTiming(timing);
         }
+        // The console's command, as the ground station's (the leader alone has a console).
+        if (const int command = console_command_.exchange(0, std::memory_order_acq_rel);
+            command != 0)
+            vehicle_.requestCommand(static_cast<GroundCommandKind>(command));
         ShutdownEvents events;
         const bool done = tickVehicle(
             vehicle_, shutdown_, stop_requests_.load(std::memory_order_relaxed), start, events);
@@ -144,6 +151,18 @@ void FlightRuntime::realtimeLoop() noexcept {
         if (leader != nullptr) {
             if (!s.attitude.push(leaderAttitudeRecord(*leader, start, boot)))
                 s.dropped.fetch_add(1, std::memory_order_relaxed);
+        }
+        if (leader != nullptr && tick % kStatusEveryTicks == 0) {
+            tuning::StatusSnapshot status = tuning::snapshotOf(*leader);
+            const hal::linux_board::LatenessHistogram& h = timer.lateness();
+            status.timing.measured = true;
+            status.timing.deadline_misses = timer.deadlineMisses();
+            status.timing.lateness_p50 = h.quantileUpperBound(0.5);
+            status.timing.lateness_p99 = h.quantileUpperBound(0.99);
+            status.timing.lateness_p999 = h.quantileUpperBound(0.999);
+            status.timing.lateness_max = h.max();
+            status.timing.tick_max = tick_max;
+            s.status.publish(status);
         }
         // The row after the 100 Hz slot 0 (mode and position loop) has run.
         if (base::inSlowSlot(tick, 0)) {
@@ -200,6 +219,10 @@ void FlightRuntime::deviceLoop() noexcept {
     }
 }
 
+tuning::StatusSnapshot FlightRuntime::latestStatus() noexcept {
+    return shared_->status.latest();
+}
+
 void FlightRuntime::logLoop() noexcept {
     Shared& s = *shared_;
     hal::Nanoseconds last_flush = clock_.now();
@@ -216,14 +239,16 @@ void FlightRuntime::logLoop() noexcept {
                          base::toSeconds(event.clock - s.boot), event.state,
                          shutdownEventText(event.kind));
         }
+        // `log stop` on the console: the rows are taken off the rings and dropped.
+        const bool writing = logging_.load(std::memory_order_acquire);
         while (s.flight.pop(flight)) {
-            if (s.flight_log) writeFlightRow(*s.flight_log, flight, true);
+            if (s.flight_log && writing) writeFlightRow(*s.flight_log, flight, true);
         }
         while (s.attitude.pop(attitude)) {
-            if (s.attitude_log) writeAttitudeRow(*s.attitude_log, attitude);
+            if (s.attitude_log && writing) writeAttitudeRow(*s.attitude_log, attitude);
         }
         while (s.follower.pop(follower)) {
-            if (s.follower_log) writeFollowerRow(*s.follower_log, follower);
+            if (s.follower_log && writing) writeFollowerRow(*s.follower_log, follower);
         }
         const hal::Nanoseconds now = clock_.now();
         if (now - last_flush >= kFlushPeriod || last_pass) {

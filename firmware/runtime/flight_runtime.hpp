@@ -21,6 +21,7 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/device_tasks.hpp"
 #include "firmware/shutdown.hpp"
+#include "firmware/tuning/status_report.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/clock.hpp"
 #include "hal/linux/realtime.hpp"
@@ -69,6 +70,18 @@ class FlightRuntime {
     // Waits for both threads; the report is complete afterwards.
     const RuntimeReport& join();
 
+    // The console's side (one console thread; all lock-free, none waits on
+    // the real-time thread):
+    // the leader's status as the real-time thread last published it (10 Hz);
+    tuning::StatusSnapshot latestStatus() noexcept;
+    // a command as the ground station's, run at the next tick;
+    void requestCommand(GroundCommandKind command) noexcept {
+        console_command_.store(static_cast<int>(command), std::memory_order_release);
+    }
+    // flight.csv and attitude.csv rows written (true) or dropped on purpose (false).
+    void setLogging(bool on) noexcept { logging_.store(on, std::memory_order_release); }
+    bool logging() const noexcept { return logging_.load(std::memory_order_acquire); }
+
   private:
     struct Shared;
     void realtimeLoop() noexcept;
@@ -87,6 +100,8 @@ class FlightRuntime {
     std::thread log_thread_;
     std::thread device_thread_;
     std::atomic<int> stop_requests_{0};
+    std::atomic<int> console_command_{0};  // a GroundCommandKind, 0 = none
+    std::atomic<bool> logging_{true};
     std::atomic<bool> finished_{false};
     RuntimeReport report_;
 

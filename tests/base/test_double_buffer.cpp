@@ -67,3 +67,16 @@ TEST(DoubleBuffer, AReaderOnAnotherThreadNeverSeesATornSet) {
     CHECK(last == kSets);  // the last proposal always lands
     CHECK(swaps == kSets);
 }
+
+TEST(DoubleBuffer, ASetTheReaderRefusesIsDroppedAndCounted) {
+    DoubleBuffer<int> b(1);
+    CHECK(b.propose(2));
+    CHECK_FALSE(b.swapAtBoundaryIf([](int v) { return v != 2; }));
+    LONGS_EQUAL(1, b.current());  // the old set stays in force
+    CHECK_FALSE(b.pending());     // the writer may propose again
+    LONGS_EQUAL(1, b.rejected());
+    CHECK(b.propose(3));
+    CHECK(b.swapAtBoundaryIf([](int v) { return v != 2; }));
+    LONGS_EQUAL(3, b.current());
+    LONGS_EQUAL(1, b.rejected());
+}
