@@ -76,9 +76,10 @@ add_library(rigidlift_sil STATIC
   sil/summary_file.cpp
   sil/flight_score.cpp
   sil/sim_world.cpp
+  sil/sim_console.cpp
 )
 target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_scenario
-                      rigidlift_bus_devices)
+                      rigidlift_bus_devices rigidlift_tuning)
 
 # The live SIL's world server (real UDP, real time) and the merge of its logs.
 add_library(rigidlift_sil_live STATIC

@@ -92,6 +92,10 @@ int lockstep(const BoardConfig& board, const sil::Scenario& scenario, std::uint6
         std::cerr << "rigidlift-sim: " << error << "\n";
         return kExitBadInput;
     }
+    if (!sim.logConsole(out_dir, error)) {
+        std::cerr << "rigidlift-sim: " << error << "\n";
+        return kExitBadInput;
+    }
     sil::LockstepSim::writeHeader(log, board);
     const sil::SimSummary summary = sim.run(&log);
     if (!log.close()) std::cerr << "rigidlift-sim: warning: write error on log.csv\n";

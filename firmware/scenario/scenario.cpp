@@ -126,6 +126,20 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
     }
     std::stable_sort(s.events.begin(), s.events.end(),
                      [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t < b.t; });
+    for (TomlFields& c : root.tableArray("console")) {
+        ConsoleLine line;
+        line.t = c.number("t", Range::closed(0.0, s.duration));
+        line.line = c.string("line");
+        if (line.line.empty() || line.line.size() > 256)
+            c.fail("line", "must hold 1 to 256 characters (a console line)");
+        for (char ch : line.line) {
+            if (ch < 0x20 || ch > 0x7E) c.fail("line", "must be printable ASCII (a console line)");
+        }
+        c.finish();
+        s.console.push_back(line);
+    }
+    std::stable_sort(s.console.begin(), s.console.end(),
+                     [](const ConsoleLine& a, const ConsoleLine& b) { return a.t < b.t; });
     root.finish();
     return s;
 }

@@ -37,6 +37,13 @@ struct ScenarioEvent {
     int vehicle = 0;  // vehicle id, for per-vehicle faults
 };
 
+// A line typed into the leader's console at time t (the lockstep simulator
+// feeds them; the live SIL's console is a real pseudo-terminal instead).
+struct ConsoleLine {
+    double t = 0.0;
+    std::string line;  // printable ASCII, at most 256 characters
+};
+
 struct Disturbance {
     double from = 0.0, to = 0.0;
     control::Vec3 force = control::Vec3::Zero();   // N, world frame
@@ -53,6 +60,7 @@ struct Scenario {
     std::vector<control::Setpoint> setpoints;
     std::vector<Disturbance> disturbances;
     std::vector<ScenarioEvent> events;  // by time, operator commands and world faults alike
+    std::vector<ConsoleLine> console;   // by time
     bool auto_takeoff = true;  // the ground station sends take-off as soon as the team is armed
 };
 

@@ -80,8 +80,15 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     stop_requests_.assign(board.vehicle_count, 0);
     exited_.assign(board.vehicle_count, false);
     hung_.assign(board.vehicle_count, false);
+    if (!scenario.console.empty())
+        console_ = std::make_unique<SimConsole>(board, scenario.console,
+                                                *vehicles_[leader_index_]->leaderMutable());
     // Section 4: the ground station starts streaming at t = 0 and asks to arm
     // (the operator's first update, in the first step).
+}
+
+bool LockstepSim::logConsole(const std::string& dir, std::string& error) {
+    return console_ == nullptr || console_->logTo(dir, error);
 }
 
 LockstepSim::~LockstepSim() {
@@ -145,6 +152,7 @@ void LockstepSim::step() noexcept {
     // reads the leader's mode directly: the lockstep run has no telemetry lag.
     operator_.update(now, leader().status().mode, [this](link::Command c) { ground_->command(c); });
     ground_->tick();
+    if (console_) console_->feed(hal::toSeconds(now));
     for (int i = 0; i < board_.vehicle_count; ++i) {
         VehicleBusDevices& devices = *devices_.devices[i];
         if (exited_[i] || hung_[i]) {
@@ -162,6 +170,7 @@ void LockstepSim::step() noexcept {
         if (exited_[i]) devices.motors().write(hal::RotorCommands{}, false);
         devices.afterTick(own_now);
     }
+    if (console_) console_->afterTick();
     ++ticks_;
 }
 

@@ -27,6 +27,7 @@
 #include "firmware/shutdown.hpp"
 #include "firmware/sil/flight_score.hpp"
 #include "firmware/sil/scenario.hpp"
+#include "firmware/sil/sim_console.hpp"
 #include "firmware/sil/sim_world.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/host/lockstep_clock.hpp"
@@ -75,6 +76,11 @@ class LockstepSim {
     // flushes and closes them.
     bool logBuses(const std::string& dir, std::string& error);
     bool closeBusLogs();
+    // The scenario's [[console]] answers to DIR/console.log and the parameter
+    // changes to DIR/params.csv (when it has any); call before run().
+    bool logConsole(const std::string& dir, std::string& error);
+    // The console fed by the scenario's [[console]] lines; null without any.
+    const SimConsole* console() const noexcept { return console_.get(); }
     const Vehicle& vehicle(int index) const noexcept { return *vehicles_[index]; }
     const LeaderCore& leader() const noexcept;
     const GroundStation& groundStation() const noexcept { return *ground_; }
@@ -111,6 +117,7 @@ class LockstepSim {
     std::vector<bool> hung_;
     std::vector<std::vector<ShutdownEvent>> shutdown_events_;  // reserved: no heap in step()
     std::vector<std::FILE*> bus_logs_;
+    std::unique_ptr<SimConsole> console_;
 
     std::int64_t ticks_ = 0;
 
