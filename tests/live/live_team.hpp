@@ -186,14 +186,38 @@ class LiveTeam {
                           scenario_, "--port", std::to_string(port_), "--out", dir_},
                          dir_ + "/world.out");
     }
-    void startVehicles() {
+    // `leader_console`: the leader (ids' first) gets --console pty, as scripts/sil --live does.
+    void startVehicles(bool leader_console = false) {
         for (int id : ids_) {
-            vehicles_.emplace_back(
-                std::vector<std::string>{binary("rigidlift-fw-alloctrap"), "--board", board_,
-                                         "--vehicle", std::to_string(id), "--hal", "host",
-                                         "--world", world(), "--log", vehicleDir(id)},
-                dir_ + "/vehicle-" + std::to_string(id) + ".out");
+            std::vector<std::string> args{binary("rigidlift-fw-alloctrap"),
+                                          "--board",
+                                          board_,
+                                          "--vehicle",
+                                          std::to_string(id),
+                                          "--hal",
+                                          "host",
+                                          "--world",
+                                          world(),
+                                          "--log",
+                                          vehicleDir(id)};
+            if (leader_console && id == ids_[0]) {
+                args.push_back("--console");
+                args.push_back("pty");
+            }
+            vehicles_.emplace_back(args, dir_ + "/vehicle-" + std::to_string(id) + ".out");
         }
+    }
+    // The leader's console pseudo-terminal, from its "console: PATH" line.
+    std::string leaderConsole(double seconds = 10.0) {
+        const long long end = monotonicNs() + static_cast<long long>(seconds * 1e9);
+        while (monotonicNs() < end) {
+            const std::string text = vehicles_[0].output();
+            const std::size_t at = text.find("console: ");
+            const std::size_t eol = at == std::string::npos ? at : text.find('\n', at);
+            if (eol != std::string::npos) return text.substr(at + 9, eol - at - 9);
+            sleepSeconds(0.02);
+        }
+        return "";
     }
     void startGroundStation() {
         gcs_ = Process({binary("rigidlift-gcs"), "--board", board_, "--scenario", scenario_,
@@ -201,9 +225,9 @@ class LiveTeam {
                        dir_ + "/gcs.out");
         gcs_started_ns_ = monotonicNs();
     }
-    void startAll() {
+    void startAll(bool leader_console = false) {
         startWorld();
-        startVehicles();
+        startVehicles(leader_console);
         sleepSeconds(0.5);  // let every process bind its sockets before the clock starts
         startGroundStation();
     }

@@ -11,6 +11,7 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "live_team.hpp"
+#include "pty_terminal.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -57,11 +58,25 @@ void checkNoRealtimeAllocations(test::Process& p, const char* who) {
 TEST_GROUP(LiveFlights){};
 
 // Two rigidlift-fw processes take off, hover and land; both real-time
-// threads allocate nothing in the whole flight.
+// threads allocate nothing in the whole flight, the leader's included while
+// its console changes two gains in the hover (issue 13).
 TEST(LiveFlights, TwoVehicleHoverReachesFlyingAndLands) {
     const std::string dir = dirFor("hover");
     test::LiveTeam team(test::source(kBoard), test::source(kScenario), {1, 2}, 30000, dir);
-    team.startAll();
+    team.startAll(true);
+    {
+        test::Terminal console(team.leaderConsole());
+        CHECK(console.ok());
+        CHECK(console.sync());
+        // In the hover (the take-off ramp ends at 4 s of the ground station's clock).
+        while (test::monotonicNs() < team.groundStationStartedNs() + 7'000'000'000LL)
+            test::sleepSeconds(0.05);
+        const std::string set = console.ask("set control.kp 7 5.56 35 control.k_r 4");
+        CHECK_TEXT(set.rfind("OK revision 2", 0) == 0, set.c_str());
+        const std::string status = console.ask("status");
+        CHECK_TEXT(status.find("mode flying") != std::string::npos, status.c_str());
+        CHECK_TEXT(status.find("parameters: revision 2") != std::string::npos, status.c_str());
+    }
     const int gcs = team.groundStation().wait(16.0 + 10.0);
     CHECK_EQUAL_TEXT(0, gcs, team.groundStation().output().c_str());
     team.stopAll();
