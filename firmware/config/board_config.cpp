@@ -27,7 +27,8 @@ void readVehicle(TomlFields& v, VehicleEntry& out) {
 }
 
 // The standard rates a USB-serial adapter and termios both know.
-constexpr long long kConsoleBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
+constexpr long long kConsoleBauds[] = {9600,   19200,  38400,  57600, 115200,
+                                       230400, 460800, 500000, 576000, 921600};
 
 void readConsole(TomlFields& root, ConsoleConfig& out) {
     auto table = root.optionalTable("console");
@@ -39,7 +40,7 @@ void readConsole(TomlFields& root, ConsoleConfig& out) {
         if (!standard)
             table->fail("baud",
                         "must be a standard rate: 9600, 19200, 38400, 57600, 115200, "
-                        "230400, 460800 or 921600 (got " +
+                        "230400, 460800, 500000, 576000 or 921600 (got " +
                             std::to_string(baud) + ")");
         out.baud = static_cast<int>(baud);
     }
