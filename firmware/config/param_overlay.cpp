@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -51,11 +52,12 @@ std::string hashText(std::uint64_t hash) {
     return text;
 }
 
-// %.17g: every double reads back bitwise equal.
+// The shortest text that reads back bitwise equal (std::to_chars' guarantee):
+// 5.56 stays 5.56 for the person who opens the file, and round-trips exactly.
 std::string exactNumber(double v) {
     char text[40];
-    std::snprintf(text, sizeof text, "%.17g", v);
-    return text;
+    const std::to_chars_result r = std::to_chars(text, text + sizeof text, v);
+    return std::string(text, r.ptr);
 }
 
 // A TOML basic string.

@@ -363,3 +363,22 @@ TEST(BoardConfig, DeviceKeysAreChecked) {
     // At 1 Mbit/s the Status rate may reach (700 - 157) / 1.696 = 320 Hz.
     expectRejected(boardWithDevices("[esc]\nstatus_rate = 400"), "esc.status_rate", "under 70 %");
 }
+
+TEST(BoardConfig, ConsoleTable) {
+    const BoardConfig absent = parseBoardConfig(test::kValidBoard, "unit.toml");
+    LONGS_EQUAL(115200, absent.console.baud);
+    CHECK_FALSE(absent.console.allow_flight_commands);
+    const BoardConfig set = parseBoardConfig(
+        test::boardWith("[[vehicle]]",
+                        "[console]\nbaud = 921600\nallow_flight_commands = true\n[[vehicle]]"),
+        "unit.toml");
+    LONGS_EQUAL(921600, set.console.baud);
+    CHECK(set.console.allow_flight_commands);
+    expectRejected(test::boardWith("[[vehicle]]", "[console]\nbaud = 12345\n[[vehicle]]"),
+                   "console.baud", "must be a standard rate");
+    expectRejected(
+        test::boardWith("[[vehicle]]", "[console]\nallow_flight_commands = 1\n[[vehicle]]"),
+        "console.allow_flight_commands", "");
+    expectRejected(test::boardWith("[[vehicle]]", "[console]\nbaudrate = 9600\n[[vehicle]]"),
+                   "console.baudrate", "unknown key");
+}

@@ -225,3 +225,25 @@ TEST(ScenarioFile, TheOperatorLeavesTheSimTableToTheSimulator) {
     CHECK_TEXT(m.find("unit.toml:") == 0, m.c_str());
     CHECK_TEXT(m.find("event[1].vehicle: no vehicle with id 9") != std::string::npos, m.c_str());
 }
+
+TEST(ScenarioFile, ConsoleLinesAreReadInTimeOrderAndCheckedAsConsoleLines) {
+    const std::string base = kScenario;
+    const sil::Scenario s =
+        sil::parseScenario(base + "[[console]]\nt = 6.0\nline = \"get control.kp\"\n" +
+                               "[[console]]\nt = 2.5\nline = \"set control.k_r 4\"\n",
+                           "unit.toml", {1, 2});
+    LONGS_EQUAL(2, s.console.size());
+    DOUBLES_EQUAL(2.5, s.console[0].t, 0.0);
+    STRCMP_EQUAL("set control.k_r 4", s.console[0].line.c_str());
+    STRCMP_EQUAL("get control.kp", s.console[1].line.c_str());
+    expectRejected(base + "[[console]]\nt = 11.0\nline = \"status\"\n", "console[1].t",
+                   "must be in [0, 10]");
+    expectRejected(base + "[[console]]\nt = 1.0\nline = \"\"\n", "console[1].line",
+                   "1 to 256 characters");
+    expectRejected(base + "[[console]]\nt = 1.0\nline = \"" + std::string(257, 'x') + "\"\n",
+                   "console[1].line", "1 to 256 characters");
+    expectRejected(base + "[[console]]\nt = 1.0\nline = \"get\\tx\"\n", "console[1].line",
+                   "printable ASCII");
+    expectRejected(base + "[[console]]\nt = 1.0\nline = \"status\"\ncolour = 2\n",
+                   "console[1].colour", "unknown key");
+}
