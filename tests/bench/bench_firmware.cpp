@@ -11,6 +11,7 @@
 #include "firmware/config/role_params.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/scenario.hpp"
+#include "firmware/tuning/param_store.hpp"
 
 using namespace rigidlift;
 using namespace rigidlift::firmware;
@@ -88,6 +89,45 @@ void BM_LeaderFastTickControl(benchmark::State& state) {
     }
 }
 BENCHMARK(BM_LeaderFastTickControl)->Arg(2)->Arg(8);
+
+// A console `set control.kp ... control.k_r ...` off the real-time thread:
+// checks, Theorem 4's poles, and everything derived rebuilt (makeLeaderParams:
+// the team model, the allocation, the ESO's M, eq. 16's discretisation).
+// What the console waits before it can hand the set over.
+void BM_ParamChangePrepare(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    const BoardConfig board = parseBoardConfig(ringBoard(n), "ring.toml");
+    tuning::ParamStore store(board, board);
+    tuning::Assignment kp{findParameter("control.kp"), 3, {7.0, 7.0, 35.0, 0.0}};
+    tuning::Assignment k_r{findParameter("control.k_r"), 1, {9.0, 0.0, 0.0, 0.0}};
+    const tuning::Assignment change[] = {kp, k_r};
+    for (auto _ : state) {
+        auto proposal = store.prepare(change, true);
+        benchmark::DoNotOptimize(&proposal);
+    }
+}
+BENCHMARK(BM_ParamChangePrepare)->Arg(2)->Arg(8);
+
+// What the 1 kHz thread adds to the tick at which a new set becomes current
+// (LeaderCore::applyTunables): the gains and derived values copied into the
+// controller, the estimation and the supervisor; nothing computed.
+void BM_TunablesApplyAtBoundary(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    const BoardConfig board = parseBoardConfig(ringBoard(n), "ring.toml");
+    const LeaderParams p = makeLeaderParams(board);
+    const control::Mixer mixer(p.mixer);
+    control::TeamController controller(p.control, mixer.effectiveness());
+    LeaderEstimation estimation(p.estimation);
+    FlightSupervisor supervisor(p.supervisor);
+    const LeaderTunables t = p.tunables;
+    for (auto _ : state) {
+        controller.setGains(t.control);
+        estimation.setGains(t.estimation);
+        supervisor.setParams(t.supervisor);
+        benchmark::ClobberMemory();
+    }
+}
+BENCHMARK(BM_TunablesApplyAtBoundary)->Arg(2)->Arg(8);
 
 void BM_LockstepSimulatedSecond(benchmark::State& state) {
     const int n = static_cast<int>(state.range(0));
