@@ -6,7 +6,7 @@
 #   drivers/   -> hal/host, firmware/
 #   the flight core (control/, drivers/ and the files directly in firmware/)
 #              -> the loader (firmware/config), logs, ground station, gcs, sil,
-#                 runtime, console, apps; hal/host, hal/linux; toml++, json,
+#                 runtime, console, tuning, apps; hal/host, hal/linux; toml++, json,
 #                 iostreams, heap containers. It takes plain parameter structs at boot.
 #   firmware/console/'s line editor and output buffer -> I/O, threads, hal/
 #              (pure: every byte rule is unit-tested without a terminal)
@@ -43,8 +43,10 @@ core_check() { # forbidden-regex, why
         status=1
     fi
 }
-core_check '#include *"firmware/(config|record|ground|gcs|scenario|sil|runtime|console|apps)/' \
-    "the flight core must not include the loader, logs, ground station, gcs, scenarios, sil, runtime, console or apps"
+core_check '#include *"firmware/(config|record|ground|gcs|scenario|sil|runtime|console|tuning|apps)/' \
+    "the flight core must not include the loader, logs, ground station, gcs, scenarios, sil, runtime, console, tuning or apps"
+check firmware/tuning '#include *"(firmware/(sil|runtime|console|apps)|hal/(host|linux))/' \
+    "firmware/tuning/ (the parameter store and the console's commands) must not include the simulator, the runtime, the console's transport or a HAL backend: both the board and the lockstep SIL drive it"
 core_check '#include *"hal/(host|linux)/' "the flight core sees hal/ interfaces only, never a backend"
 core_check '#include *<(toml|nlohmann|iostream|fstream|sstream|string|vector|map|unordered_map|memory|list|deque|functional)>' \
     "the flight core knows no file format and uses no heap containers"
