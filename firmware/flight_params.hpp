@@ -41,7 +41,7 @@ struct FollowerTunables {
 };
 
 // One accepted parameter change, as the logs and the telemetry report it.
-inline constexpr int kMaxParamChanges = 32;  // parameters one change may set (the table has 31)
+inline constexpr int kMaxParamChanges = 32;  // parameters one change may set (the table has 32)
 inline constexpr std::size_t kParamNameSize = 32;
 struct ParamChange {
     std::array<char, kParamNameSize> name{};  // "control.kp", NUL-terminated
@@ -66,7 +66,9 @@ struct LeaderTunables {
     // u_i of every vehicle armed on the ground: each rotor at idle_command, no torque.
     control::Vec4 idle_input = control::Vec4::Zero();
     FollowerTunables followers;  // pushed to every follower; revision == this revision
-    ParamChangeSet changes;      // what this revision changed (none at boot)
+    // The board runtime's attitude.csv: a row every this many ticks (log.attitude_rate).
+    std::uint32_t attitude_log_every = 1;
+    ParamChangeSet changes;  // what this revision changed (none at boot)
     // It changes a ParamGuard::kDisarmed parameter: the leader takes it only
     // while disarmed, and drops it otherwise (the team armed meanwhile).
     bool requires_disarmed = false;

@@ -27,7 +27,7 @@ void readVehicle(TomlFields& v, VehicleEntry& out) {
 }
 
 // The standard rates a USB-serial adapter and termios both know.
-constexpr long long kConsoleBauds[] = {9600,   19200,  38400,  57600, 115200,
+constexpr long long kConsoleBauds[] = {9600,   19200,  38400,  57600,  115200,
                                        230400, 460800, 500000, 576000, 921600};
 
 void readConsole(TomlFields& root, ConsoleConfig& out) {
@@ -110,6 +110,19 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
         const toml::table empty;
         TomlFields none(empty, source_name, "timeouts");
         readParameters(none, "timeouts", cfg);
+    }
+
+    if (auto log = root.optionalTable("log")) {
+        readParameters(*log, "log", cfg);
+        log->finish();
+    } else {
+        const toml::table empty;
+        TomlFields none(empty, source_name, "log");
+        readParameters(none, "log", cfg);
+    }
+    if (const double every = 1000.0 / cfg.log.attitude_rate; every != std::floor(every)) {
+        throw ConfigError(source_name, "log.attitude_rate",
+                          "must divide 1000 (a row every whole number of 1 kHz ticks)");
     }
 
     std::vector<TomlFields> vehicles = root.tableArray("vehicle");

@@ -46,6 +46,7 @@ struct BoardConfig {
     ControlGains gains;       // [control], Table 2 and the loops' limits
     RotorLayout rotors;       // [airframe], the X layout for the mixer
     Timeouts timeouts;        // [timeouts]
+    LogParams log;            // [log]
     NetworkConfig network;    // [network] and each vehicle's address
     RealtimeConfig realtime;  // [realtime]
     MocapConfig mocap;        // [mocap], how the ground station maps the tracked body

@@ -57,6 +57,11 @@ std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
                             "must be below airframe.max_thrust / 4 = " +
                                 formatNumber(config.team.max_thrust / 4) + " N"};
 
+    if (const double every = 1000.0 / config.log.attitude_rate; every != std::floor(every))
+        return ParamProblem{"log.attitude_rate",
+                            "must divide 1000 (a row every whole number of 1 kHz ticks; got " +
+                                formatNumber(config.log.attitude_rate) + ")"};
+
     const control::TeamModel model = control::buildTeamModel(config.team);
     const auto poles = control::positionPoles(g.kp, g.ki, g.kd, model.mass);
     static const char* const kAxis[3] = {"x", "y", "z"};

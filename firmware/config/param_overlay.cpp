@@ -28,7 +28,7 @@ namespace rigidlift::firmware {
 namespace {
 
 // The overlay's tables, in the order they are written.
-constexpr const char* kTables[] = {"control", "airframe", "timeouts"};
+constexpr const char* kTables[] = {"control", "airframe", "timeouts", "log"};
 constexpr const char* kTeamFileKey = "team_file";
 constexpr const char* kHashKey = "team_file_hash";
 constexpr const char* kCountKey = "parameter_count";

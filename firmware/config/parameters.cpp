@@ -156,6 +156,11 @@ const ParamSpec kParams[] = {
     {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr,
      ParamApply::kBoot, "after SIGTERM in flight: longest wait for touch-down before exiting",
      RL_FIELD(&c.timeouts.shutdown_landing), ParamGuard::kAnytime, nullptr},
+    // The board's logs.
+    {"log", "attitude_rate", ParamShape::kScalar, "Hz", Range{1.0, 1000.0, true, true}, false,
+     1000.0, nullptr, ParamApply::kTick,
+     "rigidlift-fw --log: attitude.csv rows a second (1000: every tick); must divide 1000",
+     RL_FIELD(&c.log.attitude_rate), ParamGuard::kAnytime, nullptr},
 };
 
 #undef RL_FIELD

@@ -62,6 +62,11 @@ struct Timeouts {
     double shutdown_landing = 0.0;  // s: after SIGTERM, the longest wait for touch-down before exit
 };
 
+// [log]: the board's logs (rigidlift-fw --log).
+struct LogParams {
+    double attitude_rate = 0.0;  // Hz: attitude.csv rows a second (a divisor of 1000)
+};
+
 enum class ParamShape { kScalar, kVec3, kVec4 };
 
 // When a change made at run time (the console, an overlay at boot) takes effect.

@@ -1,5 +1,6 @@
 #include "firmware/config/role_params.hpp"
 
+#include <cmath>
 #include <string>
 
 #include "base/rates.hpp"
@@ -117,6 +118,8 @@ LeaderTunables makeLeaderTunables(const LeaderParams& boot, const BoardConfig& c
     t.follower_timeout = hal::toNanoseconds(config.timeouts.follower);
     t.idle_input = control::Vec4(
         control::kRotors * rotorThrustAt(config, config.rotors.idle_command), 0, 0, 0);
+    t.attitude_log_every =
+        static_cast<std::uint32_t>(std::lround(1000.0 / config.log.attitude_rate));
     t.followers = makeFollowerTunables(config);
     t.followers.revision = t.revision;
     return t;

@@ -148,7 +148,7 @@ void FlightRuntime::realtimeLoop() noexcept {
             vehicle_, shutdown_, stop_requests_.load(std::memory_order_relaxed), start, events);
         reportShutdown(events, start);
         if (options_.devices != nullptr) options_.devices->afterTick(start);
-        if (leader != nullptr) {
+        if (leader != nullptr && tick % leader->tunables().attitude_log_every == 0) {
             if (!s.attitude.push(leaderAttitudeRecord(*leader, start, boot)))
                 s.dropped.fetch_add(1, std::memory_order_relaxed);
         }

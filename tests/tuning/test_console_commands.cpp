@@ -198,7 +198,7 @@ TEST(ConsoleCommands, ListGetHelpStatusSaveLog) {
     const std::string l = console.execute("list control.k");
     CHECK_TEXT(startsWith(l, "OK 5 parameters"), l.c_str());  // kp ki kd k_r k_omega
     CHECK(contains(l, "control.k_r = 3.9 N m/rad  (> 0; next tick)"));
-    CHECK(startsWith(console.execute("list"), "OK 31 parameters"));
+    CHECK(startsWith(console.execute("list"), "OK 32 parameters"));
     CHECK(startsWith(console.execute("help"), "OK commands"));
     CHECK(startsWith(console.execute("status"), "OK status\nmode disarmed"));
     CHECK(startsWith(console.execute("set control.kp 8 5.56 35"), "OK"));
