@@ -28,6 +28,10 @@ void FollowerCore::receiveCommands(hal::Nanoseconds now) noexcept {
     hal::DatagramLink* link = io_.peers[0];
     if (link == nullptr) return;
     link::drain(*link, rx_, buffer_, now, [&](const link::DecodeResult& d) {
+        if (const auto* p = d.get<link::FollowerParams>()) {
+            if (p->target_id == params_.own_id) takeParams(*p, now);
+            return;
+        }
         const auto* c = d.get<link::FollowerCommand>();
         if (c == nullptr || c->target_id != params_.own_id) return;  // someone else's command
         command_ = *c;
@@ -37,6 +41,30 @@ void FollowerCore::receiveCommands(hal::Nanoseconds now) noexcept {
         ++status_.commands_received;
     });
     status_.command_age = command_ever_ ? now - command_time_ : link::kNoCommandYet;
+}
+
+bool FollowerCore::motorsOff(hal::Nanoseconds now) const noexcept {
+    if (status_.motors_enabled) return false;  // running last tick (following, or the ramp)
+    // An enabled command received this tick is followed in this tick's actuate.
+    const bool fresh =
+        command_ever_ && now - command_time_ <= tunables_.current().machine.command_timeout;
+    return !(fresh && command_.motors_enabled);
+}
+
+void FollowerCore::takeParams(const link::FollowerParams& p, hal::Nanoseconds now) noexcept {
+    // The decoder has checked the ranges (PROTOCOL.md, FollowerParams).
+    if (p.revision == tunables_.current().revision) return;  // in force already: the 1 Hz repeat
+    if (!motorsOff(now)) {
+        ++status_.params_refused;
+        return;
+    }
+    FollowerTunables t;
+    t.machine.command_timeout = p.command_timeout;
+    t.machine.command_hold = p.command_hold;
+    t.idle_command = p.idle_command;
+    t.revision = p.revision;
+    // Refused only while a proposal is pending (swapped at the next boundary): the leader repeats.
+    if (tunables_.propose(t)) ++status_.params_applied;
 }
 
 void FollowerCore::checkImu() noexcept {
@@ -94,6 +122,7 @@ void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
     h.last_command_sequence = command_sequence_;
     h.commands_received = status_.commands_received;
     h.command_age = status_.command_age;
+    h.params_revision = tunables_.current().revision;
     const std::size_t size =
         link::encode(h, stamp_.next(link::MessageType::kFollowerHealth, now), buffer_);
     if (size > 0) link->send(std::span<const std::uint8_t>(buffer_.data(), size));

@@ -2,7 +2,7 @@
 // mixer and reports its health. It computes no control law of its own.
 //
 // Task table (every 1 kHz tick, in order; slow tasks on tick % 10 == offset):
-//   1 kHz            receiveCommands   drain the leader link
+//   1 kHz            receiveCommands   drain the leader link (FollowerCommand, FollowerParams)
 //   1 kHz            checkImu          the IMU's health (reported to the leader)
 //   1 kHz            actuate           mixer -> motors, or the command-loss behaviour
 //   100 Hz, slot 0   sendHealth        FollowerHealth to the leader
@@ -19,6 +19,13 @@
 //   - commands that arrive again are followed again at once.
 // A kill command stops the motors at once and latches until the leader
 // reports disarmed with the motors off.
+//
+// Parameter push (PROTOCOL.md, FollowerParams): a FollowerParams for this
+// follower with another revision than the one it runs is proposed to its
+// tunables' DoubleBuffer (in force from the next tick boundary) only while its
+// motors are off: not running last tick, and the latest fresh command does not
+// enable them. Otherwise it is dropped and counted (params_refused); the leader
+// sends it again. Its FollowerHealth reports the revision it runs.
 #pragma once
 
 #include <array>
@@ -44,6 +51,10 @@ struct FollowerStatus {
     hal::EscHealth esc{};                                // the ESC driver's diagnosis
     std::uint32_t commands_received = 0;
     hal::Nanoseconds command_age = link::kNoCommandYet;
+    // FollowerParams pushes taken (proposed to the tunables) and refused
+    // because the motors ran; a push of the revision in force counts as neither.
+    std::uint32_t params_applied = 0;
+    std::uint32_t params_refused = 0;
     std::uint64_t ticks = 0;
 };
 
@@ -66,6 +77,8 @@ class FollowerCore {
 
   private:
     void receiveCommands(hal::Nanoseconds now) noexcept;
+    void takeParams(const link::FollowerParams& p, hal::Nanoseconds now) noexcept;
+    bool motorsOff(hal::Nanoseconds now) const noexcept;
     void checkImu() noexcept;
     void actuate(hal::Nanoseconds now) noexcept;
     void sendHealth(hal::Nanoseconds now) noexcept;

@@ -15,6 +15,24 @@ link::Mode wireMode(Mode m) {
     return static_cast<link::Mode>(static_cast<std::uint8_t>(m));
 }
 
+// Slot 2 of every 100 Hz cycle pushes; of those slots, every 10th (10 Hz) goes
+// to unconfirmed followers and every 100th (1 Hz) to confirmed ones too.
+constexpr int kParamPushSlot = 2;
+constexpr std::uint64_t kUnconfirmedPushEverySlots = 10;
+constexpr std::uint64_t kConfirmedPushEverySlots = 100;
+// Each change of a new revision goes to the ground station this many times
+// (one ParamChanged a telemetry slot, round-robin): UDP may drop one.
+constexpr int kParamChangedRounds = 3;
+
+static_assert(kParamNameSize == link::kParamNameBytes);
+static_assert(std::tuple_size_v<decltype(ParamChange{}.old_value)> == link::kParamValues);
+
+// The values a follower runs on, without the revision.
+bool samePushValues(const FollowerTunables& a, const FollowerTunables& b) {
+    return a.machine.command_timeout == b.machine.command_timeout &&
+           a.machine.command_hold == b.machine.command_hold && a.idle_command == b.idle_command;
+}
+
 }  // namespace
 
 LeaderCore::LeaderCore(const LeaderParams& params, const VehicleIo& io)
@@ -47,6 +65,10 @@ void LeaderCore::applyTunables() noexcept {
     estimation_.setGains(t.estimation);
     supervisor_.setParams(t.supervisor);
     tunables_tick_ = status_.ticks;
+    // A new revision is pushed only when a follower's value changed.
+    if (pushed_.revision == 0 || !samePushValues(t.followers, pushed_)) pushed_ = t.followers;
+    status_.params_revision = pushed_.revision;
+    param_changes_left_ = kParamChangedRounds * std::clamp(t.changes.count, 0, kMaxParamChanges);
 }
 
 void LeaderCore::tick() noexcept {
@@ -62,6 +84,7 @@ void LeaderCore::tick() noexcept {
     if (base::inSlowSlot(status_.ticks, 0)) superviseAndPosition(now);
     attitudeAndAllocation();
     actuate(now);
+    if (base::inSlowSlot(status_.ticks, kParamPushSlot)) pushFollowerParams(now);
     if (base::inSlowSlot(status_.ticks, 5)) sendTelemetry(now);
     ++status_.ticks;
 }
@@ -112,13 +135,17 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     const hal::Nanoseconds follower_timeout = tunables_.current().follower_timeout;
     bool ok = true;
     bool follower_saturated = false;
+    status_.unconfirmed_follower = 0;
     status_.own_esc = io_.motors->health();
     status_.esc_fault_vehicle =
         status_.own_esc.fault != hal::EscFault::kNone ? params_.team.ids[own_index_] : 0;
     for (int k = 0; k < follower_count_; ++k) {
-        const FollowerLink& f = followers_[k];
+        FollowerLink& f = followers_[k];
         const bool alive = f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth,
                                                              now, follower_timeout);
+        f.params_confirmed = alive && f.health.params_revision == pushed_.revision;
+        if (!f.params_confirmed && status_.unconfirmed_follower == 0)
+            status_.unconfirmed_follower = f.id;
         ok = ok && alive && f.health.protocol_version == link::kProtocolVersion &&
              f.health.imu_healthy;
         follower_saturated = follower_saturated || (alive && f.health.mixer_saturated);
@@ -128,6 +155,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
             status_.esc_fault_vehicle = f.id;
     }
     status_.followers_ok = ok;
+    status_.params_confirmed = status_.unconfirmed_follower == 0;
     status_.escs_ok = status_.esc_fault_vehicle == 0;
     status_.mocap_fresh = mocap_ever_ && now - mocap_received_ <= tunables_.current().mocap_timeout;
     status_.any_saturated =
@@ -157,6 +185,7 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
     in.health.estimator_converged = status_.estimator_converged;
     in.health.followers_ok = status_.followers_ok;
     in.health.escs_ok = status_.escs_ok;
+    in.health.followers_configured = status_.params_confirmed;
     in.position = status_.position;
     in.vertical_velocity = controller_.position().velocity_estimate.z();
     supervisor_.step(in);
@@ -229,6 +258,27 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
     }
 }
 
+void LeaderCore::pushFollowerParams(hal::Nanoseconds now) noexcept {
+    const std::uint64_t slot = status_.ticks / base::kTicksPerSlowTick;
+    const bool unconfirmed_due = slot % kUnconfirmedPushEverySlots == 0;
+    const bool confirmed_due = slot % kConfirmedPushEverySlots == 0;
+    if (!unconfirmed_due && !confirmed_due) return;
+    link::FollowerParams p;
+    p.revision = pushed_.revision;
+    p.command_timeout = pushed_.machine.command_timeout;
+    p.command_hold = pushed_.machine.command_hold;
+    p.idle_command = pushed_.idle_command;
+    for (int k = 0; k < follower_count_; ++k) {
+        if (io_.peers[k] == nullptr) continue;
+        if (!(followers_[k].params_confirmed ? confirmed_due : unconfirmed_due)) continue;
+        p.target_id = static_cast<std::uint16_t>(followers_[k].id);
+        link::SendHeader h = stamp_.next(link::MessageType::kFollowerParams, now);
+        h.sequence = params_sequence_[k]++;
+        const std::size_t size = link::encode(p, h, buffer_);
+        if (size > 0) io_.peers[k]->send(std::span<const std::uint8_t>(buffer_.data(), size));
+    }
+}
+
 void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     if (io_.ground == nullptr) return;
     link::Telemetry t;
@@ -246,6 +296,7 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
         const hal::Nanoseconds age = follower_rx_[k].age(link::MessageType::kFollowerHealth, now);
         s.alive = followers_[k].heard && age <= follower_timeout;
         s.esc_fault = followers_[k].health.esc_fault;
+        s.params_confirmed = followers_[k].params_confirmed;
         s.last_heard_age_ms = followers_[k].heard
                                   ? static_cast<std::uint32_t>(std::min<hal::Nanoseconds>(
                                         age / base::kNanosecondsPerMillisecond, 0xFFFFFFFEll))
@@ -265,8 +316,36 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.links.kernel_drops = static_cast<std::uint32_t>(kernel_drops);  // wraps like the others
     t.timing = loop_timing_;
     t.timing.tick_count = status_.ticks;
+    t.param_revision = tunables_.current().revision;
     const std::size_t size =
         link::encode(t, stamp_.next(link::MessageType::kTelemetry, now), buffer_);
+    if (size > 0) io_.ground->send(std::span<const std::uint8_t>(buffer_.data(), size));
+    if (param_changes_left_ > 0) sendParamChanged(now);
+}
+
+void LeaderCore::sendParamChanged(hal::Nanoseconds now) noexcept {
+    const LeaderTunables& t = tunables_.current();
+    const int count = std::clamp(t.changes.count, 0, kMaxParamChanges);
+    if (count == 0) {
+        param_changes_left_ = 0;
+        return;
+    }
+    const int sent = kParamChangedRounds * count - param_changes_left_;
+    const ParamChange& c = t.changes.changes[static_cast<std::size_t>(sent % count)];
+    --param_changes_left_;
+    link::ParamChanged m;
+    m.revision = t.revision;
+    m.tick = tunables_tick_;
+    const int width = std::clamp(c.width, 1, link::kParamValues);
+    m.width = static_cast<std::uint8_t>(width);
+    // NUL-padded: nothing after the name's end, whatever the source array holds.
+    for (std::size_t k = 0; k < m.name.size() && c.name[k] != '\0'; ++k) m.name[k] = c.name[k];
+    for (int k = 0; k < width; ++k) {
+        m.old_value[k] = c.old_value[k];
+        m.new_value[k] = c.new_value[k];
+    }
+    const std::size_t size =
+        link::encode(m, stamp_.next(link::MessageType::kParamChanged, now), buffer_);
     if (size > 0) io_.ground->send(std::span<const std::uint8_t>(buffer_.data(), size));
 }
 

@@ -16,7 +16,19 @@
 //   100 Hz, slot 0   superviseAndPosition  FlightSupervisor, then TeamController::positionStep
 //   1 kHz            attitudeAndAllocation  TeamController::attitudeStep (or groundStep)
 //   1 kHz            actuate             own mixer -> motors, FollowerCommand to each follower
-//   100 Hz, slot 5   sendTelemetry       to the ground station
+//   100 Hz, slot 2   pushFollowerParams  FollowerParams: 10 Hz (every 10th slot) to each
+//                                        follower that has not confirmed the current revision,
+//                                        1 Hz (every 100th) to those that have
+//   100 Hz, slot 5   sendTelemetry       to the ground station, then one ParamChanged while
+//                                        a new revision's changes are being reported
+//
+// Parameter push (PROTOCOL.md): the followers run on FollowerTunables the
+// leader pushes. The revision pushed is LeaderTunables::followers.revision of
+// the last applied set that changed a follower's value (a set that changes
+// only the leader's gains keeps the one the followers confirmed, so it never
+// needs a push). A follower confirms by reporting that revision in its
+// FollowerHealth; the team arms only when every follower is alive and has
+// confirmed (ModeConditions::followers_configured, kFailParams).
 #pragma once
 
 #include <array>
@@ -40,6 +52,7 @@ struct FollowerLink {
     int team_index = 0;  // index in the team file (column block of A)
     link::FollowerHealth health{};
     bool heard = false;
+    bool params_confirmed = false;  // alive and reports the pushed revision
 };
 
 // What the leader did this tick, for logs and telemetry (read-only).
@@ -60,7 +73,12 @@ struct LeaderStatus {
     bool mocap_fresh = false;
     bool imu_healthy = false;
     bool followers_ok = false;
-    bool escs_ok = false;                                // no ESC fault on any vehicle
+    bool escs_ok = false;  // no ESC fault on any vehicle
+    // Every follower alive and confirmed params_revision; else the id of the
+    // first that did not (0 when all did).
+    bool params_confirmed = false;
+    int unconfirmed_follower = 0;
+    std::uint32_t params_revision = 0;  // of the FollowerTunables pushed to the followers
     hal::ImuFault imu_fault = hal::ImuFault::kStarting;  // the own IMU driver's diagnosis
     hal::EscHealth own_esc{};                            // the own ESC driver's diagnosis
     int esc_fault_vehicle = 0;  // id of a vehicle with an ESC fault (the first), 0 for none
@@ -90,6 +108,8 @@ class LeaderCore {
     const LeaderTunables& tunables() const noexcept { return tunables_.current(); }
     // The tick whose task table first ran on tunables() (0: the boot set).
     std::uint64_t tunablesTick() const noexcept { return tunables_tick_; }
+    // What the followers are pushed and must confirm (see the header comment).
+    const FollowerTunables& pushedFollowerTunables() const noexcept { return pushed_; }
 
     const LeaderStatus& status() const noexcept { return status_; }
     const control::MixerOutput& ownMixer() const noexcept { return own_mix_; }
@@ -121,11 +141,17 @@ class LeaderCore {
     void superviseAndPosition(hal::Nanoseconds now) noexcept;
     void attitudeAndAllocation() noexcept;
     void actuate(hal::Nanoseconds now) noexcept;
+    void pushFollowerParams(hal::Nanoseconds now) noexcept;
     void sendTelemetry(hal::Nanoseconds now) noexcept;
+    void sendParamChanged(hal::Nanoseconds now) noexcept;
 
     LeaderParams params_;
     base::DoubleBuffer<LeaderTunables> tunables_;
     std::uint64_t tunables_tick_ = 0;
+    FollowerTunables pushed_{};  // revision 0 until the constructor's applyTunables
+    // ParamChanged messages still to send of the current revision's changes
+    // (kParamChangedRounds rounds over LeaderTunables::changes).
+    int param_changes_left_ = 0;
     VehicleIo io_;
     int own_index_;
     link::SenderStamp stamp_;
@@ -138,6 +164,9 @@ class LeaderCore {
     link::LinkReceiver ground_rx_;
     std::array<link::LinkReceiver, control::kMaxVehicles> follower_rx_;
     std::array<FollowerLink, control::kMaxVehicles> followers_{};
+    // FollowerParams header sequence per follower: each follower's stream has
+    // no gaps although most sends go to only some of them.
+    std::array<std::uint32_t, control::kMaxVehicles> params_sequence_{};
     int follower_count_ = 0;
     std::uint32_t drain_bound_ticks_ = 0;  // ticks a receive loop stopped at its bound
 

@@ -38,6 +38,8 @@ enum class WireType : std::uint8_t {
     kF32,
     kF64,
     kVec3,   // 3 x f64
+    kVec4,   // 4 x f64
+    kChars,  // a fixed char array: printable ASCII (0x20..0x7E), then NULs to the end
     kFlags,  // one bit of a flag byte; bits no row names must be 0
     kBool,   // u8, 0 or 1
     kMode,   // u8, a firmware::Mode
@@ -47,13 +49,13 @@ enum class WireType : std::uint8_t {
 
 // The spelling in PROTOCOL.md's Type column.
 constexpr std::string_view wireTypeName(WireType t) noexcept {
-    constexpr std::array<std::string_view, 13> kNames = {"u8",   "u16",   "u32",  "u64",   "i64",
-                                                         "f32",  "f64",   "vec3", "flags", "bool",
-                                                         "mode", "zeros", "slots"};
+    constexpr std::array<std::string_view, 15> kNames = {"u8",    "u16",  "u32",  "u64",   "i64",
+                                                         "f32",   "f64",  "vec3", "vec4",  "chars",
+                                                         "flags", "bool", "mode", "zeros", "slots"};
     return kNames[static_cast<std::size_t>(t)];
 }
 
-// Bytes of one field of a fixed-size type; zeros and slots give their size per row.
+// Bytes of one field of a fixed-size type; chars, zeros and slots give their size per row.
 constexpr std::size_t fixedSize(WireType t) noexcept {
     switch (t) {
         case WireType::kU8:
@@ -72,6 +74,9 @@ constexpr std::size_t fixedSize(WireType t) noexcept {
             return 8;
         case WireType::kVec3:
             return 24;
+        case WireType::kVec4:
+            return 32;
+        case WireType::kChars:
         case WireType::kZeros:
         case WireType::kSlots:
             break;
@@ -118,6 +123,22 @@ constexpr Range enumCodes(E first, E last) noexcept {
     return {static_cast<std::int64_t>(first), static_cast<std::int64_t>(last)};
 }
 
+// Range of a number field (f32, f64, vec3, vec4), beyond being finite: each
+// value (each component) in [min, max], or (min, max] when `min_open`.
+struct RealRange {
+    double min = -std::numeric_limits<double>::infinity();
+    double max = std::numeric_limits<double>::infinity();
+    bool min_open = false;
+};
+// "> 0" in PROTOCOL.md's Range column.
+constexpr RealRange positive() noexcept {
+    return {0.0, std::numeric_limits<double>::infinity(), true};
+}
+// "a..b", inclusive.
+constexpr RealRange realBetween(double min, double max) noexcept {
+    return {min, max, false};
+}
+
 // One row of a table.
 struct FieldSpec {
     std::string_view name;
@@ -129,6 +150,10 @@ struct FieldSpec {
     bool ranged = false;
     std::int64_t min = 0;
     std::int64_t max = 0;
+    // Number types: a finite value outside `real` is kFieldOutOfRange and the
+    // encoder refuses it; `real_ranged` is false for "finite" alone.
+    bool real_ranged = false;
+    RealRange real{};
     std::uint8_t bit = 0;  // kFlags: the one bit (mask) of the flag byte this row is
     // kSlots: `count` slots of `stride` bytes; the used ones are counted by
     // the earlier row named `count_field`.
@@ -182,8 +207,20 @@ constexpr FieldSpec f32(std::string_view name, std::uint16_t at) noexcept {
 constexpr FieldSpec f64(std::string_view name, std::uint16_t at) noexcept {
     return row(name, at, WireType::kF64, 8);
 }
+constexpr FieldSpec f64(std::string_view name, std::uint16_t at, RealRange r) noexcept {
+    FieldSpec f = row(name, at, WireType::kF64, 8);
+    f.real_ranged = true;
+    f.real = r;
+    return f;
+}
 constexpr FieldSpec vec3(std::string_view name, std::uint16_t at) noexcept {
     return row(name, at, WireType::kVec3, 24);
+}
+constexpr FieldSpec vec4(std::string_view name, std::uint16_t at) noexcept {
+    return row(name, at, WireType::kVec4, 32);
+}
+constexpr FieldSpec chars(std::string_view name, std::uint16_t at, std::uint16_t size) noexcept {
+    return row(name, at, WireType::kChars, size);
 }
 constexpr FieldSpec flag(std::string_view name, std::uint16_t at, int bit) noexcept {
     FieldSpec f = row(name, at, WireType::kFlags, 1);
@@ -290,6 +327,7 @@ struct Layout<FollowerHealth> {
         v(u32("last_command_sequence", 4), m.last_command_sequence);
         v(u32("commands_received", 8), m.commands_received);
         v(i64("command_age", 12, atLeast(kNoCommandYet)), m.command_age);
+        v(u32("params_revision", 20), m.params_revision);
     }
 };
 
@@ -301,6 +339,7 @@ struct Layout<FollowerLinkStatus> {
     static constexpr void fields(V& v, M& m) {
         v(u16("id", 0, atLeast(1)), m.id);
         v(flag("alive", 2, 0), m.alive);
+        v(flag("params_confirmed", 2, 1), m.params_confirmed);
         v(u8("esc_fault", 3, enumCodes(hal::EscFault::kNone, hal::kLastEscFault)), m.esc_fault);
         v(u32("last_heard_age_ms", 4), m.last_heard_age_ms);
     }
@@ -335,14 +374,47 @@ struct Layout<Telemetry> {
         v(zeros("reserved", 155, 1));
         v(slots("followers", 156, kMaxFollowers, 8, "follower_count"), m.followers,
           m.follower_count);
+        v(u32("param_revision", 220), m.param_revision);
+    }
+};
+
+// PROTOCOL.md, "FollowerParams (type 6)": the parameters a follower runs on
+// that may change at run time, pushed by the leader.
+template <>
+struct Layout<FollowerParams> {
+    static constexpr std::string_view kName = "FollowerParams";
+    static constexpr MessageType kType = MessageType::kFollowerParams;
+    template <class V, class M>
+    static constexpr void fields(V& v, M& m) {
+        v(u16("target_id", 0, atLeast(1)), m.target_id);
+        v(u32("revision", 2, atLeast(1)), m.revision);  // 0 is a follower's own boot values
+        v(i64("command_timeout", 6, atLeast(1)), m.command_timeout);
+        v(f64("command_hold", 14, positive()), m.command_hold);
+        v(f64("idle_command", 22, realBetween(0.0, kMaxIdleCommand)), m.idle_command);
+    }
+};
+
+// PROTOCOL.md, "ParamChanged (type 7)": one accepted parameter change.
+template <>
+struct Layout<ParamChanged> {
+    static constexpr std::string_view kName = "ParamChanged";
+    static constexpr MessageType kType = MessageType::kParamChanged;
+    template <class V, class M>
+    static constexpr void fields(V& v, M& m) {
+        v(u32("revision", 0, atLeast(1)), m.revision);
+        v(u64("tick", 4), m.tick);
+        v(u8("width", 12, between(1, kParamValues)), m.width);
+        v(chars("name", 13, kParamNameBytes), m.name);
+        v(vec4("old_value", 45), m.old_value);
+        v(vec4("new_value", 77), m.new_value);
     }
 };
 
 // The messages in type-code order; Message (link_protocol.hpp) lists the same.
 template <class... T>
 struct TypeList {};
-using Messages =
-    TypeList<GroundToLeader, GroundCommand, FollowerCommand, FollowerHealth, Telemetry>;
+using Messages = TypeList<GroundToLeader, GroundCommand, FollowerCommand, FollowerHealth, Telemetry,
+                          FollowerParams, ParamChanged>;
 
 // ---- What the tables give at compile time ----
 
@@ -422,6 +494,7 @@ template <class M>
 constexpr bool fits(WireType t) {
     using std::same_as;
     if constexpr (same_as<M, Vec3Wire>) return t == WireType::kVec3;
+    if constexpr (same_as<M, Vec4Wire>) return t == WireType::kVec4;
     if constexpr (same_as<M, double>) return t == WireType::kF64 || t == WireType::kF32;
     if constexpr (same_as<M, bool>) return t == WireType::kBool || t == WireType::kFlags;
     if constexpr (same_as<M, Mode>) return t == WireType::kMode;
@@ -442,6 +515,10 @@ struct TypeChecker {
     template <class M>
     constexpr void operator()(const FieldSpec& s, M&) {
         ok = ok && fits<std::remove_const_t<M>>(s.type);
+    }
+    template <std::size_t N>
+    constexpr void operator()(const FieldSpec& s, std::array<char, N>&) {
+        ok = ok && s.type == WireType::kChars && s.size == N;
     }
     template <class S, std::size_t N, class C>
     constexpr void operator()(const FieldSpec& s, std::array<S, N>&, C&) {

@@ -25,6 +25,7 @@ constexpr bool everyTableChecks(layout::TypeList<T...>) {
 }
 static_assert(everyTableChecks(layout::Messages{}));
 static_assert(layout::checkTable<Header>() && layout::checkTable<FollowerLinkStatus>());
+static_assert(std::variant_size_v<Message> == 1 + 7, "one alternative per message type");
 static_assert(layout::kSize<Header> == kHeaderSize);
 static_assert(layout::kLargestMessage <= kMaxDatagramSize);
 
@@ -46,6 +47,27 @@ bool fitsFloat(double v) noexcept {
 
 bool inRange(const FieldSpec& f, std::int64_t v) noexcept {
     return !f.ranged || (v >= f.min && v <= f.max);
+}
+
+// A finite number against its row's range (PROTOCOL.md: "> a" or "a..b").
+bool inRealRange(const FieldSpec& f, double v) noexcept {
+    if (!f.real_ranged) return true;
+    const bool above_min = f.real.min_open ? v > f.real.min : v >= f.real.min;
+    return above_min && v <= f.real.max;
+}
+
+bool printable(char c) noexcept {
+    return c >= 0x20 && c <= 0x7E;
+}
+
+// PROTOCOL.md, chars: printable ASCII, then NULs to the end. The index of the
+// first byte that breaks the rule, or n when none does.
+template <class ByteAt>
+std::size_t firstBadChar(std::size_t n, ByteAt at) noexcept {
+    std::size_t k = 0;
+    while (k < n && printable(static_cast<char>(at(k)))) ++k;
+    while (k < n && at(k) == 0) ++k;
+    return k;
 }
 
 // Members carried as integers: counters, ids and enums. The visitors' exact
@@ -73,21 +95,29 @@ class Encoder {
     bool ok() const noexcept { return ok_; }
 
     void operator()(const FieldSpec&) noexcept {}  // zeros: already 0
-    void operator()(const FieldSpec& f, const Vec3Wire& v) noexcept {
-        for (std::size_t k = 0; k < v.size(); ++k) {
-            ok_ = ok_ && std::isfinite(v[k]);
+    // vec3, vec4: N f64 at +0, +8, ...
+    template <std::size_t N>
+    void operator()(const FieldSpec& f, const std::array<double, N>& v) noexcept {
+        for (std::size_t k = 0; k < N; ++k) {
+            ok_ = ok_ && std::isfinite(v[k]) && inRealRange(f, v[k]);
             store(f, 8 * k, std::bit_cast<std::uint64_t>(v[k]), 8);
         }
     }
     void operator()(const FieldSpec& f, const double& v) noexcept {
         if (f.type == WireType::kF32) {
             const bool fits = fitsFloat(v);
-            ok_ = ok_ && fits;
+            ok_ = ok_ && fits && inRealRange(f, v);
             store(f, 0, std::bit_cast<std::uint32_t>(fits ? static_cast<float>(v) : 0.0f), 4);
         } else {
-            ok_ = ok_ && std::isfinite(v);
+            ok_ = ok_ && std::isfinite(v) && inRealRange(f, v);
             store(f, 0, std::bit_cast<std::uint64_t>(v), 8);
         }
+    }
+    template <std::size_t N>
+    void operator()(const FieldSpec& f, const std::array<char, N>& text) noexcept {
+        ok_ = ok_ && firstBadChar(
+                         N, [&](std::size_t k) { return static_cast<std::uint8_t>(text[k]); }) == N;
+        for (std::size_t k = 0; k < N; ++k) store(f, k, static_cast<std::uint8_t>(text[k]), 1);
     }
     void operator()(const FieldSpec& f, const bool& v) noexcept {
         // A flag row sets its bit of a byte it may share with other flag rows.
@@ -149,17 +179,25 @@ class Decoder {
     std::size_t badOffset() const noexcept { return bad_; }
 
     void operator()(const FieldSpec& f) noexcept { requireZeros(f.offset, f.size); }
-    void operator()(const FieldSpec& f, Vec3Wire& v) noexcept {
-        for (std::size_t k = 0; k < v.size(); ++k) {
+    template <std::size_t N>
+    void operator()(const FieldSpec& f, std::array<double, N>& v) noexcept {
+        for (std::size_t k = 0; k < N; ++k) {
             v[k] = std::bit_cast<double>(load(f, 8 * k, 8));
-            if (!std::isfinite(v[k])) fail(DecodeStatus::kNonFiniteField, f.offset + 8 * k);
+            checkNumber(f, v[k], f.offset + 8 * k);
         }
     }
     void operator()(const FieldSpec& f, double& v) noexcept {
         v = f.type == WireType::kF32 ? static_cast<double>(std::bit_cast<float>(
                                            static_cast<std::uint32_t>(load(f, 0, 4))))
                                      : std::bit_cast<double>(load(f, 0, 8));
-        if (!std::isfinite(v)) fail(DecodeStatus::kNonFiniteField, f.offset);
+        checkNumber(f, v, f.offset);
+    }
+    template <std::size_t N>
+    void operator()(const FieldSpec& f, std::array<char, N>& text) noexcept {
+        for (std::size_t k = 0; k < N; ++k) text[k] = static_cast<char>(load(f, k, 1));
+        const std::size_t bad =
+            firstBadChar(N, [&](std::size_t k) { return static_cast<std::uint8_t>(text[k]); });
+        if (bad != N) fail(DecodeStatus::kFieldOutOfRange, f.offset + bad);
     }
     void operator()(const FieldSpec& f, bool& v) noexcept {
         const auto byte = static_cast<std::uint8_t>(load(f, 0, 1));
@@ -199,6 +237,12 @@ class Decoder {
     }
 
   private:
+    void checkNumber(const FieldSpec& f, double v, std::size_t at) noexcept {
+        if (!std::isfinite(v))
+            fail(DecodeStatus::kNonFiniteField, at);
+        else if (!inRealRange(f, v))
+            fail(DecodeStatus::kFieldOutOfRange, at);
+    }
     std::uint64_t load(const FieldSpec& f, std::size_t at, std::size_t bytes) noexcept {
         const std::size_t from = base_ + f.offset + at;
         if (from + bytes > in_.size()) {  // a wrong table; checkTable rules it out
@@ -363,6 +407,16 @@ std::size_t encode(const FollowerHealth& m, const SendHeader& h,
 }
 
 std::size_t encode(const Telemetry& m, const SendHeader& h, std::span<std::uint8_t> out) noexcept {
+    return encodeMessage(m, h, out);
+}
+
+std::size_t encode(const FollowerParams& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept {
+    return encodeMessage(m, h, out);
+}
+
+std::size_t encode(const ParamChanged& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept {
     return encodeMessage(m, h, out);
 }
 

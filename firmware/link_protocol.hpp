@@ -28,11 +28,14 @@ namespace rigidlift::firmware::link {
 inline constexpr std::uint32_t kMagic = 0x4B4E4C52u;
 // Bumped on any change of a header or payload layout (PROTOCOL.md, version policy).
 // 2: Telemetry gained drain_bound_ticks and kernel_drops (payload 212 -> 220 bytes).
-inline constexpr std::uint8_t kProtocolVersion = 3;
+// 3: FollowerHealth esc_fault, Telemetry failures and each follower's esc_fault.
+// 4: FollowerParams and ParamChanged; FollowerHealth params_revision (20 -> 24
+//    bytes), Telemetry param_revision (220 -> 224) and each follower's params_confirmed.
+inline constexpr std::uint8_t kProtocolVersion = 4;
 inline constexpr std::size_t kHeaderSize = 32;
 inline constexpr std::size_t kCrcSize = 4;
 inline constexpr std::size_t kMinMessageSize = kHeaderSize + kCrcSize;
-// Receive buffers are this big. The largest message today is 256 bytes
+// Receive buffers are this big. The largest message today is 260 bytes
 // (Telemetry); the rest leaves room for the future authentication tag (up to
 // 255 bytes).
 inline constexpr std::size_t kMaxDatagramSize = 512;
@@ -52,9 +55,11 @@ enum class MessageType : std::uint8_t {
     kFollowerCommand = 3,
     kFollowerHealth = 4,
     kTelemetry = 5,
+    kFollowerParams = 6,
+    kParamChanged = 7,
 };
 // Type codes index per-type tables directly (slot 0 unused).
-inline constexpr std::size_t kMessageTypeSlots = 6;
+inline constexpr std::size_t kMessageTypeSlots = 8;
 
 // A vehicle's mode as it travels on the wire (leader and follower alike).
 // The leader's flight mode on the wire: the firmware's own enum (modes.hpp), one byte.
@@ -65,6 +70,7 @@ using Mode = firmware::Mode;
 using Command = firmware::GroundCommandKind;
 
 using Vec3Wire = std::array<double, 3>;
+using Vec4Wire = std::array<double, 4>;
 
 // Ground station -> leader, 100 Hz: the motion-capture sample of the whole
 // system and the reference at the same instant. World frame (West-South-Up).
@@ -117,6 +123,9 @@ struct FollowerHealth {
     std::uint32_t last_command_sequence = 0;         // header sequence of the last accepted command
     std::uint32_t commands_received = 0;             // accepted FollowerCommands since boot
     hal::Nanoseconds command_age = kNoCommandYet;    // ns since it, follower's clock; -1 = none
+    // The revision of the FollowerParams it runs on (FollowerTunables::revision);
+    // 0: its own boot values, never pushed (or a reboot since).
+    std::uint32_t params_revision = 0;
 };
 
 inline constexpr std::uint32_t kNeverHeardMs = 0xFFFFFFFFu;
@@ -126,6 +135,7 @@ struct FollowerLinkStatus {
     bool alive = false;
     std::uint32_t last_heard_age_ms = kNeverHeardMs;  // saturates below kNeverHeardMs
     hal::EscFault esc_fault = hal::EscFault::kNone;   // its last FollowerHealth's
+    bool params_confirmed = false;  // alive and runs the leader's current FollowerParams
 };
 
 // The leader's link health: the receive counters of its ground-station link
@@ -165,6 +175,38 @@ struct Telemetry {
     std::array<FollowerLinkStatus, kMaxFollowers> followers{};
     LinkCounterSummary links{};
     LoopTiming timing{};
+    std::uint32_t param_revision = 0;  // the leader's tunables revision (1: the values at boot)
+};
+
+// airframe.idle_command's range (firmware/config/parameters.cpp), which the
+// decoder checks FollowerParams::idle_command against.
+inline constexpr double kMaxIdleCommand = 0.3;
+
+// Leader -> follower, 10 Hz to a follower that has not confirmed the current
+// revision (its FollowerHealth::params_revision differs), 1 Hz to one that
+// has: the run-time tunables every follower runs on. A follower takes them
+// at its next tick boundary, and only while its motors are off.
+struct FollowerParams {
+    std::uint16_t target_id = 0;           // the follower these are for
+    std::uint32_t revision = 0;            // >= 1: the leader's FollowerTunables::revision
+    hal::Nanoseconds command_timeout = 0;  // ns, > 0: timeouts.command
+    double command_hold = 0.0;             // s, > 0: timeouts.command_hold
+    double idle_command = 0.0;             // 0..kMaxIdleCommand: airframe.idle_command
+};
+
+inline constexpr int kParamValues = 4;                // values of the widest parameter
+inline constexpr std::uint16_t kParamNameBytes = 32;  // "control.kp", NUL-padded
+
+// Leader -> ground station, in the telemetry slot after a new tunables
+// revision was applied: one accepted parameter change (each of the revision's
+// changes in turn, three rounds in all).
+struct ParamChanged {
+    std::uint32_t revision = 0;                // >= 1: the revision it belongs to
+    std::uint64_t tick = 0;                    // the leader tick from which it is in force
+    std::uint8_t width = 1;                    // values used, 1..kParamValues
+    std::array<char, kParamNameBytes> name{};  // printable ASCII, then NULs
+    Vec4Wire old_value{};                      // unused elements 0
+    Vec4Wire new_value{};
 };
 
 // Payload size in bytes of a message type, from its table (PROTOCOL.md; each
@@ -206,8 +248,9 @@ class SenderStamp {
 
 // Each writes one complete message into the front of `out` and returns its
 // size, or 0 when it does not fit or a field cannot be represented on the wire
-// (non-finite number, |u_k| > FLT_MAX, enum out of range, negative age, more
-// than 8 followers): a peer never receives a message it would have to reject.
+// (non-finite number, |u_k| > FLT_MAX, a value outside its row's range such
+// as an enum, a negative age or more than 8 followers, a name that is not
+// printable ASCII): a peer never receives a message it would have to reject.
 // After a 0 the contents of `out` are unspecified. The layout is the
 // message's table in link_layout.hpp.
 std::size_t encode(const GroundToLeader& m, const SendHeader& h,
@@ -219,6 +262,10 @@ std::size_t encode(const FollowerCommand& m, const SendHeader& h,
 std::size_t encode(const FollowerHealth& m, const SendHeader& h,
                    std::span<std::uint8_t> out) noexcept;
 std::size_t encode(const Telemetry& m, const SendHeader& h, std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const FollowerParams& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const ParamChanged& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
 
 // Why a datagram was rejected, in the order decode() checks (PROTOCOL.md,
 // acceptance rules).
@@ -234,7 +281,7 @@ enum class DecodeStatus : std::uint8_t {
     kLengthMismatch,   // length field vs datagram size vs the type's payload size
     kForeignTeamHash,  // another team file than the expected one
     kNonFiniteField,   // NaN or infinity in a number field
-    kFieldOutOfRange,  // enum, boolean, flag bits, count or age out of its range
+    kFieldOutOfRange,  // enum, boolean, flag bits, count, age, number or text out of its range
     kCount,
 };
 
@@ -256,7 +303,7 @@ struct Header {
 
 // The alternatives in type-code order, as layout::Messages lists them.
 using Message = std::variant<std::monostate, GroundToLeader, GroundCommand, FollowerCommand,
-                             FollowerHealth, Telemetry>;
+                             FollowerHealth, Telemetry, FollowerParams, ParamChanged>;
 
 struct DecodeResult {
     DecodeStatus status = DecodeStatus::kTooShort;

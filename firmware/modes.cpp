@@ -5,6 +5,7 @@ namespace rigidlift::firmware {
 std::uint8_t preArmFailures(const ModeConditions& c) noexcept {
     std::uint8_t bits = inFlightFailures(c);
     if (!c.estimator_converged) bits |= kFailEstimator;
+    if (!c.followers_configured) bits |= kFailParams;
     return bits;
 }
 

@@ -43,7 +43,10 @@ struct ModeConditions {
     bool estimator_converged = false;
     bool followers_ok = false;  // every follower alive, same protocol version, same team-file hash
     bool escs_ok = false;       // no ESC fault on any vehicle (each driver's hal::EscHealth)
-    bool landed = false;        // on the ground after a landing or failsafe descent
+    // Every follower alive and confirmed the leader's current FollowerParams
+    // revision (PROTOCOL.md, parameter push). Checked before arming only.
+    bool followers_configured = false;
+    bool landed = false;  // on the ground after a landing or failsafe descent
 };
 
 // Why the mode machine refused or left a mode; a bit set per failed condition.
@@ -53,14 +56,17 @@ enum FailureBits : std::uint8_t {
     kFailEstimator = 1u << 2,
     kFailFollowers = 1u << 3,
     kFailEsc = 1u << 4,
+    kFailParams = 1u << 5,  // a follower has not confirmed the pushed parameters
 };
 inline constexpr std::uint8_t kAllFailureBits =
-    kFailImu | kFailMocap | kFailEstimator | kFailFollowers | kFailEsc;
+    kFailImu | kFailMocap | kFailEstimator | kFailFollowers | kFailEsc | kFailParams;
 
 std::uint8_t preArmFailures(const ModeConditions& c) noexcept;
-// In the air only the sensors, the ESCs and the team matter (convergence was
-// checked at arming). An ESC fault refuses arming on the ground and fails
-// safe in the air: the descent still flies on the remaining thrust.
+// In the air only the sensors, the ESCs and the team matter (convergence and
+// the followers' parameters were checked at arming: the leader takes no
+// change that needs a push while armed, and a follower takes none while its
+// motors run). An ESC fault refuses arming on the ground and fails safe in
+// the air: the descent still flies on the remaining thrust.
 std::uint8_t inFlightFailures(const ModeConditions& c) noexcept;
 
 Mode nextMode(Mode current, const ModeConditions& conditions, GroundCommandKind command) noexcept;

@@ -72,9 +72,11 @@ struct Notice {
     enum class Kind : std::uint8_t {
         kSnapshot,
         kGotoAccepted,
-        kGotoRefused
+        kGotoRefused,
+        kParamChanged,  // the leader accepted a parameter change (printed once each)
     } kind = Kind::kSnapshot;
     GcsSnapshot snapshot{};
+    link::ParamChanged param{};
     double a = 0.0, b = 0.0;  // goto: start and end (accepted), or the current move's end
 };
 
@@ -193,6 +195,9 @@ void console(bool interactive, double status_period) {
                 case Notice::Kind::kGotoRefused:
                     complain("goto refused: the previous move runs until t " +
                              std::to_string(notice.a) + " s");
+                    break;
+                case Notice::Kind::kParamChanged:
+                    say(formatParamChanged(notice.param));
                     break;
             }
         }
@@ -320,6 +325,13 @@ int run(const GcsOptions& options) {
                                       [&](link::Command c) { ground->command(c); });
         }
         ground->tick();
+        {
+            Notice n;
+            n.kind = Notice::Kind::kParamChanged;
+            // Left in the ground station's queue when the ring is full: taken next tick.
+            while (g_notices.size() < g_notices.capacity() && ground->nextParamChange(n.param))
+                g_notices.push(n);
+        }
         if (!scenario && !held_at_first_fix && !any_goto && mocap.hasFirst()) {
             // Before the first goto the reference rests where the team stands.
             planner.holdAt(mocap.first().position, mocap.first().yaw);

@@ -1,6 +1,8 @@
 #include "firmware/gcs/status_line.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <string_view>
 
 namespace rigidlift::firmware {
 
@@ -40,6 +42,8 @@ std::string formatStatus(const GcsSnapshot& s) {
             out += "/ESC ";
             out += hal::escFaultName(f.esc_fault);
         }
+        // Alive but not (yet) running the leader's parameters: it keeps the team from arming.
+        if (f.alive && !f.params_confirmed) out += "/params unconfirmed";
     }
     if (m.failures != 0) {
         // Why the leader refuses to arm (or failed safe), by FailureBits name.
@@ -49,21 +53,43 @@ std::string formatStatus(const GcsSnapshot& s) {
         if (m.failures & kFailEstimator) out += " estimator";
         if (m.failures & kFailFollowers) out += " followers";
         if (m.failures & kFailEsc) out += " esc";
+        if (m.failures & kFailParams) out += " params";
     }
     const link::LinkCounterSummary& l = m.links;
     std::snprintf(buffer, sizeof buffer,
                   "\n  leader links: accepted %u dup %u ooo %u foreign %u malformed %u lost %u "
-                  "send-fail %u | loop: %llu ticks, %u misses, max late %lld us | gcs: telemetry "
-                  "%u, rejected %u, mocap %llu (bad %llu), misses %llu, max late %lld us",
+                  "send-fail %u | loop: %llu ticks, %u misses, max late %lld us | params: "
+                  "revision %u | gcs: telemetry %u, rejected %u, mocap %llu (bad %llu), misses "
+                  "%llu, max late %lld us",
                   l.accepted, l.duplicates, l.out_of_order, l.foreign, l.malformed, l.lost,
                   l.send_failures, static_cast<unsigned long long>(m.timing.tick_count),
                   m.timing.deadline_misses, static_cast<long long>(m.timing.max_lateness / 1000),
-                  s.telemetry_accepted, s.telemetry_rejected,
+                  m.param_revision, s.telemetry_accepted, s.telemetry_rejected,
                   static_cast<unsigned long long>(s.mocap_frames),
                   static_cast<unsigned long long>(s.mocap_bad),
                   static_cast<unsigned long long>(s.gcs_deadline_misses),
                   static_cast<long long>(s.gcs_max_lateness / 1000));
     out += buffer;
+    return out;
+}
+
+std::string formatParamChanged(const link::ParamChanged& p) {
+    const auto values = [&](const link::Vec4Wire& v) {
+        std::string text;
+        char number[32];
+        const int width = std::clamp<int>(p.width, 1, link::kParamValues);
+        for (int k = 0; k < width; ++k) {
+            std::snprintf(number, sizeof number, "%s%.9g", k == 0 ? "" : " ", v[k]);
+            text += number;
+        }
+        return text;
+    };
+    // The name is NUL-padded, or fills all its bytes.
+    const std::size_t length = std::find(p.name.begin(), p.name.end(), '\0') - p.name.begin();
+    std::string out = "param ";
+    out += std::string_view(p.name.data(), length);
+    out += " " + values(p.old_value) + " -> " + values(p.new_value) + " at tick " +
+           std::to_string(p.tick) + " (revision " + std::to_string(p.revision) + ")";
     return out;
 }
 

@@ -29,4 +29,8 @@ struct GcsSnapshot {
 // "leader links: ... | loop: ... | gcs: ..." (no trailing newline).
 std::string formatStatus(const GcsSnapshot& s);
 
+// One accepted parameter change the leader reported (no trailing newline):
+// "param control.kp 6.9 5.56 35 -> 7 5.56 35 at tick 10001 (revision 2)".
+std::string formatParamChanged(const link::ParamChanged& p);
+
 }  // namespace rigidlift::firmware

@@ -28,6 +28,28 @@ control::ReferenceSample GroundStation::reference() const noexcept {
     return trajectory_.sample(base::toSeconds(clock_.now() - start_));
 }
 
+void GroundStation::noteParamChange(const link::ParamChanged& p) noexcept {
+    for (std::size_t k = 0; k < seen_count_; ++k)
+        if (seen_[k].revision == p.revision && seen_[k].name == p.name) return;  // a repeat
+    seen_[seen_next_] = ParamKey{p.revision, p.name};
+    seen_next_ = (seen_next_ + 1) % kSeenKeys;
+    if (seen_count_ < kSeenKeys) ++seen_count_;
+    if (param_count_ == kParamQueue) {
+        ++param_dropped_;
+        return;
+    }
+    param_queue_[(param_head_ + param_count_) % kParamQueue] = p;
+    ++param_count_;
+}
+
+bool GroundStation::nextParamChange(link::ParamChanged& out) noexcept {
+    if (param_count_ == 0) return false;
+    out = param_queue_[param_head_];
+    param_head_ = (param_head_ + 1) % kParamQueue;
+    --param_count_;
+    return true;
+}
+
 void GroundStation::tick() noexcept {
     const hal::Nanoseconds now = clock_.now();
     MocapFix latest;
@@ -37,6 +59,8 @@ void GroundStation::tick() noexcept {
         if (const auto* t = d.get<link::Telemetry>()) {
             telemetry_ = *t;
             telemetry_seen_ = true;
+        } else if (const auto* p = d.get<link::ParamChanged>()) {
+            noteParamChange(*p);
         }
     });
 

@@ -45,12 +45,21 @@ class GroundStation {
     // first call), repeats commands, reads telemetry.
     void tick() noexcept;
 
+    // The leader's accepted parameter changes (ParamChanged), each distinct
+    // (revision, name) once, oldest first; false when none is waiting. The
+    // leader sends each three times; repeats are dropped here.
+    bool nextParamChange(link::ParamChanged& out) noexcept;
+    // Distinct changes dropped because nobody took them (queue full).
+    std::uint32_t paramChangesDropped() const noexcept { return param_dropped_; }
+
     bool telemetrySeen() const noexcept { return telemetry_seen_; }
     const link::Telemetry& telemetry() const noexcept { return telemetry_; }
     control::ReferenceSample reference() const noexcept;
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
 
   private:
+    void noteParamChange(const link::ParamChanged& p) noexcept;
+
     const hal::Clock& clock_;
     hal::DatagramLink& leader_;
     MocapSource& mocap_;
@@ -69,6 +78,20 @@ class GroundStation {
     std::array<std::uint8_t, link::kMaxDatagramSize> buffer_{};
     link::Telemetry telemetry_{};
     bool telemetry_seen_ = false;
+
+    // The (revision, name) pairs seen lately, a ring: one revision names at
+    // most kMaxParamChanges (32) parameters, so two revisions' worth.
+    struct ParamKey {
+        std::uint32_t revision = 0;
+        std::array<char, link::kParamNameBytes> name{};
+    };
+    static constexpr std::size_t kSeenKeys = 64;
+    std::array<ParamKey, kSeenKeys> seen_{};
+    std::size_t seen_count_ = 0, seen_next_ = 0;
+    static constexpr std::size_t kParamQueue = 32;
+    std::array<link::ParamChanged, kParamQueue> param_queue_{};
+    std::size_t param_head_ = 0, param_count_ = 0;
+    std::uint32_t param_dropped_ = 0;
 };
 
 }  // namespace rigidlift::firmware

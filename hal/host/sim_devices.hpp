@@ -94,7 +94,9 @@ LinkParams groundLinkParams(const SimParams& p) noexcept;
 // empty or oversize datagram (> kDatagramSize) or a full queue.
 class SimLinkPair {
   public:
-    static constexpr std::size_t kDatagramSize = 256;
+    // The link protocol's receive buffer (firmware::link::kMaxDatagramSize):
+    // every message of its version fits (firmware/sil asserts it).
+    static constexpr std::size_t kDatagramSize = 512;
     static constexpr int kQueueDepth = 64;
 
     struct Stats {

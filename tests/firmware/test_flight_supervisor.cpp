@@ -21,6 +21,7 @@ constexpr double kLandSpeed = 0.3;
 ModeConditions healthy() {
     ModeConditions c;
     c.imu_healthy = c.mocap_fresh = c.estimator_converged = c.followers_ok = c.escs_ok = true;
+    c.followers_configured = true;
     return c;
 }
 
@@ -176,6 +177,23 @@ TEST(FlightSupervisor, FailsafeIsLatchedUntilTheGround) {
     r.in.health.followers_ok = true;  // the fault clears mid-descent
     r.command(GroundCommandKind::kTakeoff);
     CHECK(r.sup.mode() == Mode::kFailsafe);
+}
+
+TEST(FlightSupervisor, UnconfirmedFollowerParametersRefuseArmingButNeverFailSafe) {
+    Rig r;
+    r.in.health.followers_configured = false;
+    r.command(GroundCommandKind::kArm);
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    LONGS_EQUAL(kFailParams, r.sup.failures());
+    r.in.health.followers_configured = true;  // confirmed
+    r.command(GroundCommandKind::kArm);
+    CHECK(r.sup.mode() == Mode::kArmed);
+    r.command(GroundCommandKind::kTakeoff);
+    CHECK(r.sup.mode() == Mode::kFlying);
+    r.in.health.followers_configured = false;  // e.g. a follower rebooted in the air
+    for (int k = 0; k < 10; ++k) r.step();
+    CHECK(r.sup.mode() == Mode::kFlying);
+    LONGS_EQUAL(0, r.sup.failures());  // in the air only the in-flight checks count
 }
 
 TEST(FlightSupervisor, KillLatchesUntilArmedAgain) {

@@ -41,6 +41,9 @@ struct FollowerRig {
         io.peers[0] = &link.b();
         follower = std::make_unique<FollowerCore>(params, io);
     }
+    void push(const link::FollowerParams& p) {
+        sendMessage(link.a(), leader_stamp, link::MessageType::kFollowerParams, p, clock.now());
+    }
     void tick(const link::FollowerCommand* command) {
         if (command != nullptr)
             sendMessage(link.a(), leader_stamp, link::MessageType::kFollowerCommand, *command,
@@ -64,6 +67,28 @@ link::FollowerCommand hoverCommand(std::uint16_t target) {
     c.motors_enabled = true;
     return c;
 }
+
+link::FollowerCommand disarmedCommand(std::uint16_t target) {
+    link::FollowerCommand c;
+    c.target_id = target;
+    c.leader_mode = link::Mode::kDisarmed;
+    c.motors_enabled = false;
+    return c;
+}
+
+link::FollowerParams pushed(std::uint16_t target, std::uint32_t revision) {
+    link::FollowerParams p;
+    p.target_id = target;
+    p.revision = revision;
+    p.command_timeout = 35 * kMs;
+    p.command_hold = 1.25;
+    p.idle_command = 0.08;
+    return p;
+}
+
+// A push is taken in the tick that receives it, in force from the next tick
+// boundary, and reported by the next health (100 Hz: at most 10 ticks later).
+constexpr int kConfirmWithinTicks = 1 + 1 + 10;
 
 }  // namespace
 
@@ -149,4 +174,91 @@ TEST(FollowerCore, ALocalStopHoldsWhateverTheLeaderSends) {
     for (int k = 0; k < 10; ++k) r.tick(&c);
     CHECK(r.follower->status().state == FollowerState::kStopped);
     CHECK_FALSE(r.motors.armed);
+}
+
+TEST(FollowerCore, ReportsItsBootValuesAsRevisionZero) {
+    FollowerRig r;
+    for (int k = 0; k < 10; ++k) r.tick(nullptr);
+    LONGS_EQUAL(1, r.healths);
+    LONGS_EQUAL(0, r.health.params_revision);
+}
+
+TEST(FollowerCore, APushedRevisionIsInForceFromTheNextBoundaryAndConfirmedWithinNTicks) {
+    FollowerRig r;
+    const auto id = static_cast<std::uint16_t>(r.params.own_id);
+    const link::FollowerCommand idle = disarmedCommand(id);
+    for (int k = 0; k < 13; ++k) r.tick(&idle);  // mid-way between two health reports
+    r.push(pushed(id, 4));
+    r.tick(&idle);                                    // received and proposed in this tick
+    LONGS_EQUAL(0, r.follower->tunables().revision);  // not before the boundary
+    LONGS_EQUAL(1, r.follower->status().params_applied);
+    r.tick(&idle);
+    const FollowerTunables& t = r.follower->tunables();
+    LONGS_EQUAL(4, t.revision);
+    LONGS_EQUAL(35 * kMs, t.machine.command_timeout);
+    DOUBLES_EQUAL(1.25, t.machine.command_hold, 0.0);
+    DOUBLES_EQUAL(0.08, t.idle_command, 0.0);
+    int ticks = 2;
+    while (r.health.params_revision != 4 && ticks < 100) {
+        r.tick(&idle);
+        ++ticks;
+    }
+    LONGS_EQUAL(4, r.health.params_revision);
+    CHECK(ticks <= kConfirmWithinTicks);
+    LONGS_EQUAL(0, r.follower->status().params_refused);
+}
+
+TEST(FollowerCore, RefusesAPushWhileFollowingAndTakesItOnceTheMotorsAreOff) {
+    FollowerRig r;
+    const auto id = static_cast<std::uint16_t>(r.params.own_id);
+    const link::FollowerCommand hover = hoverCommand(id);
+    for (int k = 0; k < 20; ++k) r.tick(&hover);
+    CHECK(r.follower->status().state == FollowerState::kFollowing);
+    r.push(pushed(id, 2));
+    for (int k = 0; k < 20; ++k) r.tick(&hover);
+    LONGS_EQUAL(1, r.follower->status().params_refused);
+    LONGS_EQUAL(0, r.follower->tunables().revision);
+    LONGS_EQUAL(0, r.health.params_revision);
+    // The same tick as the first enabled command counts as running too.
+    FollowerRig fresh;
+    sendMessage(fresh.link.a(), fresh.leader_stamp, link::MessageType::kFollowerCommand, hover,
+                fresh.clock.now());
+    fresh.push(pushed(id, 2));  // after the command, in the same drain
+    fresh.tick(nullptr);
+    fresh.tick(nullptr);
+    LONGS_EQUAL(0, fresh.follower->tunables().revision);
+    LONGS_EQUAL(1, fresh.follower->status().params_refused);
+    // Disarmed by the leader: the next push is taken.
+    const link::FollowerCommand idle = disarmedCommand(id);
+    r.tick(&idle);
+    CHECK_FALSE(r.motors.armed);
+    r.push(pushed(id, 2));
+    r.tick(&idle);
+    r.tick(&idle);
+    LONGS_EQUAL(2, r.follower->tunables().revision);
+    LONGS_EQUAL(1, r.follower->status().params_refused);
+}
+
+TEST(FollowerCore, APushOfTheRevisionInForceIsANoOpAndAnotherVehiclesIsIgnored) {
+    FollowerRig r;
+    const auto id = static_cast<std::uint16_t>(r.params.own_id);
+    const link::FollowerCommand idle = disarmedCommand(id);
+    r.push(pushed(static_cast<std::uint16_t>(id + 1), 9));
+    r.tick(&idle);
+    r.tick(&idle);
+    LONGS_EQUAL(0, r.follower->tunables().revision);
+    LONGS_EQUAL(0, r.follower->status().params_applied);
+    r.push(pushed(id, 3));
+    r.tick(&idle);
+    r.tick(&idle);
+    LONGS_EQUAL(3, r.follower->tunables().revision);
+    // The leader's 1 Hz repeat, even while following: neither taken nor refused.
+    const link::FollowerCommand hover = hoverCommand(id);
+    r.push(pushed(id, 3));
+    r.tick(&idle);
+    for (int k = 0; k < 5; ++k) r.tick(&hover);
+    r.push(pushed(id, 3));
+    r.tick(&hover);
+    LONGS_EQUAL(1, r.follower->status().params_applied);
+    LONGS_EQUAL(0, r.follower->status().params_refused);
 }

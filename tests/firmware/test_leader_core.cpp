@@ -1,8 +1,10 @@
 // The leader's shell on its own (no world): what comes in on the links
 // reaches the parts, what they decide goes out on the links and the motors,
 // in the task table's slots, and tunables change only at a tick boundary.
+#include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/role_params.hpp"
@@ -36,8 +38,20 @@ struct LeaderRig {
     link::FollowerCommand last_command{};
     int commands = 0;
     int telemetry = 0;
+    std::uint32_t command_sequence = 100;
     link::Telemetry last_telemetry{};
     hal::EscFault follower_esc = hal::EscFault::kNone;  // what the follower reports
+    // The follower played here: it reports the revision of the last
+    // FollowerParams it received (as a disarmed follower takes it), unless
+    // told not to confirm; `reported_revision` overrides both when >= 0.
+    bool follower_confirms = true;
+    long reported_revision = -1;
+    std::uint32_t follower_revision = 0;
+    int params_pushes = 0;
+    std::vector<std::uint64_t> push_ticks;
+    link::FollowerParams last_params{};
+    std::vector<link::ParamChanged> param_changes;
+    std::vector<std::uint64_t> param_change_ticks;
 
     LeaderRig() {
         VehicleIo io;
@@ -60,33 +74,62 @@ struct LeaderRig {
             link::FollowerHealth h;
             h.imu_healthy = true;
             h.esc_fault = follower_esc;
+            h.params_revision = reported_revision >= 0
+                                    ? static_cast<std::uint32_t>(reported_revision)
+                                    : (follower_confirms ? follower_revision : 0u);
             sendMessage(follower.b(), follower_stamp, link::MessageType::kFollowerHealth, h,
                         clock.now());
         }
+        const std::uint64_t this_tick = leader->status().ticks;
         leader->tick();
         test::drainAll(follower.b(), [&](const link::DecodeResult& d) {
             if (const auto* c = d.get<link::FollowerCommand>()) {
                 last_command = *c;
                 ++commands;
+            } else if (const auto* p = d.get<link::FollowerParams>()) {
+                last_params = *p;
+                follower_revision = p->revision;
+                ++params_pushes;
+                push_ticks.push_back(this_tick);
             }
         });
         test::drainAll(ground.a(), [&](const link::DecodeResult& d) {
             if (const auto* t = d.get<link::Telemetry>()) {
                 last_telemetry = *t;
                 ++telemetry;
+            } else if (const auto* p = d.get<link::ParamChanged>()) {
+                param_changes.push_back(*p);
+                param_change_ticks.push_back(this_tick);
             }
         });
         clock.advance(kMs);
     }
     void command(link::Command c) {
         link::GroundCommand g;
-        g.command_sequence = static_cast<std::uint32_t>(c) + 100;
+        g.command_sequence = ++command_sequence;  // each command a new one
         g.command = c;
         sendMessage(ground.a(), ground_stamp, link::MessageType::kGroundCommand, g, clock.now());
     }
 };
 
 }  // namespace
+
+// A follower's confirmation reaches the leader within one push period (the
+// unconfirmed follower's 10 Hz: 100 ticks, slot 2 of the 100 Hz cycle), one
+// health period (100 Hz: 10 ticks) and a tick for the datagram each way.
+constexpr int kPushPeriodTicks = 100;
+constexpr int kHealthPeriodTicks = 10;
+constexpr int kConfirmWithinTicks = kPushPeriodTicks + kHealthPeriodTicks + 2;
+
+ParamChange change(const char* name, int width, std::array<double, 4> before,
+                   std::array<double, 4> after) {
+    ParamChange c;
+    std::strncpy(c.name.data(), name, c.name.size() - 1);
+    c.width = width;
+    c.old_value = before;
+    c.new_value = after;
+    return c;
+}
 
 TEST_GROUP(LeaderCore){};
 
@@ -210,4 +253,138 @@ TEST(LeaderCore, TelemetryCountsTicksAtTheReceiveBoundAndTheKernelsDrops) {
     LONGS_EQUAL(2 * bound + 2, r.leader->groundReceiver().counters().malformed);
     LONGS_EQUAL(2, r.leader->groundReceiver().counters().drains_at_bound);
     LONGS_EQUAL(2, r.leader->followerReceiver(0).counters().drains_at_bound);
+}
+
+TEST(LeaderCore, AFollowerThatHasNotConfirmedKeepsTheTeamFromArmingAndIsNamed) {
+    LeaderRig r;
+    r.follower_confirms = false;  // it reports 0: its own boot values
+    for (int k = 0; k < 1000; ++k) r.tick();
+    CHECK(r.leader->status().followers_ok);  // alive and healthy otherwise
+    CHECK_FALSE(r.leader->status().params_confirmed);
+    LONGS_EQUAL(r.params.team.ids[1], r.leader->status().unconfirmed_follower);
+    CHECK_FALSE(r.last_telemetry.followers[0].params_confirmed);
+    CHECK(r.last_telemetry.followers[0].alive);
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kDisarmed);
+    CHECK((r.leader->status().failures & kFailParams) != 0);
+    CHECK((r.last_telemetry.failures & kFailParams) != 0);
+    // It confirms (the revision it was pushed); the team then arms.
+    r.follower_confirms = true;
+    for (int k = 0; k < kHealthPeriodTicks + 1; ++k) r.tick();
+    CHECK(r.leader->status().params_confirmed);
+    LONGS_EQUAL(0, r.leader->status().unconfirmed_follower);
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kArmed);
+    CHECK(r.last_telemetry.followers[0].params_confirmed);
+    LONGS_EQUAL(0, r.leader->status().failures);
+}
+
+TEST(LeaderCore, PushesAt10HzUntilConfirmedThenAt1Hz) {
+    LeaderRig r;
+    r.follower_confirms = false;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    LONGS_EQUAL(10, r.params_pushes);                                                 // 10 Hz
+    for (const std::uint64_t t : r.push_ticks) LONGS_EQUAL(2, t % kPushPeriodTicks);  // slot 2
+    // What it pushes: the boot set's follower values, revision 1.
+    const FollowerTunables& boot = r.params.tunables.followers;
+    LONGS_EQUAL(r.params.team.ids[1], r.last_params.target_id);
+    LONGS_EQUAL(1, r.last_params.revision);
+    LONGS_EQUAL(boot.machine.command_timeout, r.last_params.command_timeout);
+    DOUBLES_EQUAL(boot.machine.command_hold, r.last_params.command_hold, 0.0);
+    DOUBLES_EQUAL(boot.idle_command, r.last_params.idle_command, 0.0);
+    r.follower_confirms = true;
+    for (int k = 0; k < 1000; ++k) r.tick();  // confirmed after the first health
+    r.params_pushes = 0;
+    for (int k = 0; k < 3000; ++k) r.tick();
+    LONGS_EQUAL(3, r.params_pushes);  // 1 Hz to a confirmed follower
+    // A follower that rebooted reports 0 and is pushed at 10 Hz again.
+    r.reported_revision = 0;
+    for (int k = 0; k < kHealthPeriodTicks + 1; ++k) r.tick();
+    CHECK_FALSE(r.leader->status().params_confirmed);
+    r.params_pushes = 0;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    LONGS_EQUAL(10, r.params_pushes);
+}
+
+TEST(LeaderCore, AChangedFollowerValueIsPushedAndConfirmedBeforeTheTeamArms) {
+    LeaderRig r;
+    // Applied at tick 1010: the next 10 Hz push is at tick 1102, the worst case.
+    for (int k = 0; k < 1010; ++k) r.tick();
+    CHECK(r.leader->status().params_confirmed);
+    LeaderTunables t = r.leader->tunables();
+    t.revision = 2;
+    t.followers.revision = 2;
+    t.followers.machine.command_hold = 3.5;
+    t.requires_disarmed = true;
+    CHECK(r.leader->proposeTunables(t));
+    r.tick();
+    LONGS_EQUAL(2, r.leader->pushedFollowerTunables().revision);
+    CHECK_FALSE(r.leader->status().params_confirmed);  // the follower still reports 1
+    r.command(link::Command::kArm);                    // refused until the follower confirms
+    int ticks = 1;
+    while (!r.leader->status().params_confirmed && ticks < 10 * kConfirmWithinTicks) {
+        CHECK(r.leader->status().mode == Mode::kDisarmed);
+        r.tick();
+        ++ticks;
+    }
+    CHECK(ticks <= kConfirmWithinTicks);
+    LONGS_EQUAL(2, r.last_params.revision);
+    DOUBLES_EQUAL(3.5, r.last_params.command_hold, 0.0);
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kArmed);
+}
+
+TEST(LeaderCore, AChangeOfTheLeadersOwnGainsNeedsNoPush) {
+    LeaderRig r;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kArmed);
+    LeaderTunables t = r.leader->tunables();
+    t.revision = 2;
+    t.followers.revision = 2;  // as the parameter store numbers it: every change
+    // (the gains themselves are the parameter store's business: unchanged here)
+    CHECK(r.leader->proposeTunables(t));
+    for (int k = 0; k < 200; ++k) r.tick();
+    LONGS_EQUAL(2, r.leader->tunables().revision);
+    LONGS_EQUAL(1, r.leader->pushedFollowerTunables().revision);  // the values confirmed
+    CHECK(r.leader->status().params_confirmed);
+    CHECK(r.leader->status().mode == Mode::kArmed);  // never disarmed for it
+    LONGS_EQUAL(2, r.last_telemetry.param_revision);
+}
+
+TEST(LeaderCore, ParamChangedCarriesTheChangeListWithTheAppliedTick) {
+    LeaderRig r;
+    for (int k = 0; k < 100; ++k) r.tick();
+    CHECK(r.param_changes.empty());  // the boot set changed nothing
+    LeaderTunables t = r.leader->tunables();
+    t.revision = 2;
+    t.followers.revision = 2;
+    t.changes.count = 2;
+    t.changes.changes[0] = change("control.kp", 3, {6.9, 5.56, 35, 0}, {7, 5.56, 35, 0});
+    t.changes.changes[1] = change("control.k_r", 1, {3.9, 0, 0, 0}, {4.2, 0, 0, 0});
+    CHECK(r.leader->proposeTunables(t));
+    r.tick();
+    const std::uint64_t applied = r.leader->tunablesTick();
+    LONGS_EQUAL(100, applied);  // the tick whose task table first ran on it
+    for (int k = 0; k < 200; ++k) r.tick();
+    // Three rounds over the two changes, one per telemetry slot, then nothing.
+    LONGS_EQUAL(6, r.param_changes.size());
+    for (std::size_t k = 0; k < r.param_changes.size(); ++k) {
+        const link::ParamChanged& p = r.param_changes[k];
+        LONGS_EQUAL(5, r.param_change_ticks[k] % 10);  // after the telemetry, slot 5
+        LONGS_EQUAL(2, p.revision);
+        CHECK_EQUAL(applied, p.tick);
+        const ParamChange& want = t.changes.changes[k % 2];
+        STRCMP_EQUAL(want.name.data(), std::string(p.name.data(), want.name.size()).c_str());
+        LONGS_EQUAL(want.width, p.width);
+        for (int j = 0; j < 4; ++j) {
+            DOUBLES_EQUAL(want.old_value[j], p.old_value[j], 0.0);
+            DOUBLES_EQUAL(want.new_value[j], p.new_value[j], 0.0);
+        }
+    }
+    CHECK(r.param_change_ticks[1] - r.param_change_ticks[0] == 10);
 }

@@ -135,7 +135,7 @@ bool isInteger(const std::string& t) {
            t == "mode";
 }
 bool isFloat(const std::string& t) {
-    return t == "f32" || t == "f64" || t == "vec3";
+    return t == "f32" || t == "f64" || t == "vec3" || t == "vec4";
 }
 
 std::int64_t docTypeMin(const std::string& t) {
@@ -162,6 +162,34 @@ DocRange integerRange(const DocRow& r) {
         return {std::stoll(m[1]), docTypeMax(r.type)};
     FAIL(("unreadable range \"" + r.range + "\" of " + r.name).c_str());
     return {};
+}
+
+// A number row's Range: "finite" alone, "> a" (finite, above a) or "a..b"
+// (finite, inclusive); a and b decimal.
+struct DocRealRange {
+    bool ranged = false;
+    double lo = 0, hi = 0;
+    bool lo_open = false;
+};
+DocRealRange realRange(const DocRow& r) {
+    std::smatch m;
+    if (r.range == "finite") return {};
+    const std::string number = R"((-?\d+(?:\.\d+)?))";
+    if (std::regex_match(r.range, m, std::regex("> " + number)))
+        return {true, std::stod(m[1]), std::numeric_limits<double>::infinity(), true};
+    if (std::regex_match(r.range, m, std::regex(number + R"(\.\.)" + number)))
+        return {true, std::stod(m[1]), std::stod(m[2]), false};
+    FAIL(("unreadable number range \"" + r.range + "\" of " + r.name).c_str());
+    return {};
+}
+
+// A valid value of a number row, varied with its offset where the range allows.
+double validNumber(const DocRow& r, std::size_t at) {
+    const DocRealRange range = realRange(r);
+    const double pattern = static_cast<double>(at) + 0.25;
+    if (!range.ranged) return pattern;
+    if (std::isinf(range.hi)) return range.lo + pattern;
+    return range.lo + (range.hi - range.lo) * (static_cast<double>(at % 7) + 1.0) / 9.0;
 }
 
 int flagBit(const DocRow& r) {
@@ -194,7 +222,15 @@ void checkAgainstDoc() {
             CHECK_EQUAL_TEXT(want.lo, lo, (what + ": range min").c_str());
             CHECK_EQUAL_TEXT(want.hi, hi, (what + ": range max").c_str());
         } else if (isFloat(r.type)) {
-            STRCMP_EQUAL_TEXT("finite", r.range.c_str(), what.c_str());
+            const DocRealRange want = realRange(r);
+            CHECK_EQUAL_TEXT(want.ranged, c.real_ranged, (what + ": ranged").c_str());
+            if (want.ranged && c.real_ranged) {
+                DOUBLES_EQUAL_TEXT(want.lo, c.real.min, 0.0, (what + ": range min").c_str());
+                CHECK_TEXT(want.hi == c.real.max, (what + ": range max").c_str());
+                CHECK_EQUAL_TEXT(want.lo_open, c.real.min_open, (what + ": open min").c_str());
+            }
+        } else if (r.type == "chars") {
+            STRCMP_EQUAL_TEXT("ascii", r.range.c_str(), what.c_str());
         } else if (r.type == "flags") {
             CHECK_EQUAL_TEXT(1u << flagBit(r), c.bit, what.c_str());
         } else if (r.type == "zeros") {
@@ -264,16 +300,16 @@ void writeFromDoc(const DocTable& table, Bytes& b, std::size_t base, const std::
             put(b, at, static_cast<std::uint64_t>(v), r.size);
             written[r.name] = v;
             expected[key] = {static_cast<std::uint64_t>(v)};
-        } else if (r.type == "f64" || r.type == "vec3") {
+        } else if (r.type == "f64" || r.type == "vec3" || r.type == "vec4") {
             std::vector<std::uint64_t> bits;
             for (std::size_t k = 0; k < r.size / 8; ++k) {
-                const double v = static_cast<double>(at + 8 * k) + 0.25;
+                const double v = validNumber(r, at + 8 * k);
                 put(b, at + 8 * k, doubleBits(v), 8);
                 bits.push_back(doubleBits(v));
             }
             expected[key] = bits;
         } else if (r.type == "f32") {
-            const float v = static_cast<float>(at) + 0.5f;
+            const float v = static_cast<float>(validNumber(r, at) + 0.25);
             put(b, at, std::bit_cast<std::uint32_t>(v), 4);
             expected[key] = {doubleBits(static_cast<double>(v))};
         } else if (r.type == "flags") {
@@ -282,6 +318,13 @@ void writeFromDoc(const DocTable& table, Bytes& b, std::size_t base, const std::
             expected[key] = {bit % 2 == 0 ? 1u : 0u};
         } else if (r.type == "zeros") {
             put(b, at, 0, r.size);
+        } else if (r.type == "chars") {
+            // Printable text over part of the field (varied with the offset), then NULs.
+            std::vector<std::uint64_t> bytes(r.size, 0);
+            for (std::size_t k = 0; k < r.size / 2; ++k) bytes[k] = 0x21 + (at * 7 + k * 11) % 94;
+            for (std::size_t k = 0; k < r.size; ++k)
+                b[at + k] = static_cast<std::uint8_t>(bytes[k]);
+            expected[key] = bytes;
         } else if (r.type == "slots") {
             const DocTable& slot = docTable(r.name == "followers" ? "FollowerLinkStatus"
                                                                   : "unknown slot table " + r.name);
@@ -346,8 +389,17 @@ class Collect {
   public:
     Collect(Expected& out, std::string prefix = "") : out_(out), prefix_(std::move(prefix)) {}
     void operator()(const layout::FieldSpec&) {}
-    void operator()(const layout::FieldSpec& f, const Vec3Wire& v) {
-        out_[key(f)] = {doubleBits(v[0]), doubleBits(v[1]), doubleBits(v[2])};
+    template <std::size_t N>
+    void operator()(const layout::FieldSpec& f, const std::array<double, N>& v) {
+        std::vector<std::uint64_t> bits;
+        for (const double x : v) bits.push_back(doubleBits(x));
+        out_[key(f)] = bits;
+    }
+    template <std::size_t N>
+    void operator()(const layout::FieldSpec& f, const std::array<char, N>& text) {
+        std::vector<std::uint64_t> bytes;
+        for (const char c : text) bytes.push_back(static_cast<std::uint8_t>(c));
+        out_[key(f)] = bytes;
     }
     void operator()(const layout::FieldSpec& f, const double& v) { out_[key(f)] = {doubleBits(v)}; }
     void operator()(const layout::FieldSpec& f, const bool& v) { out_[key(f)] = {v ? 1u : 0u}; }
@@ -465,18 +517,58 @@ void violations(const DocTable& table, const Bytes& valid, std::size_t base,
             }
         } else if (isFloat(r.type)) {
             const std::size_t width = r.type == "f32" ? 4 : 8;
+            const DocRealRange range = realRange(r);
             for (std::size_t k = 0; k < r.size / width; ++k) {
                 const std::size_t c = at + width * k;
-                for (const double v : {std::numeric_limits<double>::quiet_NaN(),
-                                       std::numeric_limits<double>::infinity(),
-                                       -std::numeric_limits<double>::infinity()}) {
+                const auto number = [&](double v, DecodeStatus s) {
                     const std::uint64_t bits =
                         width == 4 ? std::bit_cast<std::uint32_t>(static_cast<float>(v))
                                    : doubleBits(v);
                     out.push_back({what + "[" + std::to_string(k) + "] = " + std::to_string(v),
-                                   with(c, bits, width), DecodeStatus::kNonFiniteField, c});
+                                   with(c, bits, width), s, c});
+                };
+                for (const double v : {std::numeric_limits<double>::quiet_NaN(),
+                                       std::numeric_limits<double>::infinity(),
+                                       -std::numeric_limits<double>::infinity()})
+                    number(v, DecodeStatus::kNonFiniteField);
+                if (!range.ranged || width != 8) continue;
+                // The range's ends: in (or, open, out), and the nearest numbers beyond them.
+                const double inf = std::numeric_limits<double>::infinity();
+                number(range.lo,
+                       range.lo_open ? DecodeStatus::kFieldOutOfRange : DecodeStatus::kOk);
+                number(std::nextafter(range.lo, -inf), DecodeStatus::kFieldOutOfRange);
+                number(-std::numeric_limits<double>::max(), DecodeStatus::kFieldOutOfRange);
+                if (range.lo_open) number(std::nextafter(range.lo, inf), DecodeStatus::kOk);
+                if (!std::isinf(range.hi)) {
+                    number(range.hi, DecodeStatus::kOk);
+                    number(std::nextafter(range.hi, inf), DecodeStatus::kFieldOutOfRange);
+                    number(std::numeric_limits<double>::max(), DecodeStatus::kFieldOutOfRange);
+                } else {
+                    number(std::numeric_limits<double>::max(), DecodeStatus::kOk);
                 }
             }
+        } else if (r.type == "chars") {
+            // The first NUL of the valid text (it is half the field).
+            std::size_t end = 0;
+            while (end < r.size && valid[32 + at + end] != 0) ++end;
+            CHECK_TEXT(end > 0 && end < r.size, "the valid text leaves NULs");
+            for (const std::uint64_t v : {0x01u, 0x1Fu, 0x7Fu, 0x80u, 0xFFu}) {
+                out.push_back({what + " byte 0 = " + std::to_string(v), with(at, v, 1),
+                               DecodeStatus::kFieldOutOfRange, at});
+                out.push_back({what + " byte " + std::to_string(end) + " = " + std::to_string(v),
+                               with(at + end, v, 1), DecodeStatus::kFieldOutOfRange, at + end});
+            }
+            // Text after a NUL; a NUL early ends the text (valid), a full field too.
+            out.push_back({what + " text after the NULs", with(at + end + 1, 'x', 1),
+                           DecodeStatus::kFieldOutOfRange, at + end + 1});
+            out.push_back(
+                {what + " shorter", with(at + 1, 0, 1), DecodeStatus::kFieldOutOfRange, at + 2});
+            out.push_back(
+                {what + " empty", with(at, 0, 1), DecodeStatus::kFieldOutOfRange, at + 1});
+            Bytes full = valid;
+            for (std::size_t k = 0; k < r.size; ++k) full[32 + at + k] = '~';
+            reseal(full);
+            out.push_back({what + " filling every byte", full, DecodeStatus::kOk, 0});
         } else if (r.type == "flags") {
             if (flag_bits.count(r.offset) == 0) continue;  // each byte once
             for (int bit = 0; bit < 8; ++bit) {
@@ -557,8 +649,10 @@ TEST(LinkLayoutDoc, EveryTableOfProtocolMdIsTheCodesTable) {
     checkMessageAgainstDoc<FollowerHealth>();
     checkMessageAgainstDoc<Telemetry>();
     checkAgainstDoc<FollowerLinkStatus>();
-    // Seven tables in the document, no more: a table the code lacks is drift too.
-    CHECK_EQUAL(7u, doc().size());
+    checkMessageAgainstDoc<FollowerParams>();
+    checkMessageAgainstDoc<ParamChanged>();
+    // Nine tables in the document, no more: a table the code lacks is drift too.
+    CHECK_EQUAL(9u, doc().size());
     CHECK_EQUAL(32u, layout::kSize<Header>);
 }
 
@@ -573,6 +667,8 @@ TEST(LinkLayoutDoc, MessagesWrittenFromTheDocumentRoundTrip) {
     roundTripFromDoc<FollowerCommand>();
     roundTripFromDoc<FollowerHealth>();
     roundTripFromDoc<Telemetry>();
+    roundTripFromDoc<FollowerParams>();
+    roundTripFromDoc<ParamChanged>();
 }
 
 TEST(LinkLayoutDoc, EveryRangeViolationOfTheDocumentIsRejectedAtItsOffset) {
@@ -581,4 +677,6 @@ TEST(LinkLayoutDoc, EveryRangeViolationOfTheDocumentIsRejectedAtItsOffset) {
     rangeViolationsFromDoc<FollowerCommand>();
     rangeViolationsFromDoc<FollowerHealth>();
     rangeViolationsFromDoc<Telemetry>();
+    rangeViolationsFromDoc<FollowerParams>();
+    rangeViolationsFromDoc<ParamChanged>();
 }

@@ -2,10 +2,12 @@
 // against PROTOCOL.md (hand-built vectors), round trips of every message, and
 // every rejection reason of decode().
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "firmware/crc32c.hpp"
@@ -66,6 +68,29 @@ FollowerHealth sampleFollowerHealth() {
     m.last_command_sequence = 0xFFFFFFFEu;
     m.commands_received = 123456;
     m.command_age = 1'500'000;
+    m.params_revision = 0xFFFFFFFFu;
+    return m;
+}
+
+link::FollowerParams sampleFollowerParams() {
+    link::FollowerParams m;
+    m.target_id = 3;
+    m.revision = 7;
+    m.command_timeout = 20'000'000;
+    m.command_hold = 2.0 / 3.0;  // not exact in binary: the full pattern must travel
+    m.idle_command = 0.3;        // the range's top end
+    return m;
+}
+
+ParamChanged sampleParamChanged() {
+    ParamChanged m;
+    m.revision = 2;
+    m.tick = 10'001;
+    m.width = 3;
+    const char name[] = "control.kp";
+    for (std::size_t k = 0; k + 1 < sizeof name; ++k) m.name[k] = name[k];
+    m.old_value = {6.9, 5.56, 35.0, 0.0};
+    m.new_value = {7.0, 5.56, 35.0, 0.0};
     return m;
 }
 
@@ -81,7 +106,9 @@ Telemetry sampleTelemetry() {
     m.followers[1] = {3, false, kNeverHeardMs};
     m.followers[2] = {65535, true, 0};
     m.followers[1].esc_fault = rigidlift::hal::EscFault::kMissing;
-    m.failures = kFailImu | kFailEsc;
+    m.followers[2].params_confirmed = true;
+    m.failures = kFailImu | kFailEsc | kFailParams;
+    m.param_revision = 0x89ABCDEFu;
     m.links = {1, 2, 3, 4, 5, 6, 7, 8, 9};
     m.timing = {0x0123456789ABCDEFull, 42, 87'000};
     return m;
@@ -174,7 +201,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
     // the CRC computed independently (bitwise CRC-32C in Python).
     const Bytes expected = {
         0x52, 0x4C, 0x4E, 0x4B,                          // 0 magic "RLNK"
-        0x03,                                            // 4 version
+        0x04,                                            // 4 version
         0x03,                                            // 5 type FollowerCommand
         0x00,                                            // 6 flags
         0x00,                                            // 7 auth tag length
@@ -190,7 +217,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
         0x00, 0x00, 0x80, 0x3E,                          // +8 tau_x = 0.25f
         0x00, 0x00, 0x00, 0xBE,                          // +12 tau_y = -0.125f
         0x00, 0x00, 0x80, 0x3D,                          // +16 tau_z = 0.0625f
-        0x2C, 0x4A, 0x70, 0x19,                          // CRC-32C 0x19704A2C
+        0x30, 0x19, 0xAF, 0x4D,                          // CRC-32C 0x4DAF1930
     };
     const Bytes actual = encoded(m);
     CHECK_EQUAL(expected.size(), actual.size());
@@ -208,26 +235,57 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
 
 TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x03, 0x02, 0x00, 0x00,  // magic, version 3, GroundCommand
+        0x52, 0x4C, 0x4E, 0x4B, 0x04, 0x02, 0x00, 0x00,  // magic, version 4, GroundCommand
         0x00, 0x00, 0x05, 0x00,                          // sender 0 (ground), length 5
         0x07, 0x00, 0x00, 0x00,                          // sequence 7
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
         0x00, 0xF2, 0x05, 0x2A, 0x01, 0x00, 0x00, 0x00,  // timestamp 5 s
         0x2A, 0x00, 0x00, 0x00,                          // +0 command sequence 42
         0x05,                                            // +4 command kill
-        0x96, 0x27, 0x87, 0xD8,                          // CRC-32C 0xD8872796
+        0xAA, 0x80, 0xC4, 0x5B,                          // CRC-32C 0x5BC480AA
     };
     const Bytes actual = encoded(GroundCommand{42, Command::kKill},
                                  SendHeader{kGroundStationId, 7, kHash, 5'000'000'000});
     CHECK(expected == actual);
 }
 
+TEST(LinkLayout, FollowerParamsBytesMatchProtocolMd) {
+    link::FollowerParams m;
+    m.target_id = 2;
+    m.revision = 3;
+    m.command_timeout = 20'000'000;  // 20 ms
+    m.command_hold = 2.0;
+    m.idle_command = 0.05;
+    // From the header and FollowerParams tables of PROTOCOL.md (Python's
+    // struct.pack('<HIqdd', ...) and a bitwise CRC-32C).
+    const Bytes expected = {
+        0x52, 0x4C, 0x4E, 0x4B, 0x04, 0x06, 0x00, 0x00,  // magic, version 4, FollowerParams
+        0x01, 0x00, 0x1E, 0x00,                          // sender 1, length 30
+        0x04, 0x03, 0x02, 0x01,                          // sequence 0x01020304
+        0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
+        0xD2, 0x02, 0x96, 0x49, 0x00, 0x00, 0x00, 0x00,  // timestamp 1234567890 ns
+        0x02, 0x00,                                      // +0 target id 2
+        0x03, 0x00, 0x00, 0x00,                          // +2 revision 3
+        0x00, 0x2D, 0x31, 0x01, 0x00, 0x00, 0x00, 0x00,  // +6 command timeout 20000000 ns
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x40,  // +14 command hold 2.0 s
+        0x9A, 0x99, 0x99, 0x99, 0x99, 0x99, 0xA9, 0x3F,  // +22 idle command 0.05
+        0xCC, 0xFD, 0xD3, 0xF8,                          // CRC-32C 0xF8D3FDCC
+    };
+    CHECK(expected == encoded(m));
+    const DecodeResult r = decode(expected, kHash);
+    CHECK(r.ok());
+    CHECK_EQUAL(20'000'000, r.get<link::FollowerParams>()->command_timeout);
+}
+
 TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
     CHECK_EQUAL(189u, messageSize(MessageType::kGroundToLeader));
     CHECK_EQUAL(41u, messageSize(MessageType::kGroundCommand));
     CHECK_EQUAL(56u, messageSize(MessageType::kFollowerCommand));
-    CHECK_EQUAL(56u, messageSize(MessageType::kFollowerHealth));
-    CHECK_EQUAL(256u, messageSize(MessageType::kTelemetry));
+    CHECK_EQUAL(60u, messageSize(MessageType::kFollowerHealth));
+    CHECK_EQUAL(260u, messageSize(MessageType::kTelemetry));
+    CHECK_EQUAL(66u, messageSize(MessageType::kFollowerParams));
+    CHECK_EQUAL(145u, messageSize(MessageType::kParamChanged));
+    CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(8)));
     CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(0)));
 }
 
@@ -312,10 +370,12 @@ TEST(LinkRoundTrip, FollowerHealthIsExact) {
     CHECK_EQUAL(0xFFFFFFFEu, d->last_command_sequence);
     CHECK_EQUAL(123456u, d->commands_received);
     CHECK_EQUAL(1'500'000, d->command_age);
-    FollowerHealth fresh;  // never commanded: age -1, flags clear
+    CHECK_EQUAL(0xFFFFFFFFu, d->params_revision);
+    FollowerHealth fresh;  // never commanded: age -1, flags clear, boot parameters
     const DecodeResult rf = decode(encoded(fresh));
     const auto* f = rf.get<FollowerHealth>();
     CHECK_EQUAL(kNoCommandYet, f->command_age);
+    CHECK_EQUAL(0u, f->params_revision);
     CHECK_FALSE(f->imu_healthy);
     CHECK_FALSE(f->mixer_saturated);
 }
@@ -331,10 +391,12 @@ TEST(LinkRoundTrip, TelemetryIsExact) {
     checkVec(m.attitude, d->attitude);
     checkVec(m.position_error, d->position_error);
     CHECK_EQUAL(3, d->follower_count);
-    CHECK_EQUAL(kFailImu | kFailEsc, d->failures);
+    CHECK_EQUAL(kFailImu | kFailEsc | kFailParams, d->failures);
+    CHECK_EQUAL(0x89ABCDEFu, d->param_revision);
     for (int k = 0; k < kMaxFollowers; ++k) {
         CHECK_EQUAL(m.followers[k].id, d->followers[k].id);
         CHECK_EQUAL(m.followers[k].alive, d->followers[k].alive);
+        CHECK_EQUAL(m.followers[k].params_confirmed, d->followers[k].params_confirmed);
         CHECK_EQUAL(m.followers[k].last_heard_age_ms, d->followers[k].last_heard_age_ms);
         CHECK(m.followers[k].esc_fault == d->followers[k].esc_fault);
     }
@@ -350,6 +412,45 @@ TEST(LinkRoundTrip, TelemetryIsExact) {
     CHECK_EQUAL(0x0123456789ABCDEFull, d->timing.tick_count);
     CHECK_EQUAL(42u, d->timing.deadline_misses);
     CHECK_EQUAL(87'000, d->timing.max_lateness);
+}
+
+TEST(LinkRoundTrip, FollowerParamsIsExact) {
+    const link::FollowerParams m = sampleFollowerParams();
+    const DecodeResult r = decode(encoded(m), kHash);
+    CHECK(r.ok());
+    const auto* d = r.get<link::FollowerParams>();
+    CHECK(d != nullptr);
+    CHECK_EQUAL(3, d->target_id);
+    CHECK_EQUAL(7u, d->revision);
+    CHECK_EQUAL(20'000'000, d->command_timeout);
+    CHECK_EQUAL(std::bit_cast<std::uint64_t>(m.command_hold),
+                std::bit_cast<std::uint64_t>(d->command_hold));
+    CHECK_EQUAL(std::bit_cast<std::uint64_t>(0.3), std::bit_cast<std::uint64_t>(d->idle_command));
+}
+
+TEST(LinkRoundTrip, ParamChangedIsExact) {
+    const ParamChanged m = sampleParamChanged();
+    const DecodeResult r = decode(encoded(m), kHash);
+    CHECK(r.ok());
+    const auto* d = r.get<ParamChanged>();
+    CHECK(d != nullptr);
+    CHECK_EQUAL(2u, d->revision);
+    CHECK_EQUAL(10'001u, d->tick);
+    CHECK_EQUAL(3, d->width);
+    STRCMP_EQUAL("control.kp", std::string(d->name.data(), 10).c_str());
+    CHECK(m.name == d->name);  // the NUL padding travels too
+    for (int k = 0; k < 4; ++k) {
+        CHECK_EQUAL(std::bit_cast<std::uint64_t>(m.old_value[k]),
+                    std::bit_cast<std::uint64_t>(d->old_value[k]));
+        CHECK_EQUAL(std::bit_cast<std::uint64_t>(m.new_value[k]),
+                    std::bit_cast<std::uint64_t>(d->new_value[k]));
+    }
+    // A name that fills all 32 bytes has no terminator and is still valid.
+    ParamChanged full = m;
+    full.name.fill('x');
+    const DecodeResult rf = decode(encoded(full));
+    CHECK(rf.ok());
+    CHECK(rf.get<ParamChanged>()->name == full.name);
 }
 
 TEST(LinkRoundTrip, TelemetryUnusedSlotsAreWrittenAsZeros) {
@@ -395,6 +496,45 @@ TEST(LinkEncode, RefusesWhatThePeerWouldReject) {
     FollowerHealth h;
     h.command_age = -2;
     CHECK_EQUAL(0u, encode(h, header(), out));
+    // FollowerParams: every range rule of its table.
+    CHECK(encode(sampleFollowerParams(), header(), out) > 0);
+    link::FollowerParams p = sampleFollowerParams();
+    p.target_id = kGroundStationId;
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    p = sampleFollowerParams();
+    p.revision = 0;  // a follower's own boot values are never pushed
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    p = sampleFollowerParams();
+    p.command_timeout = 0;
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    p = sampleFollowerParams();
+    p.command_hold = 0.0;  // > 0: zero is out
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    p.command_hold = std::numeric_limits<double>::infinity();
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    p = sampleFollowerParams();
+    p.idle_command = std::nextafter(0.3, 1.0);
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    p.idle_command = -0.0;  // 0..0.3 holds -0 (it equals 0)
+    CHECK(encode(p, header(), out) > 0);
+    p.idle_command = -1e-300;
+    CHECK_EQUAL(0u, encode(p, header(), out));
+    // ParamChanged: width 1..4, a printable name then NULs, finite values.
+    ParamChanged pc = sampleParamChanged();
+    CHECK(encode(pc, header(), out) > 0);
+    pc.width = 0;
+    CHECK_EQUAL(0u, encode(pc, header(), out));
+    pc.width = 5;
+    CHECK_EQUAL(0u, encode(pc, header(), out));
+    pc = sampleParamChanged();
+    pc.name[3] = '\n';
+    CHECK_EQUAL(0u, encode(pc, header(), out));
+    pc = sampleParamChanged();
+    pc.name[12] = 'x';  // after the terminating NUL
+    CHECK_EQUAL(0u, encode(pc, header(), out));
+    pc = sampleParamChanged();
+    pc.new_value[3] = std::numeric_limits<double>::quiet_NaN();
+    CHECK_EQUAL(0u, encode(pc, header(), out));
 }
 
 TEST_GROUP(LinkReject){};
@@ -402,10 +542,11 @@ TEST_GROUP(LinkReject){};
 TEST(LinkReject, EverySingleBitFlipIsRejected) {
     // CRC-32C detects every 1-bit error; a flip in the magic or version byte is
     // caught before the CRC by those checks.
-    const std::array<Bytes, 5> messages = {
-        encoded(sampleGroundToLeader()), encoded(GroundCommand{3, Command::kLand}),
+    const std::array<Bytes, 7> messages = {
+        encoded(sampleGroundToLeader()),  encoded(GroundCommand{3, Command::kLand}),
         encoded(sampleFollowerCommand()), encoded(sampleFollowerHealth()),
-        encoded(sampleTelemetry())};
+        encoded(sampleTelemetry()),       encoded(sampleFollowerParams()),
+        encoded(sampleParamChanged())};
     for (const Bytes& original : messages) {
         CHECK(decode(original).ok());
         for (std::size_t bit = 0; bit < original.size() * 8; ++bit) {
@@ -452,7 +593,9 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
         kProtocolVersion + 1;  // a newer version: its CRC may sit elsewhere, so it is not checked
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
     CHECK_EQUAL(kProtocolVersion + 1, decode(b).header.version);
-    b[4] = 2;  // and the older one, whose FollowerHealth had no esc_fault
+    b[4] = 3;  // and the older one, with no parameter push (FollowerHealth 4 bytes shorter)
+    expectStatus(DecodeStatus::kUnsupportedVersion, b);
+    b[4] = 2;  // and the one before, whose FollowerHealth had no esc_fault
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
     b[4] = 1;  // and the first, whose Telemetry was 8 bytes shorter
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
@@ -472,7 +615,7 @@ TEST(LinkReject, AuthenticationTagAndUnknownFlagsAreUnsupported) {
 }
 
 TEST(LinkReject, UnknownType) {
-    for (const int type : {0, 6, 255}) {
+    for (const int type : {0, 8, 255}) {
         Bytes b = encoded(sampleFollowerCommand());
         b[5] = static_cast<std::uint8_t>(type);
         reseal(b);
@@ -573,13 +716,56 @@ TEST(LinkReject, FieldsOutOfRange) {
     expectField(DecodeStatus::kFieldOutOfRange, 104, withPayloadField(t, 104, std::int64_t{-1}));
     expectField(DecodeStatus::kFieldOutOfRange, 152, withPayloadField(t, 152, std::uint8_t{5}));
     expectField(DecodeStatus::kFieldOutOfRange, 153, withPayloadField(t, 153, std::uint8_t{9}));
-    expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint8_t{32}));
+    expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint8_t{64}));
     expectField(DecodeStatus::kFieldOutOfRange, 155, withPayloadField(t, 155, std::uint8_t{1}));
     expectField(DecodeStatus::kFieldOutOfRange, 156, withPayloadField(t, 156, std::uint16_t{0}));
-    expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{2}));
+    expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{0x80}));
     // Slot 0's esc_fault: 0..4, 5 is no hal::EscFault.
     expectField(DecodeStatus::kFieldOutOfRange, 159, withPayloadField(t, 159, std::uint8_t{5}));
     // A non-zero byte in an unused follower slot (slot 3 starts at 156 + 24).
     expectField(DecodeStatus::kFieldOutOfRange, 180 + 4,
                 withPayloadField(t, 180 + 4, std::uint8_t{1}));
+    // Slot 0's flag byte: bit 0 alive, bit 1 params_confirmed, bit 2 reserved.
+    CHECK(decode(withPayloadField(t, 158, std::uint8_t{0x03})).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{0x04}));
+    CHECK(decode(withPayloadField(t, 154, std::uint8_t{63})).ok());  // every FailureBits bit
+}
+
+TEST(LinkReject, FollowerParamsOutOfRangeIsMalformed) {
+    // The follower never sees values it could not run on: the decoder drops them.
+    const Bytes p = encoded(sampleFollowerParams());
+    expectField(DecodeStatus::kFieldOutOfRange, 0, withPayloadField(p, 0, std::uint16_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 2, withPayloadField(p, 2, std::uint32_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 6, withPayloadField(p, 6, std::int64_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 6, withPayloadField(p, 6, std::int64_t{-5}));
+    CHECK(decode(withPayloadField(p, 6, std::int64_t{1})).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 14, withPayloadField(p, 14, 0.0));
+    expectField(DecodeStatus::kFieldOutOfRange, 14, withPayloadField(p, 14, -2.0));
+    CHECK(decode(withPayloadField(p, 14, std::numeric_limits<double>::denorm_min())).ok());
+    expectField(DecodeStatus::kNonFiniteField, 14,
+                withPayloadField(p, 14, std::numeric_limits<double>::infinity()));
+    expectField(DecodeStatus::kFieldOutOfRange, 22, withPayloadField(p, 22, 0.30000000000000004));
+    expectField(DecodeStatus::kFieldOutOfRange, 22, withPayloadField(p, 22, -0.01));
+    CHECK(decode(withPayloadField(p, 22, 0.0)).ok());
+    expectField(DecodeStatus::kNonFiniteField, 22,
+                withPayloadField(p, 22, std::numeric_limits<double>::quiet_NaN()));
+}
+
+TEST(LinkReject, ParamChangedOutOfRangeIsMalformed) {
+    const Bytes c = encoded(sampleParamChanged());
+    expectField(DecodeStatus::kFieldOutOfRange, 0, withPayloadField(c, 0, std::uint32_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 12, withPayloadField(c, 12, std::uint8_t{0}));
+    expectField(DecodeStatus::kFieldOutOfRange, 12, withPayloadField(c, 12, std::uint8_t{5}));
+    // name at 13: "control.kp" then NULs. A control byte, DEL, a byte >= 0x80,
+    // a character after the NULs: each out of range at its own offset.
+    expectField(DecodeStatus::kFieldOutOfRange, 13, withPayloadField(c, 13, std::uint8_t{0x01}));
+    expectField(DecodeStatus::kFieldOutOfRange, 15, withPayloadField(c, 15, std::uint8_t{0x7F}));
+    expectField(DecodeStatus::kFieldOutOfRange, 16, withPayloadField(c, 16, std::uint8_t{0xC3}));
+    expectField(DecodeStatus::kFieldOutOfRange, 13 + 20,
+                withPayloadField(c, 13 + 20, std::uint8_t{'a'}));
+    CHECK(decode(withPayloadField(c, 13 + 10, std::uint8_t{'x'})).ok());  // one longer: fine
+    expectField(DecodeStatus::kNonFiniteField, 45 + 8,
+                withPayloadField(c, 45 + 8, std::numeric_limits<double>::infinity()));
+    expectField(DecodeStatus::kNonFiniteField, 77 + 24,
+                withPayloadField(c, 77 + 24, std::numeric_limits<double>::quiet_NaN()));
 }

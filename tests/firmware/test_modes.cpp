@@ -15,6 +15,7 @@ ModeConditions fromBits(unsigned bits) {
     c.followers_ok = bits & 8u;
     c.landed = bits & 16u;
     c.escs_ok = bits & 32u;
+    c.followers_configured = bits & 64u;
     return c;
 }
 
@@ -31,10 +32,10 @@ TEST_GROUP(Modes){};
 TEST(Modes, EveryCombinationObeysTheSafetyRules) {
     int cases = 0;
     for (Mode m : kModes) {
-        for (unsigned bits = 0; bits < 64; ++bits) {
+        for (unsigned bits = 0; bits < 128; ++bits) {
             const ModeConditions c = fromBits(bits);
             const bool all_ok = c.imu_healthy && c.mocap_fresh && c.estimator_converged &&
-                                c.followers_ok && c.escs_ok;
+                                c.followers_ok && c.escs_ok && c.followers_configured;
             const bool flight_ok = c.imu_healthy && c.mocap_fresh && c.followers_ok && c.escs_ok;
             for (GroundCommandKind cmd : kCommands) {
                 const Mode next = nextMode(m, c, cmd);
@@ -63,14 +64,22 @@ TEST(Modes, EveryCombinationObeysTheSafetyRules) {
                 // A disarm command never stops the motors in the air.
                 if (airborneMode(m) && cmd == GroundCommandKind::kDisarm)
                     CHECK(next != Mode::kDisarmed || c.landed);
+                // The followers' parameters are a pre-arm check only: in the air
+                // their state never changes the next mode.
+                if (airborneMode(m)) {
+                    ModeConditions other = c;
+                    other.followers_configured = !c.followers_configured;
+                    CHECK(nextMode(m, other, cmd) == next);
+                    CHECK_EQUAL(0, inFlightFailures(c) & kFailParams);
+                }
             }
         }
     }
-    CHECK_EQUAL(5 * 64 * 6, cases);
+    CHECK_EQUAL(5 * 128 * 6, cases);
 }
 
 TEST(Modes, NominalMissionSequence) {
-    ModeConditions ok = fromBits(15 | 32);
+    ModeConditions ok = fromBits(15 | 32 | 64);
     Mode m = Mode::kDisarmed;
     m = nextMode(m, ok, GroundCommandKind::kArm);
     CHECK(m == Mode::kArmed);
@@ -88,7 +97,7 @@ TEST(Modes, NominalMissionSequence) {
 }
 
 TEST(Modes, PreArmFailuresNameTheCause) {
-    ModeConditions c = fromBits(15 | 32);
+    ModeConditions c = fromBits(15 | 32 | 64);
     CHECK_EQUAL(0, preArmFailures(c));
     c.mocap_fresh = false;
     CHECK_EQUAL(kFailMocap, preArmFailures(c));
@@ -102,6 +111,14 @@ TEST(Modes, PreArmFailuresNameTheCause) {
     CHECK_EQUAL(kFailEsc, inFlightFailures(c));
     CHECK(nextMode(Mode::kDisarmed, c, GroundCommandKind::kArm) == Mode::kDisarmed);
     CHECK(nextMode(Mode::kFlying, c, GroundCommandKind::kNone) == Mode::kFailsafe);
+    c.escs_ok = true;
+    c.followers_configured = false;  // a follower has not confirmed the pushed parameters
+    CHECK_EQUAL(kFailParams, preArmFailures(c));
+    CHECK_EQUAL(0, inFlightFailures(c));  // never a failsafe in the air
+    CHECK(nextMode(Mode::kDisarmed, c, GroundCommandKind::kArm) == Mode::kDisarmed);
+    CHECK(nextMode(Mode::kFlying, c, GroundCommandKind::kNone) == Mode::kFlying);
+    CHECK(nextMode(Mode::kLanding, c, GroundCommandKind::kNone) == Mode::kLanding);
+    CHECK_EQUAL(0x3F, kAllFailureBits);
     STRCMP_EQUAL("failsafe", modeName(Mode::kFailsafe));
     STRCMP_EQUAL("disarmed", modeName(Mode::kDisarmed));
 }

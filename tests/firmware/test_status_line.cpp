@@ -1,5 +1,6 @@
 // The ground station's telemetry lines (firmware/gcs/status_line.hpp) and the
 // mapped motion-capture source a rig client will plug into.
+#include <algorithm>
 #include <string>
 
 #include "firmware/gcs/mocap_mapping.hpp"
@@ -31,8 +32,10 @@ TEST(StatusLine, ShowsModeErrorsFollowersLinksAndTiming) {
     m.position_error = {0.012, -0.003, 0.02};
     m.follower_count = 2;
     m.followers[0] = {2, true, 3};
+    m.followers[0].params_confirmed = true;
     m.followers[1] = {5, false, link::kNeverHeardMs};
     m.links.accepted = 1234;
+    m.param_revision = 3;
     m.links.lost = 2;
     m.timing.tick_count = 98765;
     m.timing.deadline_misses = 1;
@@ -47,6 +50,7 @@ TEST(StatusLine, ShowsModeErrorsFollowersLinksAndTiming) {
     CHECK_TEXT(contains(text, "accepted 1234 "), context.c_str());
     CHECK_TEXT(contains(text, "lost 2 "), context.c_str());
     CHECK_TEXT(contains(text, "loop: 98765 ticks, 1 misses, max late 85 us"), context.c_str());
+    CHECK_TEXT(contains(text, "params: revision 3"), context.c_str());
     CHECK_TEXT(contains(text, "\n"), context.c_str());  // two lines
 }
 
@@ -59,13 +63,40 @@ TEST(StatusLine, NamesWhyArmingIsRefusedAndWhichFollowersEscFailed) {
     m.follower_count = 1;
     m.followers[0] = {2, true, 3};
     m.followers[0].esc_fault = hal::EscFault::kMissing;
+    m.followers[0].params_confirmed = true;
     m.failures = kFailMocap | kFailEsc;
     const std::string text = formatStatus(s);
     const std::string context = "'" + text + "'";
     CHECK_TEXT(contains(text, "2:alive/3ms/ESC missing"), context.c_str());
     CHECK_TEXT(contains(text, "failing: mocap esc"), context.c_str());
+    CHECK_TEXT(contains(text, "failing: mocap esc\n"), context.c_str());  // no "params"
+    CHECK_FALSE(contains(text, "unconfirmed"));
+    // A follower that has not confirmed the pushed parameters: named, and why arming fails.
+    m.followers[0].esc_fault = hal::EscFault::kNone;
+    m.followers[0].params_confirmed = false;
+    m.failures = kFailParams;
+    const std::string unconfirmed = formatStatus(s);
+    CHECK_TEXT(contains(unconfirmed, "2:alive/3ms/params unconfirmed"), unconfirmed.c_str());
+    CHECK_TEXT(contains(unconfirmed, "failing: params"), unconfirmed.c_str());
     m.failures = 0;
     CHECK_FALSE(contains(formatStatus(s), "failing"));
+}
+
+TEST(StatusLine, AParameterChangeReadsAsTheIssueShowsIt) {
+    link::ParamChanged p;
+    p.revision = 2;
+    p.tick = 10001;
+    p.width = 3;
+    const std::string name = "control.kp";
+    std::copy(name.begin(), name.end(), p.name.begin());
+    p.old_value = {6.9, 5.56, 35.0, 0.0};
+    p.new_value = {7.0, 5.56, 35.0, 0.0};
+    STRCMP_EQUAL("param control.kp 6.9 5.56 35 -> 7 5.56 35 at tick 10001 (revision 2)",
+                 formatParamChanged(p).c_str());
+    p.width = 1;
+    p.name.fill('k');  // 32 characters, no terminator
+    STRCMP_EQUAL(("param " + std::string(32, 'k') + " 6.9 -> 7 at tick 10001 (revision 2)").c_str(),
+                 formatParamChanged(p).c_str());
 }
 
 TEST(StatusLine, BeforeTheStartAndBeforeTelemetry) {
