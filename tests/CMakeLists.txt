@@ -101,7 +101,8 @@ add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)
 # The live multi-process SIL: real processes over real UDP on loopback in real
 # time. Run alone (RUN_SERIAL): each flight is real-time and the machine has 2 cores.
 rigidlift_add_test_suite(live_tests live rigidlift_config)
-add_dependencies(live_tests rigidlift-fw rigidlift-fw-alloctrap rigidlift-sim)
+add_dependencies(live_tests rigidlift-fw rigidlift-fw-alloctrap rigidlift-sim rigidlift-inspect
+                 rigidlift-gcs)
 set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 
 # Monte Carlo campaigns (scripts/campaign). The tool's own logic, on a fake

@@ -143,6 +143,9 @@ std::string ConsoleCommands::change(std::span<const Assignment> assignments, con
                   formatValues(c.new_value.data(), c.width) + " (" +
                   (spec ? paramApplyName(spec->apply) : "?") + ")";
     }
+    if (proposal.tunables.followers.revision == proposal.tunables.revision)
+        answer += "\npushed to every follower: the team arms once each has confirmed revision " +
+                  std::to_string(proposal.tunables.revision) + " (status names any that has not)";
     return answer;
 }
 

@@ -39,7 +39,9 @@ std::string formatValues(const double* values, int width) {
 }
 
 ParamStore::ParamStore(const BoardConfig& boot, const BoardConfig& team_file)
-    : boot_(boot), team_file_(team_file), current_(boot) {}
+    : boot_(boot), team_file_(team_file), current_(boot), followers_(makeFollowerTunables(boot)) {
+    followers_.revision = revision_;
+}
 
 std::variant<std::vector<Assignment>, ParamProblem> ParamStore::parse(
     std::span<const std::string_view> words) const {
@@ -123,7 +125,13 @@ std::variant<Proposal, ParamProblem> ParamStore::prepare(std::span<const Assignm
     const LeaderParams params = makeLeaderParams(p.config);
     p.tunables = params.tunables;
     p.tunables.revision = revision_ + 1;
-    p.tunables.followers.revision = p.tunables.revision;
+    // The followers' revision moves only with their values: a change of the
+    // leader's own gains needs no push and no new confirmation.
+    const FollowerTunables& f = p.tunables.followers;
+    const bool followers_same = f.machine.command_timeout == followers_.machine.command_timeout &&
+                                f.machine.command_hold == followers_.machine.command_hold &&
+                                f.idle_command == followers_.idle_command;
+    p.tunables.followers.revision = followers_same ? followers_.revision : p.tunables.revision;
     p.tunables.changes = changes;
     p.tunables.requires_disarmed = requires_disarmed;
     return p;
@@ -149,6 +157,7 @@ std::vector<Assignment> ParamStore::differencesTo(const BoardConfig& target) con
 void ParamStore::commit(const Proposal& proposal) {
     current_ = proposal.config;
     revision_ = proposal.tunables.revision;
+    followers_ = proposal.tunables.followers;
 }
 
 Assignment ParamStore::get(const ParamSpec& spec) const {

@@ -68,6 +68,7 @@ class ParamStore {
     BoardConfig team_file_;
     BoardConfig current_;
     std::uint32_t revision_ = 1;
+    FollowerTunables followers_;  // what the followers run on (and its revision)
 };
 
 // "6.9 5.56 35": the values as the console and the logs print them (%.9g).

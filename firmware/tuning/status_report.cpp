@@ -19,6 +19,7 @@ std::string failureText(std::uint8_t failures) {
     add(kFailEstimator, "estimator");
     add(kFailFollowers, "followers");
     add(kFailEsc, "esc");
+    add(kFailParams, "params (a follower has not confirmed its parameters)");
     return s;
 }
 
@@ -53,6 +54,8 @@ StatusSnapshot snapshotOf(const LeaderCore& leader) noexcept {
         FollowerSnapshot& out = s.followers[k];
         out.id = f.id;
         out.heard = f.heard;
+        out.params_confirmed = f.params_confirmed;
+        out.params_revision = f.health.params_revision;
         out.esc_fault = f.health.esc_fault;
         out.commands_received = f.health.commands_received;
         const link::LinkCounters& c = leader.followerReceiver(k).counters();
@@ -62,6 +65,8 @@ StatusSnapshot snapshotOf(const LeaderCore& leader) noexcept {
     }
     s.ground_link = leader.groundReceiver().counters();
     s.tunables_revision = leader.tunables().revision;
+    s.followers_revision = st.params_revision;
+    s.unconfirmed_follower = st.unconfirmed_follower;
     s.tunables_tick = leader.tunablesTick();
     s.tunables_rejected = leader.tunablesRejected();
     return s;
@@ -89,6 +94,8 @@ std::string formatStatus(const StatusSnapshot& s) {
     for (int k = 0; k < s.follower_count; ++k) {
         const FollowerSnapshot& f = s.followers[k];
         out += "follower " + std::to_string(f.id) + ": " + (f.heard ? "heard" : "never heard") +
+               ", parameters revision " + std::to_string(f.params_revision) +
+               (f.params_confirmed ? " (confirmed)" : " (NOT CONFIRMED: arming refused)") +
                ", esc " + hal::escFaultName(f.esc_fault) + ", " +
                std::to_string(f.commands_received) + " commands received\n";
     }
@@ -114,6 +121,9 @@ std::string formatStatus(const StatusSnapshot& s) {
     }
     out += "parameters: revision " + std::to_string(s.tunables_revision) + " in force since tick " +
            std::to_string(s.tunables_tick);
+    out += "; followers' revision " + std::to_string(s.followers_revision);
+    if (s.unconfirmed_follower != 0)
+        out += ", not confirmed by follower " + std::to_string(s.unconfirmed_follower);
     if (s.tunables_rejected > 0)
         out += ", " + std::to_string(s.tunables_rejected) + " dropped (the team armed meanwhile)";
     return out;

@@ -15,6 +15,8 @@ namespace rigidlift::firmware::tuning {
 struct FollowerSnapshot {
     int id = 0;
     bool heard = false;  // a health report ever arrived
+    bool params_confirmed = false;       // alive and runs the pushed revision
+    std::uint32_t params_revision = 0;   // the revision it reports
     hal::EscFault esc_fault = hal::EscFault::kNone;
     std::uint32_t commands_received = 0;
 };
@@ -45,6 +47,8 @@ struct StatusSnapshot {
     link::LinkCounters ground_link{};
     std::uint32_t follower_link_accepted = 0, follower_link_malformed = 0, follower_link_lost = 0;
     std::uint32_t tunables_revision = 0;
+    std::uint32_t followers_revision = 0;  // the revision pushed to the followers
+    int unconfirmed_follower = 0;          // the first follower that did not confirm it
     std::uint64_t tunables_tick = 0;
     unsigned tunables_rejected = 0;
     LoopTimingSnapshot timing;

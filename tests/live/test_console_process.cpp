@@ -104,6 +104,20 @@ TEST(ConsoleProcess, SetSaveRestartGarbageFloodAndATornOverlay) {
     CHECK_TEXT(changes.find(",2,control.kp,6.9 5.56 35,7.5 5.56 35\n") != std::string::npos,
                changes.c_str());
 
+    {  // Only rigidlift-fw applies an overlay: rigidlift-inspect reads the team
+       // file alone, so its report (eq. 14's poles come from kp) is the shipped file's.
+        const auto inspect = [&](const std::string& file, const char* tag) {
+            const std::string path = std::string(dir) + "/inspect-" + tag + ".json";
+            test::Process p({test::binary("rigidlift-inspect"), file}, path);
+            LONGS_EQUAL(0, p.wait(10.0));
+            return p.output();
+        };
+        CHECK(test::slurp(overlay).find("kp = [7.5, 5.56, 35]") != std::string::npos);
+        const std::string with_overlay = inspect(board, "copy");
+        CHECK(with_overlay.find("position_poles") != std::string::npos);
+        CHECK(with_overlay == inspect(test::source("board/qdrone-pair.toml"), "shipped"));
+    }
+
     {  // The saved value after a restart.
         Firmware fw = boot(board, std::string(dir) + "/log2", out);
         CHECK_TEXT(

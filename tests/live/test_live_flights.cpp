@@ -71,7 +71,7 @@ TEST(LiveFlights, TwoVehicleHoverReachesFlyingAndLands) {
         // In the hover (the take-off ramp ends at 4 s of the ground station's clock).
         while (test::monotonicNs() < team.groundStationStartedNs() + 7'000'000'000LL)
             test::sleepSeconds(0.05);
-        const std::string set = console.ask("set control.kp 7 5.56 35 control.k_r 4");
+        const std::string set = console.ask("set control.kp 7 5.56 35 control.k_r 9");
         CHECK_TEXT(set.rfind("OK revision 2", 0) == 0, set.c_str());
         const std::string status = console.ask("status");
         CHECK_TEXT(status.find("mode flying") != std::string::npos, status.c_str());
@@ -79,6 +79,12 @@ TEST(LiveFlights, TwoVehicleHoverReachesFlyingAndLands) {
     }
     const int gcs = team.groundStation().wait(16.0 + 10.0);
     CHECK_EQUAL_TEXT(0, gcs, team.groundStation().output().c_str());
+    // The change reached the ground station in the telemetry (ParamChanged).
+    const std::string gcs_out = team.groundStation().output();
+    CHECK_TEXT(
+        gcs_out.find("param control.k_r 10 -> 9 at tick ") != std::string::npos &&
+            gcs_out.find("param control.kp 6.9 5.56 35 -> 7 5.56 35 at tick ") != std::string::npos,
+        gcs_out.c_str());
     team.stopAll();
     LONGS_EQUAL_TEXT(0, team.vehicle(0).status(), team.vehicle(0).output().c_str());
     LONGS_EQUAL_TEXT(0, team.vehicle(1).status(), team.vehicle(1).output().c_str());

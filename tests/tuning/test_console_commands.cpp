@@ -81,7 +81,7 @@ TEST(ConsoleCommands, SetAppliesTheWholeDerivedSetAndReportsOldAndNew) {
     CHECK(contains(a, "control.k_r 3.9 -> 4.5 (next tick)"));
     LONGS_EQUAL(1, target.applies_);
     LONGS_EQUAL(2, target.applied_.revision);
-    LONGS_EQUAL(2, target.applied_.followers.revision);
+    LONGS_EQUAL(1, target.applied_.followers.revision);  // no follower value changed
     DOUBLES_EQUAL(7.0, target.applied_.control.position.params.kp.x(), 0.0);
     DOUBLES_EQUAL(4.5, target.applied_.control.attitude.params.k_r, 0.0);
     LONGS_EQUAL(2, target.applied_.changes.count);
@@ -152,6 +152,16 @@ TEST(ConsoleCommands, BadValuesAreRefusedAndNothingChanges) {
     CHECK(contains(console.execute("set control.min_rotor_thrust 6.5"),
                    "below airframe.max_thrust / 4"));
     LONGS_EQUAL(sizeof bad / sizeof bad[0] + 4, console.counters().errors);
+}
+
+TEST(ConsoleCommands, TheFollowersRevisionMovesOnlyWithTheirValues) {
+    CHECK(startsWith(console.execute("set control.k_r 4"), "OK revision 2"));
+    LONGS_EQUAL(1, target.applied_.followers.revision);
+    CHECK(startsWith(console.execute("set timeouts.command 0.05"), "OK revision 3"));
+    LONGS_EQUAL(3, target.applied_.followers.revision);
+    CHECK(target.applied_.followers.machine.command_timeout == 50'000'000);
+    CHECK(startsWith(console.execute("set control.k_r 5"), "OK revision 4"));
+    LONGS_EQUAL(3, target.applied_.followers.revision);
 }
 
 TEST(ConsoleCommands, GuardedParametersAreRefusedWhileArmed) {
