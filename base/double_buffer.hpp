@@ -1,11 +1,15 @@
-// A value that one thread (the console, later) replaces while another (the
-// 1 kHz thread) reads it, swapped only at a point the reader chooses: the
-// reader never sees half a parameter set, takes no lock and never waits.
+// A value that one thread (the console) replaces while another (the 1 kHz
+// thread) reads it, swapped only at a point the reader chooses: the reader
+// never sees half a parameter set, takes no lock and never waits.
 //
-// Two slots. The writer fills the slot the reader is not using and marks it
-// pending; the reader, at its tick boundary, makes a pending slot current.
-// While a value is pending the writer is refused (it tries again later), so
-// the slot being filled is never the one being read.
+// Two slots and a three-state flag. The writer fills the slot the reader is
+// not using and marks it pending; the reader, at its tick boundary, claims a
+// pending slot (pending -> taking), makes it current or drops it, and clears
+// the flag. While a value is pending the writer is refused (it tries again
+// later), so the slot being filled is never the one being read. The writer
+// may withdraw a pending value the reader has not claimed (a compare and
+// swap against the reader's claim): afterwards it knows for certain whether
+// the value was taken, dropped or never seen.
 #pragma once
 
 #include <array>
@@ -18,27 +22,33 @@ template <class T>
 class DoubleBuffer {
     static_assert(std::is_copy_assignable_v<T> && std::is_trivially_destructible_v<T>,
                   "parameter sets are plain values");
-    static_assert(std::atomic<int>::is_always_lock_free && std::atomic<bool>::is_always_lock_free);
+    static_assert(std::atomic<int>::is_always_lock_free &&
+                  std::atomic<unsigned>::is_always_lock_free);
 
   public:
     explicit DoubleBuffer(const T& initial) noexcept : slots_{initial, initial} {}
 
     // Writer: false (and nothing changed) while the previous value is pending.
     bool propose(const T& value) noexcept {
-        if (pending_.load(std::memory_order_acquire)) return false;
-        // Not pending: the reader does not move `current_` until we set it.
+        if (state_.load(std::memory_order_acquire) != kIdle) return false;
+        // Idle: the reader does not move `current_` until we mark it pending.
         const int spare = 1 - current_.load(std::memory_order_relaxed);
         slots_[spare] = value;
-        pending_.store(true, std::memory_order_release);
+        state_.store(kPending, std::memory_order_release);
         return true;
+    }
+
+    // Writer: takes back a pending value the reader has not claimed. True: it
+    // was never seen. False: nothing was pending, or the reader has claimed it
+    // (wait for pending() to go false; rejected() then tells taken from dropped).
+    bool withdraw() noexcept {
+        int expected = kPending;
+        return state_.compare_exchange_strong(expected, kIdle, std::memory_order_acq_rel);
     }
 
     // Reader, at its tick boundary: true when a new value became current.
     bool swapAtBoundary() noexcept {
-        if (!pending_.load(std::memory_order_acquire)) return false;
-        current_.store(1 - current_.load(std::memory_order_relaxed), std::memory_order_relaxed);
-        pending_.store(false, std::memory_order_release);
-        return true;
+        return swapAtBoundaryIf([](const T&) { return true; });
     }
 
     // Reader, at its tick boundary: a pending value becomes current only if
@@ -46,7 +56,10 @@ class DoubleBuffer {
     // rejected() grow and may propose again).
     template <class Accept>
     bool swapAtBoundaryIf(Accept accept) noexcept {
-        if (!pending_.load(std::memory_order_acquire)) return false;
+        int expected = kPending;
+        if (state_.load(std::memory_order_relaxed) != kPending ||
+            !state_.compare_exchange_strong(expected, kTaking, std::memory_order_acq_rel))
+            return false;
         const int spare = 1 - current_.load(std::memory_order_relaxed);
         const bool take = accept(static_cast<const T&>(slots_[spare]));
         if (take) {
@@ -54,20 +67,21 @@ class DoubleBuffer {
         } else {
             rejected_.fetch_add(1, std::memory_order_relaxed);
         }
-        pending_.store(false, std::memory_order_release);
+        state_.store(kIdle, std::memory_order_release);
         return take;
     }
-    // Writer: proposals the reader dropped so far (after pending() went false).
+    // Writer: proposals the reader dropped so far (read once pending() is false).
     unsigned rejected() const noexcept { return rejected_.load(std::memory_order_acquire); }
 
     // Reader: the value in force since the last boundary.
     const T& current() const noexcept { return slots_[current_.load(std::memory_order_relaxed)]; }
-    bool pending() const noexcept { return pending_.load(std::memory_order_acquire); }
+    bool pending() const noexcept { return state_.load(std::memory_order_acquire) != kIdle; }
 
   private:
+    static constexpr int kIdle = 0, kPending = 1, kTaking = 2;
     std::array<T, 2> slots_;
     std::atomic<int> current_{0};
-    std::atomic<bool> pending_{false};
+    std::atomic<int> state_{kIdle};
     std::atomic<unsigned> rejected_{0};
 };
 

@@ -23,6 +23,25 @@ std::array<AxisPoles, 3> positionPoles(const Vec3& kp, const Vec3& ki, const Vec
     return out;
 }
 
+std::array<AxisPoles, 3> sampledPositionPoles(const Vec3& kp, const Vec3& ki, const Vec3& kd,
+                                              double mass, double dt) {
+    std::array<AxisPoles, 3> out{};
+    const double t = dt;
+    Mat3 f;
+    f << 1, t, t * t / 2, 0, 1, t, 0, 0, 1;
+    const Vec3 g(t * t * t / 6, t * t / 2, t);
+    for (int axis = 0; axis < 3; ++axis) {
+        const Eigen::RowVector3d k(ki(axis) / mass, (kp(axis) + ki(axis)) / mass, kd(axis) / mass);
+        Eigen::EigenSolver<Mat3> eig(Mat3(f - g * k), false);
+        for (int j = 0; j < 3; ++j) out[axis][j] = eig.eigenvalues()(j);
+        std::sort(out[axis].begin(), out[axis].end(),
+                  [](const std::complex<double>& p, const std::complex<double>& q) {
+                      return std::abs(p) < std::abs(q);
+                  });
+    }
+    return out;
+}
+
 std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
                                                                        const Mat3& inertia) {
     const Vec3 lambda = Eigen::SelfAdjointEigenSolver<Mat3>(inertia).eigenvalues();

@@ -18,6 +18,17 @@ namespace rigidlift::control {
 using AxisPoles = std::array<std::complex<double>, 3>;
 std::array<AxisPoles, 3> positionPoles(const Vec3& kp, const Vec3& ki, const Vec3& kd, double mass);
 
+// The same loop as the 100 Hz position loop runs it: eq. 14's states
+// [int(e), e, e'] are a triple integrator of the acceleration error, which the
+// loop holds for one period T (zero-order hold), so per axis
+//     x[k+1] = (F - G K) x[k],  F = [1 T T^2/2; 0 1 T; 0 0 1],  G = [T^3/6; T^2/2; T],
+//     K = [Ki, Kp + Ki, Kd] / m.
+// Its eigenvalues (z-plane; stable when every |z| < 1). Continuous stability
+// (Theorem 4) is necessary, not sufficient: gains far above the sampling
+// rate's reach (Kd T / m of order 1) pass eq. 14 and oscillate at 100 Hz.
+std::array<AxisPoles, 3> sampledPositionPoles(const Vec3& kp, const Vec3& ki, const Vec3& kd,
+                                              double mass, double dt);
+
 // 1 / (smallest |Re| of all poles): the slowest time constant of a set of
 // modes (position axes of eq. 14, or attitude principal axes).
 template <std::size_t Groups, std::size_t Roots>

@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 
+#include "base/rates.hpp"
 #include "control/math.hpp"
 #include "control/mixer.hpp"
 #include "control/team_controller.hpp"
@@ -46,6 +47,7 @@ inline constexpr std::size_t kParamNameSize = 32;
 struct ParamChange {
     std::array<char, kParamNameSize> name{};  // "control.kp", NUL-terminated
     int width = 1;                            // values used below
+    bool from_slow_step = false;  // acts from the next 100 Hz step (else from the tick itself)
     std::array<double, 4> old_value{};
     std::array<double, 4> new_value{};
 };
@@ -53,6 +55,14 @@ struct ParamChangeSet {
     int count = 0;
     std::array<ParamChange, kMaxParamChanges> changes{};
 };
+
+// The first tick `change` acts in, when its set became current at `set_tick`:
+// that tick, or for a position-loop parameter the next 100 Hz step (slot 0).
+inline std::uint64_t tickInForce(const ParamChange& change, std::uint64_t set_tick) noexcept {
+    if (!change.from_slow_step) return set_tick;
+    const std::uint64_t into = set_tick % base::kTicksPerSlowTick;
+    return into == 0 ? set_tick : set_tick + (base::kTicksPerSlowTick - into);
+}
 
 // The leader's run-time tunables: one revision of the parameter set.
 struct LeaderTunables {
@@ -81,6 +91,10 @@ struct LeaderParams {
     LeaderEstimationParams estimation;
     SupervisorParams supervisor;
     LeaderTunables tunables;  // the boot set: in force from the first tick
+    // A number drawn at each boot (rigidlift-fw: getrandom), salting the
+    // revision pushed to the followers (high 16 bits); 0 = none (the lockstep
+    // SIL and tests, for determinism).
+    std::uint16_t session = 0;
 };
 
 struct FollowerParams {

@@ -66,7 +66,15 @@ void LeaderCore::applyTunables() noexcept {
     supervisor_.setParams(t.supervisor);
     tunables_tick_ = status_.ticks;
     // A new revision is pushed only when a follower's value changed.
-    if (pushed_.revision == 0 || !samePushValues(t.followers, pushed_)) pushed_ = t.followers;
+    if (pushed_.revision == 0 || !samePushValues(t.followers, pushed_)) {
+        pushed_ = t.followers;
+        // Salted with this boot's session: a follower still on a revision of
+        // an earlier boot of the leader (its link was down meanwhile) reports
+        // a number this boot never pushes, and is not taken as confirmed.
+        if (params_.session != 0)
+            pushed_.revision = (static_cast<std::uint32_t>(params_.session) << 16) |
+                               (t.followers.revision & 0xFFFFu);
+    }
     status_.params_revision = pushed_.revision;
     param_changes_left_ = kParamChangedRounds * std::clamp(t.changes.count, 0, kMaxParamChanges);
 }
@@ -335,7 +343,7 @@ void LeaderCore::sendParamChanged(hal::Nanoseconds now) noexcept {
     --param_changes_left_;
     link::ParamChanged m;
     m.revision = t.revision;
-    m.tick = tunables_tick_;
+    m.tick = tickInForce(c, tunables_tick_);
     const int width = std::clamp(c.width, 1, link::kParamValues);
     m.width = static_cast<std::uint8_t>(width);
     // NUL-padded: nothing after the name's end, whatever the source array holds.

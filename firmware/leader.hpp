@@ -105,6 +105,9 @@ class LeaderCore {
     // Another thread: proposals dropped because they need the team disarmed and it was not.
     unsigned tunablesRejected() const noexcept { return tunables_.rejected(); }
     bool tunablesPending() const noexcept { return tunables_.pending(); }
+    // Another thread: takes back a proposal the 1 kHz thread has not claimed
+    // (true); false once it has (see base::DoubleBuffer::withdraw).
+    bool withdrawTunables() noexcept { return tunables_.withdraw(); }
     const LeaderTunables& tunables() const noexcept { return tunables_.current(); }
     // The tick whose task table first ran on tunables() (0: the boot set).
     std::uint64_t tunablesTick() const noexcept { return tunables_tick_; }

@@ -13,6 +13,7 @@
 // program (and no other) applies at boot, whole or not at all.
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
 #include <signal.h>
+#include <sys/random.h>
 #include <sys/stat.h>
 #include <time.h>
 
@@ -246,7 +247,18 @@ int main(int argc, char** argv) {
             io.motors = &board_devices->motors();
         }
 
-        Vehicle vehicle(makeVehicleParams(board, vehicle_id), io);
+        VehicleParams vehicle_params = makeVehicleParams(board, vehicle_id);
+        if (vehicle_params.role == Role::kLeader) {
+            // This boot's session, salting the parameter revisions it pushes
+            // (firmware/flight_params.hpp): never 0.
+            std::uint16_t session = 0;
+            while (session == 0) {
+                if (::getrandom(&session, sizeof session, 0) != sizeof session)
+                    session = static_cast<std::uint16_t>(clock.now() & 0xFFFF);
+            }
+            vehicle_params.leader.session = session;
+        }
+        Vehicle vehicle(vehicle_params, io);
         runtime::RuntimeOptions options;
         options.realtime.priority = board.realtime.priority;
         // realtime.cpu names a CPU of the vehicle's own board. In the live SIL

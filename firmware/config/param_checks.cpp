@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "base/rates.hpp"
 #include "control/stability.hpp"
 #include "control/team_model.hpp"
 #include "firmware/config/board_config.hpp"
@@ -76,6 +77,19 @@ std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
                                     "Kd (Kp + Ki) > m Ki, here " + formatNumber(kd * (kp + ki)) +
                                     " <= " + formatNumber(model.mass * ki) +
                                     " with m = " + formatNumber(model.mass) + " kg)"};
+        }
+    }
+    const auto sampled =
+        control::sampledPositionPoles(g.kp, g.ki, g.kd, model.mass, 1.0 / base::kSlowRateHz);
+    for (int axis = 0; axis < 3; ++axis) {
+        for (const std::complex<double>& z : sampled[axis]) {
+            if (std::abs(z) < 1.0) continue;
+            return ParamProblem{
+                "control.kp/ki/kd",
+                std::string("the 100 Hz sampled position loop is unstable on the ") + kAxis[axis] +
+                    " axis: pole at z = " + formatPole(z) + " (|z| = " + formatNumber(std::abs(z)) +
+                    " >= 1; eq. 14 with a zero-order hold of 10 ms: gains this high are beyond "
+                    "the loop's rate)"};
         }
     }
     for (const auto& axis : control::attitudeLinearPoles(g.k_r, g.k_omega, model.inertia)) {

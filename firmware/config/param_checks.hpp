@@ -28,6 +28,8 @@ std::optional<ParamProblem> checkParamValue(const ParamSpec& spec, std::span<con
 //  - control.min_rotor_thrust is below airframe.max_thrust / 4;
 //  - eq. 14 is stable on every axis (Theorem 4 needs a Hurwitz matrix): the
 //    first pole with Re >= 0 is named, with the Routh-Hurwitz condition it breaks;
+//  - eq. 14 sampled as the 100 Hz loop runs it is stable (|z| < 1;
+//    control::sampledPositionPoles): Theorem 4 is continuous-time;
 //  - the linearised attitude loop (Theorem 8, eq. C.2) is stable.
 std::optional<ParamProblem> checkParameterSet(const BoardConfig& config);
 

@@ -139,10 +139,17 @@ void FlightRuntime::realtimeLoop() noexcept {
             timing.max_lateness = timer.lateness().max();
             leader->setLoopTiming(timing);
         }
-        // The console's command, as the ground station's (the leader alone has a console).
-        if (const int command = console_command_.exchange(0, std::memory_order_acq_rel);
-            command != 0)
-            vehicle_.requestCommand(static_cast<GroundCommandKind>(command));
+        // The console's commands, as the ground station's (the leader alone has
+        // a console). Each is handed over; the supervisor keeps the most
+        // safety-relevant of a slot's requests (kill over disarm over arm).
+        if (const unsigned commands = console_commands_.exchange(0, std::memory_order_acq_rel);
+            commands != 0) {
+            for (unsigned k = static_cast<unsigned>(kFirstWireCommand);
+                 k <= static_cast<unsigned>(kLastWireCommand); ++k) {
+                if (commands & (1u << k))
+                    vehicle_.requestCommand(static_cast<GroundCommandKind>(k));
+            }
+        }
         ShutdownEvents events;
         const bool done = tickVehicle(
             vehicle_, shutdown_, stop_requests_.load(std::memory_order_relaxed), start, events);

@@ -74,9 +74,10 @@ class FlightRuntime {
     // the real-time thread):
     // the leader's status as the real-time thread last published it (10 Hz);
     tuning::StatusSnapshot latestStatus() noexcept;
-    // a command as the ground station's, run at the next tick;
+    // a command as the ground station's, run at the next tick (a bit each:
+    // a kill followed within the tick by a disarm is not overwritten);
     void requestCommand(GroundCommandKind command) noexcept {
-        console_command_.store(static_cast<int>(command), std::memory_order_release);
+        console_commands_.fetch_or(1u << static_cast<unsigned>(command), std::memory_order_acq_rel);
     }
     // flight.csv and attitude.csv rows written (true) or dropped on purpose (false).
     void setLogging(bool on) noexcept { logging_.store(on, std::memory_order_release); }
@@ -100,7 +101,7 @@ class FlightRuntime {
     std::thread log_thread_;
     std::thread device_thread_;
     std::atomic<int> stop_requests_{0};
-    std::atomic<int> console_command_{0};  // a GroundCommandKind, 0 = none
+    std::atomic<unsigned> console_commands_{0};  // bit k: GroundCommandKind k requested
     std::atomic<bool> logging_{true};
     std::atomic<bool> finished_{false};
     RuntimeReport report_;

@@ -8,8 +8,9 @@
 namespace rigidlift::firmware::runtime {
 namespace {
 
-// A proposal waits at most this long for the previous one to be taken (one
-// tick), and then for the status that shows it in force (10 Hz).
+// A proposal waits at most this long for a tick boundary to claim it (one
+// tick, normally) before it is withdrawn, and then this long for the status
+// (10 Hz) that says from which tick it was in force.
 constexpr auto kProposeWait = std::chrono::milliseconds(200);
 constexpr auto kAppliedWait = std::chrono::milliseconds(1000);
 constexpr auto kPoll = std::chrono::milliseconds(2);
@@ -29,15 +30,29 @@ bool RuntimeConsole::armed() const {
 }
 
 bool RuntimeConsole::apply(const LeaderTunables& tunables, std::string& why) {
-    const auto start = std::chrono::steady_clock::now();
+    const auto now = [] { return std::chrono::steady_clock::now(); };
+    // Every earlier proposal was resolved (taken, dropped or withdrawn) before
+    // its answer: nothing of ours is pending, and the counter is our baseline.
     const unsigned rejected_before = leader_.tunablesRejected();
-    while (!leader_.proposeTunables(tunables)) {
-        if (std::chrono::steady_clock::now() - start > kProposeWait) {
-            why = "the real-time thread did not take the previous change";
-            return false;
-        }
-        std::this_thread::sleep_for(kPoll);
+    if (!leader_.proposeTunables(tunables)) {
+        why = "a change is still pending in the real-time thread";
+        return false;
     }
+    // Taken or dropped at the next tick boundary; withdrawn if none came.
+    const auto claim_deadline = now() + kProposeWait;
+    while (leader_.tunablesPending() && now() < claim_deadline) std::this_thread::sleep_for(kPoll);
+    if (leader_.tunablesPending() && leader_.withdrawTunables()) {
+        why =
+            "the real-time thread reached no tick boundary within 200 ms (withdrawn, not applied)";
+        return false;
+    }
+    while (leader_.tunablesPending()) std::this_thread::sleep_for(kPoll);  // claimed: a tick's work
+    if (leader_.tunablesRejected() != rejected_before) {
+        why = "the team armed before the next tick, and this change needs it disarmed";
+        return false;
+    }
+    // In force. The tick it became current comes with the next status (10 Hz).
+    const auto status_deadline = now() + kAppliedWait;
     for (;;) {
         const tuning::StatusSnapshot s = runtime_.latestStatus();
         if (s.valid && s.tunables_revision == tunables.revision) {
@@ -45,14 +60,10 @@ bool RuntimeConsole::apply(const LeaderTunables& tunables, std::string& why) {
                 changes_->write(s.tunables_tick, tunables.revision, tunables.changes);
             return true;
         }
-        if (!leader_.tunablesPending() && leader_.tunablesRejected() != rejected_before) {
-            why = "the team armed before the next tick, and this change needs it disarmed";
-            return false;
-        }
-        if (runtime_.finished() ||
-            std::chrono::steady_clock::now() - start > kAppliedWait + kProposeWait) {
-            why = "no status from the real-time thread shows it in force";
-            return false;
+        if (now() > status_deadline || runtime_.finished()) {
+            // It is in force all the same; only the tick is unknown.
+            if (changes_ != nullptr) changes_->write(0, tunables.revision, tunables.changes);
+            return true;
         }
         std::this_thread::sleep_for(kPoll);
     }

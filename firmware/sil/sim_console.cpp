@@ -29,12 +29,20 @@ bool SimConsole::logTo(const std::string& dir, std::string& error) {
     return changes_.open(dir + "/params.csv", error);
 }
 
-void SimConsole::feed(double t) {
-    while (next_ < lines_.size() && lines_[next_].t <= t) {
+void SimConsole::feed(double t) noexcept {
+    // One change per tick boundary: a line after one that proposed waits for
+    // the next tick, as a person's next line would.
+    while (next_ < lines_.size() && lines_[next_].t <= t && !leader_.tunablesPending()) {
         const scenario::ConsoleLine& l = lines_[next_++];
         char stamp[48];
         std::snprintf(stamp, sizeof stamp, "t = %.3f s > ", t);
-        const std::string entry = stamp + l.line + "\n" + commands_.execute(l.line) + "\n";
+        std::string answer;
+        try {
+            answer = commands_.execute(l.line);
+        } catch (const std::exception& e) {  // the simulator's step() must not throw
+            answer = std::string("ERR ") + e.what();
+        }
+        const std::string entry = stamp + l.line + "\n" + answer + "\n";
         transcript_ += entry;
         if (console_log_ != nullptr) std::fputs(entry.c_str(), console_log_);
     }

@@ -29,7 +29,7 @@ class SimConsole : private tuning::ConsoleTarget {
     // console.log and params.csv in `dir`; false and `error` if one cannot be opened.
     bool logTo(const std::string& dir, std::string& error);
     // Before the leader's tick at simulated time t: the lines due.
-    void feed(double t);
+    void feed(double t) noexcept;
     // After it: a revision that came into force is logged with its tick.
     void afterTick();
     const tuning::ConsoleCounters& counters() const noexcept { return commands_.counters(); }

@@ -26,8 +26,10 @@ bool ParamChangeLog::write(std::uint64_t tick, std::uint32_t revision,
     bool ok = true;
     for (int k = 0; k < changes.count; ++k) {
         const ParamChange& c = changes.changes[k];
-        ok = std::fprintf(file_, "%llu,%.3f,%u,%s,%s,%s\n", static_cast<unsigned long long>(tick),
-                          static_cast<double>(tick) / 1000.0, revision, c.name.data(),
+        const std::uint64_t in_force = tickInForce(c, tick);
+        ok = std::fprintf(file_, "%llu,%.3f,%u,%s,%s,%s\n",
+                          static_cast<unsigned long long>(in_force),
+                          static_cast<double>(in_force) / 1000.0, revision, c.name.data(),
                           formatValues(c.old_value.data(), c.width).c_str(),
                           formatValues(c.new_value.data(), c.width).c_str()) > 0 &&
              ok;

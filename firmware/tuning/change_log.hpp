@@ -1,5 +1,6 @@
 // params.csv: every accepted parameter change, one row per parameter, with
-// the leader tick from which it was in force, its time on the leader's clock
+// the first leader tick it acted in (tickInForce: position-loop parameters
+// from the next 100 Hz step), its time on the leader's clock
 // (tick / 1 kHz), the revision, and the old and new values (vector elements
 // separated by spaces). Written by the board runtime's console thread and by
 // the lockstep simulator; each row is flushed and fsync'ed (changes are rare,
@@ -24,7 +25,8 @@ class ParamChangeLog {
     // Creates (truncates) `path` and writes the header; false with `error`.
     bool open(const std::string& path, std::string& error);
     bool isOpen() const noexcept { return file_ != nullptr; }
-    // One row per change of `revision`; false on a write error.
+    // One row per change of `revision`, whose set became current at `tick`;
+    // false on a write error.
     bool write(std::uint64_t tick, std::uint32_t revision, const ParamChangeSet& changes);
     bool close();
 

@@ -114,6 +114,7 @@ std::variant<Proposal, ParamProblem> ParamStore::prepare(std::span<const Assignm
         const std::string name = paramName(*a.spec);
         std::strncpy(c.name.data(), name.c_str(), c.name.size() - 1);
         c.width = a.width;
+        c.from_slow_step = a.spec->apply == ParamApply::kPositionStep;
         for (int k = 0; k < a.width; ++k) {
             c.old_value[k] = target[k];
             c.new_value[k] = a.value[k];

@@ -80,3 +80,55 @@ TEST(DoubleBuffer, ASetTheReaderRefusesIsDroppedAndCounted) {
     LONGS_EQUAL(3, b.current());
     LONGS_EQUAL(1, b.rejected());
 }
+
+TEST(DoubleBuffer, AWithdrawnValueIsNeverTakenAndAClaimedOneCannotBeWithdrawn) {
+    DoubleBuffer<int> b(1);
+    CHECK_FALSE(b.withdraw());  // nothing pending
+    CHECK(b.propose(2));
+    CHECK(b.withdraw());
+    CHECK_FALSE(b.pending());
+    CHECK_FALSE(b.swapAtBoundary());  // gone before the boundary
+    LONGS_EQUAL(1, b.current());
+    LONGS_EQUAL(0, b.rejected());
+    CHECK(b.propose(3));  // the writer may propose again at once
+    CHECK(b.swapAtBoundary());
+    CHECK_FALSE(b.withdraw());  // taken: too late
+    LONGS_EQUAL(3, b.current());
+}
+
+TEST(DoubleBuffer, WithdrawRacingTheReaderDecidesExactlyOnce) {
+    // Each round the writer proposes k and withdraws it while the reader
+    // swaps: either the withdraw succeeded and k never became current, or it
+    // failed and k became current. Never both, never neither.
+    static DoubleBuffer<Set> b(uniform(0));
+    constexpr std::uint64_t kRounds = 20'000;
+    std::atomic<bool> done{false};
+    std::atomic<std::uint64_t> withdrawn_value{0};
+    std::uint64_t taken = 0, withdrawn = 0, wrong = 0, not_current = 0;
+    std::thread reader([&] {
+        while (!done.load()) {
+            b.swapAtBoundary();
+            const Set& s = b.current();
+            for (std::uint64_t x : s.v) wrong += x != s.v[0] ? 1 : 0;
+            if (s.v[0] != 0 && s.v[0] == withdrawn_value.load()) ++wrong;
+        }
+    });
+    for (std::uint64_t k = 1; k <= kRounds; ++k) {
+        while (!b.propose(uniform(k))) {
+        }
+        if (b.withdraw()) {
+            withdrawn_value.store(k);
+            ++withdrawn;
+        } else {
+            while (b.pending()) {
+            }
+            ++taken;
+            if (b.current().v[0] != k) ++not_current;  // claimed, so it was taken
+        }
+    }
+    done.store(true);
+    reader.join();
+    LONGS_EQUAL(0, wrong);
+    LONGS_EQUAL(0, not_current);
+    CHECK(taken + withdrawn == kRounds);
+}

@@ -53,7 +53,9 @@ struct LeaderRig {
     std::vector<link::ParamChanged> param_changes;
     std::vector<std::uint64_t> param_change_ticks;
 
-    LeaderRig() {
+    LeaderRig() { build(); }
+    // The leader (again) on `params` as they are now.
+    void build() {
         VehicleIo io;
         io.clock = &clock;
         io.imu = &imu;
@@ -279,6 +281,23 @@ TEST(LeaderCore, AFollowerThatHasNotConfirmedKeepsTheTeamFromArmingAndIsNamed) {
     CHECK(r.leader->status().mode == Mode::kArmed);
     CHECK(r.last_telemetry.followers[0].params_confirmed);
     LONGS_EQUAL(0, r.leader->status().failures);
+}
+
+TEST(LeaderCore, ARevisionOfAnEarlierBootIsNotTakenAsConfirmed) {
+    // This boot's session 0xBEEF salts the pushed revision: a follower still
+    // reporting revision 1 from an earlier boot of the leader is unconfirmed.
+    LeaderRig r;
+    r.params.session = 0xBEEF;
+    r.build();
+    r.reported_revision = 1;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    CHECK(r.leader->pushedFollowerTunables().revision == ((0xBEEFu << 16) | 1u));
+    CHECK(r.last_params.revision == ((0xBEEFu << 16) | 1u));
+    CHECK_FALSE(r.leader->status().params_confirmed);
+    // Reporting what it was pushed confirms it.
+    r.reported_revision = -1;
+    for (int k = 0; k < 200; ++k) r.tick();
+    CHECK(r.leader->status().params_confirmed);
 }
 
 TEST(LeaderCore, PushesAt10HzUntilConfirmedThenAt1Hz) {

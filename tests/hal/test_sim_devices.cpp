@@ -211,10 +211,10 @@ TEST(SimLink, LinkDownLosesEverythingUntilItComesBack) {
 TEST(SimLink, RejectsOversizeAndReportsSmallBuffers) {
     LockstepClock clock;
     SimLinkPair link(clock, LinkParams{0.0, 0.0, 0.0}, 1);
-    std::array<std::uint8_t, 257> big{};
+    std::array<std::uint8_t, SimLinkPair::kDatagramSize + 1> big{};
     CHECK_FALSE(link.a().send(big));
     CHECK_FALSE(link.a().send(std::span<const std::uint8_t>()));
-    CHECK(link.a().send(std::span<const std::uint8_t>(big.data(), 256)));
+    CHECK(link.a().send(std::span<const std::uint8_t>(big.data(), SimLinkPair::kDatagramSize)));
     std::array<std::uint8_t, 16> small{};
     CHECK_EQUAL(-1, link.b().receive(small));
     CHECK_EQUAL(0, link.b().receive(small));  // the oversize one is gone

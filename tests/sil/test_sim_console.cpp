@@ -44,7 +44,9 @@ bool same(const control::Vec3& a, const control::Vec3& b) {
 TEST_GROUP(SimConsole){};
 
 TEST(SimConsole, GainsActFromTheNextTickAndTheLogSaysWhich) {
-    Twins t("[[console]]\nt = 10.0\nline = \"set control.kp 8 6.5 40 control.k_r 5\"\n");
+    // At 10.0034 s: typed before the tick at 10.004 s (index 10004), not a
+    // 100 Hz slot, so the two kinds of parameter start at different ticks.
+    Twins t("[[console]]\nt = 10.0034\nline = \"set control.kp 8 6.5 40 control.k_r 5\"\n");
     sil::LockstepSim a(t.board, t.with, 1), b(t.board, t.without, 1);
     char dir[] = "/tmp/rl-sim-console-XXXXXX";
     CHECK(::mkdtemp(dir) != nullptr);
@@ -61,20 +63,17 @@ TEST(SimConsole, GainsActFromTheNextTickAndTheLogSaysWhich) {
         const bool f_same = same(a.leader().positionLoop().force, b.leader().positionLoop().force);
         if (!tau_same && !torque_differs) torque_tick = tick, torque_differs = true;
         if (!f_same && !force_differs) force_tick = tick, force_differs = true;
-        if (a.time() < 10.0 - 1e-9) {
+        if (a.time() < 10.004 - 1e-9) {
             CHECK_TEXT(tau_same && f_same, "the twins differ before the console line");
         }
     }
     CHECK(torque_differs);
     CHECK(force_differs);
     const std::uint64_t in_force = a.leader().tunablesTick();
-    // The line is typed before the tick at t = 10 s runs (tick index 10000).
-    CHECK(in_force == 10000);
+    CHECK(in_force == 10004);
     CHECK(torque_tick == in_force);  // k_R: that very tick
     // K_p: the first 100 Hz step (slot 0) at or after it.
-    std::uint64_t slow = in_force;
-    while (!base::inSlowSlot(slow, 0)) ++slow;
-    CHECK(force_tick == slow);
+    CHECK(force_tick == 10010);
     LONGS_EQUAL(2, a.leader().tunables().revision);
     DOUBLES_EQUAL(8.0, a.leader().tunables().control.position.params.kp.x(), 0.0);
     DOUBLES_EQUAL(5.0, a.leader().tunables().control.attitude.params.k_r, 0.0);
@@ -86,8 +85,9 @@ TEST(SimConsole, GainsActFromTheNextTickAndTheLogSaysWhich) {
     std::getline(csv, row1);
     std::getline(csv, row2);
     STRCMP_EQUAL("tick,t,revision,name,old,new", header.c_str());
-    STRCMP_EQUAL("10000,10.000,2,control.kp,6.9 5.56 35,8 6.5 40", row1.c_str());
-    STRCMP_EQUAL("10000,10.000,2,control.k_r,3.9,5", row2.c_str());
+    // Each row says the first tick the parameter acted in.
+    STRCMP_EQUAL("10010,10.010,2,control.kp,6.9 5.56 35,8 6.5 40", row1.c_str());
+    STRCMP_EQUAL("10004,10.004,2,control.k_r,3.9,5", row2.c_str());
     std::system((std::string("rm -rf ") + dir).c_str());
 }
 
@@ -111,4 +111,18 @@ TEST(SimConsole, AnUnstableOrAGuardedChangeInFlightIsRefusedAndTheFlightIsUntouc
     CHECK(log.find("OK control.kd = 10.8 7.87 23.3") != std::string::npos);
     LONGS_EQUAL(1, a.leader().tunables().revision);
     LONGS_EQUAL(2, a.console()->counters().errors);
+}
+
+TEST(SimConsole, TwoChangesDueAtTheSameTickTakeOneTickEach) {
+    Twins t(
+        "[[console]]\nt = 5.0\nline = \"set control.k_r 4\"\n"
+        "[[console]]\nt = 5.0\nline = \"set control.k_omega 1.5\"\n");
+    sil::LockstepSim a(t.board, t.with, 1);
+    while (a.time() < 5.01) a.step();
+    const std::string& log = a.console()->transcript();
+    CHECK_TEXT(log.find("OK revision 2") != std::string::npos &&
+                   log.find("OK revision 3") != std::string::npos,
+               log.c_str());
+    LONGS_EQUAL(3, a.leader().tunables().revision);
+    LONGS_EQUAL(5001, a.leader().tunablesTick());  // the second one tick after the first
 }

@@ -120,6 +120,19 @@ TEST(ConsoleCommands, AnUnstablePositionLoopIsRefusedWithItsPole) {
     DOUBLES_EQUAL(0.15, store.current().gains.kd.x(), 0.0);
 }
 
+TEST(ConsoleCommands, GainsBeyondTheLoopRateAreRefusedByTheSampledCheck) {
+    // Hurwitz in continuous time (Kd (Kp + Ki) >> m Ki), but Kd T / m = 1e5 x
+    // 0.01 / 2.695 = 371: the 100 Hz loop's pole leaves the unit circle.
+    CHECK(1e5 * (1e5 + 0.5) > kTeamMass * 0.5);
+    const std::string a =
+        console.execute("set control.kp 1e5 1e5 1e5 control.kd 1e5 1e5 1e5 control.ki 0.5 0.5 0.5");
+    CHECK_TEXT(startsWith(a,
+                          "ERR control.kp/ki/kd: the 100 Hz sampled position loop is unstable "
+                          "on the x axis: pole at z = "),
+               a.c_str());
+    LONGS_EQUAL(0, target.applies_);
+}
+
 TEST(ConsoleCommands, BadValuesAreRefusedAndNothingChanges) {
     const char* const bad[] = {
         "set control.kp 7 5.56",
