@@ -61,10 +61,10 @@ TEST(Stability, SampledPolesTendToExpOfTheContinuousOnesAndCatchGainsBeyondTheRa
     // Table 2 on the paper's pair (m = 2.695 kg) at T = 10 ms: the sampled
     // loop's poles are exp(s T) of eq. 14's to O(T^2) (the hold's delay), all
     // inside the unit circle.
-    const control::Vec3 kp(6.9, 5.56, 35.0), ki(0.492, 0.588, 2.8), kd(10.8, 7.87, 23.3);
+    const Vec3 kp(6.9, 5.56, 35.0), ki(0.492, 0.588, 2.8), kd(10.8, 7.87, 23.3);
     const double m = 2.695, t = 0.01;
-    const auto s = control::positionPoles(kp, ki, kd, m);
-    const auto z = control::sampledPositionPoles(kp, ki, kd, m, t);
+    const auto s = positionPoles(kp, ki, kd, m);
+    const auto z = sampledPositionPoles(kp, ki, kd, m, t);
     for (int axis = 0; axis < 3; ++axis) {
         for (const auto& p : s[axis]) {
             const std::complex<double> expected = std::exp(p * t);
@@ -75,14 +75,14 @@ TEST(Stability, SampledPolesTendToExpOfTheContinuousOnesAndCatchGainsBeyondTheRa
         for (const auto& q : z[axis]) CHECK(std::abs(q) < 1.0);
     }
     // No gain: the bare triple integrator, all three poles at z = 1.
-    const auto bare = control::sampledPositionPoles(control::Vec3::Zero(), control::Vec3::Zero(),
-                                                    control::Vec3::Zero(), m, t);
+    const auto bare = sampledPositionPoles(Vec3::Zero(), Vec3::Zero(),
+                                                    Vec3::Zero(), m, t);
     for (const auto& q : bare[0]) DOUBLES_EQUAL(1.0, std::abs(q), 1e-5);
     // Kd T / m = 371: stable in continuous time, not at 100 Hz. The large
     // real pole is the trace of F - G K less the two near 1: 3 - Kd T / m -
     // (Kp + Ki) T^2 / (2 m) - Ki T^3 / (6 m) - (about 2) = 1 - 371.06 - 1.86.
-    const control::Vec3 big(1e5, 1e5, 1e5), small(0.5, 0.5, 0.5);
-    for (const auto& p : control::positionPoles(big, small, big, m)[0]) CHECK(p.real() < 0);
-    const auto hi = control::sampledPositionPoles(big, small, big, m, t);
+    const Vec3 big(1e5, 1e5, 1e5), small(0.5, 0.5, 0.5);
+    for (const auto& p : positionPoles(big, small, big, m)[0]) CHECK(p.real() < 0);
+    const auto hi = sampledPositionPoles(big, small, big, m, t);
     DOUBLES_EQUAL(1.0 - 1e5 * t / m - (1e5 + 0.5) * t * t / (2 * m), std::real(hi[0][2]), 0.05);
 }
