@@ -58,25 +58,29 @@ TEST(Stability, AttitudeLinearPolesOfTableTwo) {
 }
 
 TEST(Stability, SampledPolesTendToExpOfTheContinuousOnesAndCatchGainsBeyondTheRate) {
-    // Table 2 on the paper's pair (m = 2.695 kg) at T = 10 ms: the sampled
-    // loop's poles are exp(s T) of eq. 14's to O(T^2) (the hold's delay), all
+    // Table 2 on the paper's pair (m = 2.695 kg): the sampled loop's poles
+    // tend to exp(s T) of eq. 14's as T -> 0 (the hold adds a half-period
+    // delay). At 10 ms, where the fastest |s| T is 0.065, each lies within
+    // 1 % of the unit circle's radius of exp(s T); at 1 ms within 0.1 %; all
     // inside the unit circle.
     const Vec3 kp(6.9, 5.56, 35.0), ki(0.492, 0.588, 2.8), kd(10.8, 7.87, 23.3);
-    const double m = 2.695, t = 0.01;
+    const double m = 2.695;
     const auto s = positionPoles(kp, ki, kd, m);
-    const auto z = sampledPositionPoles(kp, ki, kd, m, t);
-    for (int axis = 0; axis < 3; ++axis) {
-        for (const auto& p : s[axis]) {
-            const std::complex<double> expected = std::exp(p * t);
-            double nearest = 1e9;
-            for (const auto& q : z[axis]) nearest = std::min(nearest, std::abs(q - expected));
-            CHECK_TEXT(nearest < 1e-3, std::to_string(nearest).c_str());
+    for (const double t : {0.01, 0.001}) {
+        const auto z = sampledPositionPoles(kp, ki, kd, m, t);
+        for (int axis = 0; axis < 3; ++axis) {
+            for (const auto& p : s[axis]) {
+                const std::complex<double> expected = std::exp(p * t);
+                double nearest = 1e9;
+                for (const auto& q : z[axis]) nearest = std::min(nearest, std::abs(q - expected));
+                CHECK_TEXT(nearest < t, std::to_string(nearest).c_str());
+            }
+            for (const auto& q : z[axis]) CHECK(std::abs(q) < 1.0);
         }
-        for (const auto& q : z[axis]) CHECK(std::abs(q) < 1.0);
     }
+    const double t = 0.01;
     // No gain: the bare triple integrator, all three poles at z = 1.
-    const auto bare = sampledPositionPoles(Vec3::Zero(), Vec3::Zero(),
-                                                    Vec3::Zero(), m, t);
+    const auto bare = sampledPositionPoles(Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), m, t);
     for (const auto& q : bare[0]) DOUBLES_EQUAL(1.0, std::abs(q), 1e-5);
     // Kd T / m = 371: stable in continuous time, not at 100 Hz. The large
     // real pole is the trace of F - G K less the two near 1: 3 - Kd T / m -
