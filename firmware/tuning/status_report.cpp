@@ -23,6 +23,14 @@ std::string failureText(std::uint8_t failures) {
     return s;
 }
 
+// A pushed revision: the leader's salt (its boot session) in the high 16 bits.
+std::string pushedRevision(std::uint32_t r) {
+    if ((r >> 16) == 0) return std::to_string(r);
+    char text[48];
+    std::snprintf(text, sizeof text, "%u of boot session %04x", r & 0xFFFFu, r >> 16);
+    return text;
+}
+
 std::string format(const char* pattern, double a, double b, double c) {
     char text[128];
     std::snprintf(text, sizeof text, pattern, a, b, c);
@@ -94,7 +102,7 @@ std::string formatStatus(const StatusSnapshot& s) {
     for (int k = 0; k < s.follower_count; ++k) {
         const FollowerSnapshot& f = s.followers[k];
         out += "follower " + std::to_string(f.id) + ": " + (f.heard ? "heard" : "never heard") +
-               ", parameters revision " + std::to_string(f.params_revision) +
+               ", parameters revision " + pushedRevision(f.params_revision) +
                (f.params_confirmed ? " (confirmed)" : " (NOT CONFIRMED: arming refused)") +
                ", esc " + hal::escFaultName(f.esc_fault) + ", " +
                std::to_string(f.commands_received) + " commands received\n";
@@ -121,7 +129,7 @@ std::string formatStatus(const StatusSnapshot& s) {
     }
     out += "parameters: revision " + std::to_string(s.tunables_revision) + " in force since tick " +
            std::to_string(s.tunables_tick);
-    out += "; followers' revision " + std::to_string(s.followers_revision);
+    out += "; followers' revision " + pushedRevision(s.followers_revision);
     if (s.unconfirmed_follower != 0)
         out += ", not confirmed by follower " + std::to_string(s.unconfirmed_follower);
     if (s.tunables_rejected > 0)
