@@ -83,6 +83,8 @@ class BoundedAllocator {
   public:
     // A, W (eq. 22, 4n weights), eq. 27's allocation, and one airframe's mixer
     // effectiveness M (the team flies one airframe type).
+    // Invalid (allocates nothing) until assigned a constructed one.
+    BoundedAllocator() = default;
     BoundedAllocator(const EffectivenessMatrix& effectiveness, const InputVector& weights,
                      const Allocation& paper, const Mat4& rotor_effectiveness,
                      const BoundedAllocationParams& params);

@@ -21,12 +21,17 @@ TeamController::TeamController(const TeamControllerParams& params, const Mat4& r
       bounded_(params.model.effectiveness, params.weights, params.allocation, rotor_effectiveness,
                params.bounded) {}
 
-TeamControllerGains::TeamControllerGains(const TeamControllerParams& params)
+TeamControllerGains::TeamControllerGains(const TeamControllerParams& params,
+                                         const Mat4& rotor_effectiveness)
     : position(params.position),
       reference(params.reference),
       attitude(params.attitude),
       bounded(params.bounded),
-      shaper(params.shaper) {}
+      shaper(params.shaper),
+      weights(params.weights),
+      allocation(params.allocation),
+      bounded_allocator(params.model.effectiveness, params.weights, params.allocation,
+                        rotor_effectiveness, params.bounded) {}
 
 void TeamController::setGains(const TeamControllerGains& gains) noexcept {
     params_.position = gains.position.params;
@@ -36,6 +41,11 @@ void TeamController::setGains(const TeamControllerGains& gains) noexcept {
     params_.shaper = gains.shaper;
     position_loop_.setGains(gains.position);
     attitude_loop_.setGains(gains.attitude);
+    if (gains.weights != params_.weights) {
+        params_.weights = gains.weights;
+        params_.allocation = gains.allocation;
+        bounded_ = gains.bounded_allocator;  // a copy: everything was computed off this thread
+    }
     bounded_.setParams(gains.bounded);
     shaper_.setParams(gains.shaper);
 }

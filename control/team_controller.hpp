@@ -52,9 +52,15 @@ struct TeamControllerGains {
     AttitudeLoopGains attitude;
     BoundedAllocationParams bounded;
     ReferenceShaperParams shaper;
+    // The allocation for the weights (eq. 22): eq. 27's K and the bounded
+    // allocator built on it, its factorisations done (about 85 KB).
+    InputVector weights = InputVector::Ones();
+    Allocation allocation;
+    BoundedAllocator bounded_allocator;
 
     TeamControllerGains() = default;
-    explicit TeamControllerGains(const TeamControllerParams& params);
+    // `rotor_effectiveness`: one airframe's mixer matrix, as for TeamController.
+    TeamControllerGains(const TeamControllerParams& params, const Mat4& rotor_effectiveness);
 };
 
 struct TeamPositionInput {
@@ -77,7 +83,8 @@ class TeamController {
 
     // New gains: the position loop's and eq. 15's from the next positionStep(),
     // the attitude loop's and the allocator's from the next attitudeStep().
-    // No state is reset. The same period and model as at construction.
+    // No state is reset but, when the weights changed, the bounded
+    // allocator's warm start. The same period and model as at construction.
     void setGains(const TeamControllerGains& gains) noexcept;
 
     // Take-off: observers at the team's state, integrals cleared, the shaper

@@ -42,7 +42,7 @@ struct FollowerTunables {
 };
 
 // One accepted parameter change, as the logs and the telemetry report it.
-inline constexpr int kMaxParamChanges = 32;  // parameters one change may set (the table has 32)
+inline constexpr int kMaxParamChanges = 40;  // parameters one change may set (the table has 40)
 inline constexpr std::size_t kParamNameSize = 32;
 struct ParamChange {
     std::array<char, kParamNameSize> name{};  // "control.kp", NUL-terminated

@@ -28,7 +28,9 @@ namespace rigidlift::firmware {
 namespace {
 
 // The overlay's tables, in the order they are written.
-constexpr const char* kTables[] = {"control", "airframe", "timeouts", "log"};
+constexpr const char* kTables[] = {"control",  "airframe", "timeouts", "log",
+                                   "vehicle1", "vehicle2", "vehicle3", "vehicle4",
+                                   "vehicle5", "vehicle6", "vehicle7", "vehicle8"};
 constexpr const char* kTeamFileKey = "team_file";
 constexpr const char* kHashKey = "team_file_hash";
 constexpr const char* kCountKey = "parameter_count";
@@ -82,7 +84,8 @@ std::string tomlString(const std::string& s) {
 std::string overlayText(const BoardConfig& config, const std::string& overlay_path) {
     const std::string team = baseName(config.file);
     int count = 0;
-    for (const ParamSpec& p : parameterTable()) count += p.tunable() ? 1 : 0;
+    for (const ParamSpec& p : parameterTable())
+        count += p.tunable() && paramApplies(p, config) ? 1 : 0;
 
     std::string s;
     s += "# " + baseName(overlay_path) + ": the parameter overlay of the team file " + team +
@@ -99,7 +102,8 @@ std::string overlayText(const BoardConfig& config, const std::string& overlay_pa
     for (const char* table : kTables) {
         bool header = false;
         for (const ParamSpec& p : parameterTable()) {
-            if (!p.tunable() || std::strcmp(p.table, table) != 0) continue;
+            if (!p.tunable() || !paramApplies(p, config) || std::strcmp(p.table, table) != 0)
+                continue;
             if (!header) s += std::string("\n[") + table + "]\n";
             header = true;
             const double* v = p.value(config);
@@ -313,7 +317,9 @@ void applyOrThrow(const std::string& path, BoardConfig& config, OverlayResult& r
         const bool known_table = std::any_of(std::begin(kTables), std::end(kTables),
                                              [&](const char* table) { return name == table; });
         if (!known_table) {
-            fail(path, name, "unknown key (an overlay holds [control], [airframe] and [timeouts])",
+            fail(path, name,
+                 "unknown key (an overlay holds [control], [airframe], [timeouts], [log] and "
+                 "[vehicleK])",
                  node.source());
         }
         const toml::table* table = node.as_table();
@@ -322,7 +328,8 @@ void applyOrThrow(const std::string& path, BoardConfig& config, OverlayResult& r
         for (const auto& [param_key, value] : *table) {
             const std::string full = name + "." + std::string(param_key.str());
             const ParamSpec* spec = findParameter(full);
-            if (spec == nullptr) fail(path, full, "unknown key", value.source());
+            if (spec == nullptr || !paramApplies(*spec, candidate))
+                fail(path, full, "unknown key", value.source());
             if (!spec->tunable()) {
                 fail(path, full,
                      "is read from the team file only, not settable in an overlay (takes effect "

@@ -17,6 +17,8 @@ constexpr double kQuadXSpin[4] = {1.0, 1.0, -1.0, -1.0};
 #define RL_FIELD(expr) [](BoardConfig& c) -> double* { return expr; }
 
 constexpr Range kPositive{0.0, 1e300, false, true};
+constexpr const char* kWeightGuard =
+    "K of eq. 27 and the bounded allocator are rebuilt for it, and its warm start with them";
 constexpr Range kNonNegative{0.0, 1e300, true, true};
 
 const ParamSpec kParams[] = {
@@ -156,6 +158,39 @@ const ParamSpec kParams[] = {
     {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr,
      ParamApply::kBoot, "after SIGTERM in flight: longest wait for touch-down before exiting",
      RL_FIELD(&c.timeouts.shutdown_landing), ParamGuard::kAnytime, nullptr},
+    // The allocation's weights (eq. 22), one row per vehicle of the file.
+    {"vehicle1", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_1 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 1, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[0].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 1},
+    {"vehicle2", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_2 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 2, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[1].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 2},
+    {"vehicle3", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_3 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 3, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[2].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 3},
+    {"vehicle4", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_4 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 4, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[3].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 4},
+    {"vehicle5", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_5 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 5, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[4].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 5},
+    {"vehicle6", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_6 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 6, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[5].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 6},
+    {"vehicle7", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_7 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 7, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[6].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 7},
+    {"vehicle8", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
+     "w_8 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 8, in its [[vehicle]] "
+     "entry; Table 2: 0.5, 10, 1, 1",
+     RL_FIELD(c.vehicles[7].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 8},
     // The board's logs.
     {"log", "attitude_rate", ParamShape::kScalar, "Hz", Range{1.0, 1000.0, true, true}, false,
      1000.0, nullptr, ParamApply::kTick,
@@ -173,6 +208,10 @@ int widthOf(ParamShape shape) {
 
 int paramWidth(ParamShape shape) noexcept {
     return shape == ParamShape::kScalar ? 1 : shape == ParamShape::kVec3 ? 3 : 4;
+}
+
+bool paramApplies(const ParamSpec& spec, const BoardConfig& config) noexcept {
+    return spec.vehicle == 0 || spec.vehicle <= config.vehicle_count;
 }
 
 const char* paramApplyName(ParamApply apply) noexcept {
@@ -204,7 +243,7 @@ std::span<const ParamSpec> parameterTable() noexcept {
 
 void readParameters(TomlFields& fields, const char* table_name, BoardConfig& config) {
     for (const ParamSpec& p : kParams) {
-        if (std::strcmp(p.table, table_name) != 0) continue;
+        if (p.vehicle != 0 || std::strcmp(p.table, table_name) != 0) continue;
         double* target = p.field(config);
         const int n = widthOf(p.shape);
         const bool present = fields.has(p.key);

@@ -98,6 +98,9 @@ struct ParamSpec {
     double* (*field)(BoardConfig&);  // where the value lives
     ParamGuard guard;
     const char* guard_reason;  // why it is refused while armed, or nullptr
+    // 0: the team's. k >= 1: the k-th [[vehicle]] of the file (its entry holds
+    // the key; the vehicle loader reads it, and a team of fewer vehicles has none).
+    int vehicle = 0;
 
     bool tunable() const noexcept { return apply != ParamApply::kBoot; }
     const double* value(const BoardConfig& config) const noexcept {
@@ -106,6 +109,8 @@ struct ParamSpec {
 };
 
 std::span<const ParamSpec> parameterTable() noexcept;
+// The parameter exists in `config`: a team-wide one, or one of a vehicle it has.
+bool paramApplies(const ParamSpec& spec, const BoardConfig& config) noexcept;
 // The spec of "table.key", or nullptr.
 const ParamSpec* findParameter(std::string_view name) noexcept;
 

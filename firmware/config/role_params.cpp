@@ -111,7 +111,8 @@ FollowerTunables makeFollowerTunables(const BoardConfig& config) {
 
 LeaderTunables makeLeaderTunables(const LeaderParams& boot, const BoardConfig& config) {
     LeaderTunables t;
-    t.control = control::TeamControllerGains(boot.control);
+    t.control =
+        control::TeamControllerGains(boot.control, control::Mixer(boot.mixer).effectiveness());
     t.estimation = LeaderEstimationGains(boot.estimation);
     t.supervisor = boot.supervisor;
     t.mocap_timeout = hal::toNanoseconds(config.timeouts.mocap);

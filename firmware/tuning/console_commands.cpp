@@ -102,7 +102,8 @@ std::string ConsoleCommands::list(std::string_view prefix) const {
     int n = 0;
     for (const ParamSpec& spec : parameterTable()) {
         const std::string name = paramName(spec);
-        if (name.compare(0, prefix.size(), prefix) != 0) continue;
+        if (name.compare(0, prefix.size(), prefix) != 0 || !paramApplies(spec, store_.current()))
+            continue;
         lines += "\n" + describe(spec, store_.get(spec));
         ++n;
     }
@@ -112,7 +113,7 @@ std::string ConsoleCommands::list(std::string_view prefix) const {
 
 std::string ConsoleCommands::get(std::string_view name) const {
     const ParamSpec* spec = findParameter(name);
-    if (spec == nullptr)
+    if (spec == nullptr || !paramApplies(*spec, store_.current()))
         return "ERR " + std::string(name) + ": unknown parameter (list shows them)";
     const Assignment a = store_.get(*spec);
     return "OK " + paramName(*spec) + " = " + formatValues(a.value.data(), a.width);

@@ -51,7 +51,11 @@ std::variant<std::vector<Assignment>, ParamProblem> ParamStore::parse(
     while (i < words.size()) {
         const std::string name(words[i]);
         const ParamSpec* spec = findParameter(name);
-        if (spec == nullptr) return ParamProblem{name, "unknown parameter (list shows them)"};
+        if (spec == nullptr || !paramApplies(*spec, current_))
+            return ParamProblem{
+                name, spec == nullptr ? "unknown parameter (list shows them)"
+                                      : "this team has " + std::to_string(current_.vehicle_count) +
+                                            " vehicles (list shows its parameters)"};
         if (!spec->tunable())
             return ParamProblem{name,
                                 "is read at boot only (the team's geometry, ids and "
@@ -141,7 +145,7 @@ std::variant<Proposal, ParamProblem> ParamStore::prepare(std::span<const Assignm
 std::vector<Assignment> ParamStore::differencesTo(const BoardConfig& target) const {
     std::vector<Assignment> out;
     for (const ParamSpec& spec : parameterTable()) {
-        if (!spec.tunable()) continue;
+        if (!spec.tunable() || !paramApplies(spec, current_)) continue;
         const Assignment want = [&] {
             Assignment a;
             a.spec = &spec;

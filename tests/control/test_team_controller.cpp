@@ -197,3 +197,33 @@ TEST(TeamController, TheAppliedWrenchFeedsTheDisturbanceObserver) {
     CHECK(std::abs(d.y()) < 0.1 * std::abs(d.x()));
     CHECK(std::abs(d.z()) < 0.1 * std::abs(d.x()));
 }
+
+TEST(TeamController, NewWeightsSwapInTheirAllocationWholeForBothAllocators) {
+    // w_1's roll weight 10 -> 0.1: the controller given the new gains holds
+    // the new K and allocates exactly as one built on the new weights (eq. 27
+    // for the paper, the bounded allocator inside the bounds).
+    for (const AllocatorKind kind : {AllocatorKind::kPaper, AllocatorKind::kBounded}) {
+        const TeamControllerParams old_params = pairParams(kind);
+        TeamControllerParams new_params = old_params;
+        new_params.weights(1) = 0.1;
+        new_params.allocation = computeAllocation(new_params.model.effectiveness,
+                                                  new_params.weights, 2, AllocationParams{});
+        TeamController swapped(old_params, rotorMatrix());
+        swapped.setGains(TeamControllerGains(new_params, rotorMatrix()));
+        TeamController fresh(new_params, rotorMatrix());
+        for (TeamController* c : {&swapped, &fresh}) {
+            c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+            TeamPositionInput in;
+            in.reference = hoverAt(Vec3(0.1, 0.05, 0.7), 0.0);
+            in.mocap_fresh = true;
+            in.measured_position = Vec3(0, 0, 0.6);
+            c->positionStep(in);
+            c->attitudeStep(rotationFromRollPitchYaw(0.1, -0.01, 0.0), Vec3(0.01, 0.0, -0.02));
+        }
+        CHECK((swapped.u().head<8>() - fresh.u().head<8>()).norm() < 1e-12);
+        // The new K (eq. 27 for the new W) is the one in force, and it is not the old one.
+        CHECK((swapped.params().allocation.matrix - new_params.allocation.matrix).norm() == 0.0);
+        CHECK((new_params.allocation.matrix - old_params.allocation.matrix).norm() > 1e-3);
+        CHECK(swapped.params().weights(1) == 0.1);
+    }
+}

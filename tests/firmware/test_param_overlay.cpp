@@ -54,9 +54,12 @@ std::vector<std::uint64_t> parameterBits(const BoardConfig& config) {
     return bits;
 }
 
+// The run-time parameters of the pair: the team-wide ones and its two
+// vehicles' weights (a team of fewer than 8 vehicles has fewer weights).
 int tunableCount() {
+    const BoardConfig pair = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
     int n = 0;
-    for (const ParamSpec& p : parameterTable()) n += p.tunable() ? 1 : 0;
+    for (const ParamSpec& p : parameterTable()) n += p.tunable() && paramApplies(p, pair) ? 1 : 0;
     return n;
 }
 

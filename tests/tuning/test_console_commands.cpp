@@ -6,8 +6,10 @@
 #include <cmath>
 #include <string>
 
+#include "control/team_model.hpp"
 #include "firmware/board_text.hpp"
 #include "firmware/config/board_config.hpp"
+#include "firmware/config/role_params.hpp"
 #include "firmware/tuning/console_commands.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -177,6 +179,40 @@ TEST(ConsoleCommands, TheFollowersRevisionMovesOnlyWithTheirValues) {
     LONGS_EQUAL(3, target.applied_.followers.revision);
 }
 
+TEST(ConsoleCommands, AWeightChangeRebuildsTheAllocationOffTheRealTimeThread) {
+    // w_1 = [0.5, 2, 1, 1]: eq. 27's K for the new W, still an exact right
+    // inverse of A (A K = I, Section 3.3), and a different split of the roll
+    // torque between the two vehicles than Table 2's [0.5, 10, 1, 1].
+    const std::string a = console.execute("set vehicle1.weight 0.5 2 1 1");
+    CHECK_TEXT(startsWith(a, "OK revision 2"), a.c_str());
+    CHECK(target.applied_.requires_disarmed);
+    const control::TeamControllerGains& g = target.applied_.control;
+    DOUBLES_EQUAL(2.0, g.weights(1), 0.0);
+    DOUBLES_EQUAL(10.0, g.weights(5), 0.0);  // vehicle 2's roll weight unchanged
+    // eq. 27 written out for the new W: K = W^-1 A^T (A W^-1 A^T + d I)^-1,
+    // d = 0 on the exact branch (det G > epsilon), delta otherwise.
+    const control::TeamModel model = control::buildTeamModel(board.team);
+    const Eigen::Matrix<double, 6, 8> am = model.effectiveness.leftCols(8);
+    const Eigen::Matrix<double, 8, 8> w_inverse = g.weights.head(8).cwiseInverse().asDiagonal();
+    const control::Mat6 gram = am * w_inverse * am.transpose();
+    const double d = gram.determinant() > board.allocation.epsilon ? 0.0 : board.allocation.delta;
+    const Eigen::Matrix<double, 8, 6> expected =
+        w_inverse * am.transpose() * (gram + d * control::Mat6::Identity()).inverse();
+    CHECK((g.allocation.matrix.topRows(8) - expected).cwiseAbs().maxCoeff() <
+          1e-9 * expected.cwiseAbs().maxCoeff());
+    const LeaderParams table2 = makeLeaderParams(board);
+    CHECK((g.allocation.matrix - table2.control.allocation.matrix).cwiseAbs().maxCoeff() > 1e-3);
+    CHECK(g.bounded_allocator.valid());
+    // Refused in flight; a vehicle the team does not have is unknown.
+    target.armed_ = true;
+    CHECK(startsWith(console.execute("set vehicle2.weight 0.5 2 1 1"),
+                     "ERR vehicle2.weight: is refused while armed or flying"));
+    CHECK(startsWith(console.execute("set vehicle3.weight 1 1 1 1"),
+                     "ERR vehicle3.weight: this team has 2 vehicles"));
+    CHECK(startsWith(console.execute("get vehicle3.weight"), "ERR vehicle3.weight: unknown"));
+    CHECK(console.execute("list vehicle").find("vehicle3") == std::string::npos);
+}
+
 TEST(ConsoleCommands, GuardedParametersAreRefusedWhileArmed) {
     target.armed_ = true;
     const std::string a = console.execute("set control.w0 2");
@@ -221,7 +257,8 @@ TEST(ConsoleCommands, ListGetHelpStatusSaveLog) {
     const std::string l = console.execute("list control.k");
     CHECK_TEXT(startsWith(l, "OK 5 parameters"), l.c_str());  // kp ki kd k_r k_omega
     CHECK(contains(l, "control.k_r = 3.9 N m/rad  (> 0; next tick)"));
-    CHECK(startsWith(console.execute("list"), "OK 32 parameters"));
+    // 32 team-wide rows and the weights of the pair's 2 vehicles.
+    CHECK(startsWith(console.execute("list"), "OK 34 parameters"));
     CHECK(startsWith(console.execute("help"), "OK commands"));
     CHECK(startsWith(console.execute("status"), "OK status\nmode disarmed"));
     CHECK(startsWith(console.execute("set control.kp 8 5.56 35"), "OK"));
