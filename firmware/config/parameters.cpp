@@ -15,6 +15,15 @@ constexpr double kQuadXAzimuth[4] = {-M_PI / 4, 3 * M_PI / 4, M_PI / 4, -3 * M_P
 constexpr double kQuadXSpin[4] = {1.0, 1.0, -1.0, -1.0};
 
 #define RL_FIELD(expr) [](BoardConfig& c) -> double* { return expr; }
+// vehicleK.weight: w_K of eq. 22, in the K-th [[vehicle]] entry (the vehicle loader reads it).
+#define RL_WEIGHT_ROW(k)                                                                      \
+    {                                                                                         \
+        "vehicle" #k, "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr,          \
+            ParamApply::kTick,                                                                \
+            "w_" #k " of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle " #k  \
+            ", in its [[vehicle]] entry; Table 2: 0.5, 10, 1, 1",                             \
+            RL_FIELD(c.vehicles[k - 1].weight.data()), ParamGuard::kDisarmed, kWeightGuard, k \
+    }
 
 constexpr Range kPositive{0.0, 1e300, false, true};
 constexpr const char* kWeightGuard =
@@ -159,38 +168,14 @@ const ParamSpec kParams[] = {
      ParamApply::kBoot, "after SIGTERM in flight: longest wait for touch-down before exiting",
      RL_FIELD(&c.timeouts.shutdown_landing), ParamGuard::kAnytime, nullptr},
     // The allocation's weights (eq. 22), one row per vehicle of the file.
-    {"vehicle1", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_1 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 1, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[0].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 1},
-    {"vehicle2", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_2 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 2, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[1].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 2},
-    {"vehicle3", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_3 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 3, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[2].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 3},
-    {"vehicle4", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_4 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 4, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[3].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 4},
-    {"vehicle5", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_5 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 5, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[4].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 5},
-    {"vehicle6", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_6 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 6, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[5].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 6},
-    {"vehicle7", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_7 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 7, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[6].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 7},
-    {"vehicle8", "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "w_8 of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle 8, in its [[vehicle]] "
-     "entry; Table 2: 0.5, 10, 1, 1",
-     RL_FIELD(c.vehicles[7].weight.data()), ParamGuard::kDisarmed, kWeightGuard, 8},
+    RL_WEIGHT_ROW(1),
+    RL_WEIGHT_ROW(2),
+    RL_WEIGHT_ROW(3),
+    RL_WEIGHT_ROW(4),
+    RL_WEIGHT_ROW(5),
+    RL_WEIGHT_ROW(6),
+    RL_WEIGHT_ROW(7),
+    RL_WEIGHT_ROW(8),
     // The board's logs.
     {"log", "attitude_rate", ParamShape::kScalar, "Hz", Range{1.0, 1000.0, true, true}, false,
      1000.0, nullptr, ParamApply::kTick,
@@ -198,6 +183,7 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.log.attitude_rate), ParamGuard::kAnytime, nullptr},
 };
 
+#undef RL_WEIGHT_ROW
 #undef RL_FIELD
 
 int widthOf(ParamShape shape) {
