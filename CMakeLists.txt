@@ -52,3 +52,55 @@ if(RIGIDLIFT_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(tests/bench)
 endif()
+
+# The board's Debian packages (scripts/package --target aero|aarch64): `rigidlift`
+# (the binaries, the shipped team files, the systemd unit: firmware/service) and
+# `rigidlift-tests` (the on-target unit tests and their data: tests/). The
+# per-vehicle files under /etc/rigidlift are in neither (scripts/flash writes them).
+# scripts/package builds what the packages hold, then runs cpack: installing
+# must not build `all` first (the simulator, the benchmarks, the SIL tests).
+set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME rigidlift)
+set(CPACK_PACKAGE_VENDOR "the rigidlift developers")
+set(CPACK_PACKAGE_CONTACT "rigidlift developers <dev@rigidlift.org>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_STRIP_FILES ON)
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL firmware tests)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
+set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://github.com/rigidlift/rigidlift")
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
+# The target's Debian architecture, not the build machine's (dpkg's default):
+# the aarch64 preset cross-builds on x86-64.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE amd64)
+endif()
+# Written out rather than dpkg-shlibdeps, which cannot read a cross build's
+# libraries: the shared libraries rigidlift-fw and the tests link (ldd), at
+# Debian 12's versions, and what the unit and its pre-start check run.
+set(rigidlift_runtime_depends
+    "libc6 (>= 2.36), libgcc-s1 (>= 3.0), libstdc++6 (>= 12), libtomlplusplus3 (>= 3.3.0)")
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME rigidlift)
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_DEPENDS "${rigidlift_runtime_depends}, libsystemd0, systemd, iproute2")
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_CONTROL_EXTRA
+    "${PROJECT_SOURCE_DIR}/firmware/service/postinst;${PROJECT_SOURCE_DIR}/firmware/service/prerm;${PROJECT_SOURCE_DIR}/firmware/service/postrm;${PROJECT_SOURCE_DIR}/firmware/service/conffiles")
+string(CONCAT CPACK_COMPONENT_FIRMWARE_DESCRIPTION
+       "flight firmware for quadrotors rigidly joined to one payload\n"
+       "rigidlift flies several quadrotors fixed to one payload as a single vehicle\n"
+       "(Chen, Shan, Liu 2022): an ESO position loop, a geometric attitude loop with\n"
+       "a disturbance observer and a weighted control allocation, run by a leader\n"
+       "that commands its followers over Wi-Fi. This package holds the firmware,\n"
+       "its systemd service and the shipped team files.")
+set(CPACK_DEBIAN_TESTS_PACKAGE_NAME rigidlift-tests)
+set(CPACK_DEBIAN_TESTS_PACKAGE_DEPENDS "${rigidlift_runtime_depends}, rigidlift (= ${PROJECT_VERSION})")
+string(CONCAT CPACK_COMPONENT_TESTS_DESCRIPTION
+       "on-target unit tests of the rigidlift flight firmware\n"
+       "The unit tests of rigidlift's control, HAL, drivers, console, tuning and\n"
+       "firmware modules, built for this board, with the data they read, and\n"
+       "/usr/libexec/rigidlift-tests/run-tests to run them all.")
+include(CPack)

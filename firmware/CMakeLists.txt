@@ -33,6 +33,7 @@ add_library(rigidlift_config STATIC
   config/param_overlay.cpp
   config/team_report.cpp
   config/role_params.cpp
+  config/service_env.cpp
 )
 target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware rigidlift_drivers tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
@@ -152,3 +153,7 @@ add_library(rigidlift_console STATIC console/line_editor.cpp console/output_buff
                                      console/console_server.cpp)
 target_include_directories(rigidlift_console PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_console PUBLIC Threads::Threads)
+
+# service/: the board's systemd unit and what the Debian package installs
+# around the binaries (scripts/package).
+add_subdirectory(service)

@@ -36,6 +36,7 @@
 #include "firmware/config/network_config.hpp"
 #include "firmware/config/param_overlay.hpp"
 #include "firmware/config/role_params.hpp"
+#include "firmware/config/service_env.hpp"
 #include "firmware/runtime/board_devices.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/runtime/runtime_console.hpp"
@@ -65,19 +66,6 @@ constexpr bool kSanitizerBuild = false;
 #else
 constexpr bool kSanitizerBuild = false;
 #endif
-
-// The id provisioned on the board (deployment), e.g. /etc/rigidlift/vehicle-id.
-int readVehicleIdFile(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw ConfigError(path, "vehicle-id", "cannot open the vehicle-id file");
-    long long id = 0;
-    std::string rest;
-    if (!(in >> id) || (in >> rest) || id < 1 || id > 65535) {
-        throw ConfigError(path, "vehicle-id",
-                          "must hold one integer 1..65535 (the vehicle's id in the team file)");
-    }
-    return static_cast<int>(id);
-}
 
 // --hal host --log DIR: the bus models' frames in DIR/can-ID.log (candump -l,
 // stamped with CLOCK_MONOTONIC as flight.csv's clock_ns), written by this
@@ -128,7 +116,7 @@ UdpLink openLink(const LinkEndpoints& e, const char* what) {
 int main(int argc, char** argv) {
     CLI::App app{"rigidlift flight firmware: one vehicle of the team"};
     std::string board_path, hal_name = "linux", world, log_dir, console_device;
-    std::string vehicle_file = "/etc/rigidlift/vehicle-id";
+    std::string vehicle_file = "/etc/rigidlift/vehicle";  // written by scripts/flash
     int vehicle_id = 0;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
     auto* id_option = app.add_option("--vehicle", vehicle_id, "this vehicle's id in the team file")

@@ -1,5 +1,9 @@
 // rigidlift-inspect BOARD.toml: print the team model and allocation as JSON.
-// Exit 0 on success, 2 on a bad board file (message on stderr).
+// rigidlift-inspect BOARD.toml --service-env (--vehicle ID | --vehicle-file F):
+// check the team file and this board's vehicle id as rigidlift-fw would, and
+// print the settings the service applies before starting it (KEY=VALUE lines,
+// firmware/service/rigidlift-prestart).
+// Exit 0 on success, 2 on a bad board file or id (message on stderr).
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -7,6 +11,7 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/parameters.hpp"
+#include "firmware/config/service_env.hpp"
 #include "firmware/config/team_report.hpp"
 
 int main(int argc, char** argv) {
@@ -14,9 +19,19 @@ int main(int argc, char** argv) {
     CLI::App app{"Print a team file's model, allocation and stability report as JSON"};
     std::string board;
     bool params_markdown = false;
+    bool service_env = false;
+    int vehicle_id = 0;
+    std::string vehicle_file;
     app.add_option("board", board, "team file (board/*.toml)");
     app.add_flag("--params-markdown", params_markdown,
                  "print the parameter reference table (Markdown, for the README) and exit");
+    app.add_flag("--service-env", service_env,
+                 "check the team file and the vehicle's id, print the service's settings");
+    auto* id_option = app.add_option("--vehicle", vehicle_id, "the vehicle's id (--service-env)")
+                          ->check(CLI::Range(1, 65535));
+    auto* file_option =
+        app.add_option("--vehicle-file", vehicle_file, "file holding the id (--service-env)");
+    id_option->excludes(file_option);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -33,6 +48,15 @@ int main(int argc, char** argv) {
     }
     try {
         const BoardConfig config = loadBoardConfig(board);
+        if (service_env) {
+            if (id_option->count() == 0 && file_option->count() == 0) {
+                std::cerr << "rigidlift-inspect: --service-env needs --vehicle or --vehicle-file\n";
+                return kExitBadInput;
+            }
+            if (id_option->count() == 0) vehicle_id = readVehicleIdFile(vehicle_file);
+            std::cout << serviceEnvironment(config, vehicle_id);
+            return 0;
+        }
         std::cout << teamReport(config).dump(2) << "\n";
         return 0;
     } catch (const ConfigError& e) {
