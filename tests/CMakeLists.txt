@@ -130,6 +130,11 @@ add_test(NAME campaign_tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # Every core: alone.
 set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+# scripts/flash against a real OpenSSH server the test starts on a loopback
+# port, installing into temporary roots (tests/flash/test_flash.py; systemctl
+# and, until scripts/package exists, the packages are stood in). About a minute.
+add_test(NAME flash_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_flash.py)
+set_tests_properties(flash_tests PROPERTIES TIMEOUT 300)
 # A paper-y flight's CAN bus log (candump -l) read back by python-can: RawCommand
 # at 1 kHz whose commands give back log.csv's thrusts (tests/sil/test_can_log.py).
 add_test(NAME can_log_tests
