@@ -135,6 +135,12 @@ set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 # and, until scripts/package exists, the packages are stood in). About a minute.
 add_test(NAME flash_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_flash.py)
 set_tests_properties(flash_tests PROPERTIES TIMEOUT 300)
+# scripts/campaign --sshloginfile: a campaign split between this machine and
+# the same kind of loopback sshd gives the local campaign.csv (8 flights of the
+# release rigidlift-sim, about 15 s).
+add_test(NAME campaign_ssh_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_campaign_ssh.py --sim ${campaign_sim})
+set_tests_properties(campaign_ssh_tests PROPERTIES TIMEOUT 300)
 # A paper-y flight's CAN bus log (candump -l) read back by python-can: RawCommand
 # at 1 kHz whose commands give back log.csv's thrusts (tests/sil/test_can_log.py).
 add_test(NAME can_log_tests
