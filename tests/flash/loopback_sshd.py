@@ -31,8 +31,10 @@ class LoopbackSshd:
         for key in (self.host_key, self.user_key):
             subprocess.run(["ssh-keygen", "-q", "-t", "ed25519", "-N", "", "-C", "rigidlift-test",
                             "-f", key], check=True)
-        with open(self.user_key + ".pub") as f, open(os.path.join(tmp, "authorized_keys"), "w") as a:
-            a.write(f.read())
+        with open(self.user_key + ".pub") as f:
+            public = f.read()
+        with open(os.path.join(tmp, "authorized_keys"), "w") as f:
+            f.write(public)
         self.path = ":".join(([path_first] if path_first else []) +
                              ["/usr/local/bin", "/usr/sbin", "/usr/bin", "/sbin", "/bin"])
         if os.geteuid() == 0:

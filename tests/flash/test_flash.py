@@ -14,6 +14,8 @@ Stood in, because the real thing cannot run here:
   flash itself needs no change: it is the same --package-dir, or no option).
 """
 import glob
+import importlib.machinery
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -29,6 +31,17 @@ BOARD = os.path.join(ROOT, "board", "qdrone-pair.toml")  # vehicles 1 and 2
 sys.path.insert(0, HERE)
 from loopback_sshd import LoopbackSshd  # noqa: E402
 from standin_debs import build_standin_debs  # noqa: E402
+
+
+def load_flash():
+    loader = importlib.machinery.SourceFileLoader("flash", FLASH)
+    spec = importlib.util.spec_from_loader("flash", loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+flash = load_flash()
 
 # The contract's install layout (/work/notes/issue14-contract.md).
 FIRMWARE_FILES = ["usr/bin/rigidlift-fw", "usr/bin/rigidlift-inspect", "usr/bin/rigidlift-gcs",
@@ -187,6 +200,16 @@ class Flash(unittest.TestCase):
                 self.assertEqual(sorted(os.listdir(root)), ["run"])
                 self.assertEqual(set(glob.glob("/tmp/rigidlift-flash.*")), before)  # no copy
 
+    def test_a_status_file_without_its_time_is_refused(self):
+        path = os.path.join(self.root, "run/rigidlift/status")
+        os.makedirs(os.path.dirname(path))
+        with open(path, "w") as f:
+            f.write("vehicle 1\nmode hover\narmed 0\nairborne 0\n")
+        r = self.flash("--vehicle", "1")
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        self.assertIn("has no time_ns", r.stderr)
+        self.assertUntouched(self.root)
+
     def test_a_stale_status_file_or_a_disarmed_firmware_does_not_refuse(self):
         self.status_file(self.root, armed=1, airborne=1, age_s=60)  # older than 5 s
         r = self.flash("--vehicle", "1")
@@ -223,7 +246,8 @@ class Flash(unittest.TestCase):
                             "2", "--dry-run"], capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("scripts/package --target aero", r.stdout.splitlines()[0])
-        self.assertIn("'DEBIAN_FRONTEND=noninteractive dpkg --force-confdef --force-confold -i", r.stdout)
+        self.assertIn("'DEBIAN_FRONTEND=noninteractive dpkg --force-confdef --force-confold -i",
+                      r.stdout)
 
     def test_all_flashes_every_vehicle_of_the_board_in_turn(self):
         roots = os.path.join(self.root, "vehicle-{id}")
@@ -260,6 +284,19 @@ class Flash(unittest.TestCase):
         self.assertIn("has no vehicle 9", r.stderr)
         self.assertEqual(os.listdir(self.root), [])
         self.assertEqual(self.logins(), logins)
+
+    def test_the_packages_are_the_last_lines_scripts_package_prints(self):
+        # The contract: scripts/package prints the .debs' paths on its last lines.
+        out = ("-- CPack: Create package\nbuild/aero/rigidlift_0.14.0_amd64.deb\n"
+               "build/aero/rigidlift-tests_0.14.0_amd64.deb\n")
+        self.assertEqual(flash.debs_of_package_output(out, "/src"),
+                         ["/src/build/aero/rigidlift_0.14.0_amd64.deb",
+                          "/src/build/aero/rigidlift-tests_0.14.0_amd64.deb"])
+        self.assertEqual(flash.debs_of_package_output("/o/rigidlift-tests_1_arm64.deb\n"
+                                                      "/o/rigidlift_1_arm64.deb\n", "/src"),
+                         ["/o/rigidlift_1_arm64.deb", "/o/rigidlift-tests_1_arm64.deb"])
+        with self.assertRaises(flash.Failed):
+            flash.debs_of_package_output("build/aero/rigidlift_0.14.0_amd64.deb\n", "/src")
 
     def test_help_says_remote_root_is_for_testing(self):
         r = subprocess.run([FLASH, "--help"], capture_output=True, text=True)
