@@ -37,12 +37,9 @@ class CampaignOverSsh(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.mkdtemp(prefix="rigidlift-campaign-ssh-")
+        cls.addClassCleanup(shutil.rmtree, cls.tmp, ignore_errors=True)
         cls.sshd = LoopbackSshd(cls.tmp)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.sshd.stop()
-        shutil.rmtree(cls.tmp, ignore_errors=True)
+        cls.addClassCleanup(cls.sshd.stop)
 
     def campaign(self, out, *extra):
         # Two scenarios x 4 seeds of the real sim: about 0.2 s a flight.

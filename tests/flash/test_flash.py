@@ -80,13 +80,10 @@ class Flash(unittest.TestCase):
         with open(os.path.join(cls.bin, "systemctl"), "w") as f:
             f.write(f'#!/bin/sh\necho "$(date +%s%N) $*" >> {cls.record}\n')
         os.chmod(os.path.join(cls.bin, "systemctl"), 0o755)
+        cls.addClassCleanup(shutil.rmtree, cls.tmp, ignore_errors=True)
         cls.sshd = LoopbackSshd(cls.tmp, path_first=cls.bin)
+        cls.addClassCleanup(cls.sshd.stop)
         cls.debs = packages(cls.tmp)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.sshd.stop()
-        shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def setUp(self):
         open(self.record, "w").close()
