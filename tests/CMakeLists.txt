@@ -130,10 +130,20 @@ add_test(NAME campaign_tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # Every core: alone.
 set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+# The board's packages (issue 14): scripts/test builds the aero ones with
+# scripts/package before ctest; RIGIDLIFT_PACKAGE_DIR names other ones.
+set(RIGIDLIFT_PACKAGE_DIR "${PROJECT_SOURCE_DIR}/build/aero" CACHE PATH
+    "the directory holding the rigidlift and rigidlift-tests .debs package_tests and flash_tests check")
+# lintian, dpkg --root into a temporary root, systemd-analyze verify, the
+# pre-start check (tests/package/test_package.py).
+add_test(NAME package_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/package/test_package.py
+                                    --deb-dir ${RIGIDLIFT_PACKAGE_DIR})
+set_tests_properties(package_tests PROPERTIES TIMEOUT 600)
 # scripts/flash against a real OpenSSH server the test starts on a loopback
 # port, installing into temporary roots (tests/flash/test_flash.py; systemctl
-# and, until scripts/package exists, the packages are stood in). About a minute.
-add_test(NAME flash_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_flash.py)
+# is stood in, and the packages of all but one test). A minute or two.
+add_test(NAME flash_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_flash.py
+                                  --deb-dir ${RIGIDLIFT_PACKAGE_DIR})
 set_tests_properties(flash_tests PROPERTIES TIMEOUT 300)
 # scripts/campaign --sshloginfile: a campaign split between this machine and
 # the same kind of loopback sshd gives the local campaign.csv (8 flights of the

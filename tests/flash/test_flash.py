@@ -7,12 +7,15 @@ installing into temporary roots (--remote-root: dpkg --root=DIR
 Stood in, because the real thing cannot run here:
 - systemctl: this machine has no systemd as PID 1, so a recording script,
   first on the sessions' PATH (sshd's SetEnv), logs each call with its time;
-- THE PACKAGES (for now): scripts/package does not exist yet on this branch, so
-  standin_debs.py builds two .debs in the contract's install layout with
-  dpkg-deb. TODO(integrator): once scripts/package lands, make packages() below
-  run `scripts/package --target aero` and use the two .debs it prints (the
-  flash itself needs no change: it is the same --package-dir, or no option).
+- variants of the packages: one test flashes the REAL packages scripts/package
+  built (--deb-dir, e.g. build/aero: ctest passes the one scripts/test builds)
+  and runs their real on-target tests on the "vehicle". The others need
+  packages the real build cannot give (a failing on-target test, a newer
+  version with a changed example conffile) or only exercise flash's own steps,
+  so standin_debs.py builds small .debs in the same install layout with
+  dpkg-deb: a flash of each takes seconds instead of a full test run.
 """
+import argparse
 import glob
 import importlib.machinery
 import importlib.util
@@ -51,6 +54,7 @@ FIRMWARE_FILES = ["usr/bin/rigidlift-fw", "usr/bin/rigidlift-inspect", "usr/bin/
                   "usr/lib/sysusers.d/rigidlift.conf", "etc/rigidlift/rigidlift.conf.example"]
 TESTS_FILES = ["usr/libexec/rigidlift-tests/run-tests", "usr/share/rigidlift/tests"]
 PASSED = "100% tests passed, 0 tests failed out of 2"
+REAL_DEBS = None  # --deb-dir: the packages scripts/package built
 
 
 def packages(tmp):
@@ -100,7 +104,8 @@ class Flash(unittest.TestCase):
 
     def flash(self, *args, debs="good", root=None, host=True):
         cmd = [FLASH, "--target", "aero", "--port", str(self.sshd.port),
-               "--package-dir", self.debs[debs], "--remote-root", root or self.root]
+               "--package-dir", REAL_DEBS if debs == "real" else self.debs[debs],
+               "--remote-root", root or self.root]
         for o in self.sshd.options():
             cmd += ["-o", o]
         if host:
@@ -162,6 +167,25 @@ class Flash(unittest.TestCase):
         self.assertIn(PASSED, r.stdout)
         self.assertIn("vehicle 2 flashed", r.stdout)
         self.assertEqual(set(glob.glob("/tmp/rigidlift-flash.*")), before)  # cleaned up
+
+    def test_the_real_packages_flash_and_their_on_target_tests_pass(self):
+        names = sorted(os.path.basename(p) for p in glob.glob(os.path.join(REAL_DEBS, "*.deb")))
+        self.assertEqual(len(names), 2, f"{REAL_DEBS}: run scripts/package --target aero")
+        version = names[0].split("_")[1]
+        r = self.flash("--vehicle", "1", "--board", BOARD, debs="real")
+        self.assertEqual(r.returncode, 0, r.stdout[-3000:] + r.stderr[-3000:])
+        self.assertEqual(self.installed(self.root), [f"rigidlift {version} installed",
+                                                     f"rigidlift-tests {version} installed"])
+        for path in FIRMWARE_FILES + TESTS_FILES:
+            self.assertTrue(os.path.exists(os.path.join(self.root, path)), path)
+        # The real postinst ran in the vehicle's root: the service's user, the unit enabled.
+        self.assertIn("\nrigidlift:", "\n" + read(os.path.join(self.root, "etc/passwd"), "r"))
+        self.assertTrue(os.path.islink(os.path.join(
+            self.root, "etc/systemd/system/multi-user.target.wants/rigidlift.service")))
+        self.assertEqual(read(os.path.join(self.root, "etc/rigidlift/vehicle")), b"1\n")
+        self.assertEqual([c for _, c in self.calls()], ["daemon-reload", "restart rigidlift.service"])
+        # The real on-target suites, every one passed.
+        self.assertRegex(r.stdout, r"100% tests passed, 0 tests failed out of [1-9]\d*")
 
     def test_reflash_keeps_a_changed_example_conffile_without_a_prompt(self):
         self.assertEqual(self.flash("--vehicle", "1").returncode, 0)
@@ -302,4 +326,8 @@ class Flash(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main()
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--deb-dir", required=True, help="where scripts/package put the real .debs")
+    args, rest = ap.parse_known_args()
+    REAL_DEBS = os.path.abspath(args.deb_dir)
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
