@@ -94,10 +94,16 @@ target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil_live CLI11::CLI11)
 # The board runtime: the real-time thread, the log thread, signals. Its
 # devices are the board's (runtime/board_devices: the drivers over hal/linux)
 # or bus models fed by a served world (sil/bus_devices).
+# libsystemd (sd_notify: READY=1, WATCHDOG=1 for rigidlift.service) is the
+# runtime's alone: never control/ or the flight core. scripts/bootstrap must
+# list libsystemd-dev (and libsystemd-dev:arm64 for the aarch64 sysroot).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp runtime/board_devices.cpp
-            runtime/runtime_console.cpp)
+            runtime/runtime_console.cpp runtime/service_notify.cpp runtime/status_file.cpp)
 target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_config rigidlift_drivers
-                      rigidlift_hal_linux rigidlift_tuning rigidlift_console)
+                      rigidlift_hal_linux rigidlift_tuning rigidlift_console
+                      PRIVATE PkgConfig::SYSTEMD)
 
 # fw_main is compiled once: rigidlift-fw and the allocation-trap build
 # (tests/noheap) link the same object.

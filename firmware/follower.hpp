@@ -74,6 +74,9 @@ class FollowerCore {
     const FollowerStatus& status() const noexcept { return status_; }
     const control::MixerOutput& mixer() const noexcept { return mix_; }
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
+    // The leader's latest command (fresh or not; all zero before the first):
+    // the runtime's status file tells from its leader_mode whether the team flies.
+    const link::FollowerCommand& lastCommand() const noexcept { return command_; }
 
   private:
     void receiveCommands(hal::Nanoseconds now) noexcept;

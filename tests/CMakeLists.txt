@@ -27,6 +27,8 @@ rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_co
                          rigidlift_gcs rigidlift_hal_host)
 # The parameter store and the console's commands (issue 13).
 rigidlift_add_test_suite(tuning_tests tuning rigidlift_tuning)
+# The board runtime's pure parts and files (watchdog gate, status file).
+rigidlift_add_test_suite(runtime_tests runtime rigidlift_runtime)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 # The serial console over real pseudo-terminals: the line editor, the server's
 # thread, and hal/linux's device and pty opening.
@@ -88,10 +90,12 @@ add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT
 
 # The real-time thread of rigidlift-fw allocates nothing after initialisation:
 # the same firmware linked with an allocation trap (tests/noheap/rt_alloc_trap.cpp)
+# and a test-only stall of the real-time thread (tests/noheap/rt_stall_hook.cpp)
 # flies in the live SIL tests; the trap's own test proves it catches an allocation.
 add_executable(rigidlift-fw-alloctrap $<TARGET_OBJECTS:rigidlift_fw_main>
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
-                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_stall_hook.cpp)
 target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
 add_executable(rt_alloc_trap_selftest ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap_selftest.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp

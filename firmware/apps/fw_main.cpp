@@ -1,6 +1,6 @@
 // rigidlift-fw --board BOARD.toml [--vehicle ID | --vehicle-file PATH]
 //              [--hal linux|host] [--world HOST:PORT] [--log DIR]
-//              [--console DEVICE|pty]
+//              [--console DEVICE|pty] [--status-file PATH]
 // One vehicle's flight firmware as a process: its role comes from the team
 // file at boot, its links are the team file's [network] endpoints (moved onto
 // loopback with --world, see firmware/config/network_config.hpp), its devices the
@@ -11,6 +11,9 @@
 // new pseudo-terminal whose name goes to stderr) tunes the parameters at run
 // time; `save` writes BOARD.params.toml beside the team file, which this
 // program (and no other) applies at boot, whole or not at all.
+// Under systemd (rigidlift.service, Type=notify) the log thread sends READY=1
+// and the watchdog pings (firmware/runtime/flight_runtime.hpp); --status-file
+// PATH is rewritten about once a second for scripts/flash (status_file.hpp).
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
 #include <signal.h>
 #include <sys/random.h>
@@ -127,7 +130,7 @@ UdpLink openLink(const LinkEndpoints& e, const char* what) {
 
 int main(int argc, char** argv) {
     CLI::App app{"rigidlift flight firmware: one vehicle of the team"};
-    std::string board_path, hal_name = "linux", world, log_dir, console_device;
+    std::string board_path, hal_name = "linux", world, log_dir, console_device, status_file;
     std::string vehicle_file = "/etc/rigidlift/vehicle-id";
     int vehicle_id = 0;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
@@ -146,6 +149,9 @@ int main(int argc, char** argv) {
     app.add_option("--console", console_device,
                    "the leader's tuning console: a serial device (at [console] baud) or \"pty\" "
                    "(a new pseudo-terminal, named on stderr)");
+    app.add_option("--status-file", status_file,
+                   "rewritten about once a second (tmp + rename): vehicle, role, mode, armed, "
+                   "airborne, time_ns; removed at exit");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -269,6 +275,8 @@ int main(int argc, char** argv) {
         options.realtime.lock_memory = !kSanitizerBuild;
         options.log_dir = log_dir;
         options.devices = device_tasks;
+        options.status_file = status_file;
+        options.vehicle_id = vehicle_id;
         runtime::FlightRuntime runtime(vehicle, board, clock, *io.motors, options);
         if (!console_device.empty() && me->role != Role::kLeader) {
             std::cerr << "rigidlift-fw: --console: the console runs on the leader (vehicle "

@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -15,6 +16,9 @@
 #include "base/time.hpp"
 #include "firmware/record/csv_writer.hpp"
 #include "firmware/record/flight_record.hpp"
+#include "firmware/runtime/service_notify.hpp"
+#include "firmware/runtime/status_file.hpp"
+#include "firmware/runtime/watchdog_gate.hpp"
 
 namespace rigidlift::firmware::runtime {
 namespace {
@@ -22,6 +26,13 @@ namespace {
 constexpr hal::Nanoseconds kFlushPeriod = 1'000'000'000;
 constexpr hal::Nanoseconds kLogPoll = 5'000'000;
 constexpr std::uint64_t kStatusEveryTicks = 100;  // the console's status at 10 Hz
+constexpr hal::Nanoseconds kStatusFilePeriod = 1'000'000'000;
+
+std::int64_t realtimeNs() {
+    timespec ts{};
+    ::clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
 
 struct RuntimeEvent {
     ShutdownEvent kind = ShutdownEvent::kStopRequested;
@@ -38,7 +49,11 @@ struct FlightRuntime::Shared {
     base::SpscRing<RuntimeEvent, 64> events;
     std::atomic<std::uint64_t> dropped{0};
     std::atomic<bool> realtime_done{false};
-    base::LatestValue<tuning::StatusSnapshot> status;
+    base::LatestValue<tuning::StatusSnapshot> status;  // read by the console thread
+    base::LatestValue<ServiceStatus> service;          // read by the log thread
+    // Ticks the real-time thread has run: its progress, which the log thread
+    // watches before each systemd watchdog ping. One relaxed store a tick.
+    std::atomic<std::uint64_t> rt_ticks{0};
     std::unique_ptr<CsvWriter> flight_log;
     std::unique_ptr<CsvWriter> attitude_log;
     std::unique_ptr<CsvWriter> follower_log;
@@ -171,6 +186,27 @@ void FlightRuntime::realtimeLoop() noexcept {
             status.timing.tick_max = tick_max;
             s.status.publish(status);
         }
+        if (tick % kStatusEveryTicks == 0) {
+            ServiceStatus service;
+            service.valid = true;
+            if (leader != nullptr) {
+                const Mode mode = leader->status().mode;
+                service.mode = modeName(mode);
+                service.armed = motorsEnabled(mode);
+                service.airborne = airborneMode(mode);
+            } else {
+                // A follower's own state (idle, following, command_loss, ...);
+                // armed while its motors run, airborne while it follows a
+                // leader in the air or ramps its thrust down after losing it.
+                const FollowerStatus& f = follower->status();
+                service.mode = followerStateName(f.state);
+                service.armed = f.motors_enabled;
+                service.airborne = (f.state == FollowerState::kFollowing &&
+                                    airborneMode(follower->lastCommand().leader_mode)) ||
+                                   f.state == FollowerState::kCommandLoss;
+            }
+            s.service.publish(service);
+        }
         // The row after the 100 Hz slot 0 (mode and position loop) has run.
         if (base::inSlowSlot(tick, 0)) {
             if (leader != nullptr) {
@@ -188,6 +224,7 @@ void FlightRuntime::realtimeLoop() noexcept {
             tick_window_max = 0;
         }
         ++tick;
+        s.rt_ticks.store(tick, std::memory_order_relaxed);
         const hal::Nanoseconds duration = clock_.now() - start;
         tick_max = std::max(tick_max, duration);
         tick_window_max = std::max(tick_window_max, duration);
@@ -237,6 +274,16 @@ void FlightRuntime::logLoop() noexcept {
     AttitudeRecord attitude;
     FollowerRecord follower;
     RuntimeEvent event;
+    const ServiceNotifier notifier = ServiceNotifier::fromEnvironment();
+    // sd_watchdog_enabled(3): ping at half the timeout. Without a watchdog the
+    // gate still runs (it says so on stderr when the thread stalls).
+    const hal::Nanoseconds ping_period =
+        notifier.watchdogEnabled() ? notifier.watchdogTimeout() / 2 : kFlushPeriod;
+    WatchdogGate gate(ping_period, options_.realtime_stall_limit);
+    bool ready = false;
+    hal::Nanoseconds last_status_file = 0;
+    const std::string who = "vehicle " + std::to_string(options_.vehicle_id) + " (" +
+                            (vehicle_.role() == Role::kLeader ? "leader" : "follower") + ")";
     for (;;) {
         // Read the flag before draining: everything pushed before it was set
         // is drained in this pass.
@@ -266,7 +313,53 @@ void FlightRuntime::logLoop() noexcept {
             }
             last_flush = now;
         }
-        if (last_pass) break;
+        // systemd: ready once the real-time thread has run a tick; then the
+        // watchdog pings while its tick counter moves.
+        const std::uint64_t rt_ticks = s.rt_ticks.load(std::memory_order_relaxed);
+        if (!ready && rt_ticks > 0 && !last_pass) {
+            notifier.ready(who + " running");
+            ready = true;
+        }
+        if (ready && !last_pass) {
+            const WatchdogGate::Decision d = gate.step(now, rt_ticks);
+            if (d.event == WatchdogGate::Event::kStalled) {
+                const std::string text = "real-time thread stalled (no tick for " +
+                                         std::to_string(options_.realtime_stall_limit / 1'000'000) +
+                                         " ms): systemd watchdog pings stopped";
+                std::fprintf(stderr, "rigidlift-fw: %s\n", text.c_str());
+                notifier.status(text);
+            } else if (d.event == WatchdogGate::Event::kResumed) {
+                const std::string text = "real-time thread running again: watchdog pings resumed";
+                std::fprintf(stderr, "rigidlift-fw: %s\n", text.c_str());
+                notifier.status(text);
+            }
+            if (d.ping && notifier.watchdogEnabled()) notifier.watchdog();
+        }
+        if (!options_.status_file.empty() && !last_pass &&
+            now - last_status_file >= kStatusFilePeriod) {
+            const ServiceStatus& st = s.service.latest();
+            if (st.valid) {
+                std::string error;
+                if (!writeFileAtomically(
+                        options_.status_file,
+                        formatStatusFile(options_.vehicle_id, vehicle_.role() == Role::kLeader, st,
+                                         realtimeNs()),
+                        error)) {
+                    // Said once; flying goes on (the file serves the flash tool only).
+                    if (!report_.status_file_error)
+                        std::fprintf(stderr, "rigidlift-fw: --status-file: %s\n", error.c_str());
+                    report_.status_file_error = true;
+                }
+                last_status_file = now;
+            }
+        }
+        if (last_pass) {
+            if (ready) notifier.stopping();
+            // The motors are off and the process is leaving: no status at all
+            // says "not running" at once, without waiting for the file to age 5 s.
+            if (!options_.status_file.empty()) ::unlink(options_.status_file.c_str());
+            break;
+        }
         timespec ts{0, kLogPoll};
         ::nanosleep(&ts, nullptr);
     }

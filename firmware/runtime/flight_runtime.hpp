@@ -7,6 +7,12 @@
 // it is named kRealtimeThreadName from that moment on, which is how the
 // allocation-trap build (tests/noheap/rt_alloc_trap.cpp) finds it.
 //
+// systemd (rigidlift.service, Type=notify): the log thread sends READY=1
+// once the real-time thread has run its first tick, and WATCHDOG=1 every
+// half WATCHDOG_USEC while that thread's tick counter moves (watchdog_gate.hpp);
+// the real-time thread only stores its counter, one relaxed atomic store a
+// tick. Nothing is sent without NOTIFY_SOCKET (service_notify.hpp).
+//
 // Shutdown (requestStop, e.g. from SIGINT or SIGTERM): firmware/shutdown.hpp's
 // sequence, with timeouts.shutdown_landing, at the top of every tick. Either way the logs are
 // drained, flushed and fsync'ed before run() returns.
@@ -40,6 +46,13 @@ struct RuntimeOptions {
     // The drivers' background work and after-tick hook (firmware/device_tasks.hpp);
     // null when the devices need none.
     DeviceTasks* devices = nullptr;
+    // --status-file: written by the log thread about once a second (status_file.hpp);
+    // empty: none. `vehicle_id` is the id it names.
+    std::string status_file;
+    int vehicle_id = 0;
+    // The real-time thread counts as stalled, and the systemd watchdog pings
+    // stop, when its tick counter has not moved for longer than this.
+    hal::Nanoseconds realtime_stall_limit = 100'000'000;  // 100 ticks
 };
 
 struct RuntimeReport {
@@ -50,6 +63,7 @@ struct RuntimeReport {
     std::uint64_t log_records_dropped = 0;  // rings full: the log thread fell 2.5 s behind
     bool log_write_error = false;
     bool shutdown_timed_out = false;
+    bool status_file_error = false;  // a write of --status-file failed at least once
     std::string realtime_warnings;
 };
 
