@@ -186,6 +186,20 @@ class LiveTeam {
                           scenario_, "--port", std::to_string(port_), "--out", dir_},
                          dir_ + "/world.out");
     }
+    // More options for vehicle `id`'s rigidlift-fw (e.g. --status-file), before startVehicles.
+    void addVehicleArgs(int id, const std::vector<std::string>& args) {
+        auto& extra = extra_args_[id];
+        extra.insert(extra.end(), args.begin(), args.end());
+    }
+    // Vehicle k's process started again with the same options, as systemd's
+    // Restart=on-failure would, but logging to `log_dir` (its first run's logs
+    // stay) and writing its output to DIR/vehicle-ID-restart.out.
+    void restartVehicle(std::size_t k, const std::string& log_dir) {
+        std::vector<std::string> args = vehicle_args_[k];
+        for (std::size_t a = 0; a + 1 < args.size(); ++a)
+            if (args[a] == "--log") args[a + 1] = log_dir;
+        vehicles_[k] = Process(args, dir_ + "/vehicle-" + std::to_string(ids_[k]) + "-restart.out");
+    }
     // `leader_console`: the leader (ids' first) gets --console pty, as scripts/sil --live does.
     void startVehicles(bool leader_console = false) {
         for (int id : ids_) {
@@ -204,6 +218,10 @@ class LiveTeam {
                 args.push_back("--console");
                 args.push_back("pty");
             }
+            const auto extra = extra_args_.find(id);
+            if (extra != extra_args_.end())
+                args.insert(args.end(), extra->second.begin(), extra->second.end());
+            vehicle_args_.push_back(args);
             vehicles_.emplace_back(args, dir_ + "/vehicle-" + std::to_string(id) + ".out");
         }
     }
@@ -254,6 +272,8 @@ class LiveTeam {
     std::string dir_;
     Process world_;
     std::vector<Process> vehicles_;
+    std::map<int, std::vector<std::string>> extra_args_;
+    std::vector<std::vector<std::string>> vehicle_args_;
     Process gcs_;
     long long gcs_started_ns_ = 0;
 };
