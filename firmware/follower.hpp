@@ -18,7 +18,9 @@
 //     rather than to hold a stale command forever or to cut at once;
 //   - commands that arrive again are followed again at once.
 // A kill command stops the motors at once and latches until the leader
-// reports disarmed with the motors off.
+// reports disarmed with the motors off. A follower boots latched the same way
+// (awaiting_disarm): a process restarted while its team flies must not spin
+// up mid-air on the share the leader was asking of a dead vehicle.
 //
 // Parameter push (PROTOCOL.md, FollowerParams): a FollowerParams for this
 // follower with another revision than the one it runs is proposed to its

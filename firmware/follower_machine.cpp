@@ -18,6 +18,8 @@ const char* followerStateName(FollowerState s) noexcept {
             return "stopped";
         case FollowerState::kKilled:
             return "killed";
+        case FollowerState::kAwaitingDisarm:
+            return "awaiting_disarm";
     }
     return "unknown";
 }
@@ -34,7 +36,7 @@ const FollowerMachineOutput& FollowerMachine::step(const FollowerMachineParams& 
 
     if (fresh && command->kill) {
         state = FollowerState::kKilled;
-    } else if (state == FollowerState::kKilled) {
+    } else if (state == FollowerState::kKilled || state == FollowerState::kAwaitingDisarm) {
         // Latched until the leader says disarmed with its motors off.
         if (fresh && !command->motors_enabled && command->leader_mode == link::Mode::kDisarmed)
             state = FollowerState::kIdle;

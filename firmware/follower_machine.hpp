@@ -3,6 +3,12 @@
 // out. No clock of its own, no I/O, so every path is tested (follower.hpp
 // says what each state means for the team).
 //
+//   awaiting_disarm after boot: motors off until the leader has been heard
+//                   disarmed with its motors off. A process restarted in
+//                   flight (systemd's Restart=on-failure, docs/service.md)
+//                   must not spin up mid-air on a command meant for a
+//                   vehicle that was dead: the team's thrust would step
+//                   without the leader deciding it
 //   idle/following  the leader's command, while it is at most
 //                   command_timeout old (link jitter is ridden through)
 //   command_loss    commands stopped while following: thrust ramps linearly
@@ -22,7 +28,14 @@
 
 namespace rigidlift::firmware {
 
-enum class FollowerState : std::uint8_t { kIdle, kFollowing, kCommandLoss, kStopped, kKilled };
+enum class FollowerState : std::uint8_t {
+    kIdle,
+    kFollowing,
+    kCommandLoss,
+    kStopped,
+    kKilled,
+    kAwaitingDisarm,
+};
 
 const char* followerStateName(FollowerState s) noexcept;
 
@@ -49,7 +62,7 @@ class FollowerMachine {
     const FollowerMachineOutput& output() const noexcept { return out_; }
 
   private:
-    FollowerMachineOutput out_{};
+    FollowerMachineOutput out_{FollowerState::kAwaitingDisarm};
     control::Vec4 loss_start_u_ = control::Vec4::Zero();
     hal::Nanoseconds loss_started_ = 0;
 };

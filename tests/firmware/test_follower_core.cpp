@@ -41,6 +41,9 @@ struct FollowerRig {
         io.peers[0] = &link.b();
         follower = std::make_unique<FollowerCore>(params, io);
     }
+    // Booted on the ground: the leader is heard disarmed first, which a
+    // follower needs before it follows (FollowerMachine's boot latch).
+    void bootOnTheGround();
     void push(const link::FollowerParams& p) {
         sendMessage(link.a(), leader_stamp, link::MessageType::kFollowerParams, p, clock.now());
     }
@@ -90,12 +93,19 @@ link::FollowerParams pushed(std::uint16_t target, std::uint32_t revision) {
 // boundary, and reported by the next health (100 Hz: at most 10 ticks later).
 constexpr int kConfirmWithinTicks = 1 + 1 + 10;
 
+void FollowerRig::bootOnTheGround() {
+    const link::FollowerCommand c = disarmedCommand(static_cast<std::uint16_t>(params.own_id));
+    tick(&c);
+    healths = 0;  // the boot tick's; the tests count their own
+}
+
 }  // namespace
 
 TEST_GROUP(FollowerCore){};
 
 TEST(FollowerCore, AppliesTheLeadersInputThroughItsMixerAndReportsHealth) {
     FollowerRig r;
+    r.bootOnTheGround();
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
     for (int k = 0; k < 100; ++k) r.tick(&c);
     CHECK(r.follower->status().state == FollowerState::kFollowing);
@@ -108,12 +118,14 @@ TEST(FollowerCore, AppliesTheLeadersInputThroughItsMixerAndReportsHealth) {
     LONGS_EQUAL(10, r.healths);  // 100 Hz
     CHECK(r.health.imu_healthy);
     CHECK(r.health.mode == link::Mode::kFlying);
-    // The last health left on tick 90 (slot 0), after its 91st command.
-    LONGS_EQUAL(91, r.health.commands_received);
+    // The boot's disarmed command was tick 0 (slot 0); the hovers are ticks
+    // 1..100, so the last health left on tick 100 (slot 0), after the 101st command.
+    LONGS_EQUAL(101, r.health.commands_received);
 }
 
 TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {
     FollowerRig r;
+    r.bootOnTheGround();
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
     for (int k = 0; k < 100; ++k) r.tick(&c);
     CHECK(r.health.esc_fault == hal::EscFault::kNone);
@@ -128,15 +140,17 @@ TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {
 
 TEST(FollowerCore, IgnoresCommandsForAnotherVehicle) {
     FollowerRig r;
+    r.bootOnTheGround();
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id + 1));
     for (int k = 0; k < 50; ++k) r.tick(&c);
     CHECK(r.follower->status().state == FollowerState::kIdle);
     CHECK_FALSE(r.motors.armed);
-    LONGS_EQUAL(0, r.follower->status().commands_received);
+    LONGS_EQUAL(1, r.follower->status().commands_received);  // the boot's own, none since
 }
 
 TEST(FollowerCore, LosingTheLeaderRampsDownOverCommandHold) {
     FollowerRig r;
+    r.bootOnTheGround();
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
     for (int k = 0; k < 100; ++k) r.tick(&c);
     const hal::Nanoseconds timeout = r.params.tunables.machine.command_timeout;
@@ -154,6 +168,7 @@ TEST(FollowerCore, LosingTheLeaderRampsDownOverCommandHold) {
 
 TEST(FollowerCore, TunablesTakeEffectAtTheNextTickBoundary) {
     FollowerRig r;
+    r.bootOnTheGround();
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
     for (int k = 0; k < 10; ++k) r.tick(&c);
     FollowerTunables t = r.follower->tunables();
@@ -168,6 +183,7 @@ TEST(FollowerCore, TunablesTakeEffectAtTheNextTickBoundary) {
 
 TEST(FollowerCore, ALocalStopHoldsWhateverTheLeaderSends) {
     FollowerRig r;
+    r.bootOnTheGround();
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
     for (int k = 0; k < 10; ++k) r.tick(&c);
     r.follower->stopMotors();
@@ -185,6 +201,7 @@ TEST(FollowerCore, ReportsItsBootValuesAsRevisionZero) {
 
 TEST(FollowerCore, APushedRevisionIsInForceFromTheNextBoundaryAndConfirmedWithinNTicks) {
     FollowerRig r;
+    r.bootOnTheGround();
     const auto id = static_cast<std::uint16_t>(r.params.own_id);
     const link::FollowerCommand idle = disarmedCommand(id);
     for (int k = 0; k < 13; ++k) r.tick(&idle);  // mid-way between two health reports
@@ -210,6 +227,7 @@ TEST(FollowerCore, APushedRevisionIsInForceFromTheNextBoundaryAndConfirmedWithin
 
 TEST(FollowerCore, RefusesAPushWhileFollowingAndTakesItOnceTheMotorsAreOff) {
     FollowerRig r;
+    r.bootOnTheGround();
     const auto id = static_cast<std::uint16_t>(r.params.own_id);
     const link::FollowerCommand hover = hoverCommand(id);
     for (int k = 0; k < 20; ++k) r.tick(&hover);
@@ -241,6 +259,7 @@ TEST(FollowerCore, RefusesAPushWhileFollowingAndTakesItOnceTheMotorsAreOff) {
 
 TEST(FollowerCore, APushOfTheRevisionInForceIsANoOpAndAnotherVehiclesIsIgnored) {
     FollowerRig r;
+    r.bootOnTheGround();
     const auto id = static_cast<std::uint16_t>(r.params.own_id);
     const link::FollowerCommand idle = disarmedCommand(id);
     r.push(pushed(static_cast<std::uint16_t>(id + 1), 9));

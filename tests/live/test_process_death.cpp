@@ -204,7 +204,7 @@ TEST(ProcessDeath, LeaderKilledFollowerRampsDownRestartedLeaderBootsDisarmed) {
 // leader's commands, which enable its motors in failsafe; docs/service.md
 // says why this is not safe. The leader lands, disarms, and says so in its
 // status file.
-TEST(ProcessDeath, FollowerKilledLeaderFailsafeRestartedFollowerRejoinsTheDescent) {
+TEST(ProcessDeath, FollowerKilledLeaderFailsafeRestartedFollowerStaysOffUntilTheTeamDisarms) {
     const firmware::BoardConfig b = firmware::loadBoardConfig(test::source(kBoard));
     const std::string dir = dirFor("followerdeath");
     test::LiveTeam team(test::source(kBoard), test::source(kScenario), {1, 2}, 38000, dir);
@@ -243,30 +243,32 @@ TEST(ProcessDeath, FollowerKilledLeaderFailsafeRestartedFollowerRejoinsTheDescen
     CHECK_TEXT(failsafe_delay >= b.timeouts.follower - 0.011,
                std::to_string(failsafe_delay).c_str());
 
-    // The restarted follower follows the first fresh command, here the
-    // failsafe descent's, with its motors enabled at once, mid-air: the
-    // leader's commands were waiting in its socket, so it follows from its
-    // first logged tick. This pins today's behaviour, which docs/service.md
-    // reports as unsafe: the follower never saw the team disarmed since its boot.
+    // The restarted follower booted while its leader flew the failsafe
+    // descent and asked the dead vehicle for its full thrust: its motors stay
+    // off (awaiting_disarm) until it hears the leader disarmed, motors off,
+    // after the landing (FollowerMachine's boot latch). It never followed.
     const Csv f = test::readCsv(team.vehicleDir(2) + "-restart/follower.csv");
     CHECK(f.rows.size() > 10);
-    const long follows = firstRow(f, "state", "following", 0);
-    CHECK_TEXT(follows >= 0, "the restarted follower never followed");
-    CHECK(f.num(static_cast<std::size_t>(follows), "f") > 1.0);
-    const long long follows_ns = clockAt(f, follows);
-    // The leader was in failsafe (airborne) when the restarted follower took its thrust.
-    long leader_row = -1;
-    for (std::size_t r = 0; r < l.rows.size(); ++r)
-        if (static_cast<long long>(l.num(r, "clock_ns")) <= follows_ns)
-            leader_row = static_cast<long>(r);
-    CHECK(leader_row >= 0);
-    CHECK_EQUAL(std::string("failsafe"), l.text(static_cast<std::size_t>(leader_row), "mode"));
+    CHECK_EQUAL(std::string("awaiting_disarm"), f.text(0, "state"));
+    CHECK_EQUAL(-1L, firstRow(f, "state", "following", 0));
+    const long released = firstRow(f, "state", "idle", 0);
+    CHECK_TEXT(released > 0, "the restarted follower never heard the team disarmed");
+    for (long r = 0; r < released; ++r) {
+        CHECK_EQUAL(std::string("awaiting_disarm"), f.text(static_cast<std::size_t>(r), "state"));
+        DOUBLES_EQUAL(0.0, f.num(static_cast<std::size_t>(r), "f"), 0.0);
+    }
+    // It was released only once the leader had landed and disarmed.
+    const long long released_ns = clockAt(f, released);
+    const long disarmed_row = firstRow(l, "mode", "disarmed", killed_at);
+    CHECK(disarmed_row > 0);
+    CHECK_TEXT(clockAt(l, disarmed_row) <= released_ns,
+               "the restarted follower was released before the leader disarmed");
     std::printf(
         "\n  follower killed: leader failsafe %.3f s after the kill; restarted follower "
-        "follows %.3f s after its restart (first row %.3f s), %.2f N\n",
-        failsafe_delay, 1e-9 * static_cast<double>(follows_ns - restarted_at),
-        1e-9 * static_cast<double>(clockAt(f, 0) - restarted_at),
-        f.num(static_cast<std::size_t>(follows), "f"));
+        "(first row %.3f s after its restart) kept its motors off, released %.3f s after "
+        "the leader disarmed\n",
+        failsafe_delay, 1e-9 * static_cast<double>(clockAt(f, 0) - restarted_at),
+        1e-9 * static_cast<double>(released_ns - clockAt(l, disarmed_row)));
     const Csv world = test::readCsv(dir + "/world.csv");
     CHECK(world.rows.size() > 0);
     std::printf("  world: crashed %g at the end, z %.3f m\n",
