@@ -19,7 +19,17 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 option(RIGIDLIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RIGIDLIFT_BUILD_TESTS "Build the unit tests" ON)
 option(RIGIDLIFT_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" ON)
+# A flight board's build (the aero and aarch64 presets): rigidlift-fw carries no
+# simulator code (no hal/host, no bus models, no --hal host / --world), only the
+# unit tests that run on the board are built, and they find their data relative
+# to their own executable (tests/test_data.hpp), never in this source tree.
+option(RIGIDLIFT_BOARD_BUILD "Build for a flight board: no simulator in rigidlift-fw" OFF)
 
+if(RIGIDLIFT_BOARD_BUILD)
+  # The board's binaries carry no path of this machine: __FILE__ (in every
+  # CppUTest assertion) and the debug info name files relative to the tree.
+  add_compile_options(-ffile-prefix-map=${PROJECT_SOURCE_DIR}/=)
+endif()
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(RIGIDLIFT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -100,11 +100,19 @@ target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_config
                       rigidlift_hal_linux rigidlift_tuning rigidlift_console)
 
 # fw_main is compiled once: rigidlift-fw and the allocation-trap build
-# (tests/noheap) link the same object.
+# (tests/noheap) link the same object. A board build's has no `--hal host` and
+# links neither the bus models nor hal/host (tests/fw_has_no_simulator.sh).
+if(RIGIDLIFT_BOARD_BUILD)
+  set(rigidlift_fw_sil "")
+else()
+  set(rigidlift_fw_sil rigidlift_bus_devices)
+endif()
 add_library(rigidlift_fw_main OBJECT apps/fw_main.cpp)
-target_link_libraries(rigidlift_fw_main PUBLIC rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
+target_link_libraries(rigidlift_fw_main PUBLIC rigidlift_runtime ${rigidlift_fw_sil} CLI11::CLI11)
+target_compile_definitions(rigidlift_fw_main
+                           PRIVATE RIGIDLIFT_WITH_SIL_HAL=$<IF:$<BOOL:${RIGIDLIFT_BOARD_BUILD}>,0,1>)
 add_executable(rigidlift-fw $<TARGET_OBJECTS:rigidlift_fw_main>)
-target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
+target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime ${rigidlift_fw_sil} CLI11::CLI11)
 
 # The same team with its links on real UDP sockets over loopback (hal/linux):
 # what the timing benchmarks run (tests/bench, rigidlift-rtbench).
@@ -113,7 +121,11 @@ target_link_libraries(rigidlift_sil_udp PUBLIC rigidlift_sil rigidlift_hal_linux
 
 # The 1 kHz real-time loop benchmark: the leader's tick (or the bare timer) on
 # SCHED_FIFO for S seconds, wake-up lateness and per-tick CPU time.
-add_executable(rigidlift-rtbench apps/rtbench_main.cpp)
+# Not built for a board: it flies the SIL's UDP team.
+if(RIGIDLIFT_BOARD_BUILD)
+  set(rigidlift_rtbench_exclude EXCLUDE_FROM_ALL)
+endif()
+add_executable(rigidlift-rtbench ${rigidlift_rtbench_exclude} apps/rtbench_main.cpp)
 target_link_libraries(rigidlift-rtbench PRIVATE rigidlift_sil_udp CLI11::CLI11)
 
 # The ground station (rigidlift-gcs): the workstation side. It links the

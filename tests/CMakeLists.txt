@@ -7,9 +7,21 @@ function(rigidlift_add_test_suite name folder)
   add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp ${sources})
   target_link_libraries(${name} PRIVATE ${ARGN} PkgConfig::CPPUTEST)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                             RIGIDLIFT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  if(RIGIDLIFT_BOARD_BUILD)
+    # No path of this machine: the data beside the executable (tests/test_data.hpp).
+    target_compile_definitions(${name} PRIVATE RIGIDLIFT_TEST_DATA_RELOCATABLE=1)
+    add_dependencies(${name} rigidlift_test_data)
+  else()
+    target_compile_definitions(${name} PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                               RIGIDLIFT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  endif()
   add_test(NAME ${name} COMMAND ${name} -c)
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    # The programs a test runs (rigidlift-inspect, rigidlift-gcs) run under the
+    # same emulator: no binfmt_misc here (tests/test_data.hpp).
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator_words)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "RIGIDLIFT_TEST_EMULATOR=${emulator_words}")
+  endif()
 endfunction()
 
 rigidlift_add_test_suite(base_tests base rigidlift_base Threads::Threads)
@@ -34,6 +46,8 @@ rigidlift_add_test_suite(console_tests console rigidlift_console rigidlift_hal_l
 # The driver tests run the drivers against their bus models (hal/host).
 rigidlift_add_test_suite(drivers_tests drivers rigidlift_drivers rigidlift_hal_host)
 # Scenario tests: whole flights of the real firmware in the lockstep simulator.
+# Host builds only (the SIL's), as is everything after tests/board_tests.cmake.
+if(NOT RIGIDLIFT_BOARD_BUILD)
 rigidlift_add_test_suite(sil_tests sil rigidlift_sil_live rigidlift_sil_udp)
 add_dependencies(sil_tests rigidlift-sim)
 
@@ -44,6 +58,7 @@ add_executable(noheap_tests ${CMAKE_CURRENT_SOURCE_DIR}/noheap/noheap_main.cpp
 target_link_libraries(noheap_tests PRIVATE rigidlift_sil rigidlift_sil_udp)
 target_compile_definitions(noheap_tests PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME noheap_tests COMMAND noheap_tests)
+endif()
 # The firmware tests run rigidlift-inspect as a real process.
 add_dependencies(firmware_tests rigidlift-inspect rigidlift-gcs)
 
@@ -80,8 +95,15 @@ endfunction()
 # and its binary defines no simulator symbol; rigidlift-sim is the check's control.
 rigidlift_link_closure(rigidlift-gcs gcs_closure)
 add_test(NAME gcs_links_no_simulator
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/gcs_links_no_simulator.sh
+         COMMAND env NM=${CMAKE_NM} sh ${CMAKE_CURRENT_SOURCE_DIR}/gcs_links_no_simulator.sh
                  $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:rigidlift-sim> ${gcs_closure})
+
+# A flight board's build: its own checks, install rules and nothing of the host
+# SIL's tests below (live, campaigns, allocation trap, layering).
+if(RIGIDLIFT_BOARD_BUILD)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/board_tests.cmake)
+  return()
+endif()
 
 # Architecture: the include arrows of docs/architecture.md (control -> nothing of ours, ...).
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT_SOURCE_DIR})

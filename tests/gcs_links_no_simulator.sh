@@ -8,7 +8,9 @@
 # The same symbol check must find both namespaces in rigidlift-sim (the
 # control), so a stripped binary or a wrong pattern cannot pass vacuously.
 #   gcs_links_no_simulator.sh GCS_BINARY SIM_BINARY CLOSURE...
+# NM (environment): the target's nm (aarch64-linux-gnu-nm for the cross build).
 set -u
+NM=${NM:-nm}
 gcs=$1
 sim=$2
 shift 2
@@ -23,11 +25,11 @@ for lib in "$@"; do
 done
 # Defined symbols only (T/D/B/R/W...): what the binary carries, not what it names.
 simulator_symbols() {
-    nm -C --defined-only "$1" | grep -E 'rigidlift::(firmware::sil|hal::host)::' |
+    "$NM" -C --defined-only "$1" | grep -E 'rigidlift::(firmware::sil|hal::host)::' |
         grep -v 'rigidlift::hal::host::wire::'
 }
 for ns in 'rigidlift::firmware::sil::' 'rigidlift::hal::host::'; do
-    if ! nm -C --defined-only "$sim" | grep -q "$ns"; then
+    if ! "$NM" -C --defined-only "$sim" | grep -q "$ns"; then
         echo "gcs_links_no_simulator: the control $sim has no $ns symbol: check the check" >&2
         status=1
     fi

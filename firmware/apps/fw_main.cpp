@@ -12,6 +12,9 @@
 // time; `save` writes BOARD.params.toml beside the team file, which this
 // program (and no other) applies at boot, whole or not at all.
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
+// A board build (RIGIDLIFT_WITH_SIL_HAL 0: the aero and aarch64 presets) has no
+// --hal host and no --world, and links no simulator code (no hal/host, no bus
+// models): tests/fw_has_no_simulator.sh checks the binary.
 #include <signal.h>
 #include <sys/random.h>
 #include <sys/stat.h>
@@ -39,12 +42,18 @@
 #include "firmware/runtime/board_devices.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/runtime/runtime_console.hpp"
-#include "firmware/sil/bus_devices.hpp"
 #include "firmware/vehicle.hpp"
-#include "hal/host/world_client.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/serial_console.hpp"
 #include "hal/linux/udp_link.hpp"
+
+#ifndef RIGIDLIFT_WITH_SIL_HAL
+#error "RIGIDLIFT_WITH_SIL_HAL must be 0 (board build) or 1 (host build with --hal host)"
+#endif
+#if RIGIDLIFT_WITH_SIL_HAL
+#include "firmware/sil/bus_devices.hpp"
+#include "hal/host/world_client.hpp"
+#endif
 
 namespace {
 
@@ -79,6 +88,7 @@ int readVehicleIdFile(const std::string& path) {
     return static_cast<int>(id);
 }
 
+#if RIGIDLIFT_WITH_SIL_HAL
 // --hal host --log DIR: the bus models' frames in DIR/can-ID.log (candump -l,
 // stamped with CLOCK_MONOTONIC as flight.csv's clock_ns), written by this
 // thread from the ring the 1 kHz thread fills, every 50 ms and at the end.
@@ -115,6 +125,7 @@ class BusLogWriter {
     std::atomic<bool> stop_{false};
     std::thread thread_;
 };
+#endif
 
 UdpLink openLink(const LinkEndpoints& e, const char* what) {
     std::string error;
@@ -135,11 +146,17 @@ int main(int argc, char** argv) {
                           ->check(CLI::Range(1, 65535));
     app.add_option("--vehicle-file", vehicle_file,
                    "file holding the id when --vehicle is not given (provisioned on the board)");
+#if RIGIDLIFT_WITH_SIL_HAL
     app.add_option("--hal", hal_name, "devices: linux (the board's) or host (a served world)")
         ->check(CLI::IsMember({"linux", "host"}));
     app.add_option("--world", world,
                    "HOST:PORT of `rigidlift-sim --serve` (with --hal host); moves the team's "
                    "links onto that host's loopback ports");
+#else
+    // Kept so that a command line written for the host build's default still parses.
+    app.add_option("--hal", hal_name, "devices: linux (the board's)")
+        ->check(CLI::IsMember({"linux"}));
+#endif
     app.add_option("--log", log_dir,
                    "directory for flight.csv and attitude.csv (leader) or "
                    "follower.csv");
@@ -178,6 +195,7 @@ int main(int argc, char** argv) {
         const int team_index = static_cast<int>(me - board.vehicles.data());
 
         std::optional<LoopbackMap> map;
+#if RIGIDLIFT_WITH_SIL_HAL
         if (hal_name == "host") {
             if (world.empty()) {
                 std::cerr << "rigidlift-fw: --hal host needs --world HOST:PORT\n";
@@ -190,6 +208,7 @@ int main(int argc, char** argv) {
                 return kExitBadInput;
             }
         }
+#endif
 
         const VehicleLinks plan = vehicleLinks(board, vehicle_id, map ? &*map : nullptr);
         hal::linux_board::MonotonicClock clock;
@@ -216,12 +235,13 @@ int main(int argc, char** argv) {
             links.push_back(openLink(plan.peers[k], "team link"));
             io.peers[k] = &links.back();
         }
+        DeviceTasks* device_tasks = board_devices.get();
+#if RIGIDLIFT_WITH_SIL_HAL
         // --hal host: the same drivers over bus models fed by the served world.
         std::optional<hal::host::WorldClient> world_client;
         std::optional<sil::LiveBusDevices> host_devices;
         sil::BusLogRing bus_ring;
         std::optional<BusLogWriter> bus_log;
-        DeviceTasks* device_tasks = board_devices.get();
         if (map) {
             const int slot = vehicleSlot(team_index);
             links.push_back(openLink(LinkEndpoints{worldLinkClientEndpoint(*map, slot),
@@ -242,7 +262,9 @@ int main(int argc, char** argv) {
                 host_devices->logBusTo(bus_ring);
                 bus_log.emplace(f, bus_ring);
             }
-        } else {
+        } else
+#endif
+        {
             io.imu = &board_devices->imu();
             io.motors = &board_devices->motors();
         }
@@ -344,6 +366,7 @@ int main(int argc, char** argv) {
                   << " us, p99.9 <= " << us(r.lateness.quantileUpperBound(0.999)) << " us, max "
                   << us(r.lateness.max()) << " us; longest tick " << us(r.tick_max) << " us; "
                   << r.log_records_dropped << " log records dropped";
+#if RIGIDLIFT_WITH_SIL_HAL
         if (world_client)
             std::cerr << "; world link: " << world_client->counters().rejected
                       << " datagrams rejected";
@@ -354,6 +377,9 @@ int main(int argc, char** argv) {
         }
         if (bus_ring.dropped() > 0)
             std::cerr << "rigidlift-fw: " << bus_ring.dropped() << " CAN log frames dropped\n";
+#else
+        std::cerr << "\n";
+#endif
         if (r.log_write_error) {
             std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
             return kExitFailure;

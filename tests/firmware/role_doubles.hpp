@@ -17,12 +17,13 @@
 #include "hal/host/sim_devices.hpp"
 #include "hal/imu.hpp"
 #include "hal/motors.hpp"
+#include "test_data.hpp"
 
 namespace rigidlift::test {
 
 // The paper's pair (Table 2), the team both shells' tests fly.
 inline firmware::BoardConfig pairBoard() {
-    return firmware::loadBoardConfig(std::string(RIGIDLIFT_SOURCE_DIR) + "/board/qdrone-pair.toml");
+    return firmware::loadBoardConfig(testDataPath("board/qdrone-pair.toml"));
 }
 
 // Test double: reads a still IMU mounted at `mounting` on a level team.

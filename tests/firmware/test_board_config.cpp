@@ -9,6 +9,8 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
@@ -57,9 +59,10 @@ TEST(BoardConfig, ValidTextLoadsEveryKey) {
 }
 
 TEST(BoardConfig, ShippedBoardsLoad) {
-    const BoardConfig pair = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    const BoardConfig pair =
+        loadBoardConfig(rigidlift::test::testDataPath("board/qdrone-pair.toml"));
     CHECK_EQUAL(2, pair.vehicle_count);
-    const BoardConfig four = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/paper-x4.toml");
+    const BoardConfig four = loadBoardConfig(rigidlift::test::testDataPath("board/paper-x4.toml"));
     CHECK_EQUAL(4, four.vehicle_count);
 }
 
@@ -251,7 +254,7 @@ TEST(BoardConfig, ParameterRangesAndShapesAreChecked) {
 }
 
 TEST(BoardConfig, ReadmeDocumentsEveryParameter) {
-    std::ifstream in(RIGIDLIFT_SOURCE_DIR "/README.md");
+    std::ifstream in(rigidlift::test::testDataPath("README.md"));
     std::stringstream readme;
     readme << in.rdbuf();
     for (const ParamSpec& p : parameterTable()) {

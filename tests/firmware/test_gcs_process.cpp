@@ -22,6 +22,8 @@
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/udp_link.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
@@ -32,7 +34,7 @@ using hal::linux_board::UdpLink;
 namespace {
 
 constexpr Nanoseconds kMs = 1'000'000;
-const char* const kBoard = RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml";
+const std::string kBoard = rigidlift::test::testDataPath("board/qdrone-pair.toml");
 
 std::string slurp(const std::string& path) {
     std::ifstream in(path);
@@ -67,12 +69,11 @@ struct Gcs {
             std::freopen(out_path.c_str(), "w", stdout);
             std::freopen(err_path.c_str(), "w", stderr);
             std::vector<char*> argv;
-            std::string exe = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-gcs";
-            argv.push_back(exe.data());
-            std::vector<std::string> copy = args;
+            std::vector<std::string> copy = rigidlift::test::testProgramArgv("rigidlift-gcs");
+            copy.insert(copy.end(), args.begin(), args.end());
             for (std::string& a : copy) argv.push_back(a.data());
             argv.push_back(nullptr);
-            ::execv(exe.c_str(), argv.data());
+            ::execvp(argv[0], argv.data());
             ::_exit(127);
         }
         ::close(fds[0]);
@@ -214,8 +215,9 @@ TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1Without
     std::string error;
     auto leader = UdpLink::open("127.0.0.1:0", "127.0.0.1:" + std::to_string(world + 100), error);
     CHECK_TEXT(leader.has_value(), error.c_str());
-    Gcs gcs({"--board", kBoard, "--scenario", RIGIDLIFT_SOURCE_DIR "/board/scenarios/kill.toml",
-             "--world", "127.0.0.1:" + std::to_string(world), "--mocap", "none", "--leader",
+    Gcs gcs({"--board", kBoard, "--scenario",
+             rigidlift::test::testDataPath("board/scenarios/kill.toml"), "--world",
+             "127.0.0.1:" + std::to_string(world), "--mocap", "none", "--leader",
              "127.0.0.1:" + std::to_string(leader->localPort()), "--status-period", "0"},
             "scenario");
     const hal::linux_board::MonotonicClock clock;

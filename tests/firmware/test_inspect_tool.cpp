@@ -14,6 +14,8 @@
 
 #include "board_text.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 namespace {
@@ -34,7 +36,7 @@ Run inspect(const std::string& board) {
     const std::string dir =
         std::string("/tmp/rigidlift-inspect-test-") + std::to_string(::getpid());
     std::system(("mkdir -p " + dir).c_str());
-    const std::string cmd = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-inspect '" + board +
+    const std::string cmd = rigidlift::test::testProgramCommand("rigidlift-inspect") + "'" + board +
                             "' >" + dir + "/out 2>" + dir + "/err";
     const int raw = std::system(cmd.c_str());
     Run r;
@@ -50,7 +52,7 @@ Run inspect(const std::string& board) {
 TEST_GROUP(InspectTool){};
 
 TEST(InspectTool, QdronePairReport) {
-    const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    const Run r = inspect(rigidlift::test::testDataPath("board/qdrone-pair.toml"));
     CHECK_EQUAL(0, r.status);
     const nlohmann::json j = nlohmann::json::parse(r.out);
     CHECK_EQUAL(2, j["vehicles"].get<int>());
@@ -76,7 +78,7 @@ TEST(InspectTool, QdronePairReport) {
 }
 
 TEST(InspectTool, QdronePairStabilityReport) {
-    const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    const Run r = inspect(rigidlift::test::testDataPath("board/qdrone-pair.toml"));
     CHECK_EQUAL(0, r.status);
     const nlohmann::json j = nlohmann::json::parse(r.out);
     // Eq. 14 with Table 2 and m = 2.695 kg; roots of s^3 + (Kd/m) s^2 + ((Kp+Ki)/m) s + Ki/m
@@ -100,7 +102,7 @@ TEST(InspectTool, QdronePairStabilityReport) {
 }
 
 TEST(InspectTool, PaperFourReport) {
-    const Run r = inspect(RIGIDLIFT_SOURCE_DIR "/board/paper-x4.toml");
+    const Run r = inspect(rigidlift::test::testDataPath("board/paper-x4.toml"));
     CHECK_EQUAL(0, r.status);
     const nlohmann::json j = nlohmann::json::parse(r.out);
     CHECK_EQUAL(4, j["vehicles"].get<int>());
@@ -131,6 +133,6 @@ TEST(InspectTool, BadBoardExitsTwoWithTheKeyNamed) {
 
 TEST(InspectTool, MissingArgumentExitsTwo) {
     const int raw = std::system(
-        (std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-inspect >/dev/null 2>&1").c_str());
+        (rigidlift::test::testProgramCommand("rigidlift-inspect") + ">/dev/null 2>&1").c_str());
     CHECK_EQUAL(2, WEXITSTATUS(raw));
 }

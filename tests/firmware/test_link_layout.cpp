@@ -22,6 +22,8 @@
 #include "firmware/link_layout.hpp"
 #include "firmware/link_protocol.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift::firmware::link;
@@ -65,7 +67,7 @@ std::vector<std::string> cells(const std::string& line) {
 // Tables whose header row reads "| Field | Offset | Type | Size | Range |",
 // keyed by the first word of the heading above them.
 std::map<std::string, DocTable> readProtocolMd() {
-    std::ifstream in(RIGIDLIFT_SOURCE_DIR "/firmware/PROTOCOL.md");
+    std::ifstream in(rigidlift::test::testDataPath("firmware/PROTOCOL.md"));
     CHECK_TEXT(in.good(), "firmware/PROTOCOL.md not readable");
     std::map<std::string, DocTable> tables;
     std::string line, heading;
@@ -120,7 +122,7 @@ const DocTable& docTable(const std::string& name) {
 
 // "version 3" in the document's title.
 int docVersion() {
-    std::ifstream in(RIGIDLIFT_SOURCE_DIR "/firmware/PROTOCOL.md");
+    std::ifstream in(rigidlift::test::testDataPath("firmware/PROTOCOL.md"));
     std::string title;
     std::getline(in, title);
     std::smatch m;
@@ -340,7 +342,7 @@ void writeFromDoc(const DocTable& table, Bytes& b, std::size_t base, const std::
 
 std::uint64_t docMagic() {
     // The magic row's meaning starts with the value (PROTOCOL.md, Header).
-    std::ifstream in(RIGIDLIFT_SOURCE_DIR "/firmware/PROTOCOL.md");
+    std::ifstream in(rigidlift::test::testDataPath("firmware/PROTOCOL.md"));
     std::string line;
     std::smatch m;
     while (std::getline(in, line))

@@ -8,6 +8,8 @@
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/network_config.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
@@ -93,7 +95,7 @@ TEST(NetworkConfig, ShippedBoardsHaveTheirNetwork) {
     for (const char* name :
          {"qdrone-pair", "qdrone-pair-tuned", "paper-x4", "triangle-3", "quad-4"}) {
         const BoardConfig b =
-            loadBoardConfig(std::string(RIGIDLIFT_SOURCE_DIR) + "/board/" + name + ".toml");
+            loadBoardConfig(rigidlift::test::testDataPath("board/" + name + ".toml"));
         CHECK_TEXT(b.network.present, name);
         for (int i = 0; i < b.vehicle_count; ++i) (void)vehicleLinks(b, b.vehicles[i].id, nullptr);
         LONGS_EQUAL(80, b.realtime.priority);

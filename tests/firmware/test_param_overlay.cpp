@@ -23,6 +23,8 @@
 #include "firmware/config/parameters.hpp"
 #include "firmware/link_protocol.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
@@ -57,7 +59,8 @@ std::vector<std::uint64_t> parameterBits(const BoardConfig& config) {
 // The run-time parameters of the pair: the team-wide ones and its two
 // vehicles' weights (a team of fewer than 8 vehicles has fewer weights).
 int tunableCount() {
-    const BoardConfig pair = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml");
+    const BoardConfig pair =
+        loadBoardConfig(rigidlift::test::testDataPath("board/qdrone-pair.toml"));
     int n = 0;
     for (const ParamSpec& p : parameterTable()) n += p.tunable() && paramApplies(p, pair) ? 1 : 0;
     return n;
@@ -101,7 +104,7 @@ TEST_GROUP(ParamOverlay) {
         CHECK(::mkdtemp(pattern.data()) != nullptr);
         dir = pattern;
         team = dir + "/qdrone-pair.toml";
-        writeText(team, readText(RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml"));
+        writeText(team, readText(rigidlift::test::testDataPath("board/qdrone-pair.toml")));
         overlay = overlayPathFor(team);
     }
     void teardown() override {
