@@ -25,6 +25,7 @@
 #include <unistd.h>
 
 #include <climits>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 #include <string>
@@ -87,6 +88,19 @@ inline std::string testProgramCommand(const std::string& name) {
     std::string command;
     for (const std::string& w : testProgramArgv(name)) command += "'" + w + "' ";
     return command;
+}
+
+// True, with a line on stderr, when this test runs under RIGIDLIFT_TEST_EMULATOR
+// and needs what the emulator does not provide (`lacks` says what): qemu-user
+// 7.2 has no SO_RXQ_OVFL socket option, answers an ioctl it does not know with
+// ENOSYS instead of the kernel's ENOTTY, and refuses the serial speeds above
+// 460800. On a board (no emulator) always false: the test runs there, by run-tests.
+inline bool skippedUnderEmulator(const char* lacks) {
+    const char* emulator = std::getenv("RIGIDLIFT_TEST_EMULATOR");
+    if (emulator == nullptr) return false;
+    std::fprintf(stderr, "\n  skipped under %s, which lacks %s (runs on the board)\n", emulator,
+                 lacks);
+    return true;
 }
 
 }  // namespace rigidlift::test

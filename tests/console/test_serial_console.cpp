@@ -14,6 +14,8 @@
 #include "console/pty_client.hpp"
 #include "firmware/console/console_server.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift::hal::linux_board;
@@ -72,6 +74,7 @@ TEST(SerialConsole, APtySlaveOpensRawAtTheBaud) {
 }
 
 TEST(SerialConsole, EveryStandardBaudReadsBack) {
+    if (rigidlift::test::skippedUnderEmulator("the serial speeds above 460800")) return;
     const struct {
         int baud;
         speed_t speed;

@@ -128,6 +128,7 @@ std::vector<link::DecodeResult> collect(UdpLink& link, std::uint64_t team_hash, 
 TEST_GROUP(GcsProcess){};
 
 TEST(GcsProcess, StreamsAt100HzAndSendsATypedArm) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     const BoardConfig board = loadBoardConfig(kBoard);
     const std::uint64_t hash = link::teamFileHash(board.text);
     const int world = worldPort();
@@ -206,6 +207,7 @@ TEST(GcsProcess, StreamsAt100HzAndSendsATypedArm) {
 }
 
 TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1WithoutTelemetry) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     // kill.toml: 4 s, a kill event at 2 s. Nobody answers, so the team never
     // reports armed: arm at 0, 0.5, 1.0 and 1.5 s (command sequences 1-4),
     // the kill at 2.0 s (5) ends the automatic arming; exit 1 at 4 s.
@@ -251,6 +253,7 @@ TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1Without
 }
 
 TEST(GcsProcess, WorldMocapStartsTheStreamAndIsForwarded) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     namespace wire = rigidlift::hal::host::wire;
     const BoardConfig board = loadBoardConfig(kBoard);
     const std::uint64_t hash = link::teamFileHash(board.text);

@@ -14,6 +14,8 @@
 #include "firmware/link_receiver.hpp"
 #include "hal/linux/udp_link.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
@@ -361,6 +363,7 @@ void flood(hal::DatagramLink& link, std::uint32_t first, int count) {
 }  // namespace
 
 TEST(LinkDrain, AFloodOnARealSocketIsReadAtMostTheBoundPerTickTheRestNextTick) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     std::string error;
     hal::linux_board::UdpLinkPair p = hal::linux_board::openUdpLinkPair("127.0.0.1", error);
     CHECK(p.a && p.b);
@@ -394,6 +397,7 @@ TEST(LinkDrain, AFloodOnARealSocketIsReadAtMostTheBoundPerTickTheRestNextTick) {
 }
 
 TEST(LinkDrain, DroppedDatagramsCountTowardsTheBound) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     // Oversize datagrams and a stranger's are read too: they use up the
     // tick's reads like any other, so no sender can make one tick unbounded.
     std::string error;

@@ -95,7 +95,7 @@ TEST(NetworkConfig, ShippedBoardsHaveTheirNetwork) {
     for (const char* name :
          {"qdrone-pair", "qdrone-pair-tuned", "paper-x4", "triangle-3", "quad-4"}) {
         const BoardConfig b =
-            loadBoardConfig(rigidlift::test::testDataPath("board/" + name + ".toml"));
+            loadBoardConfig(rigidlift::test::testDataPath(std::string("board/") + name + ".toml"));
         CHECK_TEXT(b.network.present, name);
         for (int i = 0; i < b.vehicle_count; ++i) (void)vehicleLinks(b, b.vehicles[i].id, nullptr);
         LONGS_EQUAL(80, b.realtime.priority);

@@ -17,6 +17,8 @@
 
 #include "hal/linux/spidev.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift::hal::linux_board;
@@ -47,6 +49,9 @@ TEST(LinuxSpidev, AMissingNodeNamesThePathAndTheReason) {
 }
 
 TEST(LinuxSpidev, ADeviceThatIsNotASpidevFailsItsFirstIoctl) {
+    if (rigidlift::test::skippedUnderEmulator(
+            "the kernel's ENOTTY for a spidev ioctl on another file"))
+        return;
     std::string error;
     CHECK_EQUAL(-1, openSpidev("/dev/null", SpidevSettings{}, error));
     STRCMP_EQUAL("/dev/null: SPI_IOC_WR_MODE: Inappropriate ioctl for device", error.c_str());
@@ -65,6 +70,9 @@ TEST(LinuxSpidev, ConfiguresARealSpidev) {
 }
 
 TEST(LinuxSpidev, TransferFailureIsReportedAndCounted) {
+    if (rigidlift::test::skippedUnderEmulator(
+            "the kernel's ENOTTY for a spidev ioctl on another file"))
+        return;
     int fds[2];
     CHECK_EQUAL(0, ::pipe(fds));
     ::close(fds[1]);

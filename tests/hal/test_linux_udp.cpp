@@ -8,6 +8,8 @@
 
 #include "hal/linux/udp_link.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift::hal::linux_board;
@@ -46,6 +48,7 @@ void exchange(Pair& p) {
 TEST_GROUP(UdpLink){};
 
 TEST(UdpLink, Ipv4LoopbackExchangeAndOversize) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     Pair p = pair("127.0.0.1", false);
     CHECK(p.a && p.b);
     exchange(p);
@@ -62,6 +65,7 @@ TEST(UdpLink, Ipv6LoopbackExchange) {
 }
 
 TEST(UdpLink, DatagramsFromAStrangerAreDroppedAndCounted) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     Pair p = pair("127.0.0.1", false);
     std::string error;
     auto stranger =
@@ -78,6 +82,7 @@ TEST(UdpLink, DatagramsFromAStrangerAreDroppedAndCounted) {
 }
 
 TEST(UdpLink, KernelDropsOfAnOverrunReceiveBufferAreCounted) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     // Nothing read while far more is sent than the receive buffer holds (the
     // default is about 200 KiB, and each queued datagram costs its payload
     // plus about 1 KiB of bookkeeping): the kernel drops the rest, and

@@ -14,6 +14,8 @@
 #include "hal/host/world_wire.hpp"
 #include "hal/linux/udp_link.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift::hal;
@@ -89,6 +91,7 @@ TEST(WorldClient, FlushSendsTheRotorsAsOneMotorFrame) {
 }
 
 TEST(WorldClient, AFloodIsReadAtMostTheBoundPerPollTheRestNextPoll) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     std::string error;
     linux_board::UdpLinkPair p = linux_board::openUdpLinkPair("127.0.0.1", error);
     CHECK(p.a && p.b);
