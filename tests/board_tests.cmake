@@ -97,3 +97,9 @@ if(CMAKE_CROSSCOMPILING_EMULATOR)
   # 77: no reference build (scripts/test-target aarch64 builds it).
   set_tests_properties(sim_matches_x86_64 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()
+
+# What the rigidlift-tests package holds, for scripts/package (firmware/service
+# defines the target where the packages are built).
+if(TARGET rigidlift_package_contents)
+  add_dependencies(rigidlift_package_contents ${rigidlift_board_suites} rigidlift_test_data)
+endif()

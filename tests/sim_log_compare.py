@@ -7,19 +7,23 @@ compares the two log.csv: the same header, the same rows, the same mode column,
 and every numeric column within TOLERANCE of the reference's.
 
 Why a tolerance and not byte-identity: both builds use -ffp-contract=off, so
-the project's own arithmetic rounds the same on both, but
+the project's own arithmetic rounds the same on both, but not all of it is the
+project's:
   - libm's sin, cos, exp, atan2... are glibc's per-architecture code (x86-64
     picks FMA variants at run time on FMA-capable CPUs, aarch64's is compiled
-    with contraction), correct to within an ulp or so but not always the same
-    ulp;
+    with contraction), within an ulp or so of each other but not always the
+    same ulp;
   - Eigen's NEON kernels use fused multiply-add intrinsics (vfmaq_f64), which
     -ffp-contract does not touch.
-A last-ulp difference in a closed loop is damped by the controller (the team
-is stable), so it stays small; it shows in log.csv's 7 significant digits as
-differences of a few units of the 7th digit. The tolerance is an absolute 1e-6
-(m, m/s, rad, N, N m: a thousandth of a millimetre, far below any sensor's
-resolution) plus 1e-5 of the value, which a wrong build (another gain, a
-missed tick) exceeds by orders of magnitude.
+The team's closed loop damps such a last-ulp difference, so log.csv (printed
+with 7 significant digits) differs in a handful of rows by one unit of the 7th
+digit (measured: the integrator ix, 1e-8 on 0.025), and in the torque columns
+where the true value is zero and both builds print cancellation residue
+(1e-17 N m against 6e-18 N m). Hence |a - b| <= 1e-12 + 2e-6 |a|: two units of
+the 7th significant digit, and an absolute floor far below anything physical
+(a picometre, a pico-newton-metre) yet above the residue of sums of terms of
+order 1 (a few times 2.2e-16). A real divergence (another gain, a tick shifted,
+a mode changed at another time) is orders of magnitude larger.
 
   sim_log_compare.py --reference-sim X86_SIM --sim CROSS_SIM [--emulator "qemu-aarch64 -L DIR"]
                      --board B --scenario S --seed N --out DIR
@@ -36,8 +40,8 @@ import subprocess
 import sys
 import time
 
-ABS_TOL = 1e-6
-REL_TOL = 1e-5
+ABS_TOL = 1e-12
+REL_TOL = 2e-6
 
 
 def fly(command, out):
