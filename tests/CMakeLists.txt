@@ -39,6 +39,8 @@ rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_co
                          rigidlift_gcs rigidlift_hal_host)
 # The parameter store and the console's commands (issue 13).
 rigidlift_add_test_suite(tuning_tests tuning rigidlift_tuning)
+# The board runtime's pure parts and files (watchdog gate, status file).
+rigidlift_add_test_suite(runtime_tests runtime rigidlift_runtime)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 # The serial console over real pseudo-terminals: the line editor, the server's
 # thread, and hal/linux's device and pty opening.
@@ -110,10 +112,12 @@ add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering.sh ${PROJECT
 
 # The real-time thread of rigidlift-fw allocates nothing after initialisation:
 # the same firmware linked with an allocation trap (tests/noheap/rt_alloc_trap.cpp)
+# and a test-only stall of the real-time thread (tests/noheap/rt_stall_hook.cpp)
 # flies in the live SIL tests; the trap's own test proves it catches an allocation.
 add_executable(rigidlift-fw-alloctrap $<TARGET_OBJECTS:rigidlift_fw_main>
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
-                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp)
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/allocation_functions.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_stall_hook.cpp)
 target_link_libraries(rigidlift-fw-alloctrap PRIVATE rigidlift_runtime rigidlift_bus_devices CLI11::CLI11)
 add_executable(rt_alloc_trap_selftest ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap_selftest.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/noheap/rt_alloc_trap.cpp
@@ -152,6 +156,27 @@ add_test(NAME campaign_tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # Every core: alone.
 set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+# The board's packages (issue 14): scripts/test builds the aero ones with
+# scripts/package before ctest; RIGIDLIFT_PACKAGE_DIR names other ones.
+set(RIGIDLIFT_PACKAGE_DIR "${PROJECT_SOURCE_DIR}/build/aero" CACHE PATH
+    "the directory holding the rigidlift and rigidlift-tests .debs package_tests and flash_tests check")
+# lintian, dpkg --root into a temporary root, systemd-analyze verify, the
+# pre-start check (tests/package/test_package.py).
+add_test(NAME package_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/package/test_package.py
+                                    --deb-dir ${RIGIDLIFT_PACKAGE_DIR})
+set_tests_properties(package_tests PROPERTIES TIMEOUT 600)
+# scripts/flash against a real OpenSSH server the test starts on a loopback
+# port, installing into temporary roots (tests/flash/test_flash.py; systemctl
+# is stood in, and the packages of all but one test). A minute or two.
+add_test(NAME flash_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_flash.py
+                                  --deb-dir ${RIGIDLIFT_PACKAGE_DIR})
+set_tests_properties(flash_tests PROPERTIES TIMEOUT 300)
+# scripts/campaign --sshloginfile: a campaign split between this machine and
+# the same kind of loopback sshd gives the local campaign.csv (8 flights of the
+# release rigidlift-sim, about 15 s).
+add_test(NAME campaign_ssh_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/flash/test_campaign_ssh.py --sim ${campaign_sim})
+set_tests_properties(campaign_ssh_tests PROPERTIES TIMEOUT 300)
 # A paper-y flight's CAN bus log (candump -l) read back by python-can: RawCommand
 # at 1 kHz whose commands give back log.csv's thrusts (tests/sil/test_can_log.py).
 add_test(NAME can_log_tests

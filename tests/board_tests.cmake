@@ -4,7 +4,7 @@
 # The on-target suites: everything but the host SIL's tests (sil, live, noheap,
 # campaigns), which fly the simulator on this machine.
 set(rigidlift_board_suites base_tests control_tests hal_tests drivers_tests console_tests
-                           tuning_tests firmware_tests)
+                           tuning_tests runtime_tests firmware_tests)
 
 # The data the suites read, staged where tests/test_data.hpp looks for it:
 # <build>/share/rigidlift/tests, beside <build>/bin (the executables) as
@@ -65,7 +65,8 @@ add_test(NAME board_binaries_name_no_source_dir
                  $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:base_tests>
                  $<TARGET_FILE:control_tests> $<TARGET_FILE:hal_tests>
                  $<TARGET_FILE:drivers_tests> $<TARGET_FILE:console_tests>
-                 $<TARGET_FILE:tuning_tests> $<TARGET_FILE:firmware_tests>)
+                 $<TARGET_FILE:tuning_tests> $<TARGET_FILE:runtime_tests>
+                 $<TARGET_FILE:firmware_tests>)
 
 # The installed suites as the board runs them: `cmake --install` of the tests
 # component into a temporary root, rigidlift-inspect and rigidlift-gcs copied to

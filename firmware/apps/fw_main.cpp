@@ -1,6 +1,6 @@
 // rigidlift-fw --board BOARD.toml [--vehicle ID | --vehicle-file PATH]
 //              [--hal linux|host] [--world HOST:PORT] [--log DIR]
-//              [--console DEVICE|pty]
+//              [--console DEVICE|pty] [--status-file PATH]
 // One vehicle's flight firmware as a process: its role comes from the team
 // file at boot, its links are the team file's [network] endpoints (moved onto
 // loopback with --world, see firmware/config/network_config.hpp), its devices the
@@ -11,6 +11,9 @@
 // new pseudo-terminal whose name goes to stderr) tunes the parameters at run
 // time; `save` writes BOARD.params.toml beside the team file, which this
 // program (and no other) applies at boot, whole or not at all.
+// Under systemd (rigidlift.service, Type=notify) the log thread sends READY=1
+// and the watchdog pings (firmware/runtime/flight_runtime.hpp); --status-file
+// PATH is rewritten about once a second for scripts/flash (status_file.hpp).
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
 // A board build (RIGIDLIFT_WITH_SIL_HAL 0: the aero and aarch64 presets) has no
 // --hal host and no --world, and links no simulator code (no hal/host, no bus
@@ -39,6 +42,7 @@
 #include "firmware/config/network_config.hpp"
 #include "firmware/config/param_overlay.hpp"
 #include "firmware/config/role_params.hpp"
+#include "firmware/config/service_env.hpp"
 #include "firmware/runtime/board_devices.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/runtime/runtime_console.hpp"
@@ -74,19 +78,6 @@ constexpr bool kSanitizerBuild = false;
 #else
 constexpr bool kSanitizerBuild = false;
 #endif
-
-// The id provisioned on the board (deployment), e.g. /etc/rigidlift/vehicle-id.
-int readVehicleIdFile(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw ConfigError(path, "vehicle-id", "cannot open the vehicle-id file");
-    long long id = 0;
-    std::string rest;
-    if (!(in >> id) || (in >> rest) || id < 1 || id > 65535) {
-        throw ConfigError(path, "vehicle-id",
-                          "must hold one integer 1..65535 (the vehicle's id in the team file)");
-    }
-    return static_cast<int>(id);
-}
 
 #if RIGIDLIFT_WITH_SIL_HAL
 // --hal host --log DIR: the bus models' frames in DIR/can-ID.log (candump -l,
@@ -138,8 +129,8 @@ UdpLink openLink(const LinkEndpoints& e, const char* what) {
 
 int main(int argc, char** argv) {
     CLI::App app{"rigidlift flight firmware: one vehicle of the team"};
-    std::string board_path, hal_name = "linux", world, log_dir, console_device;
-    std::string vehicle_file = "/etc/rigidlift/vehicle-id";
+    std::string board_path, hal_name = "linux", world, log_dir, console_device, status_file;
+    std::string vehicle_file = "/etc/rigidlift/vehicle";  // written by scripts/flash
     int vehicle_id = 0;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
     auto* id_option = app.add_option("--vehicle", vehicle_id, "this vehicle's id in the team file")
@@ -163,6 +154,9 @@ int main(int argc, char** argv) {
     app.add_option("--console", console_device,
                    "the leader's tuning console: a serial device (at [console] baud) or \"pty\" "
                    "(a new pseudo-terminal, named on stderr)");
+    app.add_option("--status-file", status_file,
+                   "rewritten about once a second (tmp + rename): vehicle, role, mode, armed, "
+                   "airborne, time_ns; removed at exit");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -291,6 +285,8 @@ int main(int argc, char** argv) {
         options.realtime.lock_memory = !kSanitizerBuild;
         options.log_dir = log_dir;
         options.devices = device_tasks;
+        options.status_file = status_file;
+        options.vehicle_id = vehicle_id;
         runtime::FlightRuntime runtime(vehicle, board, clock, *io.motors, options);
         if (!console_device.empty() && me->role != Role::kLeader) {
             std::cerr << "rigidlift-fw: --console: the console runs on the leader (vehicle "
