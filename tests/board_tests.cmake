@@ -7,8 +7,9 @@ set(rigidlift_board_suites base_tests control_tests hal_tests drivers_tests cons
                            tuning_tests runtime_tests firmware_tests)
 
 # The data the suites read, staged where tests/test_data.hpp looks for it:
-# <build>/share/rigidlift/tests, beside <build>/bin (the executables) as
-# /usr/share/rigidlift/tests is beside /usr/libexec/rigidlift-tests once installed.
+# <build>/share/rigidlift/tests, beside <build>/bin (the executables), as
+# /usr/share/rigidlift/tests is for /usr/libexec/rigidlift-tests once installed
+# (one level deeper: test_data.hpp tries ../share, then ../../share).
 # Copies, rebuilt when a source file changes.
 set(rigidlift_test_data_root ${CMAKE_BINARY_DIR}/share/rigidlift/tests)
 file(GLOB rigidlift_test_data_files CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}
@@ -28,7 +29,8 @@ add_custom_target(rigidlift_test_data DEPENDS ${rigidlift_test_data_staged})
 # Installed (component `tests`, package rigidlift-tests): the suites and
 # run-tests in /usr/libexec/rigidlift-tests, their data in
 # /usr/share/rigidlift/tests. Literal paths, not GNUInstallDirs': the
-# executables find the data at ../share/rigidlift/tests (tests/test_data.hpp).
+# executables find the data at ../../share/rigidlift/tests and the programs at
+# ../../bin (tests/test_data.hpp).
 install(TARGETS ${rigidlift_board_suites} RUNTIME DESTINATION libexec/rigidlift-tests
         COMPONENT tests)
 install(PROGRAMS ${CMAKE_CURRENT_SOURCE_DIR}/run-tests DESTINATION libexec/rigidlift-tests

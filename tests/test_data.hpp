@@ -9,13 +9,13 @@
 // Board builds (RIGIDLIFT_TEST_DATA_RELOCATABLE, the aero and aarch64
 // presets): the executables run on a board without this tree, so they embed
 // no path of this machine and resolve everything from their own location
-// (/proc/self/exe, which qemu-user also reports as the guest program):
-//   data      <exe_dir>/../share/rigidlift/tests/RELATIVE
-//             (build/<preset>/share/rigidlift/tests, staged by tests/CMakeLists.txt;
-//              installed: /usr/libexec/rigidlift-tests/../share = /usr/share/rigidlift/tests)
-//   programs  <exe_dir>/NAME, else <exe_dir>/../bin/NAME
-//             (the build's bin/; installed: /usr/bin from the rigidlift package).
-//
+// (/proc/self/exe, which qemu-user also reports as the guest program), in the
+// build tree (<build>/bin/X_tests) and installed (/usr/libexec/rigidlift-tests/X_tests):
+//   data      <exe_dir>/../share/rigidlift/tests/RELATIVE     (build: <build>/share/...,
+//                                                              staged by tests/board_tests.cmake)
+//             else <exe_dir>/../../share/rigidlift/tests/RELATIVE   (installed: /usr/share/...)
+//   programs  <exe_dir>/NAME (build: <build>/bin), else <exe_dir>/../../bin/NAME
+//             (installed: /usr/bin, from the rigidlift package).
 // RIGIDLIFT_TEST_EMULATOR (environment, words separated by spaces): the
 // command a child program runs under. ctest sets it to the cross build's
 // qemu-aarch64 (this machine has no binfmt_misc, so an aarch64 test under qemu
@@ -48,7 +48,11 @@ inline std::string executableDir() {
 // RELATIVE as in the source tree: "board/qdrone-pair.toml", "firmware/PROTOCOL.md".
 inline std::string testDataPath(const std::string& relative) {
 #if RIGIDLIFT_TEST_DATA_RELOCATABLE
-    return executableDir() + "/../share/rigidlift/tests/" + relative;
+    const std::string dir = executableDir();
+    const std::string build_tree = dir + "/../share/rigidlift/tests";
+    const std::string root =
+        ::access(build_tree.c_str(), F_OK) == 0 ? build_tree : dir + "/../../share/rigidlift/tests";
+    return root + "/" + relative;
 #else
     return std::string(RIGIDLIFT_SOURCE_DIR) + "/" + relative;
 #endif
@@ -60,7 +64,7 @@ inline std::string testBinaryPath(const std::string& name) {
     const std::string dir = executableDir();
     const std::string beside = dir + "/" + name;
     if (::access(beside.c_str(), X_OK) == 0) return beside;
-    return dir + "/../bin/" + name;
+    return dir + "/../../bin/" + name;
 #else
     return std::string(RIGIDLIFT_BIN_DIR) + "/" + name;
 #endif
