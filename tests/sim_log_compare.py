@@ -15,15 +15,20 @@ project's:
     same ulp;
   - Eigen's NEON kernels use fused multiply-add intrinsics (vfmaq_f64), which
     -ffp-contract does not touch.
-The team's closed loop damps such a last-ulp difference, so log.csv (printed
-with 7 significant digits) differs in a handful of rows by one unit of the 7th
-digit (measured: the integrator ix, 1e-8 on 0.025), and in the torque columns
-where the true value is zero and both builds print cancellation residue
-(1e-17 N m against 6e-18 N m). Hence |a - b| <= 1e-12 + 2e-6 |a|: two units of
-the 7th significant digit, and an absolute floor far below anything physical
-(a picometre, a pico-newton-metre) yet above the residue of sums of terms of
-order 1 (a few times 2.2e-16). A real divergence (another gain, a tick shifted,
-a mode changed at another time) is orders of magnitude larger.
+The team's closed loop damps such a last-ulp difference. Measured (aarch64
+under qemu against the aero build, qdrone-pair): paper-y seeds 1-3 and paper-x
+differ in 2-3 rows of 2500-3000, by one unit of log.csv's 7th significant digit
+(%.7g: the integrator ix, 1e-8 on 0.025) and in the torque columns where the
+true value is zero and both builds print cancellation residue (1e-17 N m
+against 6e-18 N m); hover-long (124 s) in 635 rows of 12400, where values
+crossing zero (ix near 1e-6) differ by up to 4e-11: an error on the scale of
+the terms that sum into them, not of the value itself. Hence the tolerance of
+a column is absolute: 1e-12 plus 1e-6 of the largest magnitude the reference
+reaches in that column (one unit of the 7th digit at the column's scale: 1e-7 m
+on a 0.1 m excursion, 1e-6 N on a 1 N force). The floor is far below anything
+physical yet above the residue of sums of terms of order 1 (a few times
+2.2e-16). A real divergence (another gain, a tick shifted, a mode changed at
+another time) is orders of magnitude larger.
 
   sim_log_compare.py --reference-sim X86_SIM --sim CROSS_SIM [--emulator "qemu-aarch64 -L DIR"]
                      --board B --scenario S --seed N --out DIR
@@ -41,7 +46,7 @@ import sys
 import time
 
 ABS_TOL = 1e-12
-REL_TOL = 2e-6
+SCALE_TOL = 1e-6  # of the column's largest magnitude in the reference
 
 
 def fly(command, out):
@@ -64,7 +69,7 @@ def read(path):
     return rows[0], rows[1:]
 
 
-def compare(reference_path, path, abs_tol, rel_tol):
+def compare(reference_path, path, abs_tol, scale_tol):
     if filecmp.cmp(reference_path, path, shallow=False):
         print("sim_log_compare: %s and %s are byte-identical" % (reference_path, path))
         return True
@@ -77,6 +82,13 @@ def compare(reference_path, path, abs_tol, rel_tol):
     if len(rows_a) != len(rows_b):
         print("sim_log_compare: %d rows against %d" % (len(rows_a), len(rows_b)))
         ok = False
+    scale = [0.0] * len(head_a)  # the reference's largest magnitude per column
+    for a in rows_a:
+        for c, x in enumerate(a):
+            try:
+                scale[c] = max(scale[c], abs(float(x)))
+            except ValueError:
+                pass
     worst = {}  # column -> (abs difference, row, reference, value)
     differing_rows = 0
     for r, (a, b) in enumerate(zip(rows_a, rows_b)):
@@ -92,16 +104,19 @@ def compare(reference_path, path, abs_tol, rel_tol):
                 ok = False
                 continue
             d = abs(fx - fy)
-            if d > abs_tol + rel_tol * abs(fx):
+            if d > abs_tol + scale_tol * scale[c]:
                 ok = False
             if head_a[c] not in worst or d > worst[head_a[c]][0]:
                 worst[head_a[c]] = (d, r + 2, x, y)
     print("sim_log_compare: %d of %d rows differ; max abs difference per differing column "
-          "(tolerance %g + %g |value|):" % (differing_rows, len(rows_a), abs_tol, rel_tol))
+          "(tolerance %g + %g of the column's largest magnitude):"
+          % (differing_rows, len(rows_a), abs_tol, scale_tol))
     for name in head_a:
         if name in worst:
             d, line, x, y = worst[name]
-            print("  %-10s %.3g (line %d: %s against %s)" % (name, d, line, x, y))
+            c = head_a.index(name)
+            print("  %-10s %.3g (line %d: %s against %s; allowed %.3g)"
+                  % (name, d, line, x, y, abs_tol + scale_tol * scale[c]))
     print("sim_log_compare: %s" % ("within the tolerance" if ok else "OUTSIDE the tolerance"))
     return ok
 
@@ -117,10 +132,10 @@ def main():
     p.add_argument("--out")
     p.add_argument("--compare", nargs=2, metavar=("REFERENCE_LOG", "LOG"))
     p.add_argument("--abs-tol", type=float, default=ABS_TOL)
-    p.add_argument("--rel-tol", type=float, default=REL_TOL)
+    p.add_argument("--scale-tol", type=float, default=SCALE_TOL)
     a = p.parse_args()
     if a.compare:
-        return 0 if compare(a.compare[0], a.compare[1], a.abs_tol, a.rel_tol) else 1
+        return 0 if compare(a.compare[0], a.compare[1], a.abs_tol, a.scale_tol) else 1
     if not os.access(a.reference_sim, os.X_OK):
         print("sim_log_compare: no reference %s (build the aero preset's rigidlift-sim): skipped"
               % a.reference_sim)
@@ -130,7 +145,7 @@ def main():
     log, s = fly(shlex.split(a.emulator) + [a.sim] + flight, os.path.join(a.out, "cross"))
     print("sim_log_compare: %s %s seed %s: reference %.1f s, cross build %.1f s"
           % (a.board, a.scenario, a.seed, ref_s, s))
-    return 0 if compare(ref_log, log, a.abs_tol, a.rel_tol) else 1
+    return 0 if compare(ref_log, log, a.abs_tol, a.scale_tol) else 1
 
 
 if __name__ == "__main__":
