@@ -17,7 +17,6 @@ for f in "$@"; do
     n=$(grep -c -F -a -- "$src" "$f")
     if [ "$n" -ne 0 ]; then
         echo "no_source_dir: $f names $src ($n lines), e.g.:" >&2
-        grep -o -a -F -- "$src" "$f" >/dev/null
         strings "$f" | grep -F -- "$src" | head -3 >&2
         status=1
     fi
