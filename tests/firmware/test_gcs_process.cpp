@@ -22,6 +22,8 @@
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/udp_link.hpp"
 
+#include "test_data.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift;
@@ -32,7 +34,7 @@ using hal::linux_board::UdpLink;
 namespace {
 
 constexpr Nanoseconds kMs = 1'000'000;
-const char* const kBoard = RIGIDLIFT_SOURCE_DIR "/board/qdrone-pair.toml";
+const std::string kBoard = rigidlift::test::testDataPath("board/qdrone-pair.toml");
 
 std::string slurp(const std::string& path) {
     std::ifstream in(path);
@@ -67,12 +69,11 @@ struct Gcs {
             std::freopen(out_path.c_str(), "w", stdout);
             std::freopen(err_path.c_str(), "w", stderr);
             std::vector<char*> argv;
-            std::string exe = std::string(RIGIDLIFT_BIN_DIR) + "/rigidlift-gcs";
-            argv.push_back(exe.data());
-            std::vector<std::string> copy = args;
+            std::vector<std::string> copy = rigidlift::test::testProgramArgv("rigidlift-gcs");
+            copy.insert(copy.end(), args.begin(), args.end());
             for (std::string& a : copy) argv.push_back(a.data());
             argv.push_back(nullptr);
-            ::execv(exe.c_str(), argv.data());
+            ::execvp(argv[0], argv.data());
             ::_exit(127);
         }
         ::close(fds[0]);
@@ -127,6 +128,7 @@ std::vector<link::DecodeResult> collect(UdpLink& link, std::uint64_t team_hash, 
 TEST_GROUP(GcsProcess){};
 
 TEST(GcsProcess, StreamsAt100HzAndSendsATypedArm) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     const BoardConfig board = loadBoardConfig(kBoard);
     const std::uint64_t hash = link::teamFileHash(board.text);
     const int world = worldPort();
@@ -205,6 +207,7 @@ TEST(GcsProcess, StreamsAt100HzAndSendsATypedArm) {
 }
 
 TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1WithoutTelemetry) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     // kill.toml: 4 s, a kill event at 2 s. Nobody answers, so the team never
     // reports armed: arm at 0, 0.5, 1.0 and 1.5 s (command sequences 1-4),
     // the kill at 2.0 s (5) ends the automatic arming; exit 1 at 4 s.
@@ -214,8 +217,9 @@ TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1Without
     std::string error;
     auto leader = UdpLink::open("127.0.0.1:0", "127.0.0.1:" + std::to_string(world + 100), error);
     CHECK_TEXT(leader.has_value(), error.c_str());
-    Gcs gcs({"--board", kBoard, "--scenario", RIGIDLIFT_SOURCE_DIR "/board/scenarios/kill.toml",
-             "--world", "127.0.0.1:" + std::to_string(world), "--mocap", "none", "--leader",
+    Gcs gcs({"--board", kBoard, "--scenario",
+             rigidlift::test::testDataPath("board/scenarios/kill.toml"), "--world",
+             "127.0.0.1:" + std::to_string(world), "--mocap", "none", "--leader",
              "127.0.0.1:" + std::to_string(leader->localPort()), "--status-period", "0"},
             "scenario");
     const hal::linux_board::MonotonicClock clock;
@@ -249,6 +253,7 @@ TEST(GcsProcess, ScenarioOperatorArmsEveryHalfSecondUntilItsKillAndExits1Without
 }
 
 TEST(GcsProcess, WorldMocapStartsTheStreamAndIsForwarded) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     namespace wire = rigidlift::hal::host::wire;
     const BoardConfig board = loadBoardConfig(kBoard);
     const std::uint64_t hash = link::teamFileHash(board.text);
