@@ -129,9 +129,15 @@ TEST(DroneCanEscs, TransferIdsIncrementPerDataTypeAndNodeStatusAt1Hz) {
     int raw = 0, arming = 0, node = 0;
     for (const hal::CanFrame& f : recorder.from_driver) {
         const int tid = f.data[f.size - 1] & 0x1F;
-        if (dataType(f) == dronecan::kRawCommandId) CHECK_EQUAL(raw++ % 32, tid);
-        if (dataType(f) == dronecan::kArmingStatusId) CHECK_EQUAL(arming++ % 32, tid);
-        if (dataType(f) == dronecan::kNodeStatusId) CHECK_EQUAL(node++ % 32, tid);
+        // The count outside the macro: CHECK_EQUAL evaluates its arguments again
+        // to print them, which would count a failing frame twice.
+        int* count = dataType(f) == dronecan::kRawCommandId     ? &raw
+                     : dataType(f) == dronecan::kArmingStatusId ? &arming
+                     : dataType(f) == dronecan::kNodeStatusId   ? &node
+                                                                : nullptr;
+        if (count == nullptr) continue;
+        CHECK_EQUAL(*count % 32, tid);
+        ++*count;
     }
     CHECK_EQUAL(1001, raw);
     CHECK_EQUAL(11, arming);  // t = 0, 100, ..., 1000 ms: 10 Hz
