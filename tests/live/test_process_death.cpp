@@ -200,10 +200,10 @@ TEST(ProcessDeath, LeaderKilledFollowerRampsDownRestartedLeaderBootsDisarmed) {
 
 // (b) A follower's process killed in the hover: the leader goes to failsafe
 // (the descent at land_speed) within timeouts.follower. (c) The follower
-// started again while the leader descends: it boots idle, then takes the
-// leader's commands, which enable its motors in failsafe; docs/service.md
-// says why this is not safe. The leader lands, disarms, and says so in its
-// status file.
+// started again while the leader descends: it boots awaiting_disarm and keeps
+// its motors off through the descent, whatever the leader asks of it
+// (docs/service.md says why), until the leader has landed and disarmed. The
+// leader says so in its status file.
 TEST(ProcessDeath, FollowerKilledLeaderFailsafeRestartedFollowerStaysOffUntilTheTeamDisarms) {
     const firmware::BoardConfig b = firmware::loadBoardConfig(test::source(kBoard));
     const std::string dir = dirFor("followerdeath");

@@ -6,8 +6,8 @@
 reads the two packages scripts/package built there (rigidlift_V_ARCH.deb and
 rigidlift-tests_V_ARCH.deb) and checks them as dpkg, lintian and systemd see
 them: lintian gives no error; the package holds the contract's files and no
-per-vehicle one; its only conffile is the example, and a reinstall over an
-edited one asks nothing; installed into a temporary root with dpkg --root it
+per-vehicle one; its only conffile is the example (an upgrade over an edited one
+without a prompt: tests/flash); installed into a temporary root with dpkg --root it
 creates the service user and enables the unit there (and nowhere else); the
 unit passes `systemd-analyze verify`; the pre-start check refuses each broken
 provisioning with a line that names the file and why, and applies the team
@@ -192,15 +192,28 @@ class InstalledIntoATemporaryRoot(unittest.TestCase):
         self.assertRegex(unit, r"\nStartLimitBurst=\d")
         self.assertIn("--board /etc/rigidlift/team.toml --vehicle-file /etc/rigidlift/vehicle", unit)
 
-    def test_a_reinstall_over_an_edited_example_asks_nothing(self):
-        example = self.root.path("/etc/rigidlift/rigidlift.conf.example")
-        with open(example, "a") as f:
-            f.write("# edited on the board\n")
-        main, tests = debs()
-        r = self.root.dpkg("-i", main, tests)  # stdin is /dev/null: a prompt would fail
-        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        with open(example) as f:
-            self.assertTrue(f.read().endswith("# edited on the board\n"))
+    def test_etc_rigidlift_lets_the_service_save_its_parameters_but_not_replace_roots_files(self):
+        # The console's `save` writes team.params.toml there as the service's
+        # user; the vehicle id and the team file stay root's (the sticky bit).
+        with open(self.root.path("/etc/group")) as f:
+            gid = int([l.split(":") for l in f if l.startswith("rigidlift:")][0][2])
+        st = os.stat(self.root.path("/etc/rigidlift"))
+        self.assertEqual((st.st_uid, st.st_gid, st.st_mode & 0o7777), (0, gid, 0o1775))
+
+    def test_an_upgrade_keeps_a_disabled_unit_disabled(self):
+        link = self.root.path("/etc/systemd/system/multi-user.target.wants/rigidlift.service")
+        env = dict(os.environ, DPKG_ROOT=self.root.dir)
+        r = run(["deb-systemd-helper", "disable", "rigidlift.service"], env=env)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertFalse(os.path.lexists(link))
+        try:
+            main, tests = debs()
+            r = self.root.dpkg("-i", main, tests)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertFalse(os.path.lexists(link), "the upgrade enabled a disabled unit")
+        finally:
+            run(["deb-systemd-helper", "enable", "rigidlift.service"], env=env)
+        self.assertTrue(os.path.lexists(link))
 
     def test_the_installed_unit_tests_pass_from_the_root(self):
         if not self.native:
@@ -234,6 +247,8 @@ class PreStartCheck(unittest.TestCase):
         self.work = tempfile.mkdtemp(prefix="rigidlift-prestart-")
         self.etc = os.path.join(self.work, "etc")
         os.makedirs(self.etc)
+        self.state = os.path.join(self.work, "state")
+        os.makedirs(self.state)
         self.stub = os.path.join(self.work, "bin")
         os.makedirs(self.stub)
         self.ip_log = os.path.join(self.work, "ip.log")
@@ -265,7 +280,8 @@ exit 0
 
     def prestart(self, existing="can0"):
         env = {"PATH": f"{self.stub}:{self.root.path('/usr/bin')}:/usr/bin:/bin",
-               "RIGIDLIFT_CONFIG_DIR": self.etc, "IP_EXISTING": existing}
+               "RIGIDLIFT_CONFIG_DIR": self.etc, "RIGIDLIFT_STATE_DIR": self.state,
+               "IP_EXISTING": existing}
         return run([self.root.path("/usr/lib/rigidlift/rigidlift-prestart")], env=env)
 
     def ip_calls(self):
@@ -332,6 +348,22 @@ exit 0
             "link set dev can1 up",
         ])
         self.assertIn("vehicle 2 (follower)", r.stdout)
+
+    def test_each_start_keeps_the_last_ten_runs_logs(self):
+        self.team()
+        self.vehicle("1\n")
+        for run_number in range(1, 13):  # 12 runs, each leaving its log behind
+            r = self.prestart()
+            self.assertEqual(r.returncode, 0, r.stderr)
+            os.makedirs(os.path.join(self.state, "log"))
+            with open(os.path.join(self.state, "log", "flight.csv"), "w") as f:
+                f.write(f"run {run_number}\n")
+        self.prestart()
+        kept = sorted(os.listdir(self.state))
+        self.assertEqual(kept, sorted(f"log.{n}" for n in range(1, 11)))
+        for n in range(1, 11):  # log.1 the newest: run 12
+            with open(os.path.join(self.state, f"log.{n}", "flight.csv")) as f:
+                self.assertEqual(f.read(), f"run {13 - n}\n")
 
 
 if __name__ == "__main__":
