@@ -202,18 +202,21 @@ class InstalledIntoATemporaryRoot(unittest.TestCase):
 
     def test_an_upgrade_keeps_a_disabled_unit_disabled(self):
         link = self.root.path("/etc/systemd/system/multi-user.target.wants/rigidlift.service")
-        env = dict(os.environ, DPKG_ROOT=self.root.dir)
-        r = run(["deb-systemd-helper", "disable", "rigidlift.service"], env=env)
-        self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertFalse(os.path.lexists(link))
+        target = os.readlink(link)
+        # `systemctl disable` (no systemd as PID 1 here, and systemctl's
+        # disable is a file operation anyway): the [Install] symlink goes.
+        # (deb-systemd-helper's own state also remembers that the link was
+        # made once, so its `enable` alone would not re-create it either; a
+        # plain `systemctl enable` in postinst would, and fails this test.)
+        os.remove(link)
         try:
             main, tests = debs()
             r = self.root.dpkg("-i", main, tests)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             self.assertFalse(os.path.lexists(link), "the upgrade enabled a disabled unit")
         finally:
-            run(["deb-systemd-helper", "enable", "rigidlift.service"], env=env)
-        self.assertTrue(os.path.lexists(link))
+            if not os.path.lexists(link):
+                os.symlink(target, link)
 
     def test_the_installed_unit_tests_pass_from_the_root(self):
         if not self.native:
