@@ -139,12 +139,15 @@ class PackageContents(unittest.TestCase):
             self.assertIn(expected, run(["file", "-b", d + "/usr/bin/rigidlift-fw"]).stdout)
 
 
-class InstalledIntoATemporaryRoot(unittest.TestCase):
+class InRoot(unittest.TestCase):
+    """A class of tests on packages installed into one temporary root."""
+    with_tests_package = True
+
     @classmethod
     def setUpClass(cls):
         cls.root = Root()
         main, tests = debs()
-        r = cls.root.dpkg("-i", main, tests)
+        r = cls.root.dpkg("-i", main, *([tests] if cls.with_tests_package else []))
         if r.returncode != 0:
             raise RuntimeError("dpkg -i failed:\n" + r.stdout + r.stderr)
         cls.native = control_field(main, "Architecture") == run(
@@ -153,6 +156,9 @@ class InstalledIntoATemporaryRoot(unittest.TestCase):
     @classmethod
     def tearDownClass(cls):
         cls.root.close()
+
+
+class InstalledIntoATemporaryRoot(InRoot):
 
     def test_postinst_made_the_service_user_and_enabled_the_unit_in_the_root_only(self):
         with open(self.root.path("/etc/passwd")) as f:
@@ -227,22 +233,9 @@ class InstalledIntoATemporaryRoot(unittest.TestCase):
         self.assertIn("100% tests passed", r.stdout)
 
 
-class PreStartCheck(unittest.TestCase):
+class PreStartCheck(InRoot):
     """firmware/service/rigidlift-prestart, installed, against provisioned files."""
-
-    @classmethod
-    def setUpClass(cls):
-        cls.root = Root()
-        main, _ = debs()
-        r = cls.root.dpkg("-i", main)
-        if r.returncode != 0:
-            raise RuntimeError("dpkg -i failed:\n" + r.stdout + r.stderr)
-        cls.native = control_field(main, "Architecture") == run(
-            ["dpkg", "--print-architecture"]).stdout.strip()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.root.close()
+    with_tests_package = False
 
     def setUp(self):
         if not self.native:
