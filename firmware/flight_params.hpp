@@ -20,6 +20,7 @@
 #include "firmware/flight_supervisor.hpp"
 #include "firmware/follower_machine.hpp"
 #include "firmware/leader_estimation.hpp"
+#include "firmware/link_credentials.hpp"
 #include "hal/clock.hpp"
 
 namespace rigidlift::firmware {
@@ -31,6 +32,9 @@ struct TeamIdentity {
     int vehicle_count = 0;
     int leader_index = 0;                          // file order
     std::array<int, control::kMaxVehicles> ids{};  // file order
+    // The team key and this boot's session nonce, set by the composer (the
+    // loader that builds the rest of these parameters reads no key file).
+    link::Credentials credentials{};
 };
 
 // What a follower runs on that can change at run time. The leader pushes it
