@@ -6,6 +6,7 @@
 add_library(rigidlift_firmware STATIC
   modes.cpp
   crc32c.cpp
+  link_auth.cpp
   link_protocol.cpp
   link_receiver.cpp
   flight_supervisor.cpp
@@ -17,13 +18,16 @@ add_library(rigidlift_firmware STATIC
   shutdown.cpp
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rigidlift_firmware PUBLIC rigidlift_base rigidlift_control rigidlift_hal)
+# libsodium: the link's MAC (link_auth.cpp), BLAKE2b, which computes only.
+target_link_libraries(rigidlift_firmware PUBLIC rigidlift_base rigidlift_control rigidlift_hal
+                      PRIVATE PkgConfig::SODIUM)
 
 # config/: the team-file loader (toml++), the parameter table and the role
 # parameters built from it. Linked by the composition roots, never by the core.
 add_library(rigidlift_config STATIC
   config/config_error.cpp
   config/toml_fields.cpp
+  config/toml_guard.cpp
   config/board_config.cpp
   config/network_config.cpp
   config/mocap_config.cpp
@@ -78,9 +82,10 @@ add_library(rigidlift_sil STATIC
   sil/flight_score.cpp
   sil/sim_world.cpp
   sil/sim_console.cpp
+  sil/throwaway_keys.cpp
 )
 target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_scenario
-                      rigidlift_bus_devices rigidlift_tuning)
+                      rigidlift_bus_devices rigidlift_tuning PRIVATE PkgConfig::SODIUM)
 
 # The live SIL's world server (real UDP, real time) and the merge of its logs.
 add_library(rigidlift_sil_live STATIC

@@ -1,6 +1,9 @@
 #include "firmware/follower.hpp"
 
+#include <algorithm>
+
 #include "base/rates.hpp"
+#include "firmware/team_links.hpp"
 
 namespace rigidlift::firmware {
 
@@ -10,9 +13,8 @@ FollowerCore::FollowerCore(const FollowerParams& params, const VehicleIo& io)
       io_(io),
       stamp_(static_cast<std::uint16_t>(params.own_id), params.team.team_hash),
       mixer_(params.mixer),
-      rx_(link::ReceiverConfig{
-          static_cast<std::uint16_t>(params.team.ids[params.team.leader_index]),
-          params.team.team_hash}) {}
+      rx_(linkConfig(params.team, static_cast<std::uint16_t>(params.own_id),
+                     static_cast<std::uint16_t>(params.team.ids[params.team.leader_index]))) {}
 
 void FollowerCore::tick() noexcept {
     tunables_.swapAtBoundary();
@@ -121,11 +123,16 @@ void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
     h.esc_fault = status_.esc.fault;
     h.last_command_sequence = command_sequence_;
     h.commands_received = status_.commands_received;
-    h.command_age = status_.command_age;
+    // Saturated to the wire's range: a follower left waiting for hours still reports.
+    h.command_age = std::min(status_.command_age, link::kMaxReportedAge);
     h.params_revision = tunables_.current().revision;
+    h.link_dropped = rx_.counters().dropped();
+    h.link_unauthenticated = rx_.counters().unauthenticatedTotal();
+    h.send_failures = send_failures_;
     const std::size_t size =
-        link::encode(h, stamp_.next(link::MessageType::kFollowerHealth, now), buffer_);
-    if (size > 0) link->send(std::span<const std::uint8_t>(buffer_.data(), size));
+        link::encode(h, rx_.sign(stamp_.next(link::MessageType::kFollowerHealth, now)), buffer_);
+    if (size == 0 || !link->send(std::span<const std::uint8_t>(buffer_.data(), size)))
+        ++send_failures_;
 }
 
 }  // namespace rigidlift::firmware

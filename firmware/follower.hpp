@@ -76,6 +76,8 @@ class FollowerCore {
     const FollowerStatus& status() const noexcept { return status_; }
     const control::MixerOutput& mixer() const noexcept { return mix_; }
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
+    // FollowerHealth datagrams not sent (the link or the encoder refused).
+    std::uint32_t sendFailures() const noexcept { return send_failures_; }
     // The leader's latest command (fresh or not; all zero before the first):
     // the runtime's status file tells from its leader_mode whether the team flies.
     const link::FollowerCommand& lastCommand() const noexcept { return command_; }
@@ -94,6 +96,7 @@ class FollowerCore {
     link::SenderStamp stamp_;
     control::Mixer mixer_;
     link::LinkReceiver rx_;
+    std::uint32_t send_failures_ = 0;
     FollowerMachine machine_;
 
     link::FollowerCommand command_{};

@@ -4,6 +4,7 @@
 
 #include "base/rates.hpp"
 #include "firmware/reference_wire.hpp"
+#include "firmware/team_links.hpp"
 
 namespace rigidlift::firmware {
 namespace {
@@ -27,6 +28,17 @@ constexpr int kParamChangedRounds = 3;
 static_assert(kParamNameSize == link::kParamNameBytes);
 static_assert(std::tuple_size_v<decltype(ParamChange{}.old_value)> == link::kParamValues);
 
+link::ReceiverConfig receiverFor(const TeamIdentity& team, std::uint16_t peer) {
+    return linkConfig(team, static_cast<std::uint16_t>(team.ids[team.leader_index]), peer);
+}
+
+// Sends the `size` bytes encoded in `buffer`; a refused send, or a message
+// the encoder refused (size 0), is counted as a send failure of that link.
+void sendEncoded(hal::DatagramLink& link, std::span<const std::uint8_t> buffer, std::size_t size,
+                 std::uint32_t& failures) noexcept {
+    if (size == 0 || !link.send(buffer.first(size))) ++failures;
+}
+
 // The values a follower runs on, without the revision.
 bool samePushValues(const FollowerTunables& a, const FollowerTunables& b) {
     return a.machine.command_timeout == b.machine.command_timeout &&
@@ -46,14 +58,14 @@ LeaderCore::LeaderCore(const LeaderParams& params, const VehicleIo& io)
       supervisor_(params.supervisor),
       own_mixer_(params.mixer),
       controller_(params.control, own_mixer_.effectiveness()),
-      ground_rx_(link::ReceiverConfig{link::kGroundStationId, params.team.team_hash}) {
+      ground_rx_(receiverFor(params.team, link::kGroundStationId)) {
     for (int i = 0; i < params.team.vehicle_count; ++i) {
         if (i == own_index_) continue;
         FollowerLink& f = followers_[follower_count_];
         f.id = params.team.ids[i];
         f.team_index = i;
-        follower_rx_[follower_count_] = link::LinkReceiver(
-            link::ReceiverConfig{static_cast<std::uint16_t>(f.id), params.team.team_hash});
+        follower_rx_[follower_count_] =
+            link::LinkReceiver(receiverFor(params.team, static_cast<std::uint16_t>(f.id)));
         ++follower_count_;
     }
     applyTunables();
@@ -260,9 +272,10 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
         cmd.leader_mode = wireMode(status_.mode);
         cmd.motors_enabled = enabled;
         cmd.kill = supervisor_.killLatched() && status_.mode == Mode::kDisarmed;
-        const std::size_t size =
-            link::encode(cmd, stamp_.next(link::MessageType::kFollowerCommand, now), buffer_);
-        if (size > 0) io_.peers[k]->send(std::span<const std::uint8_t>(buffer_.data(), size));
+        const std::size_t size = link::encode(
+            cmd, follower_rx_[k].sign(stamp_.next(link::MessageType::kFollowerCommand, now)),
+            buffer_);
+        sendEncoded(*io_.peers[k], buffer_, size, follower_send_failures_[k]);
     }
 }
 
@@ -282,8 +295,8 @@ void LeaderCore::pushFollowerParams(hal::Nanoseconds now) noexcept {
         p.target_id = static_cast<std::uint16_t>(followers_[k].id);
         link::SendHeader h = stamp_.next(link::MessageType::kFollowerParams, now);
         h.sequence = params_sequence_[k]++;
-        const std::size_t size = link::encode(p, h, buffer_);
-        if (size > 0) io_.peers[k]->send(std::span<const std::uint8_t>(buffer_.data(), size));
+        const std::size_t size = link::encode(p, follower_rx_[k].sign(h), buffer_);
+        sendEncoded(*io_.peers[k], buffer_, size, follower_send_failures_[k]);
     }
 }
 
@@ -309,6 +322,11 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
                                   ? static_cast<std::uint32_t>(std::min<hal::Nanoseconds>(
                                         age / base::kNanosecondsPerMillisecond, 0xFFFFFFFEll))
                                   : link::kNeverHeardMs;
+        const link::LinkCounters& c = follower_rx_[k].counters();
+        s.dropped = c.dropped();
+        s.unauthenticated = c.unauthenticatedTotal();
+        s.follower_dropped = followers_[k].health.link_dropped;
+        s.send_failures = follower_send_failures_[k];
     }
     const link::LinkCounters& g = ground_rx_.counters();
     t.links.accepted = g.accepted;
@@ -317,17 +335,25 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.links.foreign = g.foreign;
     t.links.malformed = g.malformed;
     t.links.lost = g.lost;
+    t.links.send_failures = ground_send_failures_;
+    t.links.stale = g.stale;
+    t.links.replayed = g.replayed;
+    t.links.unauthenticated = g.unauthenticated;
+    t.links.bad_mac = g.bad_mac;
+    t.links.strangers = g.strangers;
     t.links.drain_bound_ticks = drain_bound_ticks_;
     std::uint64_t kernel_drops = io_.ground->kernelDrops();
     for (int k = 0; k < follower_count_; ++k)
         if (io_.peers[k] != nullptr) kernel_drops += io_.peers[k]->kernelDrops();
     t.links.kernel_drops = static_cast<std::uint32_t>(kernel_drops);  // wraps like the others
     t.timing = loop_timing_;
+    t.timing.max_lateness = std::clamp<hal::Nanoseconds>(t.timing.max_lateness, 0,
+                                                         link::kMaxReportedAge);
     t.timing.tick_count = status_.ticks;
     t.param_revision = tunables_.current().revision;
     const std::size_t size =
-        link::encode(t, stamp_.next(link::MessageType::kTelemetry, now), buffer_);
-    if (size > 0) io_.ground->send(std::span<const std::uint8_t>(buffer_.data(), size));
+        link::encode(t, ground_rx_.sign(stamp_.next(link::MessageType::kTelemetry, now)), buffer_);
+    sendEncoded(*io_.ground, buffer_, size, ground_send_failures_);
     if (param_changes_left_ > 0) sendParamChanged(now);
 }
 
@@ -353,8 +379,9 @@ void LeaderCore::sendParamChanged(hal::Nanoseconds now) noexcept {
         m.new_value[k] = c.new_value[k];
     }
     const std::size_t size =
-        link::encode(m, stamp_.next(link::MessageType::kParamChanged, now), buffer_);
-    if (size > 0) io_.ground->send(std::span<const std::uint8_t>(buffer_.data(), size));
+        link::encode(m, ground_rx_.sign(stamp_.next(link::MessageType::kParamChanged, now)),
+                     buffer_);
+    sendEncoded(*io_.ground, buffer_, size, ground_send_failures_);
 }
 
 }  // namespace rigidlift::firmware

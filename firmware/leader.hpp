@@ -133,6 +133,8 @@ class LeaderCore {
     const link::LinkReceiver& groundReceiver() const noexcept { return ground_rx_; }
     const link::LinkReceiver& followerReceiver(int k) const noexcept { return follower_rx_[k]; }
     int followerCount() const noexcept { return follower_count_; }
+    std::uint32_t groundSendFailures() const noexcept { return ground_send_failures_; }
+    std::uint32_t followerSendFailures(int k) const noexcept { return follower_send_failures_[k]; }
     const FollowerLink& follower(int k) const noexcept { return followers_[k]; }
     const LeaderParams& params() const noexcept { return params_; }
 
@@ -172,6 +174,9 @@ class LeaderCore {
     std::array<std::uint32_t, control::kMaxVehicles> params_sequence_{};
     int follower_count_ = 0;
     std::uint32_t drain_bound_ticks_ = 0;  // ticks a receive loop stopped at its bound
+    // Datagrams not sent (the link refused, or the encoder did), per link.
+    std::uint32_t ground_send_failures_ = 0;
+    std::array<std::uint32_t, control::kMaxVehicles> follower_send_failures_{};
 
     // Latest ground data.
     link::GroundToLeader ground_{};

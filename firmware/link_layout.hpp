@@ -262,6 +262,20 @@ struct Layout<Header> {
     }
 };
 
+// PROTOCOL.md, "Auth fields": after the payload, before the MAC. No range
+// rules: session 0 is judged by the acceptance rules (unauthenticated), and
+// the echo is judged by the receiver (link_receiver.hpp, freshness).
+template <>
+struct Layout<AuthFields> {
+    static constexpr std::string_view kName = "AuthFields";
+    template <class V, class M>
+    static constexpr void fields(V& v, M& m) {
+        v(u64("session", 0), m.session);
+        v(u64("echo_session", 8), m.echo_session);
+        v(i64("echo_timestamp", 16), m.echo_timestamp);
+    }
+};
+
 // PROTOCOL.md, "GroundToLeader (type 1)".
 template <>
 struct Layout<GroundToLeader> {
@@ -271,7 +285,7 @@ struct Layout<GroundToLeader> {
     static constexpr void fields(V& v, M& m) {
         v(vec3("mocap_position", 0), m.mocap_position);
         v(f64("mocap_yaw", 24), m.mocap_yaw);
-        v(i64("mocap_age", 32, atLeast(0)), m.mocap_age);
+        v(i64("mocap_age", 32, between(0, kMaxMocapAge)), m.mocap_age);
         v(vec3("ref_position", 40), m.ref_position);
         v(vec3("ref_velocity", 64), m.ref_velocity);
         v(vec3("ref_acceleration", 88), m.ref_acceleration);
@@ -326,8 +340,11 @@ struct Layout<FollowerHealth> {
         v(u8("esc_fault", 3, enumCodes(hal::EscFault::kNone, hal::kLastEscFault)), m.esc_fault);
         v(u32("last_command_sequence", 4), m.last_command_sequence);
         v(u32("commands_received", 8), m.commands_received);
-        v(i64("command_age", 12, atLeast(kNoCommandYet)), m.command_age);
+        v(i64("command_age", 12, between(kNoCommandYet, kMaxReportedAge)), m.command_age);
         v(u32("params_revision", 20), m.params_revision);
+        v(u32("link_dropped", 24), m.link_dropped);
+        v(u32("link_unauthenticated", 28), m.link_unauthenticated);
+        v(u32("send_failures", 32), m.send_failures);
     }
 };
 
@@ -342,6 +359,10 @@ struct Layout<FollowerLinkStatus> {
         v(flag("params_confirmed", 2, 1), m.params_confirmed);
         v(u8("esc_fault", 3, enumCodes(hal::EscFault::kNone, hal::kLastEscFault)), m.esc_fault);
         v(u32("last_heard_age_ms", 4), m.last_heard_age_ms);
+        v(u32("dropped", 8), m.dropped);
+        v(u32("unauthenticated", 12), m.unauthenticated);
+        v(u32("follower_dropped", 16), m.follower_dropped);
+        v(u32("send_failures", 20), m.send_failures);
     }
 };
 
@@ -357,7 +378,7 @@ struct Layout<Telemetry> {
         v(vec3("attitude", 48), m.attitude);
         v(vec3("position_error", 72), m.position_error);
         v(u64("tick_count", 96), m.timing.tick_count);
-        v(i64("max_lateness", 104, atLeast(0)), m.timing.max_lateness);
+        v(i64("max_lateness", 104, between(0, kMaxReportedAge)), m.timing.max_lateness);
         v(u32("deadline_misses", 112), m.timing.deadline_misses);
         v(u32("accepted", 116), m.links.accepted);
         v(u32("duplicates", 120), m.links.duplicates);
@@ -372,9 +393,14 @@ struct Layout<Telemetry> {
         v(u8("follower_count", 153, between(0, kMaxFollowers)), m.follower_count);
         v(u8("failures", 154, between(0, kAllFailureBits)), m.failures);
         v(zeros("reserved", 155, 1));
-        v(slots("followers", 156, kMaxFollowers, 8, "follower_count"), m.followers,
+        v(slots("followers", 156, kMaxFollowers, 24, "follower_count"), m.followers,
           m.follower_count);
-        v(u32("param_revision", 220), m.param_revision);
+        v(u32("param_revision", 348), m.param_revision);
+        v(u32("stale", 352), m.links.stale);
+        v(u32("replayed", 356), m.links.replayed);
+        v(u32("unauthenticated", 360), m.links.unauthenticated);
+        v(u32("bad_mac", 364), m.links.bad_mac);
+        v(u32("strangers", 368), m.links.strangers);
     }
 };
 
@@ -388,7 +414,7 @@ struct Layout<FollowerParams> {
     static constexpr void fields(V& v, M& m) {
         v(u16("target_id", 0, atLeast(1)), m.target_id);
         v(u32("revision", 2, atLeast(1)), m.revision);  // 0 is a follower's own boot values
-        v(i64("command_timeout", 6, atLeast(1)), m.command_timeout);
+        v(i64("command_timeout", 6, between(1, kMaxPushedTimeout)), m.command_timeout);
         v(f64("command_hold", 14, positive()), m.command_hold);
         v(f64("idle_command", 22, realBetween(0.0, kMaxIdleCommand)), m.idle_command);
     }
@@ -466,9 +492,9 @@ constexpr std::size_t kSize = [] {
 template <class T>
 constexpr MessageType kTypeOf = Layout<T>::kType;
 
-// Header + payload + CRC of a message type.
+// Header + payload + auth fields + MAC + CRC of a message type.
 template <class T>
-constexpr std::size_t kMessageSize = kHeaderSize + kSize<T> + kCrcSize;
+constexpr std::size_t kMessageSize = kHeaderSize + kSize<T> + kAuthTagLength + kCrcSize;
 
 template <class... T>
 constexpr std::size_t largestMessage(TypeList<T...>) {

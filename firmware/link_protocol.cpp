@@ -27,6 +27,8 @@ static_assert(everyTableChecks(layout::Messages{}));
 static_assert(layout::checkTable<Header>() && layout::checkTable<FollowerLinkStatus>());
 static_assert(std::variant_size_v<Message> == 1 + 7, "one alternative per message type");
 static_assert(layout::kSize<Header> == kHeaderSize);
+static_assert(layout::checkTable<AuthFields>() && layout::kSize<AuthFields> == kAuthFieldsSize);
+static_assert(kAuthTagLength <= 0xFF, "auth_tag_length is one byte");
 static_assert(layout::kLargestMessage <= kMaxDatagramSize);
 
 // Payload sizes indexed by type code (slot 0 and unknown codes: 0).
@@ -270,23 +272,25 @@ class Decoder {
     std::size_t bad_ = 0;
 };
 
-// Header, payload from T's table, then the CRC over everything before it.
-// Returns the message size; 0 when `out` is too small or a field cannot be
-// represented (the contents of `out` are then unspecified).
+// Header, payload from T's table, the auth fields, the MAC over everything
+// before it, then the CRC over everything before that. Returns the message
+// size; 0 without a key or session, when `out` is too small or a field cannot
+// be represented (the contents of `out` are then unspecified).
 template <class T>
 std::size_t encodeMessage(const T& m, const SendHeader& sent,
                           std::span<std::uint8_t> out) noexcept {
     constexpr std::size_t kPayload = layout::kSize<T>;
     constexpr std::size_t kSize = layout::kMessageSize<T>;
-    if (out.size() < kSize) return 0;
+    constexpr std::size_t kMacAt = kHeaderSize + kPayload + kAuthFieldsSize;
+    if (out.size() < kSize || sent.key == nullptr || sent.auth.session == 0) return 0;
     const std::span<std::uint8_t> message = out.first(kSize);
     std::fill(message.begin(), message.end(), std::uint8_t{0});
     Header h;
     h.magic = kMagic;
     h.version = kProtocolVersion;
     h.type = layout::kTypeOf<T>;
-    h.flags = 0;            // no authentication tag in this version
-    h.auth_tag_length = 0;  // authentication tag length
+    h.flags = kFlagAuthTagFollows;
+    h.auth_tag_length = static_cast<std::uint8_t>(kAuthTagLength);
     h.sender_id = sent.sender_id;
     h.payload_length = static_cast<std::uint16_t>(kPayload);
     h.sequence = sent.sequence;
@@ -296,7 +300,11 @@ std::size_t encodeMessage(const T& m, const SendHeader& sent,
     Layout<Header>::fields(header, h);
     Encoder payload(message.subspan(kHeaderSize, kPayload));
     Layout<T>::fields(payload, m);
-    if (!header.ok() || !payload.ok()) return 0;
+    Encoder auth(message.subspan(kHeaderSize + kPayload, kAuthFieldsSize));
+    Layout<AuthFields>::fields(auth, sent.auth);
+    if (!header.ok() || !payload.ok() || !auth.ok()) return 0;
+    const MacTag tag = computeMac(*sent.key, message.first(kMacAt));
+    std::copy(tag.begin(), tag.end(), message.begin() + kMacAt);
     base::LittleEndianWriter crc(message.last(kCrcSize));
     crc.u32(crc32c(message.first(kSize - kCrcSize)));
     return kSize;
@@ -321,8 +329,8 @@ void decodePayload(std::span<const std::uint8_t> payload, DecodeResult& res,
     (void)((res.header.type == layout::kTypeOf<T> && (decodeAs<T>(payload, res), true)) || ...);
 }
 
-DecodeResult decodeImpl(std::span<const std::uint8_t> d,
-                        const std::uint64_t* expected_hash) noexcept {
+DecodeResult decodeImpl(std::span<const std::uint8_t> d, const std::uint64_t* expected_hash,
+                        const MacKey* key) noexcept {
     DecodeResult res;
     const std::size_t n = d.size();
     if (n > kMaxDatagramSize) {
@@ -353,7 +361,11 @@ DecodeResult decodeImpl(std::span<const std::uint8_t> d,
         return res;
     }
     res.header = h;  // CRC-checked from here on
-    if (h.flags != 0 || h.auth_tag_length != 0) {
+    if ((h.flags & kFlagAuthTagFollows) == 0 || h.auth_tag_length != kAuthTagLength) {
+        res.status = DecodeStatus::kUnauthenticated;
+        return res;
+    }
+    if ((h.flags & ~kFlagAuthTagFollows) != 0) {
         res.status = DecodeStatus::kUnsupportedFlags;
         return res;
     }
@@ -362,12 +374,28 @@ DecodeResult decodeImpl(std::span<const std::uint8_t> d,
         res.status = DecodeStatus::kUnknownType;
         return res;
     }
-    if (kHeaderSize + h.payload_length + kCrcSize != n || h.payload_length != expected_payload) {
+    if (kHeaderSize + h.payload_length + kAuthTagLength + kCrcSize != n ||
+        h.payload_length != expected_payload) {
         res.status = DecodeStatus::kLengthMismatch;
         return res;
     }
     if (expected_hash != nullptr && h.team_hash != *expected_hash) {
         res.status = DecodeStatus::kForeignTeamHash;
+        return res;
+    }
+    const std::size_t mac_at = kHeaderSize + expected_payload + kAuthFieldsSize;
+    Decoder<AuthFields> auth(d.subspan(kHeaderSize + expected_payload, kAuthFieldsSize));
+    Layout<AuthFields>::fields(auth, res.auth);
+    if (res.auth.session == 0) {  // no session: nobody signed this in earnest
+        res.status = DecodeStatus::kUnauthenticated;
+        return res;
+    }
+    // The MAC before any payload field is read: a forged datagram is judged
+    // on its tag alone, not on whether its numbers look plausible.
+    if (key != nullptr && !verifyMac(*key, d.first(mac_at),
+                                     std::span<const std::uint8_t, kMacBytes>(
+                                         d.data() + mac_at, kMacBytes))) {
+        res.status = DecodeStatus::kBadMac;
         return res;
     }
     decodePayload(d.subspan(kHeaderSize, expected_payload), res, layout::Messages{});
@@ -383,7 +411,7 @@ std::size_t payloadSize(MessageType type) noexcept {
 
 std::size_t messageSize(MessageType type) noexcept {
     const std::size_t payload = payloadSize(type);
-    return payload == 0 ? 0 : kHeaderSize + payload + kCrcSize;
+    return payload == 0 ? 0 : kHeaderSize + payload + kAuthTagLength + kCrcSize;
 }
 
 std::size_t encode(const GroundToLeader& m, const SendHeader& h,
@@ -420,13 +448,18 @@ std::size_t encode(const ParamChanged& m, const SendHeader& h,
     return encodeMessage(m, h, out);
 }
 
-DecodeResult decode(std::span<const std::uint8_t> datagram) noexcept {
-    return decodeImpl(datagram, nullptr);
+DecodeResult decode(std::span<const std::uint8_t> datagram, std::uint64_t expected_team_hash,
+                    const MacKey& key) noexcept {
+    return decodeImpl(datagram, &expected_team_hash, &key);
 }
 
-DecodeResult decode(std::span<const std::uint8_t> datagram,
-                    std::uint64_t expected_team_hash) noexcept {
-    return decodeImpl(datagram, &expected_team_hash);
+DecodeResult decodeUnverified(std::span<const std::uint8_t> datagram) noexcept {
+    return decodeImpl(datagram, nullptr, nullptr);
+}
+
+DecodeResult decodeUnverified(std::span<const std::uint8_t> datagram,
+                              std::uint64_t expected_team_hash) noexcept {
+    return decodeImpl(datagram, &expected_team_hash, nullptr);
 }
 
 const char* toString(DecodeStatus status) noexcept {
@@ -443,6 +476,8 @@ const char* toString(DecodeStatus status) noexcept {
             return "unsupported protocol version";
         case DecodeStatus::kBadCrc:
             return "bad CRC";
+        case DecodeStatus::kUnauthenticated:
+            return "unauthenticated";
         case DecodeStatus::kUnsupportedFlags:
             return "unsupported flags";
         case DecodeStatus::kUnknownType:
@@ -451,6 +486,8 @@ const char* toString(DecodeStatus status) noexcept {
             return "length mismatch";
         case DecodeStatus::kForeignTeamHash:
             return "foreign team hash";
+        case DecodeStatus::kBadMac:
+            return "bad MAC";
         case DecodeStatus::kNonFiniteField:
             return "non-finite number field";
         case DecodeStatus::kFieldOutOfRange:

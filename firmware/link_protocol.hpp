@@ -18,6 +18,7 @@
 #include <variant>
 
 #include "control/math.hpp"
+#include "firmware/link_auth.hpp"
 #include "firmware/modes.hpp"
 #include "hal/clock.hpp"
 #include "hal/motors.hpp"
@@ -31,21 +32,27 @@ inline constexpr std::uint32_t kMagic = 0x4B4E4C52u;
 // 3: FollowerHealth esc_fault, Telemetry failures and each follower's esc_fault.
 // 4: FollowerParams and ParamChanged; FollowerHealth params_revision (20 -> 24
 //    bytes), Telemetry param_revision (220 -> 224) and each follower's params_confirmed.
-inline constexpr std::uint8_t kProtocolVersion = 4;
+// 5: every datagram authenticated: auth fields and a MAC between the payload and
+//    the CRC (flags bit 0, auth_tag_length 40); per-link counters (Telemetry,
+//    FollowerHealth, LinkReport); physical ranges on ages and durations.
+inline constexpr std::uint8_t kProtocolVersion = 5;
 inline constexpr std::size_t kHeaderSize = 32;
 inline constexpr std::size_t kCrcSize = 4;
-inline constexpr std::size_t kMinMessageSize = kHeaderSize + kCrcSize;
-// Receive buffers are this big. The largest message today is 260 bytes
-// (Telemetry); the rest leaves room for the future authentication tag (up to
-// 255 bytes).
+// The auth fields (AuthFields, 24 bytes) and the MAC (16) after the payload:
+// the header's auth_tag_length is their sum in every version-5 datagram.
+inline constexpr std::size_t kAuthFieldsSize = 24;
+inline constexpr std::size_t kAuthTagLength = kAuthFieldsSize + kMacBytes;
+inline constexpr std::size_t kMinMessageSize = kHeaderSize + kAuthTagLength + kCrcSize;
+// Receive buffers are this big. The largest message today is 448 bytes
+// (Telemetry, its MAC included); a bigger datagram is dropped unread.
 inline constexpr std::size_t kMaxDatagramSize = 512;
 // Vehicle ids are 1..65535 (team file); 0 names the ground station.
 inline constexpr std::uint16_t kGroundStationId = 0;
 inline constexpr int kMaxFollowers = control::kMaxVehicles;
 
-// Header flag bits (byte 6). Bit 0 is reserved for the authentication tag a
-// later issue adds (libsodium); this version implements no tag, so a message
-// with any flag set, or a non-zero tag length, is rejected as unsupported.
+// Header flag bits (byte 6). Bit 0: the auth fields and MAC follow the
+// payload; set in every version-5 datagram (a datagram without it is
+// unauthenticated and dropped). Bits 1-7 are reserved and must be 0.
 inline constexpr std::uint8_t kFlagAuthTagFollows = 0x01;
 
 // Message type codes (byte 5). Codes are never reused for a different layout.
@@ -111,6 +118,17 @@ struct FollowerCommand {
 
 inline constexpr hal::Nanoseconds kNoCommandYet = -1;
 
+// Upper ends of the ages and durations on the wire (PROTOCOL.md, Range
+// column): every time a receiver does arithmetic with is at most seconds, so
+// `now - age` cannot overflow whatever a peer sends. A motion-capture sample
+// older than kMaxMocapAge is no fix at all (the ground station sends it as
+// invalid); reported ages and latencies saturate at kMaxReportedAge; a pushed
+// command timeout above kMaxPushedTimeout would let a follower obey a leader
+// that has been silent for a minute (timeouts.command is tens of ms).
+inline constexpr hal::Nanoseconds kMaxMocapAge = 10 * hal::kNanosecondsPerSecond;
+inline constexpr hal::Nanoseconds kMaxReportedAge = 60 * hal::kNanosecondsPerSecond;
+inline constexpr hal::Nanoseconds kMaxPushedTimeout = 60 * hal::kNanosecondsPerSecond;
+
 // Follower -> leader, about 100 Hz: what the pre-arm checks and the failsafe
 // logic need to know about that follower. Its protocol version and team hash
 // also travel in every header.
@@ -126,6 +144,12 @@ struct FollowerHealth {
     // The revision of the FollowerParams it runs on (FollowerTunables::revision);
     // 0: its own boot values, never pushed (or a reboot since).
     std::uint32_t params_revision = 0;
+    // Its end of the leader link (LinkReceiver counters): datagrams read and
+    // not accepted, of those the unauthenticated and bad-MAC ones, and its
+    // own failed sends.
+    std::uint32_t link_dropped = 0;
+    std::uint32_t link_unauthenticated = 0;
+    std::uint32_t send_failures = 0;
 };
 
 inline constexpr std::uint32_t kNeverHeardMs = 0xFFFFFFFFu;
@@ -136,6 +160,10 @@ struct FollowerLinkStatus {
     std::uint32_t last_heard_age_ms = kNeverHeardMs;  // saturates below kNeverHeardMs
     hal::EscFault esc_fault = hal::EscFault::kNone;   // its last FollowerHealth's
     bool params_confirmed = false;  // alive and runs the leader's current FollowerParams
+    std::uint32_t dropped = 0;          // the leader's end: read and not accepted
+    std::uint32_t unauthenticated = 0;  // of those: unauthenticated or bad MAC
+    std::uint32_t follower_dropped = 0;  // the follower's end, as its FollowerHealth reports
+    std::uint32_t send_failures = 0;     // the leader's sends to it that failed
 };
 
 // The leader's link health: the receive counters of its ground-station link
@@ -155,6 +183,12 @@ struct LinkCounterSummary {
     // Datagrams the kernel dropped on the leader's receive sockets (receive
     // buffer full, SO_RXQ_OVFL); wraps at 2^32 like the other counters.
     std::uint32_t kernel_drops = 0;
+    // The ground link's authentication and replay drops (LinkCounters).
+    std::uint32_t stale = 0;
+    std::uint32_t replayed = 0;
+    std::uint32_t unauthenticated = 0;
+    std::uint32_t bad_mac = 0;
+    std::uint32_t strangers = 0;  // from another address, dropped by the socket
 };
 
 struct LoopTiming {
@@ -209,10 +243,20 @@ struct ParamChanged {
     Vec4Wire new_value{};
 };
 
+// The authentication fields between the payload and the MAC (PROTOCOL.md,
+// "Auth fields"). They prove freshness without synchronised clocks: the
+// sender echoes the receiver's session and the newest timestamp it accepted
+// from the receiver, on the receiver's own clock (link_receiver.hpp).
+struct AuthFields {
+    std::uint64_t session = 0;       // the sender's session nonce (this boot), never 0
+    std::uint64_t echo_session = 0;  // the receiver's session as the sender last heard it; 0 none
+    hal::Nanoseconds echo_timestamp = 0;  // that receiver's newest header timestamp heard; 0 none
+};
+
 // Payload size in bytes of a message type, from its table (PROTOCOL.md; each
 // type has exactly one); 0 for a code that names no message type.
 std::size_t payloadSize(MessageType type) noexcept;
-// Header + payload + CRC of a message of that type (0 for an unknown type).
+// Header + payload + auth fields + MAC + CRC of a message of that type (0 for an unknown type).
 std::size_t messageSize(MessageType type) noexcept;
 
 // What the sender puts in the header; type, length, flags and version follow
@@ -222,6 +266,11 @@ struct SendHeader {
     std::uint32_t sequence = 0;  // per sender and message type, +1 per send, wraps
     std::uint64_t team_hash = 0;
     hal::Nanoseconds timestamp = 0;  // sender's own monotonic clock at send
+    // The MAC key of this direction (sender -> receiver) and the auth fields;
+    // LinkReceiver::outgoing() gives both for its peer. Without a key, or
+    // with session 0, nothing is encoded: no datagram leaves unauthenticated.
+    const MacKey* key = nullptr;
+    AuthFields auth{};
 };
 
 // One sender's stamp for every message it sends: its id, its team-file hash,
@@ -247,7 +296,8 @@ class SenderStamp {
 };
 
 // Each writes one complete message into the front of `out` and returns its
-// size, or 0 when it does not fit or a field cannot be represented on the wire
+// size, or 0 when there is no key or session (SendHeader), it does not fit, or
+// a field cannot be represented on the wire
 // (non-finite number, |u_k| > FLT_MAX, a value outside its row's range such
 // as an enum, a negative age or more than 8 followers, a name that is not
 // printable ASCII): a peer never receives a message it would have to reject.
@@ -276,10 +326,12 @@ enum class DecodeStatus : std::uint8_t {
     kBadMagic,
     kUnsupportedVersion,  // another protocol version (or its byte corrupted)
     kBadCrc,
-    kUnsupportedFlags,  // a flag bit or the tag length set (no authentication yet)
+    kUnauthenticated,   // no auth fields and MAC (flags bit 0, tag length 40), or session 0
+    kUnsupportedFlags,  // a reserved flag bit set
     kUnknownType,
     kLengthMismatch,   // length field vs datagram size vs the type's payload size
     kForeignTeamHash,  // another team file than the expected one
+    kBadMac,           // the MAC does not verify: forged, corrupted or wrongly keyed
     kNonFiniteField,   // NaN or infinity in a number field
     kFieldOutOfRange,  // enum, boolean, flag bits, count, age, number or text out of its range
     kCount,
@@ -308,6 +360,7 @@ using Message = std::variant<std::monostate, GroundToLeader, GroundCommand, Foll
 struct DecodeResult {
     DecodeStatus status = DecodeStatus::kTooShort;
     Header header{};
+    AuthFields auth{};  // from kBadMac on: the auth fields (MAC-checked when ok())
     Message message{};  // the decoded payload when ok(), else monostate
     // For kNonFiniteField and kFieldOutOfRange: payload offset of the bad field.
     std::uint16_t field_offset = 0;
@@ -319,17 +372,24 @@ struct DecodeResult {
     }
 };
 
-// Decodes one datagram. The team hash is not checked.
-DecodeResult decode(std::span<const std::uint8_t> datagram) noexcept;
-// Same, and rejects a message whose team hash is not `expected_team_hash`.
-DecodeResult decode(std::span<const std::uint8_t> datagram,
-                    std::uint64_t expected_team_hash) noexcept;
+// Decodes one datagram and checks it as PROTOCOL.md's acceptance rules say,
+// and rejects a message whose team hash is not `expected_team_hash` or whose
+// MAC does not verify under `key` (the key of the direction sender -> us).
+// What every receiver runs (LinkReceiver::receive).
+DecodeResult decode(std::span<const std::uint8_t> datagram, std::uint64_t expected_team_hash,
+                    const MacKey& key) noexcept;
+// The same WITHOUT the MAC check (the auth fields must still be present) and,
+// in the first form, without the team hash check: for tests and tools that
+// inspect traffic they hold no key for. Never a receiver's decision.
+DecodeResult decodeUnverified(std::span<const std::uint8_t> datagram) noexcept;
+DecodeResult decodeUnverified(std::span<const std::uint8_t> datagram,
+                              std::uint64_t expected_team_hash) noexcept;
 
 // FNV-1a 64 (offset basis 0xcbf29ce484222325, prime 0x100000001b3) over the
 // team file's raw bytes: every vehicle hashes the file it booted from, so a
 // changed byte (a retuned gain, but also a comment or a line ending) shows up
 // as a foreign hash. It guards against deployment mistakes, not against an
-// adversary (FNV is not a cryptographic hash; authentication is a later issue).
+// adversary (FNV is not a cryptographic hash; the MAC authenticates).
 std::uint64_t teamFileHash(std::span<const std::uint8_t> file_bytes) noexcept;
 // The same over a team file's text as loaded (BoardConfig::text).
 inline std::uint64_t teamFileHash(std::string_view text) noexcept {

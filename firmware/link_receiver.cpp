@@ -46,13 +46,57 @@ hal::Nanoseconds WindowedMinimum::add(hal::Nanoseconds now, hal::Nanoseconds val
 }
 
 LinkReceiver::LinkReceiver(const ReceiverConfig& config) noexcept
-    : config_(config), offset_(config.offset_window) {}
+    : config_(config),
+      rx_key_(deriveMacKey(config.credentials.key, config.peer_id, config.own_id)),
+      tx_key_(deriveMacKey(config.credentials.key, config.own_id, config.peer_id)),
+      offset_(config.offset_window) {}
 
 LinkReceiver::Reception LinkReceiver::receive(std::span<const std::uint8_t> datagram,
                                               hal::Nanoseconds now) noexcept {
-    Reception r{Verdict::kMalformed, decode(datagram, config_.team_hash)};
+    Reception r{Verdict::kMalformed, decode(datagram, config_.team_hash, rx_key_)};
     r.verdict = judge(r.decoded, now);
     return r;
+}
+
+SendHeader LinkReceiver::sign(SendHeader h) const noexcept {
+    h.key = &tx_key_;
+    h.auth.session = config_.credentials.session;
+    h.auth.echo_session = echo_session_;
+    h.auth.echo_timestamp = echo_timestamp_;
+    return h;
+}
+
+bool LinkReceiver::fresh(const AuthFields& a, hal::Nanoseconds now) const noexcept {
+    // Written without now - echo_timestamp: the echo is the peer's number
+    // (authentic, but a buggy peer's all the same), so no subtraction of it
+    // may overflow. `now` is our monotonic clock, far from INT64_MIN.
+    return a.echo_session == config_.credentials.session && a.echo_timestamp <= now &&
+           a.echo_timestamp >= now - config_.max_echo_age;
+}
+
+bool LinkReceiver::retired(std::uint64_t session) const noexcept {
+    return std::find(retired_.begin(), retired_.end(), session) != retired_.end();
+}
+
+void LinkReceiver::adoptSession(std::uint64_t session) noexcept {
+    if (accepted_session_ != 0) {
+        retired_[next_retired_] = accepted_session_;
+        next_retired_ = (next_retired_ + 1) % retired_.size();
+    }
+    accepted_session_ = session;
+    ++counters_.sessions;
+    // A new boot of the peer: new sequence numbers and a new clock.
+    for (Stream& s : streams_) s.baseline = false;
+    offset_.reset();
+}
+
+void LinkReceiver::learnEcho(std::uint64_t session, hal::Nanoseconds timestamp) noexcept {
+    if (session != echo_session_) {
+        echo_session_ = session;
+        echo_timestamp_ = timestamp;
+    } else {
+        echo_timestamp_ = std::max(echo_timestamp_, timestamp);
+    }
 }
 
 void LinkReceiver::countOversize() noexcept {
@@ -61,60 +105,86 @@ void LinkReceiver::countOversize() noexcept {
     ++counters_.rejected[static_cast<std::size_t>(DecodeStatus::kTooLong)];
 }
 
-Verdict LinkReceiver::judge(const DecodeResult& decoded, hal::Nanoseconds now) noexcept {
-    ++counters_.datagrams;
-    if (!decoded.ok()) {
-        ++counters_.rejected[static_cast<std::size_t>(decoded.status)];
-        if (decoded.status == DecodeStatus::kUnsupportedVersion) {
+Verdict LinkReceiver::judgeRejected(const DecodeResult& decoded) noexcept {
+    ++counters_.rejected[static_cast<std::size_t>(decoded.status)];
+    switch (decoded.status) {
+        case DecodeStatus::kUnauthenticated:
+            ++counters_.unauthenticated;
+            return Verdict::kUnauthenticated;
+        case DecodeStatus::kBadMac:
+            // The key is the peer's: another sender's datagram fails the MAC
+            // too, and is counted for what it is.
+            if (decoded.header.sender_id != config_.peer_id) {
+                ++counters_.foreign;
+                ++counters_.foreign_sender;
+                return Verdict::kForeign;
+            }
+            ++counters_.bad_mac;
+            return Verdict::kUnauthenticated;
+        case DecodeStatus::kUnsupportedVersion:
             ++counters_.foreign;
             ++counters_.foreign_version;
             return Verdict::kForeign;
-        }
-        if (decoded.status == DecodeStatus::kForeignTeamHash) {
+        case DecodeStatus::kForeignTeamHash:
             ++counters_.foreign;
             ++counters_.foreign_team;
             return Verdict::kForeign;
-        }
-        ++counters_.malformed;
-        return Verdict::kMalformed;
+        default:
+            ++counters_.malformed;
+            return Verdict::kMalformed;
     }
+}
+
+Verdict LinkReceiver::judge(const DecodeResult& decoded, hal::Nanoseconds now) noexcept {
+    ++counters_.datagrams;
+    if (!decoded.ok()) return judgeRejected(decoded);
     const Header& h = decoded.header;
-    // decode() may have been called without the hash check; judge it here too.
-    if (h.team_hash != config_.team_hash) {
-        ++counters_.rejected[static_cast<std::size_t>(DecodeStatus::kForeignTeamHash)];
-        ++counters_.foreign;
-        ++counters_.foreign_team;
-        return Verdict::kForeign;
-    }
     if (h.sender_id != config_.peer_id) {
         ++counters_.foreign;
         ++counters_.foreign_sender;
         return Verdict::kForeign;
     }
+    // The MAC verified (decode): the header and auth fields are the peer's.
+    const AuthFields& a = decoded.auth;
+    if (retired(a.session)) {
+        ++counters_.replayed;
+        return Verdict::kReplayed;
+    }
+    if (!fresh(a, now)) {
+        ++counters_.stale;
+        // Not acted on; but while nothing is accepted this is how the peer's
+        // session and clock are learnt, so that our next datagram echoes them.
+        const bool silent = !any_accepted_ || now - last_accepted_ > config_.relearn_after;
+        if (silent) learnEcho(a.session, h.timestamp);
+        return Verdict::kStale;
+    }
+    // Fresh, so made after the peer heard us within max_echo_age: a session we
+    // have not retired is the peer's newest boot.
+    if (a.session != accepted_session_) adoptSession(a.session);
     Stream& s = streams_[static_cast<std::size_t>(h.type)];  // decode() vouched for the type
     if (s.baseline) {
         // RFC 1982 serial-number arithmetic: the signed 32-bit difference says
         // newer (> 0), same (0) or older (< 0) across the wrap at 2^32. The
         // ambiguous difference of exactly 2^31 comes out negative: dropped.
+        // Within a session sequence numbers never go back, so there is no
+        // window for reordering: an older one is a replay or too late anyway.
         const auto diff = static_cast<std::int32_t>(h.sequence - s.last_sequence);
-        const bool silent =
-            config_.resync_after > 0 && now - s.last_accepted > config_.resync_after;
-        if (diff <= 0 && silent) {
-            ++counters_.resyncs;
-        } else if (diff == 0) {
+        if (diff == 0) {
             ++counters_.duplicates;
             return Verdict::kDuplicate;
-        } else if (diff < 0) {
+        }
+        if (diff < 0 || h.timestamp < s.last_timestamp) {
             ++counters_.out_of_order;
             return Verdict::kOutOfOrder;
-        } else {
-            counters_.lost += static_cast<std::uint32_t>(diff - 1);
         }
+        counters_.lost += static_cast<std::uint32_t>(diff - 1);
     }
     s.heard = true;
     s.baseline = true;
     s.last_sequence = h.sequence;
+    s.last_timestamp = h.timestamp;
     s.last_accepted = now;
+    learnEcho(a.session, h.timestamp);
     last_accepted_ = now;
     any_accepted_ = true;
     ++counters_.accepted;
@@ -153,10 +223,6 @@ void LinkReceiver::resetLatencyStats() noexcept {
     min_excess_ = 0;
     max_excess_ = 0;
     sum_excess_ = 0.0;
-}
-
-void LinkReceiver::resetSequences() noexcept {
-    for (Stream& s : streams_) s.baseline = false;
 }
 
 hal::Nanoseconds LinkReceiver::age(hal::Nanoseconds now) const noexcept {

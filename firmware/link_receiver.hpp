@@ -1,5 +1,13 @@
 // Receive bookkeeping for one peer on one link (the leader keeps one per
-// follower and one for the ground station; a follower one for its leader).
+// follower and one for the ground station; a follower one for its leader),
+// and this end's half of the link's authentication: the MAC keys of both
+// directions, this boot's session, and what to echo to the peer.
+//
+// Acceptance (PROTOCOL.md, "Authentication" and "Replay protection"): a
+// datagram is acted on only when its MAC verifies under the peer's key, it
+// is fresh (it echoes our session and a timestamp of ours at most
+// max_echo_age old, by our own clock), its session is not one we retired, and
+// its sequence number is newer than the last accepted one of its type.
 //
 // The boards' clocks are not synchronised, so every judgement of freshness
 // uses the RECEIVER's clock: age() is the time since the last accepted message
@@ -22,24 +30,39 @@ namespace rigidlift::firmware::link {
 
 struct ReceiverConfig {
     std::uint16_t peer_id = 0;    // the only sender accepted on this link
+    std::uint16_t own_id = 0;     // our own id (0 = ground station): names the MAC keys
     std::uint64_t team_hash = 0;  // teamFileHash() of our own team file
+    Credentials credentials{};    // the team key and our session nonce
     // Window of the running minimum that estimates the clock offset. Longer
     // windows ride out longer latency bursts; shorter ones follow clock drift
     // more closely (the estimate lags drift by at most drift * window).
     hal::Nanoseconds offset_window = 2 * hal::kNanosecondsPerSecond;
-    // After this long without an accepted message of a type, the next valid
-    // one of that type is accepted whatever its sequence number, as a new
-    // baseline: a rebooted sender starts again from 0 and would otherwise look
-    // "out of order" for 2^31 messages. 0 disables it.
-    hal::Nanoseconds resync_after = hal::kNanosecondsPerSecond;
+    // Freshness: the echoed timestamp of ours may be at most this old. It
+    // must exceed our own send period to this peer plus the round trip (the
+    // leader's telemetry runs at 10 Hz at the slowest); it bounds how late a
+    // held-back genuine datagram can still be delivered.
+    hal::Nanoseconds max_echo_age = 500'000'000;
+    // After this long without an accepted datagram, what we echo is learnt
+    // from MAC-verified datagrams that are not fresh (the peer has not heard
+    // us lately: a boot, an outage). While datagrams are accepted, only those
+    // teach the echo, so replayed ones cannot spoil it.
+    hal::Nanoseconds relearn_after = 200'000'000;
 };
 
+// Sessions of the peer we stopped accepting (it rebooted): their datagrams are
+// dropped as replayed. Four reboots within max_echo_age would be needed for a
+// forgotten session to be fresh again.
+inline constexpr int kRetiredSessions = 4;
+
 enum class Verdict : std::uint8_t {
-    kAccepted,    // new: act on it
-    kDuplicate,   // same sequence number as the last accepted one
-    kOutOfOrder,  // older than the last accepted one (serial-number arithmetic)
-    kForeign,     // well-formed, but another protocol version, team file or sender
-    kMalformed,   // anything else decode() rejects
+    kAccepted,         // new: act on it
+    kDuplicate,        // same sequence number as the last accepted one
+    kOutOfOrder,       // older than the last accepted one (serial-number arithmetic)
+    kStale,            // authentic, but does not echo our session and a recent time of ours
+    kReplayed,         // authentic, from a session of the peer we retired
+    kUnauthenticated,  // no auth fields and MAC, or a MAC that does not verify
+    kForeign,          // well-formed, but another protocol version, team file or sender
+    kMalformed,        // anything else decode() rejects
 };
 
 struct LinkCounters {
@@ -55,11 +78,21 @@ struct LinkCounters {
     // Sequence numbers skipped between two accepted messages of a type. One that
     // arrives later anyway is dropped as out of order and stays counted here.
     std::uint32_t lost = 0;
-    std::uint32_t resyncs = 0;  // baselines taken after resync_after of silence
+    std::uint32_t stale = 0;            // authentic but not fresh (includes the boot handshake)
+    std::uint32_t replayed = 0;         // from a retired session of the peer
+    std::uint32_t unauthenticated = 0;  // no auth fields and MAC (e.g. an older protocol's layout)
+    std::uint32_t bad_mac = 0;          // the MAC did not verify: forged or wrongly keyed
+    std::uint32_t sessions = 0;         // sessions of the peer adopted (1 + its reboots)
+    std::uint32_t strangers = 0;  // dropped by the link: from another address than the peer's
     // drain() calls that read hal::kMaxDatagramsPerTick datagrams and stopped there.
     std::uint32_t drains_at_bound = 0;
     // Decode rejections by reason, indexed by DecodeStatus (kOk stays 0).
     std::array<std::uint32_t, static_cast<std::size_t>(DecodeStatus::kCount)> rejected{};
+
+    // Datagrams read and not accepted, whatever the reason.
+    std::uint32_t dropped() const noexcept { return datagrams - accepted; }
+    // Of those, the unauthenticated ones and those whose MAC did not verify.
+    std::uint32_t unauthenticatedTotal() const noexcept { return unauthenticated + bad_mac; }
 
     std::uint32_t rejectedFor(DecodeStatus s) const noexcept {
         return rejected[static_cast<std::size_t>(s)];
@@ -117,10 +150,17 @@ class LinkReceiver {
     };
     // Decodes one datagram (checked against our team hash) and judges it.
     Reception receive(std::span<const std::uint8_t> datagram, hal::Nanoseconds now) noexcept;
-    // Judges an already decoded datagram; receive() is decode() + judge().
-    Verdict judge(const DecodeResult& decoded, hal::Nanoseconds now) noexcept;
+    // The header to send to the peer with: `h` (id, sequence, hash, time)
+    // with the key of our direction and the auth fields (our session, the
+    // echo of the peer's).
+    SendHeader sign(SendHeader h) const noexcept;
     // DatagramLink::receive() reported a datagram too big for the buffer.
     void countOversize() noexcept;
+    // DatagramLink::receive() dropped a datagram from another address.
+    void countStranger() noexcept {
+        ++counters_.datagrams;
+        ++counters_.strangers;
+    }
     // drain() stopped at hal::kMaxDatagramsPerTick.
     void countDrainAtBound() noexcept { ++counters_.drains_at_bound; }
 
@@ -140,19 +180,33 @@ class LinkReceiver {
     LatencyStats latency() const noexcept;
     // Restarts min/mean/max (e.g. per telemetry period); keeps the offset estimate.
     void resetLatencyStats() noexcept;
-    // Forgets every stream's sequence baseline (e.g. when the peer was declared lost).
-    void resetSequences() noexcept;
+    // The peer's session we act on; 0 before its first accepted datagram.
+    std::uint64_t peerSession() const noexcept { return accepted_session_; }
 
   private:
     struct Stream {
         bool heard = false;     // something of this type was ever accepted (for age)
-        bool baseline = false;  // last_sequence is a baseline for ordering
+        bool baseline = false;  // last_sequence is a baseline for ordering (this session)
         std::uint32_t last_sequence = 0;
+        hal::Nanoseconds last_timestamp = 0;  // sender's clock
         hal::Nanoseconds last_accepted = 0;
     };
+    Verdict judge(const DecodeResult& decoded, hal::Nanoseconds now) noexcept;
+    Verdict judgeRejected(const DecodeResult& decoded) noexcept;
+    bool fresh(const AuthFields& a, hal::Nanoseconds now) const noexcept;
+    bool retired(std::uint64_t session) const noexcept;
+    void adoptSession(std::uint64_t session) noexcept;
+    void learnEcho(std::uint64_t session, hal::Nanoseconds timestamp) noexcept;
     void sampleLatency(hal::Nanoseconds now, hal::Nanoseconds sender_timestamp) noexcept;
 
     ReceiverConfig config_;
+    MacKey rx_key_;  // peer -> us
+    MacKey tx_key_;  // us -> peer
+    std::uint64_t accepted_session_ = 0;
+    std::array<std::uint64_t, kRetiredSessions> retired_{};
+    std::size_t next_retired_ = 0;
+    std::uint64_t echo_session_ = 0;
+    hal::Nanoseconds echo_timestamp_ = 0;
     LinkCounters counters_{};
     std::array<Stream, kMessageTypeSlots> streams_{};
     hal::Nanoseconds last_accepted_ = 0;
@@ -179,7 +233,8 @@ bool drain(hal::DatagramLink& link, LinkReceiver& receiver, std::span<std::uint8
         const int n = link.receive(buffer);
         if (n == 0) return false;
         if (n == hal::kDroppedOversize) receiver.countOversize();
-        if (n < 0) continue;  // a stranger's datagram: the link counts those
+        if (n == hal::kDroppedForeign) receiver.countStranger();
+        if (n < 0) continue;
         const LinkReceiver::Reception r = receiver.receive(
             std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)), now);
         if (r.verdict == Verdict::kAccepted) on_accepted(r.decoded);

@@ -36,7 +36,7 @@ if(RIGIDLIFT_SANITIZE)
                               PROPERTIES COMPILE_OPTIONS "-O0")
 endif()
 rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_config rigidlift_record
-                         rigidlift_gcs rigidlift_hal_host)
+                         rigidlift_gcs rigidlift_hal_host PkgConfig::SODIUM)
 # The parameter store and the console's commands (issue 13).
 rigidlift_add_test_suite(tuning_tests tuning rigidlift_tuning)
 # The board runtime's pure parts and files (watchdog gate, status file).

@@ -297,7 +297,7 @@ int run(const GcsOptions& options) {
                 planner.holdAt(control::Vec3(f.position[0], f.position[1], f.position[2]), f.yaw);
                 held_at_first_fix = true;
             }
-            ground.emplace(board, trajectory, *leader_link, clock, mocap, start);
+            ground.emplace(board, trajectory, *leader_link, clock, mocap, start, link::Credentials{});  // TEMP until the key file lands
         }
         const double t = hal::toSeconds(now - start);
         Request q;

@@ -153,4 +153,9 @@ VehicleParams makeVehicleParams(const BoardConfig& config, int vehicle_id) {
     return v;
 }
 
+void setCredentials(VehicleParams& v, const link::Credentials& credentials) {
+    v.leader.team.credentials = credentials;
+    v.follower.team.credentials = credentials;
+}
+
 }  // namespace rigidlift::firmware

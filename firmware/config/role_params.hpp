@@ -30,5 +30,8 @@ FollowerTunables makeFollowerTunables(const BoardConfig& config);
 // The role of vehicle `vehicle_id` with its parameters. Throws ConfigError
 // when the id is not in the team file (boot time).
 VehicleParams makeVehicleParams(const BoardConfig& config, int vehicle_id);
+// The team key and this boot's session into either role's parameters (the
+// loader reads no key file: the composer does, and draws the session).
+void setCredentials(VehicleParams& v, const link::Credentials& credentials);
 
 }  // namespace rigidlift::firmware

@@ -7,6 +7,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "firmware/config/toml_guard.hpp"
+
 namespace rigidlift::firmware {
 namespace {
 
@@ -59,6 +61,13 @@ std::string formatNumber(double v) {
 }  // namespace
 
 toml::table parseTomlText(std::string_view text, const std::string& source_name) {
+    // toml++ 3.3.0 does not survive this input (toml_guard.hpp): refused first.
+    const TomlTextProblem header = findUnclosedTableHeader(text);
+    if (header.found)
+        throw ConfigError(source_name, "",
+                          "TOML syntax error: table header not closed on its line (a header "
+                          "must be one line: [name])",
+                          header.line, header.column);
     try {
         return toml::parse(text, source_name);
     } catch (const toml::parse_error& e) {

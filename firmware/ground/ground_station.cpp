@@ -2,12 +2,13 @@
 
 #include "base/time.hpp"
 #include "firmware/reference_wire.hpp"
+#include "firmware/team_links.hpp"
 
 namespace rigidlift::firmware {
 
 GroundStation::GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
                              hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
-                             hal::Nanoseconds start)
+                             hal::Nanoseconds start, const link::Credentials& credentials)
     : clock_(clock),
       leader_(leader),
       mocap_(mocap),
@@ -15,8 +16,14 @@ GroundStation::GroundStation(const BoardConfig& config, const control::Trajector
       start_(start),
       team_hash_(link::teamFileHash(config.text)),
       stamp_(link::kGroundStationId, team_hash_),
-      rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
-                               team_hash_}) {}
+      rx_([&] {
+          link::ReceiverConfig c;
+          c.peer_id = static_cast<std::uint16_t>(config.vehicles[config.leader_index].id);
+          c.own_id = link::kGroundStationId;
+          c.team_hash = team_hash_;
+          c.credentials = credentials;
+          return c;
+      }()) {}
 
 void GroundStation::command(link::Command c) noexcept {
     command_ = c;
@@ -77,22 +84,27 @@ void GroundStation::tick() noexcept {
     if (next_stream_ <= now)
         next_stream_ += ((now - next_stream_) / kStreamPeriod + 1) * kStreamPeriod;
     link::GroundToLeader g;
-    g.mocap_valid = fix_.valid && now - fix_.time < hal::kNanosecondsPerSecond;
+    // A fix from the future (a mocap clock ahead of ours) is no fix either:
+    // the age on the wire is 0..kMaxMocapAge.
+    g.mocap_valid = fix_.valid && fix_.time <= now && now - fix_.time < hal::kNanosecondsPerSecond;
     g.mocap_position = toWire(fix_.position);
     g.mocap_yaw = fix_.yaw;
     g.mocap_age = g.mocap_valid ? now - fix_.time : 0;
     referenceToWire(reference(), g);
     std::size_t size =
-        link::encode(g, stamp_.next(link::MessageType::kGroundToLeader, now), buffer_);
-    if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));
+        link::encode(g, rx_.sign(stamp_.next(link::MessageType::kGroundToLeader, now)), buffer_);
+    if (size == 0 || !leader_.send(std::span<const std::uint8_t>(buffer_.data(), size)))
+        ++send_failures_;
 
     if (command_repeats_left_ > 0) {
         --command_repeats_left_;
         link::GroundCommand c;
         c.command = command_;
         c.command_sequence = command_sequence_;
-        size = link::encode(c, stamp_.next(link::MessageType::kGroundCommand, now), buffer_);
-        if (size > 0) leader_.send(std::span<const std::uint8_t>(buffer_.data(), size));
+        size = link::encode(c, rx_.sign(stamp_.next(link::MessageType::kGroundCommand, now)),
+                            buffer_);
+        if (size == 0 || !leader_.send(std::span<const std::uint8_t>(buffer_.data(), size)))
+            ++send_failures_;
     }
 }
 

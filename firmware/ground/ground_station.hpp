@@ -33,9 +33,10 @@ class MocapSource {
 class GroundStation {
   public:
     // The reference is `trajectory` evaluated at (clock time - start).
+    // `credentials`: the team key and this ground station's session nonce.
     GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
                   hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
-                  hal::Nanoseconds start);
+                  hal::Nanoseconds start, const link::Credentials& credentials);
 
     // Queue a command; it is repeated with one sequence number for 0.2 s so a
     // lost datagram does not lose it (the leader runs it once).
@@ -56,6 +57,8 @@ class GroundStation {
     const link::Telemetry& telemetry() const noexcept { return telemetry_; }
     control::ReferenceSample reference() const noexcept;
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
+    // Datagrams to the leader not sent (the link or the encoder refused).
+    std::uint32_t sendFailures() const noexcept { return send_failures_; }
 
   private:
     void noteParamChange(const link::ParamChanged& p) noexcept;
@@ -68,6 +71,7 @@ class GroundStation {
     std::uint64_t team_hash_;
     link::SenderStamp stamp_;
     link::LinkReceiver rx_;
+    std::uint32_t send_failures_ = 0;
     MocapFix fix_{};
     static constexpr hal::Nanoseconds kStreamPeriod = 10'000'000;  // 100 Hz (Section 4)
     bool streamed_ = false;

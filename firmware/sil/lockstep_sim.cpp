@@ -8,6 +8,7 @@
 #include "base/rates.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/link_layout.hpp"
+#include "firmware/sil/throwaway_keys.hpp"
 
 namespace rigidlift::firmware::sil {
 namespace {
@@ -34,6 +35,7 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
     const hal::host::SimParams& p = scenario.sim;
     const int n = board.vehicle_count;
     leader_index_ = board.leader_index;
+    ThrowawayKeys keys;
 
     world_ = makeWorld(board, scenario, seed);
     mocap_ = makeMocap(*world_, clock_, board, scenario, seed);
@@ -65,12 +67,13 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
         }
         const BoardConfig& own =
             (i != leader_index_ && follower_board != nullptr) ? *follower_board : board;
-        vehicles_.push_back(
-            std::make_unique<Vehicle>(makeVehicleParams(own, board.vehicles[i].id), io));
+        VehicleParams params = makeVehicleParams(own, board.vehicles[i].id);
+        setCredentials(params, keys.next());
+        vehicles_.push_back(std::make_unique<Vehicle>(params, io));
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
     ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
-                                              *mocap_source_, ground_clock.now());
+                                              *mocap_source_, ground_clock.now(), keys.next());
     const hal::Nanoseconds landing_timeout = hal::toNanoseconds(board.timeouts.shutdown_landing);
     for (int i = 0; i < board.vehicle_count; ++i) {
         shutdown_.emplace_back(landing_timeout);

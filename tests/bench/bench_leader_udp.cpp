@@ -72,6 +72,13 @@ const BoardConfig& pairBoard() {
     return board;
 }
 
+// The largest team: a leader and seven followers (control::kMaxVehicles = 8),
+// so the tick signs seven FollowerCommands and verifies their health.
+const BoardConfig& ringBoard() {
+    static const BoardConfig board = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/tests/bench/ring-8.toml");
+    return board;
+}
+
 // Google Benchmark's own CPU time of the tick: the timer is paused around
 // everything else (its Pause/Resume pair costs what BM_PauseResumeOnly shows).
 void BM_LeaderTickInFlightUdp(benchmark::State& state) {
@@ -87,6 +94,22 @@ void BM_LeaderTickInFlightUdp(benchmark::State& state) {
     checkFlight(state, *team, before, static_cast<std::int64_t>(state.iterations()));
 }
 BENCHMARK(BM_LeaderTickInFlightUdp)->Unit(benchmark::kMicrosecond);
+
+// The same with eight vehicles (issue 15: the whole tick, every
+// FollowerCommand signed, under 20 us warm).
+void BM_LeaderTickInFlightUdp8(benchmark::State& state) {
+    const std::unique_ptr<sil::UdpTeam> team = flyingTeam(state, ringBoard());
+    if (!team) return;
+    const std::uint64_t before = team->follower(0).status().commands_received;
+    for (auto _ : state) {
+        team->tickLeader();
+        state.PauseTiming();
+        team->stepOthers();
+        state.ResumeTiming();
+    }
+    checkFlight(state, *team, before, static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK(BM_LeaderTickInFlightUdp8)->Unit(benchmark::kMicrosecond);
 
 // The same tick timed by CLOCK_THREAD_CPUTIME_ID around it alone (manual time:
 // the "time" of this benchmark is the tick's thread CPU time, one clock read

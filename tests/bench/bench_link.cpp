@@ -6,13 +6,29 @@
 #include <array>
 #include <cstdint>
 
+#include "firmware/link_auth.hpp"
 #include "firmware/link_protocol.hpp"
 
+#include <sodium.h>
+
 using namespace rigidlift::firmware::link;
+using rigidlift::hal::Nanoseconds;
 
 namespace {
 
 constexpr std::uint64_t kHash = 0x0123456789ABCDEFull;
+
+const MacKey& benchKey() {
+    static const MacKey key = deriveMacKey(TeamKey{1, 2, 3}, 1, 2);
+    return key;
+}
+
+SendHeader signedHeader(std::uint32_t sequence, Nanoseconds timestamp) {
+    SendHeader h{1, sequence, kHash, timestamp};
+    h.key = &benchKey();
+    h.auth = {0x5E55, 0x0EC0, timestamp - 1'000'000};
+    return h;
+}
 
 FollowerCommand followerCommand() {
     FollowerCommand m;
@@ -40,7 +56,7 @@ GroundToLeader groundToLeader() {
 template <class T>
 void encodeLoop(benchmark::State& state, const T& m) {
     std::array<std::uint8_t, kMaxDatagramSize> out{};
-    SendHeader h{1, 0, kHash, 0};
+    SendHeader h = signedHeader(0, 0);
     for (auto _ : state) {
         ++h.sequence;
         h.timestamp += 1'000'000;
@@ -54,10 +70,10 @@ void encodeLoop(benchmark::State& state, const T& m) {
 template <class T>
 void decodeLoop(benchmark::State& state, const T& m) {
     std::array<std::uint8_t, kMaxDatagramSize> buffer{};
-    const std::size_t n = encode(m, SendHeader{1, 7, kHash, 0}, buffer);
+    const std::size_t n = encode(m, signedHeader(7, 0), buffer);
     const std::span<const std::uint8_t> datagram(buffer.data(), n);
     for (auto _ : state) {
-        DecodeResult r = decode(datagram, kHash);
+        DecodeResult r = decode(datagram, kHash, benchKey());
         benchmark::DoNotOptimize(r);
     }
     state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
@@ -77,8 +93,40 @@ void BM_LinkDecodeGroundToLeader(benchmark::State& state) {
     decodeLoop(state, groundToLeader());
 }
 
+// The MAC alone, per datagram of the FollowerCommand's size (the bytes it
+// covers: 32 + 20 + 24 = 76) and of the Telemetry's (32 + 372 + 24 = 428):
+// sign, verify (constant-time compare included), and HMAC-SHA-256 truncated to
+// 16 bytes for comparison (PROTOCOL.md, "Why BLAKE2b").
+void BM_LinkMacSign(benchmark::State& state) {
+    std::array<std::uint8_t, 512> covered{};
+    const std::span<const std::uint8_t> c(covered.data(), static_cast<std::size_t>(state.range(0)));
+    for (auto _ : state) {
+        ++covered[12];
+        benchmark::DoNotOptimize(computeMac(benchKey(), c));
+    }
+}
+void BM_LinkMacVerify(benchmark::State& state) {
+    std::array<std::uint8_t, 512> covered{};
+    const std::span<const std::uint8_t> c(covered.data(), static_cast<std::size_t>(state.range(0)));
+    const MacTag tag = computeMac(benchKey(), c);
+    for (auto _ : state) benchmark::DoNotOptimize(verifyMac(benchKey(), c, tag));
+}
+void BM_LinkHmacSha256Sign(benchmark::State& state) {
+    std::array<std::uint8_t, 512> covered{};
+    std::array<std::uint8_t, crypto_auth_hmacsha256_BYTES> tag{};
+    for (auto _ : state) {
+        ++covered[12];
+        crypto_auth_hmacsha256(tag.data(), covered.data(), static_cast<std::size_t>(state.range(0)),
+                               benchKey().bytes.data());
+        benchmark::DoNotOptimize(tag);
+    }
+}
+
 }  // namespace
 
+BENCHMARK(BM_LinkMacSign)->Arg(76)->Arg(428);
+BENCHMARK(BM_LinkMacVerify)->Arg(76)->Arg(428);
+BENCHMARK(BM_LinkHmacSha256Sign)->Arg(76)->Arg(428);
 BENCHMARK(BM_LinkEncodeFollowerCommand);
 BENCHMARK(BM_LinkDecodeFollowerCommand);
 BENCHMARK(BM_LinkEncodeGroundToLeader);

@@ -12,11 +12,15 @@
 
 #include "control/math.hpp"
 #include "firmware/config/board_config.hpp"
+#include "firmware/flight_params.hpp"
 #include "firmware/link_protocol.hpp"
+#include "firmware/link_receiver.hpp"
+#include "firmware/team_links.hpp"
 #include "hal/host/lockstep_clock.hpp"
 #include "hal/host/sim_devices.hpp"
 #include "hal/imu.hpp"
 #include "hal/motors.hpp"
+#include "link_test_auth.hpp"
 #include "test_data.hpp"
 
 namespace rigidlift::test {
@@ -83,24 +87,49 @@ inline hal::host::LinkParams instantLink() {
     return p;
 }
 
-// Sends one message with its own sender stamp.
+// A role's parameters with the test team key and a session of their own.
+template <class Params>
+Params withTestCredentials(Params p, std::uint64_t session) {
+    p.team.credentials = testCredentials(session);
+    return p;
+}
+
+// The far end of one of a role's links, played by a test: a sender stamp and
+// a real LinkReceiver, so that what it sends is signed and echoes what it
+// heard, exactly as a real peer's (PROTOCOL.md, "Replay protection"): the
+// role under test accepts it only after the peer has heard the role once.
+struct FakePeer {
+    FakePeer(const firmware::TeamIdentity& team, std::uint16_t own_id, std::uint16_t role_id,
+             std::uint64_t session)
+        : stamp(own_id, team.team_hash), rx([&] {
+              firmware::TeamIdentity t = team;
+              t.credentials = testCredentials(session);
+              return firmware::linkConfig(t, own_id, role_id);
+          }()) {}
+    firmware::link::SenderStamp stamp;
+    firmware::link::LinkReceiver rx;
+};
+
+// Sends one message from `peer`, signed with what it has heard.
 template <class M>
-void sendMessage(hal::DatagramLink& to, firmware::link::SenderStamp& stamp,
-                 firmware::link::MessageType type, const M& m, hal::Nanoseconds now) {
+void sendMessage(hal::DatagramLink& to, FakePeer& peer, firmware::link::MessageType type,
+                 const M& m, hal::Nanoseconds now) {
     std::array<std::uint8_t, firmware::link::kMaxDatagramSize> buf{};
-    const std::size_t n = firmware::link::encode(m, stamp.next(type, now), buf);
+    const std::size_t n = firmware::link::encode(m, peer.rx.sign(peer.stamp.next(type, now)), buf);
     to.send(std::span<const std::uint8_t>(buf.data(), n));
 }
 
-// Drains a link; calls `f` with each decoded datagram.
+// Drains a link into `peer`'s receiver (which learns the echo from it) and
+// calls `f` with each datagram's decoding (MAC-verified), whatever the verdict.
 template <class F>
-void drainAll(hal::DatagramLink& from, F&& f) {
+void drainAll(hal::DatagramLink& from, FakePeer& peer, hal::Nanoseconds now, F&& f) {
     std::array<std::uint8_t, firmware::link::kMaxDatagramSize> buf{};
     for (;;) {
         const int n = from.receive(buf);
         if (n <= 0) return;
-        f(firmware::link::decode(
-            std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n))));
+        f(peer.rx
+              .receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), now)
+              .decoded);
     }
 }
 

@@ -22,13 +22,14 @@ constexpr hal::Nanoseconds kMs = 1'000'000;
 
 struct FollowerRig {
     BoardConfig board = test::pairBoard();
-    FollowerParams params = makeFollowerParams(board, board.vehicles[1].id);
+    FollowerParams params =
+        test::withTestCredentials(makeFollowerParams(board, board.vehicles[1].id), 0xF0110002);
     hal::host::LockstepClock clock{9'000 * kMs};
     test::StillImu imu{clock, control::Mat3::Identity()};
     test::RecordingMotors motors;
     hal::host::SimLinkPair link{clock, test::instantLink(), 3};
-    link::SenderStamp leader_stamp{static_cast<std::uint16_t>(board.vehicles[0].id),
-                                   params.team.team_hash};
+    test::FakePeer leader_stamp{params.team, static_cast<std::uint16_t>(board.vehicles[0].id),
+                                static_cast<std::uint16_t>(params.own_id), 0x1EAD0002};
     std::unique_ptr<FollowerCore> follower;
     link::FollowerHealth health{};
     int healths = 0;
@@ -52,7 +53,7 @@ struct FollowerRig {
             sendMessage(link.a(), leader_stamp, link::MessageType::kFollowerCommand, *command,
                         clock.now());
         follower->tick();
-        test::drainAll(link.a(), [&](const link::DecodeResult& d) {
+        test::drainAll(link.a(), leader_stamp, clock.now(), [&](const link::DecodeResult& d) {
             if (const auto* h = d.get<link::FollowerHealth>()) {
                 health = *h;
                 ++healths;
@@ -94,6 +95,9 @@ link::FollowerParams pushed(std::uint16_t target, std::uint32_t revision) {
 constexpr int kConfirmWithinTicks = 1 + 1 + 10;
 
 void FollowerRig::bootOnTheGround() {
+    // The handshake (PROTOCOL.md, "Replay protection"): the leader played
+    // here hears the follower's first health before its commands count.
+    tick(nullptr);
     const link::FollowerCommand c = disarmedCommand(static_cast<std::uint16_t>(params.own_id));
     tick(&c);
     healths = 0;  // the boot tick's; the tests count their own
@@ -118,9 +122,10 @@ TEST(FollowerCore, AppliesTheLeadersInputThroughItsMixerAndReportsHealth) {
     LONGS_EQUAL(10, r.healths);  // 100 Hz
     CHECK(r.health.imu_healthy);
     CHECK(r.health.mode == link::Mode::kFlying);
-    // The boot's disarmed command was tick 0 (slot 0); the hovers are ticks
-    // 1..100, so the last health left on tick 100 (slot 0), after the 101st command.
-    LONGS_EQUAL(101, r.health.commands_received);
+    // Tick 0 was the handshake (no command), the boot's disarmed command tick
+    // 1 and the hovers ticks 2..101, so the last health left on tick 100
+    // (slot 0), after the 100th command.
+    LONGS_EQUAL(100, r.health.commands_received);
 }
 
 TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {
@@ -239,6 +244,7 @@ TEST(FollowerCore, RefusesAPushWhileFollowingAndTakesItOnceTheMotorsAreOff) {
     LONGS_EQUAL(0, r.health.params_revision);
     // The same tick as the first enabled command counts as running too.
     FollowerRig fresh;
+    fresh.tick(nullptr);  // the handshake only: no command yet
     sendMessage(fresh.link.a(), fresh.leader_stamp, link::MessageType::kFollowerCommand, hover,
                 fresh.clock.now());
     fresh.push(pushed(id, 2));  // after the command, in the same drain

@@ -117,7 +117,7 @@ std::vector<link::DecodeResult> collect(UdpLink& link, std::uint64_t team_hash, 
             ::usleep(500);
             continue;
         }
-        out.push_back(link::decode(
+        out.push_back(link::decodeUnverified(
             std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)), team_hash));
     }
     return out;

@@ -23,7 +23,7 @@ constexpr hal::Nanoseconds kMs = 1'000'000;
 
 struct LeaderRig {
     BoardConfig board = test::pairBoard();
-    LeaderParams params = makeLeaderParams(board);
+    LeaderParams params = test::withTestCredentials(makeLeaderParams(board), 0x1EAD0001);
     hal::host::LockstepClock clock{5'000 * kMs};
     test::StillImu imu{clock, params.estimation.mounting};
     test::RecordingMotors motors;
@@ -31,9 +31,9 @@ struct LeaderRig {
     hal::host::SimLinkPair follower{clock, test::instantLink(), 2};
     test::DroppingLink ground_end{ground.b()};  // the leader's ends
     test::DroppingLink follower_end{follower.a()};
-    link::SenderStamp ground_stamp{link::kGroundStationId, params.team.team_hash};
-    link::SenderStamp follower_stamp{static_cast<std::uint16_t>(params.team.ids[1]),
-                                     params.team.team_hash};
+    test::FakePeer ground_stamp{params.team, link::kGroundStationId, leaderId(), 0x6D0001};
+    test::FakePeer follower_stamp{params.team, static_cast<std::uint16_t>(params.team.ids[1]),
+                                  leaderId(), 0xF0110001};
     std::unique_ptr<LeaderCore> leader;
     link::FollowerCommand last_command{};
     int commands = 0;
@@ -53,6 +53,9 @@ struct LeaderRig {
     std::vector<link::ParamChanged> param_changes;
     std::vector<std::uint64_t> param_change_ticks;
 
+    std::uint16_t leaderId() const {
+        return static_cast<std::uint16_t>(params.team.ids[params.team.leader_index]);
+    }
     LeaderRig() { build(); }
     // The leader (again) on `params` as they are now.
     void build() {
@@ -84,7 +87,7 @@ struct LeaderRig {
         }
         const std::uint64_t this_tick = leader->status().ticks;
         leader->tick();
-        test::drainAll(follower.b(), [&](const link::DecodeResult& d) {
+        test::drainAll(follower.b(), follower_stamp, clock.now(), [&](const link::DecodeResult& d) {
             if (const auto* c = d.get<link::FollowerCommand>()) {
                 last_command = *c;
                 ++commands;
@@ -95,7 +98,7 @@ struct LeaderRig {
                 push_ticks.push_back(this_tick);
             }
         });
-        test::drainAll(ground.a(), [&](const link::DecodeResult& d) {
+        test::drainAll(ground.a(), ground_stamp, clock.now(), [&](const link::DecodeResult& d) {
             if (const auto* t = d.get<link::Telemetry>()) {
                 last_telemetry = *t;
                 ++telemetry;

@@ -22,7 +22,10 @@
 #include "firmware/link_layout.hpp"
 #include "firmware/link_protocol.hpp"
 
+#include "link_test_auth.hpp"
 #include "test_data.hpp"
+
+#include <sodium.h>
 
 #include <CppUTest/TestHarness.h>
 
@@ -354,8 +357,36 @@ std::uint64_t docMagic() {
 
 constexpr std::uint64_t kHash = 0x0123456789ABCDEFull;
 constexpr std::uint16_t kSender = 7;
+constexpr std::uint16_t kReceiver = 1;
+// The auth fields every datagram from the document carries.
+constexpr std::uint64_t kDocSession = 0x0D0C5E5510A00001ull;
+constexpr std::uint64_t kDocEchoSession = 0x0ECC05E5510A0002ull;
+constexpr std::int64_t kDocEchoTimestamp = 0x0123000000004567ll;
 
+// PROTOCOL.md, "Authentication", computed here with libsodium's own calls as
+// the document names them, not through firmware/link_auth: the key of the
+// direction kSender -> kReceiver, then the keyed BLAKE2b-128 of `covered`.
+std::array<std::uint8_t, 16> docMac(std::span<const std::uint8_t> covered) {
+    std::array<std::uint8_t, 32> key{};
+    const std::uint64_t subkey_id = (std::uint64_t{kSender} << 16) | kReceiver;
+    CHECK(crypto_kdf_derive_from_key(key.data(), key.size(), subkey_id, "rlnk-mac",
+                                     rigidlift::test::testTeamKey().data()) == 0);
+    std::array<std::uint8_t, 16> tag{};
+    CHECK(crypto_generichash(tag.data(), tag.size(), covered.data(), covered.size(), key.data(),
+                             key.size()) == 0);
+    return tag;
+}
+
+const MacKey& receiverKey() {
+    return rigidlift::test::testMacKey(kSender, kReceiver);
+}
+
+// The MAC over everything before it, then the CRC over everything before
+// that, as a sender would after writing the other bytes.
 void reseal(Bytes& b) {
+    const std::size_t mac_at = b.size() - 4 - 16;
+    const auto tag = docMac(std::span<const std::uint8_t>(b).first(mac_at));
+    std::copy(tag.begin(), tag.end(), b.begin() + static_cast<std::ptrdiff_t>(mac_at));
     put(b, b.size() - 4,
         rigidlift::firmware::crc32c(std::span<const std::uint8_t>(b).first(b.size() - 4)), 4);
 }
@@ -366,13 +397,13 @@ void reseal(Bytes& b) {
 Bytes datagramFromDoc(const std::string& name, Expected& expected) {
     const DocTable& t = docTable(name);
     const std::size_t payload = t.size.value();
-    Bytes b(32 + payload + 4, 0);
+    Bytes b(32 + payload + 24 + 16 + 4, 0);
     const std::map<std::string, std::uint64_t> header = {
         {"magic", docMagic()},
         {"version", static_cast<std::uint64_t>(docVersion())},
         {"type", static_cast<std::uint64_t>(t.type_code.value())},
-        {"flags", 0},
-        {"auth_tag_length", 0},
+        {"flags", 1},
+        {"auth_tag_length", 40},
         {"sender_id", kSender},
         {"payload_length", payload},
         {"sequence", 0xA1B2C3D4u},
@@ -381,6 +412,13 @@ Bytes datagramFromDoc(const std::string& name, Expected& expected) {
     };
     for (const DocRow& r : docTable("Header").rows) put(b, r.offset, header.at(r.name), r.size);
     writeFromDoc(t, b, 32, "", expected);
+    const std::map<std::string, std::uint64_t> auth = {
+        {"session", kDocSession},
+        {"echo_session", kDocEchoSession},
+        {"echo_timestamp", static_cast<std::uint64_t>(kDocEchoTimestamp)},
+    };
+    for (const DocRow& r : docTable("AuthFields").rows)
+        put(b, 32 + payload + r.offset, auth.at(r.name), r.size);
     reseal(b);
     return b;
 }
@@ -433,7 +471,7 @@ void roundTripFromDoc() {
     const std::string name(layout::Layout<T>::kName);
     Expected expected;
     const Bytes b = datagramFromDoc(name, expected);
-    const DecodeResult r = decode(b, kHash);
+    const DecodeResult r = decode(b, kHash, receiverKey());
     STRCMP_EQUAL_TEXT("ok", toString(r.status), name.c_str());
     const T* m = r.get<T>();
     CHECK_TEXT(m != nullptr, name.c_str());
@@ -450,10 +488,15 @@ void roundTripFromDoc() {
     CHECK_EQUAL(kSender, r.header.sender_id);
     CHECK_EQUAL(0xA1B2C3D4u, r.header.sequence);
     CHECK_EQUAL(0x7766554433221100, r.header.timestamp);
+    CHECK_EQUAL(kDocSession, r.auth.session);
+    CHECK_EQUAL(kDocEchoSession, r.auth.echo_session);
+    CHECK_EQUAL(kDocEchoTimestamp, r.auth.echo_timestamp);
     // And back: the encoder writes the very bytes the document describes.
     Bytes again(kMaxDatagramSize);
-    const std::size_t n =
-        encode(*m, SendHeader{kSender, 0xA1B2C3D4u, kHash, 0x7766554433221100}, again);
+    SendHeader h{kSender, 0xA1B2C3D4u, kHash, 0x7766554433221100};
+    h.key = &receiverKey();
+    h.auth = {kDocSession, kDocEchoSession, kDocEchoTimestamp};
+    const std::size_t n = encode(*m, h, again);
     again.resize(n);
     CHECK_TEXT(again == b, (name + ": re-encoded bytes differ").c_str());
 }
@@ -468,7 +511,7 @@ struct Case {
 };
 
 void expectCase(const Case& c) {
-    const DecodeResult r = decode(c.bytes, kHash);
+    const DecodeResult r = decode(c.bytes, kHash, receiverKey());
     const std::string got =
         c.what + ": " + toString(r.status) + " at " + std::to_string(r.field_offset);
     CHECK_TEXT(r.status == c.status, got.c_str());
@@ -622,7 +665,7 @@ void rangeViolationsFromDoc() {
     const std::string name(layout::Layout<T>::kName);
     Expected ignored;
     const Bytes valid = datagramFromDoc(name, ignored);
-    CHECK(decode(valid, kHash).ok());
+    CHECK(decode(valid, kHash, receiverKey()).ok());
     std::vector<Case> cases;
     violations(docTable(name), valid, 0, name + ".", cases);
     CHECK_TEXT(!cases.empty(), name.c_str());
@@ -645,6 +688,7 @@ TEST_GROUP(LinkLayoutDoc) {
 
 TEST(LinkLayoutDoc, EveryTableOfProtocolMdIsTheCodesTable) {
     checkAgainstDoc<Header>();
+    checkAgainstDoc<AuthFields>();
     checkMessageAgainstDoc<GroundToLeader>();
     checkMessageAgainstDoc<GroundCommand>();
     checkMessageAgainstDoc<FollowerCommand>();
@@ -653,8 +697,8 @@ TEST(LinkLayoutDoc, EveryTableOfProtocolMdIsTheCodesTable) {
     checkAgainstDoc<FollowerLinkStatus>();
     checkMessageAgainstDoc<FollowerParams>();
     checkMessageAgainstDoc<ParamChanged>();
-    // Nine tables in the document, no more: a table the code lacks is drift too.
-    CHECK_EQUAL(9u, doc().size());
+    // Ten tables in the document, no more: a table the code lacks is drift too.
+    CHECK_EQUAL(10u, doc().size());
     CHECK_EQUAL(32u, layout::kSize<Header>);
 }
 

@@ -13,10 +13,15 @@
 #include "firmware/crc32c.hpp"
 #include "firmware/link_protocol.hpp"
 
+#include "link_test_auth.hpp"
+
 #include <CppUTest/TestHarness.h>
 
 using namespace rigidlift::firmware;
 using namespace rigidlift::firmware::link;
+using rigidlift::test::kTestSession;
+using rigidlift::test::signedFor;
+using rigidlift::test::testMacKey;
 
 namespace {
 
@@ -28,8 +33,39 @@ std::span<const std::uint8_t> textBytes(const char* text) {
 
 constexpr std::uint64_t kHash = 0x1122334455667788ull;
 
+// The test datagrams are signed for vehicle 2 (the ground station's for the leader, 1).
+constexpr std::uint16_t kReceiver = 2;
+std::uint16_t receiverOf(std::uint16_t sender) {
+    return sender == kGroundStationId ? 1 : kReceiver;
+}
+
 SendHeader header(std::uint16_t sender = 1, std::uint32_t sequence = 0x01020304u) {
-    return SendHeader{sender, sequence, kHash, 1'234'567'890};
+    return signedFor(SendHeader{sender, sequence, kHash, 1'234'567'890}, receiverOf(sender));
+}
+
+SendHeader header(const SendHeader& plain) {
+    return signedFor(plain, receiverOf(plain.sender_id));
+}
+
+// Decodes as a tool would (decodeUnverified) and, whenever that accepts,
+// checks that the receiver's decode, which verifies the MAC under the key of
+// the direction, accepts it too.
+DecodeResult decodeChecked(std::span<const std::uint8_t> b) {
+    const DecodeResult r = decodeUnverified(b);
+    if (r.ok())
+        CHECK_TEXT(decode(b, r.header.team_hash,
+                          testMacKey(r.header.sender_id, receiverOf(r.header.sender_id)))
+                       .ok(),
+                   "decodeUnverified accepts what the MAC check refuses");
+    return r;
+}
+DecodeResult decodeChecked(std::span<const std::uint8_t> b, std::uint64_t hash) {
+    const DecodeResult r = decodeUnverified(b, hash);
+    if (r.ok())
+        CHECK_TEXT(decode(b, hash, testMacKey(r.header.sender_id, receiverOf(r.header.sender_id)))
+                       .ok(),
+                   "decodeUnverified accepts what the MAC check refuses");
+    return r;
 }
 
 GroundToLeader sampleGroundToLeader() {
@@ -123,15 +159,28 @@ Bytes encoded(const T& m, const SendHeader& h = header()) {
     return out;
 }
 
-// Recomputes the CRC after a deliberate edit, so that the check under test is
-// reached instead of the CRC check.
-void reseal(Bytes& b) {
+// Recomputes the CRC after a deliberate edit, as anyone can (a forger too).
+void refixCrc(Bytes& b) {
     const std::uint32_t crc = crc32c(std::span<const std::uint8_t>(b).first(b.size() - 4));
     for (int k = 0; k < 4; ++k) b[b.size() - 4 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
 }
 
+// Recomputes the MAC (as the key holder would: the key of the direction the
+// header names) and then the CRC after a deliberate edit, so that the check
+// under test is reached instead of the MAC or CRC check.
+void reseal(Bytes& b) {
+    if (b.size() >= kMinMessageSize) {
+        const auto sender = static_cast<std::uint16_t>(b[8] | (b[9] << 8));
+        const std::size_t mac_at = b.size() - 4 - kMacBytes;
+        const MacTag tag = computeMac(testMacKey(sender, receiverOf(sender)),
+                                      std::span<const std::uint8_t>(b).first(mac_at));
+        std::copy(tag.begin(), tag.end(), b.begin() + static_cast<std::ptrdiff_t>(mac_at));
+    }
+    refixCrc(b);
+}
+
 void expectStatus(DecodeStatus expected, const Bytes& b) {
-    const DecodeResult r = decode(b);
+    const DecodeResult r = decodeChecked(b);
     STRCMP_EQUAL(toString(expected), toString(r.status));
     if (expected != DecodeStatus::kOk) CHECK(std::holds_alternative<std::monostate>(r.message));
 }
@@ -197,14 +246,16 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
     m.u = {14.5, 0.25, -0.125, 0.0625};  // exact in float32
     m.leader_mode = Mode::kFlying;
     m.motors_enabled = true;
-    // Written out by hand from the header and FollowerCommand tables of PROTOCOL.md;
-    // the CRC computed independently (bitwise CRC-32C in Python).
+    // Written out by hand from the header, FollowerCommand and AuthFields
+    // tables of PROTOCOL.md; the MAC and CRC computed independently in Python
+    // (hashlib.blake2b keyed with the crypto_kdf subkey for 1 -> 2, itself
+    // blake2b(key=team key, salt=subkey id, person="rlnk-mac"); a bitwise CRC-32C).
     const Bytes expected = {
         0x52, 0x4C, 0x4E, 0x4B,                          // 0 magic "RLNK"
-        0x04,                                            // 4 version
+        0x05,                                            // 4 version
         0x03,                                            // 5 type FollowerCommand
-        0x00,                                            // 6 flags
-        0x00,                                            // 7 auth tag length
+        0x01,                                            // 6 flags: auth fields and MAC follow
+        0x28,                                            // 7 auth tag length 40
         0x01, 0x00,                                      // 8 sender id 1
         0x14, 0x00,                                      // 10 payload length 20
         0x04, 0x03, 0x02, 0x01,                          // 12 sequence 0x01020304
@@ -217,7 +268,12 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
         0x00, 0x00, 0x80, 0x3E,                          // +8 tau_x = 0.25f
         0x00, 0x00, 0x00, 0xBE,                          // +12 tau_y = -0.125f
         0x00, 0x00, 0x80, 0x3D,                          // +16 tau_z = 0.0625f
-        0x30, 0x19, 0xAF, 0x4D,                          // CRC-32C 0x4DAF1930
+        0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // auth +0 session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // auth +8 echo session: none yet
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // auth +16 echo timestamp
+        0xF0, 0xB2, 0x8B, 0x0B, 0xA9, 0x0D, 0xC3, 0xCD,  // MAC (keyed BLAKE2b-128)
+        0xB4, 0xC0, 0xE9, 0xC8, 0x9B, 0x73, 0x20, 0x5D,  //
+        0x60, 0xC9, 0xC0, 0x1F,                          // CRC-32C 0x1FC0C960
     };
     const Bytes actual = encoded(m);
     CHECK_EQUAL(expected.size(), actual.size());
@@ -226,7 +282,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
         const std::string what = "byte " + std::to_string(k);
         CHECK_EQUAL_TEXT(expected[k], actual[k], what.c_str());
     }
-    const DecodeResult r = decode(expected, kHash);
+    const DecodeResult r = decodeChecked(expected, kHash);
     CHECK(r.ok());
     const auto* c = r.get<FollowerCommand>();
     CHECK(c != nullptr);
@@ -235,17 +291,22 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
 
 TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x04, 0x02, 0x00, 0x00,  // magic, version 4, GroundCommand
+        0x52, 0x4C, 0x4E, 0x4B, 0x05, 0x02, 0x01, 0x28,  // magic, version 5, GroundCommand, auth 40
         0x00, 0x00, 0x05, 0x00,                          // sender 0 (ground), length 5
         0x07, 0x00, 0x00, 0x00,                          // sequence 7
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
         0x00, 0xF2, 0x05, 0x2A, 0x01, 0x00, 0x00, 0x00,  // timestamp 5 s
         0x2A, 0x00, 0x00, 0x00,                          // +0 command sequence 42
         0x05,                                            // +4 command kill
-        0xAA, 0x80, 0xC4, 0x5B,                          // CRC-32C 0x5BC480AA
+        0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo timestamp
+        0x0F, 0x43, 0x9F, 0xA5, 0x34, 0xB8, 0xCE, 0x8E,  // MAC, key of 0 -> 1
+        0xE3, 0x92, 0x2C, 0xC8, 0xC8, 0x5F, 0xC4, 0xC0,  //
+        0x67, 0x6D, 0xD2, 0x73,                          // CRC-32C 0x73D26D67
     };
     const Bytes actual = encoded(GroundCommand{42, Command::kKill},
-                                 SendHeader{kGroundStationId, 7, kHash, 5'000'000'000});
+                                 header(SendHeader{kGroundStationId, 7, kHash, 5'000'000'000}));
     CHECK(expected == actual);
 }
 
@@ -256,10 +317,10 @@ TEST(LinkLayout, FollowerParamsBytesMatchProtocolMd) {
     m.command_timeout = 20'000'000;  // 20 ms
     m.command_hold = 2.0;
     m.idle_command = 0.05;
-    // From the header and FollowerParams tables of PROTOCOL.md (Python's
-    // struct.pack('<HIqdd', ...) and a bitwise CRC-32C).
+    // From the header, FollowerParams and AuthFields tables of PROTOCOL.md
+    // (Python's struct.pack('<HIqdd', ...), hashlib.blake2b, a bitwise CRC-32C).
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x04, 0x06, 0x00, 0x00,  // magic, version 4, FollowerParams
+        0x52, 0x4C, 0x4E, 0x4B, 0x05, 0x06, 0x01, 0x28,  // magic, version 5, FollowerParams
         0x01, 0x00, 0x1E, 0x00,                          // sender 1, length 30
         0x04, 0x03, 0x02, 0x01,                          // sequence 0x01020304
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
@@ -269,22 +330,28 @@ TEST(LinkLayout, FollowerParamsBytesMatchProtocolMd) {
         0x00, 0x2D, 0x31, 0x01, 0x00, 0x00, 0x00, 0x00,  // +6 command timeout 20000000 ns
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x40,  // +14 command hold 2.0 s
         0x9A, 0x99, 0x99, 0x99, 0x99, 0x99, 0xA9, 0x3F,  // +22 idle command 0.05
-        0xCC, 0xFD, 0xD3, 0xF8,                          // CRC-32C 0xF8D3FDCC
+        0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo timestamp
+        0x18, 0xFD, 0x98, 0xA0, 0x04, 0xFD, 0x62, 0x84,  // MAC, key of 1 -> 2
+        0x7E, 0xBB, 0xE5, 0x2A, 0xDC, 0xF8, 0x5E, 0xF2,  //
+        0x4B, 0x0E, 0xA8, 0x8F,                          // CRC-32C 0x8FA80E4B
     };
     CHECK(expected == encoded(m));
-    const DecodeResult r = decode(expected, kHash);
+    const DecodeResult r = decodeChecked(expected, kHash);
     CHECK(r.ok());
     CHECK_EQUAL(20'000'000, r.get<link::FollowerParams>()->command_timeout);
 }
 
 TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
-    CHECK_EQUAL(189u, messageSize(MessageType::kGroundToLeader));
-    CHECK_EQUAL(41u, messageSize(MessageType::kGroundCommand));
-    CHECK_EQUAL(56u, messageSize(MessageType::kFollowerCommand));
-    CHECK_EQUAL(60u, messageSize(MessageType::kFollowerHealth));
-    CHECK_EQUAL(260u, messageSize(MessageType::kTelemetry));
-    CHECK_EQUAL(66u, messageSize(MessageType::kFollowerParams));
-    CHECK_EQUAL(145u, messageSize(MessageType::kParamChanged));
+    // PROTOCOL.md, "Datagram": header 32 + payload + auth fields 24 + MAC 16 + CRC 4.
+    CHECK_EQUAL(229u, messageSize(MessageType::kGroundToLeader));
+    CHECK_EQUAL(81u, messageSize(MessageType::kGroundCommand));
+    CHECK_EQUAL(96u, messageSize(MessageType::kFollowerCommand));
+    CHECK_EQUAL(112u, messageSize(MessageType::kFollowerHealth));
+    CHECK_EQUAL(448u, messageSize(MessageType::kTelemetry));
+    CHECK_EQUAL(106u, messageSize(MessageType::kFollowerParams));
+    CHECK_EQUAL(185u, messageSize(MessageType::kParamChanged));
     CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(8)));
     CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(0)));
 }
@@ -292,12 +359,15 @@ TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
 TEST_GROUP(LinkRoundTrip){};
 
 TEST(LinkRoundTrip, HeaderFieldsTravelExactly) {
-    const SendHeader h{65535, 0xFFFFFFFFu, 0xFEDCBA9876543210ull, -42};  // a clock may be negative
-    const DecodeResult r = decode(encoded(GroundCommand{1, Command::kArm}, h));
+    const SendHeader h =
+        header(SendHeader{65535, 0xFFFFFFFFu, 0xFEDCBA9876543210ull, -42});  // a clock may be negative
+    const DecodeResult r = decodeChecked(encoded(GroundCommand{1, Command::kArm}, h));
     CHECK(r.ok());
     CHECK_EQUAL(kProtocolVersion, r.header.version);
     CHECK(r.header.type == MessageType::kGroundCommand);
-    CHECK_EQUAL(0, r.header.flags);
+    CHECK_EQUAL(kFlagAuthTagFollows, r.header.flags);
+    CHECK_EQUAL(40, r.header.auth_tag_length);
+    CHECK_EQUAL(kTestSession, r.auth.session);
     CHECK_EQUAL(65535, r.header.sender_id);
     CHECK_EQUAL(0xFFFFFFFFu, r.header.sequence);
     CHECK_EQUAL(0xFEDCBA9876543210ull, r.header.team_hash);
@@ -307,7 +377,7 @@ TEST(LinkRoundTrip, HeaderFieldsTravelExactly) {
 
 TEST(LinkRoundTrip, GroundToLeaderIsExact) {
     const GroundToLeader m = sampleGroundToLeader();
-    const DecodeResult r = decode(encoded(m), kHash);
+    const DecodeResult r = decodeChecked(encoded(m), kHash);
     CHECK(r.ok());
     const auto* d = r.get<GroundToLeader>();
     CHECK(d != nullptr);
@@ -321,13 +391,13 @@ TEST(LinkRoundTrip, GroundToLeaderIsExact) {
     checkVec(m.ref_jerk, d->ref_jerk);
     GroundToLeader invalid = m;
     invalid.mocap_valid = false;
-    CHECK_FALSE(decode(encoded(invalid)).get<GroundToLeader>()->mocap_valid);
+    CHECK_FALSE(decodeChecked(encoded(invalid)).get<GroundToLeader>()->mocap_valid);
 }
 
 TEST(LinkRoundTrip, GroundCommandEveryKind) {
     for (const Command c :
          {Command::kArm, Command::kTakeoff, Command::kLand, Command::kDisarm, Command::kKill}) {
-        const DecodeResult r = decode(encoded(GroundCommand{0xDEADBEEFu, c}));
+        const DecodeResult r = decodeChecked(encoded(GroundCommand{0xDEADBEEFu, c}));
         CHECK(r.ok());
         CHECK(r.get<GroundCommand>()->command == c);
         CHECK_EQUAL(0xDEADBEEFu, r.get<GroundCommand>()->command_sequence);
@@ -336,7 +406,7 @@ TEST(LinkRoundTrip, GroundCommandEveryKind) {
 
 TEST(LinkRoundTrip, FollowerCommandWithinFloat32Rounding) {
     const FollowerCommand m = sampleFollowerCommand();
-    const DecodeResult r = decode(encoded(m));
+    const DecodeResult r = decodeChecked(encoded(m));
     CHECK(r.ok());
     const auto* d = r.get<FollowerCommand>();
     CHECK_EQUAL(2, d->target_id);
@@ -350,7 +420,7 @@ TEST(LinkRoundTrip, FollowerCommandWithinFloat32Rounding) {
     killed.kill = true;
     killed.motors_enabled = false;
     killed.leader_mode = Mode::kFailsafe;
-    const DecodeResult rk = decode(encoded(killed));
+    const DecodeResult rk = decodeChecked(encoded(killed));
     const auto* k = rk.get<FollowerCommand>();
     CHECK(k->kill);
     CHECK_FALSE(k->motors_enabled);
@@ -359,7 +429,7 @@ TEST(LinkRoundTrip, FollowerCommandWithinFloat32Rounding) {
 
 TEST(LinkRoundTrip, FollowerHealthIsExact) {
     const FollowerHealth m = sampleFollowerHealth();
-    const DecodeResult r = decode(encoded(m));
+    const DecodeResult r = decodeChecked(encoded(m));
     CHECK(r.ok());
     const auto* d = r.get<FollowerHealth>();
     CHECK(d->mode == Mode::kLanding);
@@ -372,7 +442,7 @@ TEST(LinkRoundTrip, FollowerHealthIsExact) {
     CHECK_EQUAL(1'500'000, d->command_age);
     CHECK_EQUAL(0xFFFFFFFFu, d->params_revision);
     FollowerHealth fresh;  // never commanded: age -1, flags clear, boot parameters
-    const DecodeResult rf = decode(encoded(fresh));
+    const DecodeResult rf = decodeChecked(encoded(fresh));
     const auto* f = rf.get<FollowerHealth>();
     CHECK_EQUAL(kNoCommandYet, f->command_age);
     CHECK_EQUAL(0u, f->params_revision);
@@ -382,7 +452,7 @@ TEST(LinkRoundTrip, FollowerHealthIsExact) {
 
 TEST(LinkRoundTrip, TelemetryIsExact) {
     const Telemetry m = sampleTelemetry();
-    const DecodeResult r = decode(encoded(m));
+    const DecodeResult r = decodeChecked(encoded(m));
     CHECK(r.ok());
     const auto* d = r.get<Telemetry>();
     CHECK(d->mode == Mode::kFailsafe);
@@ -416,7 +486,7 @@ TEST(LinkRoundTrip, TelemetryIsExact) {
 
 TEST(LinkRoundTrip, FollowerParamsIsExact) {
     const link::FollowerParams m = sampleFollowerParams();
-    const DecodeResult r = decode(encoded(m), kHash);
+    const DecodeResult r = decodeChecked(encoded(m), kHash);
     CHECK(r.ok());
     const auto* d = r.get<link::FollowerParams>();
     CHECK(d != nullptr);
@@ -430,7 +500,7 @@ TEST(LinkRoundTrip, FollowerParamsIsExact) {
 
 TEST(LinkRoundTrip, ParamChangedIsExact) {
     const ParamChanged m = sampleParamChanged();
-    const DecodeResult r = decode(encoded(m), kHash);
+    const DecodeResult r = decodeChecked(encoded(m), kHash);
     CHECK(r.ok());
     const auto* d = r.get<ParamChanged>();
     CHECK(d != nullptr);
@@ -448,7 +518,7 @@ TEST(LinkRoundTrip, ParamChangedIsExact) {
     // A name that fills all 32 bytes has no terminator and is still valid.
     ParamChanged full = m;
     full.name.fill('x');
-    const DecodeResult rf = decode(encoded(full));
+    const DecodeResult rf = decodeChecked(encoded(full));
     CHECK(rf.ok());
     CHECK(rf.get<ParamChanged>()->name == full.name);
 }
@@ -457,8 +527,8 @@ TEST(LinkRoundTrip, TelemetryUnusedSlotsAreWrittenAsZeros) {
     Telemetry m = sampleTelemetry();
     m.followers[5] = {9, true, 5};  // past follower_count: not sent
     const Bytes b = encoded(m);
-    for (std::size_t k = 32 + 156 + 8 * 3; k < 32 + 220; ++k) CHECK_EQUAL(0, b[k]);
-    CHECK_EQUAL(0, decode(b).get<Telemetry>()->followers[5].id);
+    for (std::size_t k = 32 + 156 + 24 * 3; k < 32 + 348; ++k) CHECK_EQUAL(0, b[k]);
+    CHECK_EQUAL(0, decodeChecked(b).get<Telemetry>()->followers[5].id);
 }
 
 TEST_GROUP(LinkEncode){};
@@ -548,11 +618,11 @@ TEST(LinkReject, EverySingleBitFlipIsRejected) {
         encoded(sampleTelemetry()),       encoded(sampleFollowerParams()),
         encoded(sampleParamChanged())};
     for (const Bytes& original : messages) {
-        CHECK(decode(original).ok());
+        CHECK(decodeChecked(original).ok());
         for (std::size_t bit = 0; bit < original.size() * 8; ++bit) {
             Bytes b = original;
             b[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
-            const DecodeStatus s = decode(b).status;
+            const DecodeStatus s = decodeChecked(b).status;
             const DecodeStatus want = bit < 32   ? DecodeStatus::kBadMagic
                                       : bit < 40 ? DecodeStatus::kUnsupportedVersion
                                                  : DecodeStatus::kBadCrc;
@@ -565,7 +635,7 @@ TEST(LinkReject, EverySingleBitFlipIsRejected) {
 TEST(LinkReject, EveryTruncationAndExtensionIsRejected) {
     const Bytes original = encoded(sampleTelemetry());
     for (std::size_t n = 0; n < original.size(); ++n) {
-        const DecodeStatus s = decode(std::span(original).first(n)).status;
+        const DecodeStatus s = decodeChecked(std::span(original).first(n)).status;
         const std::string what = "length " + std::to_string(n) + ": " + toString(s);
         CHECK_TEXT(n < kMinMessageSize ? s == DecodeStatus::kTooShort : s == DecodeStatus::kBadCrc,
                    what.c_str());
@@ -592,7 +662,9 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
     b[4] =
         kProtocolVersion + 1;  // a newer version: its CRC may sit elsewhere, so it is not checked
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
-    CHECK_EQUAL(kProtocolVersion + 1, decode(b).header.version);
+    CHECK_EQUAL(kProtocolVersion + 1, decodeChecked(b).header.version);
+    b[4] = 4;  // the unauthenticated version before (no auth fields, no MAC)
+    expectStatus(DecodeStatus::kUnsupportedVersion, b);
     b[4] = 3;  // and the older one, with no parameter push (FollowerHealth 4 bytes shorter)
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
     b[4] = 2;  // and the one before, whose FollowerHealth had no esc_fault
@@ -601,17 +673,48 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
 }
 
-TEST(LinkReject, AuthenticationTagAndUnknownFlagsAreUnsupported) {
-    for (const std::uint8_t flags : {kFlagAuthTagFollows, std::uint8_t{0x80}}) {
-        Bytes b = encoded(sampleFollowerCommand());
+TEST(LinkReject, WithoutTheAuthFlagOrItsLengthADatagramIsUnauthenticated) {
+    Bytes b = encoded(sampleFollowerCommand());
+    b[6] = 0;  // flag clear, length 40
+    reseal(b);
+    expectStatus(DecodeStatus::kUnauthenticated, b);
+    for (const std::uint8_t length : {0, 16, 39, 41, 255}) {
+        b = encoded(sampleFollowerCommand());
+        b[7] = length;
+        reseal(b);
+        expectStatus(DecodeStatus::kUnauthenticated, b);
+    }
+    for (const std::uint8_t flags : {0x81, 0x03}) {  // reserved bits, with bit 0 set
+        b = encoded(sampleFollowerCommand());
         b[6] = flags;
         reseal(b);
         expectStatus(DecodeStatus::kUnsupportedFlags, b);
     }
-    Bytes b = encoded(sampleFollowerCommand());
-    b[7] = 16;  // a tag length without the flag
-    reseal(b);
-    expectStatus(DecodeStatus::kUnsupportedFlags, b);
+}
+
+TEST(LinkReject, AVersion4DatagramBuiltByItsOwnTablesIsRefused) {
+    // A version-4 GroundCommand `kill` exactly as version 4 sent it (its CRC
+    // from the old vector): no auth fields, no MAC. It must never be acted on.
+    const Bytes v4 = {
+        0x52, 0x4C, 0x4E, 0x4B, 0x04, 0x02, 0x00, 0x00, 0x00, 0x00, 0x05, 0x00, 0x07, 0x00,
+        0x00, 0x00, 0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11, 0x00, 0xF2, 0x05, 0x2A,
+        0x01, 0x00, 0x00, 0x00, 0x2A, 0x00, 0x00, 0x00, 0x05, 0xAA, 0x80, 0xC4, 0x5B,
+    };
+    expectStatus(DecodeStatus::kTooShort, v4);  // 41 bytes: shorter than any version-5 datagram
+    Bytes padded = v4;  // the same with version 5's byte and room for a tag: still no tag
+    padded[4] = kProtocolVersion;
+    padded.resize(kMinMessageSize);
+    reseal(padded);
+    expectStatus(DecodeStatus::kUnauthenticated, padded);
+}
+
+TEST(LinkReject, SessionZeroIsUnauthenticated) {
+    const Bytes b = encoded(sampleFollowerCommand(), signedFor(header(), kReceiver, {1, 0, 0}));
+    Bytes zero = b;
+    const std::size_t session_at = b.size() - 4 - kMacBytes - kAuthFieldsSize;
+    for (std::size_t k = 0; k < 8; ++k) zero[session_at + k] = 0;
+    reseal(zero);
+    expectStatus(DecodeStatus::kUnauthenticated, zero);
 }
 
 TEST(LinkReject, UnknownType) {
@@ -639,9 +742,9 @@ TEST(LinkReject, LengthMismatch) {
 
 TEST(LinkReject, ForeignTeamHashOnlyWhenChecked) {
     const Bytes b = encoded(sampleFollowerCommand());
-    CHECK(decode(b).ok());
-    CHECK(decode(b, kHash).ok());
-    const DecodeResult r = decode(b, kHash ^ 1);
+    CHECK(decodeChecked(b).ok());
+    CHECK(decodeChecked(b, kHash).ok());
+    const DecodeResult r = decodeChecked(b, kHash ^ 1);
     CHECK(r.status == DecodeStatus::kForeignTeamHash);
     CHECK_EQUAL(kHash, r.header.team_hash);  // the header is still reported, for counting
     CHECK_EQUAL(1, r.header.sender_id);
@@ -669,7 +772,7 @@ Bytes withPayloadField(const Bytes& original, std::size_t offset, T value) {
 }
 
 void expectField(DecodeStatus status, std::size_t offset, const Bytes& b) {
-    const DecodeResult r = decode(b);
+    const DecodeResult r = decodeChecked(b);
     const std::string what =
         std::string(toString(r.status)) + " at " + std::to_string(r.field_offset);
     CHECK_TEXT(r.status == status, what.c_str());
@@ -712,8 +815,20 @@ TEST(LinkReject, FieldsOutOfRange) {
     // esc_fault: 0..4 are hal::EscFault's codes (PROTOCOL.md), 5 is none.
     expectField(DecodeStatus::kFieldOutOfRange, 3, withPayloadField(h, 3, std::uint8_t{5}));
     expectField(DecodeStatus::kFieldOutOfRange, 12, withPayloadField(h, 12, std::int64_t{-2}));
+    // Ages are at most seconds (PROTOCOL.md): a peer's 2^63 - 1 ns never
+    // reaches arithmetic. The caps themselves are accepted.
+    expectField(DecodeStatus::kFieldOutOfRange, 12,
+                withPayloadField(h, 12, std::int64_t{kMaxReportedAge + 1}));
+    CHECK(decodeChecked(withPayloadField(h, 12, std::int64_t{kMaxReportedAge})).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 32,
+                withPayloadField(g, 32, std::numeric_limits<std::int64_t>::max()));
+    expectField(DecodeStatus::kFieldOutOfRange, 32,
+                withPayloadField(g, 32, std::int64_t{kMaxMocapAge + 1}));
+    CHECK(decodeChecked(withPayloadField(g, 32, std::int64_t{kMaxMocapAge})).ok());
     const Bytes t = encoded(sampleTelemetry());
     expectField(DecodeStatus::kFieldOutOfRange, 104, withPayloadField(t, 104, std::int64_t{-1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 104,
+                withPayloadField(t, 104, std::int64_t{kMaxReportedAge + 1}));
     expectField(DecodeStatus::kFieldOutOfRange, 152, withPayloadField(t, 152, std::uint8_t{5}));
     expectField(DecodeStatus::kFieldOutOfRange, 153, withPayloadField(t, 153, std::uint8_t{9}));
     expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint8_t{64}));
@@ -722,13 +837,13 @@ TEST(LinkReject, FieldsOutOfRange) {
     expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{0x80}));
     // Slot 0's esc_fault: 0..4, 5 is no hal::EscFault.
     expectField(DecodeStatus::kFieldOutOfRange, 159, withPayloadField(t, 159, std::uint8_t{5}));
-    // A non-zero byte in an unused follower slot (slot 3 starts at 156 + 24).
-    expectField(DecodeStatus::kFieldOutOfRange, 180 + 4,
-                withPayloadField(t, 180 + 4, std::uint8_t{1}));
+    // A non-zero byte in an unused follower slot (slot 3 starts at 156 + 3 * 24).
+    expectField(DecodeStatus::kFieldOutOfRange, 228 + 4,
+                withPayloadField(t, 228 + 4, std::uint8_t{1}));
     // Slot 0's flag byte: bit 0 alive, bit 1 params_confirmed, bit 2 reserved.
-    CHECK(decode(withPayloadField(t, 158, std::uint8_t{0x03})).ok());
+    CHECK(decodeChecked(withPayloadField(t, 158, std::uint8_t{0x03})).ok());
     expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{0x04}));
-    CHECK(decode(withPayloadField(t, 154, std::uint8_t{63})).ok());  // every FailureBits bit
+    CHECK(decodeChecked(withPayloadField(t, 154, std::uint8_t{63})).ok());  // every FailureBits bit
 }
 
 TEST(LinkReject, FollowerParamsOutOfRangeIsMalformed) {
@@ -738,15 +853,18 @@ TEST(LinkReject, FollowerParamsOutOfRangeIsMalformed) {
     expectField(DecodeStatus::kFieldOutOfRange, 2, withPayloadField(p, 2, std::uint32_t{0}));
     expectField(DecodeStatus::kFieldOutOfRange, 6, withPayloadField(p, 6, std::int64_t{0}));
     expectField(DecodeStatus::kFieldOutOfRange, 6, withPayloadField(p, 6, std::int64_t{-5}));
-    CHECK(decode(withPayloadField(p, 6, std::int64_t{1})).ok());
+    CHECK(decodeChecked(withPayloadField(p, 6, std::int64_t{1})).ok());
+    CHECK(decodeChecked(withPayloadField(p, 6, std::int64_t{kMaxPushedTimeout})).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 6,
+                withPayloadField(p, 6, std::int64_t{kMaxPushedTimeout + 1}));
     expectField(DecodeStatus::kFieldOutOfRange, 14, withPayloadField(p, 14, 0.0));
     expectField(DecodeStatus::kFieldOutOfRange, 14, withPayloadField(p, 14, -2.0));
-    CHECK(decode(withPayloadField(p, 14, std::numeric_limits<double>::denorm_min())).ok());
+    CHECK(decodeChecked(withPayloadField(p, 14, std::numeric_limits<double>::denorm_min())).ok());
     expectField(DecodeStatus::kNonFiniteField, 14,
                 withPayloadField(p, 14, std::numeric_limits<double>::infinity()));
     expectField(DecodeStatus::kFieldOutOfRange, 22, withPayloadField(p, 22, 0.30000000000000004));
     expectField(DecodeStatus::kFieldOutOfRange, 22, withPayloadField(p, 22, -0.01));
-    CHECK(decode(withPayloadField(p, 22, 0.0)).ok());
+    CHECK(decodeChecked(withPayloadField(p, 22, 0.0)).ok());
     expectField(DecodeStatus::kNonFiniteField, 22,
                 withPayloadField(p, 22, std::numeric_limits<double>::quiet_NaN()));
 }
@@ -763,9 +881,60 @@ TEST(LinkReject, ParamChangedOutOfRangeIsMalformed) {
     expectField(DecodeStatus::kFieldOutOfRange, 16, withPayloadField(c, 16, std::uint8_t{0xC3}));
     expectField(DecodeStatus::kFieldOutOfRange, 13 + 20,
                 withPayloadField(c, 13 + 20, std::uint8_t{'a'}));
-    CHECK(decode(withPayloadField(c, 13 + 10, std::uint8_t{'x'})).ok());  // one longer: fine
+    CHECK(decodeChecked(withPayloadField(c, 13 + 10, std::uint8_t{'x'})).ok());  // one longer: fine
     expectField(DecodeStatus::kNonFiniteField, 45 + 8,
                 withPayloadField(c, 45 + 8, std::numeric_limits<double>::infinity()));
     expectField(DecodeStatus::kNonFiniteField, 77 + 24,
                 withPayloadField(c, 77 + 24, std::numeric_limits<double>::quiet_NaN()));
+}
+
+TEST(LinkReject, AForgedOrWronglyKeyedMacIsRefusedBeforeAnyField) {
+    const Bytes good = encoded(sampleFollowerCommand());
+    const MacKey& key = testMacKey(1, kReceiver);
+    CHECK(decode(good, kHash, key).ok());
+    // Every byte the MAC covers, changed, with the CRC made valid again as a
+    // forger would: the MAC check refuses each.
+    const std::size_t covered = good.size() - 4 - kMacBytes;
+    for (std::size_t k = 0; k < good.size() - 4; ++k) {
+        Bytes b = good;
+        b[k] ^= 0x01;
+        refixCrc(b);
+        const DecodeStatus st = decode(b, kHash, key).status;
+        const std::string what = "byte " + std::to_string(k) + ": " + toString(st);
+        // Bytes before the auth fields fail earlier checks or the MAC; none passes.
+        CHECK_TEXT(st != DecodeStatus::kOk, what.c_str());
+        if (k >= kHeaderSize && k < covered)
+            CHECK_TEXT(st == DecodeStatus::kBadMac || st == DecodeStatus::kUnauthenticated,
+                       what.c_str());
+        if (k >= covered) CHECK_TEXT(st == DecodeStatus::kBadMac, what.c_str());
+    }
+    // A NaN thrust under a forged MAC is reported as a bad MAC, not a bad field:
+    // nothing of the payload is read before the MAC verified. Signed, the
+    // same bytes are a bad field.
+    Bytes nan = good;
+    nan[kHeaderSize + 6] = 0xC0;  // f: 0x7FC00000, a quiet NaN
+    nan[kHeaderSize + 7] = 0x7F;
+    refixCrc(nan);
+    CHECK(decode(nan, kHash, key).status == DecodeStatus::kBadMac);
+    reseal(nan);
+    CHECK(decode(nan, kHash, key).status == DecodeStatus::kNonFiniteField);
+    // Keys per direction: the leader's datagram for follower 2 verifies
+    // neither at follower 3, nor at the ground station, nor reflected back.
+    CHECK(decode(good, kHash, testMacKey(1, 3)).status == DecodeStatus::kBadMac);
+    CHECK(decode(good, kHash, testMacKey(1, kGroundStationId)).status == DecodeStatus::kBadMac);
+    CHECK(decode(good, kHash, testMacKey(kReceiver, 1)).status == DecodeStatus::kBadMac);
+    // Another team's key.
+    TeamKey other = rigidlift::test::testTeamKey();
+    other[31] ^= 0x80;
+    CHECK(decode(good, kHash, deriveMacKey(other, 1, kReceiver)).status == DecodeStatus::kBadMac);
+}
+
+TEST(LinkEncode, NothingLeavesUnauthenticated) {
+    Bytes out(kMaxDatagramSize);
+    SendHeader h = header();
+    h.key = nullptr;
+    CHECK_EQUAL(0u, encode(sampleFollowerCommand(), h, out));
+    h = header();
+    h.auth.session = 0;
+    CHECK_EQUAL(0u, encode(sampleFollowerCommand(), h, out));
 }

@@ -30,15 +30,17 @@ constexpr int kConfirmWithinTicks = 100 + 1 + 1 + 10 + 1;
 
 struct TeamRig {
     BoardConfig board = test::pairBoard();
-    LeaderParams leader_params = makeLeaderParams(board);
-    FollowerParams follower_params = makeFollowerParams(board, board.vehicles[1].id);
+    LeaderParams leader_params = test::withTestCredentials(makeLeaderParams(board), 0x1EAD0003);
+    FollowerParams follower_params =
+        test::withTestCredentials(makeFollowerParams(board, board.vehicles[1].id), 0xF0110003);
     hal::host::LockstepClock clock{1'000 * kMs};
     test::StillImu leader_imu{clock, leader_params.estimation.mounting};
     test::StillImu follower_imu{clock, control::Mat3::Identity()};
     test::RecordingMotors leader_motors, follower_motors;
     hal::host::SimLinkPair ground{clock, test::instantLink(), 1};
     hal::host::SimLinkPair team{clock, test::instantLink(), 2};  // a: leader, b: follower
-    link::SenderStamp ground_stamp{link::kGroundStationId, leader_params.team.team_hash};
+    test::FakePeer ground_stamp{leader_params.team, link::kGroundStationId,
+                                static_cast<std::uint16_t>(board.vehicles[0].id), 0x6D0003};
     std::unique_ptr<LeaderCore> leader;
     std::unique_ptr<FollowerCore> follower;
     int ticks = 0;
@@ -69,7 +71,7 @@ struct TeamRig {
         }
         leader->tick();
         follower->tick();
-        test::drainAll(ground.a(), [](const link::DecodeResult&) {});
+        test::drainAll(ground.a(), ground_stamp, clock.now(), [](const link::DecodeResult&) {});
         clock.advance(kMs);
         ++ticks;
     }

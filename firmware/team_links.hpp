@@ -1,0 +1,23 @@
+// The receive and authentication set-up of one of a role's links, from the
+// team identity it booted with: the same for the leader's links, a
+// follower's and the ground station's.
+#pragma once
+
+#include <cstdint>
+
+#include "firmware/flight_params.hpp"
+#include "firmware/link_receiver.hpp"
+
+namespace rigidlift::firmware {
+
+inline link::ReceiverConfig linkConfig(const TeamIdentity& team, std::uint16_t own_id,
+                                       std::uint16_t peer_id) noexcept {
+    link::ReceiverConfig c;
+    c.peer_id = peer_id;
+    c.own_id = own_id;
+    c.team_hash = team.team_hash;
+    c.credentials = team.credentials;
+    return c;
+}
+
+}  // namespace rigidlift::firmware

@@ -1,0 +1,53 @@
+// The pre-parse check for toml++ 3.3.0's crash on a table header broken by a
+// newline (firmware/config/toml_guard.hpp; the fuzz targets' regression).
+#include <string>
+
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/toml_guard.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift::firmware;
+
+TEST_GROUP(TomlGuard){};
+
+TEST(TomlGuard, TheFuzzersInputIsFoundWhereItIs) {
+    // tests/fuzz/team_file/regressions/toml-assert-table-header-newline.toml
+    const TomlTextProblem p = findUnclosedTableHeader("[\nveh.0]\n");
+    CHECK(p.found);
+    CHECK_EQUAL(1, p.line);
+    CHECK_EQUAL(1, p.column);
+    const TomlTextProblem later = findUnclosedTableHeader("schema = 1\n\n  [[vehicle\n]]\n");
+    CHECK(later.found);
+    CHECK_EQUAL(3, later.line);
+    CHECK_EQUAL(3, later.column);
+    CHECK(findUnclosedTableHeader("[a.\"b\n\"]\n").found);  // a quoted part cannot span lines
+    CHECK(findUnclosedTableHeader("[vehicle").found);        // the end of the text
+}
+
+TEST(TomlGuard, ValidTomlIsNeverRefused) {
+    // '[' at a line's start inside a multi-line array, in strings and
+    // comments, and ']' inside a quoted header key: none is a broken header.
+    const char* const valid[] = {
+        "x = [\n  [1, 2],\n  [\n    3,\n  ],\n]\n[table]\n",
+        "s = \"\"\"\n[not a header\n\"\"\"\n[t]\n",
+        "s = '''\n[nor this\n'''\n",
+        "# [comment\n[t] # [x\n",
+        "[\"a]b\".c]\nk = 1\n",
+        "[[vehicle]]\nid = 1\n[[vehicle]]\nid = 2\n",
+        "s = \"\\\"[\"\n[t]\n",
+        "",
+    };
+    for (const char* text : valid) CHECK_TEXT(!findUnclosedTableHeader(text).found, text);
+}
+
+TEST(TomlGuard, ABoardFileWithABrokenHeaderGetsAConfigErrorWithItsLine) {
+    try {
+        parseBoardConfig("schema = 1\n[\nnetwork]\n", "broken.toml");
+        FAIL("a broken header was accepted");
+    } catch (const ConfigError& e) {
+        STRCMP_CONTAINS("broken.toml:2:1", e.what());
+        STRCMP_CONTAINS("table header not closed", e.what());
+    }
+}
