@@ -30,6 +30,7 @@
 #include <thread>
 
 #include "base/rates.hpp"
+#include "base/time.hpp"
 #include "base/spsc_ring.hpp"
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
@@ -125,7 +126,7 @@ void console(bool interactive, double status_period) {
     const hal::linux_board::MonotonicClock clock;
     GcsSnapshot latest{};
     bool have_snapshot = false;
-    Nanoseconds next_status = clock.now() + static_cast<Nanoseconds>(status_period * 1e9);
+    Nanoseconds next_status = clock.now() + base::toNanoseconds(status_period);
     std::string pending;
     long line_number = 0, bad_lines = 0;
     bool stdin_open = interactive;
@@ -203,7 +204,7 @@ void console(bool interactive, double status_period) {
         }
         if (status_period > 0 && have_snapshot && clock.now() >= next_status) {
             say(formatStatus(latest));
-            next_status += static_cast<Nanoseconds>(status_period * 1e9);
+            next_status += base::toNanoseconds(status_period);
         }
     }
 }
@@ -276,7 +277,7 @@ int run(const GcsOptions& options) {
     Nanoseconds start = 0, last_telemetry = 0;
     std::uint32_t accepted_seen = 0;
     bool held_at_first_fix = false, any_goto = false;
-    const Nanoseconds duration = scenario ? static_cast<Nanoseconds>(scenario->duration * 1e9) : 0;
+    const Nanoseconds duration = scenario ? base::toNanoseconds(scenario->duration) : 0;
     std::int64_t ticks = 0;
     bool finished = false;
     timer.start();

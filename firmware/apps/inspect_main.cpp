@@ -3,7 +3,8 @@
 // check the team file and this board's vehicle id as rigidlift-fw would, and
 // print the settings the service applies before starting it (KEY=VALUE lines,
 // firmware/service/rigidlift-prestart).
-// Exit 0 on success, 2 on a bad board file or id (message on stderr).
+// Exit 0 on success, 2 on a bad board file or id, or a board whose report
+// would hold a non-finite number (message on stderr).
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -57,7 +58,14 @@ int main(int argc, char** argv) {
             std::cout << serviceEnvironment(config, vehicle_id);
             return 0;
         }
-        std::cout << teamReport(config).dump(2) << "\n";
+        const nlohmann::json report = teamReport(config);
+        // A NaN or inf would print as null with exit 0: refuse the board instead.
+        if (const std::string bad = nonFiniteReportValue(report); !bad.empty()) {
+            std::cerr << "rigidlift-inspect: " << board << ": " << bad
+                      << ": the board's values make a derived value overflow\n";
+            return kExitBadInput;
+        }
+        std::cout << report.dump(2) << "\n";
         return 0;
     } catch (const ConfigError& e) {
         std::cerr << "rigidlift-inspect: " << e.what() << "\n";

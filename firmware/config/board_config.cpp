@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "firmware/config/config_error.hpp"
+#include "firmware/config/parameters.hpp"
 #include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
@@ -23,7 +24,7 @@ void readVehicle(TomlFields& v, VehicleEntry& out) {
                "roll and pitch must be inside (-pi/2, pi/2): a vehicle mounted on its side or "
                "upside down cannot lift");
     }
-    out.weight = v.vector<4>("weight", Range::positive());
+    out.weight = v.vector<4>("weight", kAllocationWeight);  // the table's vehicleK.weight range
 }
 
 // The standard rates a USB-serial adapter and termios both know.
@@ -80,13 +81,16 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     }
 
     TomlFields payload = root.table("payload");
-    team.payload_mass = payload.number("mass", Range::positive());
+    // Masses divide (the ESO's 1/m, eq. 9; the poles of eq. 14): from 1 g, below
+    // any airframe or payload, to 10 t, beyond any multirotor team.
+    const Range mass_range = Range::closed(1e-3, 1e4);
+    team.payload_mass = payload.number("mass", mass_range);
     team.payload_inertia = payload.inertia("inertia");
     team.payload_center = payload.vector<3>("center", control::Vec3::Zero(), Range{});
     payload.finish();
 
     TomlFields airframe = root.table("airframe");
-    team.airframe_mass = airframe.number("mass", Range::positive());
+    team.airframe_mass = airframe.number("mass", mass_range);
     team.airframe_inertia = airframe.inertia("inertia");
     team.max_thrust = airframe.number("max_thrust", Range::positive());
     readParameters(airframe, "airframe", cfg);
@@ -94,7 +98,7 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
     TomlFields control_table = root.table("control");
     cfg.allocation.epsilon = control_table.number("epsilon", Range::positive());
-    cfg.allocation.delta = control_table.number("delta", Range::positive());
+    cfg.allocation.delta = control_table.number("delta", kAllocationDelta);
     if (control_table.has("allocator")) {
         cfg.allocator = control_table.string("allocator", {"paper", "bounded"}) == "paper"
                             ? AllocatorKind::kPaper

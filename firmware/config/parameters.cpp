@@ -18,7 +18,7 @@ constexpr double kQuadXSpin[4] = {1.0, 1.0, -1.0, -1.0};
 // vehicleK.weight: w_K of eq. 22, in the K-th [[vehicle]] entry (the vehicle loader reads it).
 #define RL_WEIGHT_ROW(k)                                                                      \
     {                                                                                         \
-        "vehicle" #k, "weight", ParamShape::kVec4, "-", kPositive, true, 0, nullptr,          \
+        "vehicle" #k, "weight", ParamShape::kVec4, "-", kAllocationWeight, true, 0, nullptr,  \
             ParamApply::kTick,                                                                \
             "w_" #k " of eq. 22 (thrust, roll, pitch, yaw torque) of the file's vehicle " #k  \
             ", in its [[vehicle]] entry; Table 2: 0.5, 10, 1, 1",                             \
@@ -29,12 +29,19 @@ constexpr Range kPositive{0.0, 1e300, false, true};
 constexpr const char* kWeightGuard =
     "K of eq. 27 and the bounded allocator are rebuilt for it, and its warm start with them";
 constexpr Range kNonNegative{0.0, 1e300, true, true};
+// Failsafe timeouts: judged once a 1 kHz tick, so below 1 ms a timeout cannot
+// be told from 0; above 1 s the team flies on stale data for 100 mocap frames
+// or 1000 commands before reacting (the defaults are 10-100 ms). Capped, every
+// timeout converts to nanoseconds exactly (base::checkedNanoseconds).
+constexpr Range kFailsafeTimeout{0.001, 1.0, true, true};
 
 const ParamSpec kParams[] = {
     // Table 2 of the paper: required, no defaults.
-    {"control", "w0", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr,
-     ParamApply::kPositionStep, "ESO bandwidth w0 (eq. 9); Table 2: 1.5", RL_FIELD(&c.gains.w0),
-     ParamGuard::kDisarmed,
+    {"control", "w0", ParamShape::kScalar, "1/s", Range{0.001, 100.0, true, true}, true, 0, nullptr,
+     ParamApply::kPositionStep,
+     "ESO bandwidth w0 (eq. 9); Table 2: 1.5. Range: 1/w0 is the ESO's time constant (at most "
+     "1000 s); the ESO runs at 100 Hz, so w0 T stays <= 1 up to 100 1/s",
+     RL_FIELD(&c.gains.w0), ParamGuard::kDisarmed,
      "the ESO state was estimated with the old bandwidth: a new M in flight kicks the disturbance "
      "estimate"},
     {"control", "kp", ParamShape::kVec3, "N/m", kPositive, true, 0, nullptr,
@@ -46,9 +53,11 @@ const ParamSpec kParams[] = {
     {"control", "kd", ParamShape::kVec3, "N s/m", kPositive, true, 0, nullptr,
      ParamApply::kPositionStep, "K_d of eq. 13, x y z; Table 2: 10.8, 7.87, 23.3",
      RL_FIELD(c.gains.kd.data()), ParamGuard::kAnytime, nullptr},
-    {"control", "gamma", ParamShape::kScalar, "1/s", kPositive, true, 0, nullptr, ParamApply::kTick,
-     "Gamma of the disturbance observer (eq. 16); Table 2: 0.0005", RL_FIELD(&c.gains.gamma),
-     ParamGuard::kAnytime, nullptr},
+    {"control", "gamma", ParamShape::kScalar, "1/s", Range{1e-9, 1000.0, true, true}, true, 0,
+     nullptr, ParamApply::kTick,
+     "Gamma of the disturbance observer (eq. 16); Table 2: 0.0005. Range: 1/Gamma is its time "
+     "constant (eqs. 17-18), finite from 1e-9; it runs at 1 kHz, so Gamma T stays <= 1 up to 1000",
+     RL_FIELD(&c.gains.gamma), ParamGuard::kAnytime, nullptr},
     {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr,
      ParamApply::kTick, "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r), ParamGuard::kAnytime,
      nullptr},
@@ -137,26 +146,34 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.rotors.idle_command), ParamGuard::kDisarmed,
      "pushed to every follower, which must confirm it before the team arms"},
     // Timeouts and failsafe timing.
-    {"timeouts", "mocap", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr,
-     ParamApply::kTick, "leader: motion capture older than this is lost (10 frames at 100 Hz)",
+    {"timeouts", "mocap", ParamShape::kScalar, "s", kFailsafeTimeout, false, 0.1, nullptr,
+     ParamApply::kTick,
+     "leader: motion capture older than this is lost (10 frames at 100 Hz); 1 ms (a tick) to 1 s "
+     "(100 frames)",
      RL_FIELD(&c.timeouts.mocap), ParamGuard::kDisarmed,
      "a failsafe timing changed in flight could trigger or mask a failsafe at once"},
-    {"timeouts", "imu", ParamShape::kScalar, "s", kPositive, false, 0.01, nullptr,
+    {"timeouts", "imu", ParamShape::kScalar, "s", kFailsafeTimeout, false, 0.01, nullptr,
      ParamApply::kBoot,
-     "an IMU that delivers no sample for this long is unhealthy (10 samples at 1 kHz)",
+     "an IMU that delivers no sample for this long is unhealthy (10 samples at 1 kHz); 1 ms to 1 "
+     "s (1000 samples: the attitude loop flies blind beyond)",
      RL_FIELD(&c.timeouts.imu), ParamGuard::kAnytime, nullptr},
-    {"timeouts", "follower", ParamShape::kScalar, "s", kPositive, false, 0.1, nullptr,
-     ParamApply::kTick, "leader: a follower whose health reports stop this long is lost",
+    {"timeouts", "follower", ParamShape::kScalar, "s", kFailsafeTimeout, false, 0.1, nullptr,
+     ParamApply::kTick,
+     "leader: a follower whose health reports stop this long is lost; 1 ms to 1 s (1000 "
+     "unanswered commands)",
      RL_FIELD(&c.timeouts.follower), ParamGuard::kDisarmed,
      "a failsafe timing changed in flight could trigger or mask a failsafe at once"},
-    {"timeouts", "command", ParamShape::kScalar, "s", kPositive, false, 0.02, nullptr,
-     ParamApply::kTick, "follower: leader commands older than this are lost (20 ticks at 1 kHz)",
+    {"timeouts", "command", ParamShape::kScalar, "s", kFailsafeTimeout, false, 0.02, nullptr,
+     ParamApply::kTick,
+     "follower: leader commands older than this are lost (20 ticks at 1 kHz); 1 ms to 1 s (1000 "
+     "ticks on one stale command)",
      RL_FIELD(&c.timeouts.command), ParamGuard::kDisarmed,
      "pushed to every follower, which must confirm it before the team arms"},
-    {"timeouts", "command_hold", ParamShape::kScalar, "s", kPositive, false, 2.0, nullptr,
-     ParamApply::kTick,
+    {"timeouts", "command_hold", ParamShape::kScalar, "s", Range{0.001, 60.0, true, true}, false,
+     2.0, nullptr, ParamApply::kTick,
      "follower: after losing commands it ramps its thrust down over this time, torques zero, then "
-     "stops",
+     "stops; 1 ms (a tick: the ramp divides by it) to 60 s (a longer ramp with zero torques is a "
+     "flyaway, not a failsafe)",
      RL_FIELD(&c.timeouts.command_hold), ParamGuard::kDisarmed,
      "pushed to every follower, which must confirm it before the team arms"},
     {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3,
@@ -164,8 +181,10 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.timeouts.land_speed), ParamGuard::kDisarmed,
      "a descent's reference is its start minus speed x elapsed time: a new speed during a landing "
      "steps it"},
-    {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", kPositive, false, 10.0, nullptr,
-     ParamApply::kBoot, "after SIGTERM in flight: longest wait for touch-down before exiting",
+    {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", Range{0.001, 600.0, true, true},
+     false, 10.0, nullptr, ParamApply::kBoot,
+     "after SIGTERM in flight: longest wait for touch-down before exiting; at most 600 s (30 m "
+     "at the slowest land_speed, 0.05 m/s)",
      RL_FIELD(&c.timeouts.shutdown_landing), ParamGuard::kAnytime, nullptr},
     // The allocation's weights (eq. 22), one row per vehicle of the file.
     RL_WEIGHT_ROW(1),
@@ -260,7 +279,7 @@ std::string parameterReferenceMarkdown() {
          "|\n|---|---|---|---|---|---|---|\n";
     for (const ParamSpec& p : kParams) {
         s << "| `" << p.table << "." << p.key << "` | " << p.unit << " | "
-          << p.range.describe().substr(8) << " | ";
+          << p.range.describe().substr(std::strlen("must be in ")) << " | ";
         if (p.required) {
             s << "required";
         } else if (p.default_vector) {

@@ -67,6 +67,18 @@ struct LogParams {
     double attitude_rate = 0.0;  // Hz: attitude.csv rows a second (a divisor of 1000)
 };
 
+// eq. 22's weights divide A's columns (W^-1 A^T) and only matter relative to
+// each other: [1e-3, 1e3] spans a ratio of 1e6, far beyond any tuning (Table 2
+// spans 20), and keeps W^-1 and G = A W^-1 A^T far from denormals and overflow.
+inline constexpr Range kAllocationWeight{1e-3, 1e3, true, true};
+// delta of eq. 27: the damped branch inverts G + delta I, and G of a team that
+// cannot push sideways (the paper's pair) has zero eigenvalues, so u carries
+// 1/delta times their round-off (~1e-16 of G's largest): from 1e-12 that stays
+// below 1e-4 N per newton of wrench (1e-320 made the allocation NaN). At most
+// 1e-2: eq. 32 drops delta against G's other eigenvalues (n/w_1 ... >= 0.2 for
+// Table 2's weights), an error of at most 5 % there.
+inline constexpr Range kAllocationDelta{1e-12, 1e-2, true, true};
+
 enum class ParamShape { kScalar, kVec3, kVec4 };
 
 // When a change made at run time (the console, an overlay at boot) takes effect.

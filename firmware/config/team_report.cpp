@@ -1,5 +1,8 @@
 #include "firmware/config/team_report.hpp"
 
+#include <cmath>
+#include <string>
+
 #include "control/allocation.hpp"
 #include "control/attitude_loop.hpp"
 #include "control/stability.hpp"
@@ -26,7 +29,58 @@ nlohmann::json flat(const Eigen::MatrixBase<Derived>& v) {
     return out;
 }
 
+// Which board keys each report value is derived from, for the message.
+struct ReportSource {
+    const char* report_key;
+    const char* board_keys;
+};
+constexpr ReportSource kReportSources[] = {
+    {"mass", "payload.mass, airframe.mass"},
+    {"com", "payload.center, vehicle positions"},
+    {"inertia", "payload.inertia, airframe.inertia, vehicle positions"},
+    {"effectiveness", "vehicle positions and attitudes"},
+    {"gram_det", "vehicleK.weight"},
+    {"allocation", "control.delta, control.epsilon, vehicleK.weight"},
+    {"hover_u", "control.delta, control.epsilon, vehicleK.weight"},
+    {"lift_margin", "airframe.max_thrust"},
+    {"position_poles", "control.kp, control.ki, control.kd"},
+    {"position_time_constant_s", "control.kp, control.ki, control.kd"},
+    {"eso_time_constant_s", "control.w0"},
+    {"attitude_time_constant_s", "control.k_r, control.k_omega"},
+    {"disturbance_observer_time_constant_s", "control.gamma"},
+    {"attitude_mu_range", "control.k_r, control.k_omega"},
+};
+
+// The path of the first non-finite number under `j` ("" when none).
+bool findNonFinite(const nlohmann::json& j, std::string& path) {
+    if (j.is_number_float()) return !std::isfinite(j.get<double>());
+    if (j.is_array()) {
+        for (std::size_t k = 0; k < j.size(); ++k) {
+            std::string inner;
+            if (findNonFinite(j[k], inner)) {
+                path = "[" + std::to_string(k) + "]" + inner;
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
 }  // namespace
+
+std::string nonFiniteReportValue(const nlohmann::json& report) {
+    for (const auto& [key, value] : report.items()) {
+        std::string path;
+        if (!findNonFinite(value, path)) continue;
+        std::string message = key + path + " is not finite";
+        for (const ReportSource& s : kReportSources) {
+            if (key == s.report_key)
+                message += std::string(" (it comes from ") + s.board_keys + ")";
+        }
+        return message;
+    }
+    return "";
+}
 
 nlohmann::json teamReport(const BoardConfig& config) {
     using namespace control;

@@ -10,4 +10,10 @@ namespace rigidlift::firmware {
 
 nlohmann::json teamReport(const BoardConfig& config);
 
+// "" when every number of `report` is finite; otherwise which one is not, as
+// "allocation[0][3] is not finite (it comes from control.delta, ...)". The
+// JSON writer prints NaN and inf as null, so a report with one is refused, not
+// printed (rigidlift-inspect exits 2).
+std::string nonFiniteReportValue(const nlohmann::json& report);
+
 }  // namespace rigidlift::firmware

@@ -1,7 +1,11 @@
 #include "firmware/config/toml_fields.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -69,10 +73,18 @@ toml::table parseTomlText(std::string_view text, const std::string& source_name)
 }
 
 std::string readConfigFile(const std::string& path) {
+    // A directory opens as a stream that reads nothing, which then parsed as an
+    // empty file ("schema: missing required key"): say what the path is instead.
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0)
+        throw ConfigError(path, "", std::string("cannot open file: ") + std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) throw ConfigError(path, "", "is a directory, not a file");
+    if (!S_ISREG(st.st_mode)) throw ConfigError(path, "", "is not a regular file");
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw ConfigError(path, "", "cannot open file");
+    if (!in) throw ConfigError(path, "", std::string("cannot open file: ") + std::strerror(errno));
     std::ostringstream text;
     text << in.rdbuf();
+    if (in.bad()) throw ConfigError(path, "", "cannot read file");
     return text.str();
 }
 
@@ -82,15 +94,9 @@ bool Range::contains(double v) const {
     return above && below;
 }
 
+// Always the whole interval, both ends: a value refused for being too large
+// must not read "must be > 0" (1e308 against the 1e300 cap did).
 std::string Range::describe() const {
-    const bool has_low = low > -1e299;
-    const bool has_high = high < 1e299;
-    if (has_low && !has_high) {
-        if (low == 0.0) return low_inclusive ? "must be >= 0" : "must be > 0";
-        return std::string(low_inclusive ? "must be >= " : "must be > ") + formatNumber(low);
-    }
-    if (!has_low && has_high)
-        return std::string(high_inclusive ? "must be <= " : "must be < ") + formatNumber(high);
     return std::string("must be in ") + (low_inclusive ? "[" : "(") + formatNumber(low) + ", " +
            formatNumber(high) + (high_inclusive ? "]" : ")");
 }

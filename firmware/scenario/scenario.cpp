@@ -1,6 +1,7 @@
 #include "firmware/scenario/scenario.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/toml_fields.hpp"
@@ -27,6 +28,17 @@ constexpr EventName kEventNames[] = {
     {"imu_fault", EventKind::kImuFault, true, true},
 };
 
+// "10 s": a scenario time in the messages.
+std::string seconds(double t) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g s", t);
+    return text;
+}
+
+// The reference is sampled once a 1 kHz tick: a segment shorter than that is
+// never seen inside, and its shape divides by its length (up to its cube).
+constexpr double kMinSegment = 0.001;
+
 }  // namespace
 
 const char* eventKindName(EventKind kind) noexcept {
@@ -47,7 +59,7 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
         root.fail("schema", "unsupported schema " + std::to_string(schema) +
                                 " (this simulator reads schema 1)");
     s.name = root.string("name");
-    s.duration = root.number("duration", Range::leftOpen(0.0, 24 * 3600.0));
+    s.duration = root.number("duration", Range::leftOpen(0.0, kMaxScenarioDuration));
     s.seed = root.has("seed") ? static_cast<std::uint64_t>(root.integer("seed", 0, INT64_MAX)) : 1;
     if (root.has("auto_takeoff")) s.auto_takeoff = root.boolean("auto_takeoff");
 
@@ -56,14 +68,25 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
     s.start_yaw = start.number("yaw", 0.0, Range::closed(-M_PI, M_PI));
     start.finish();
 
+    // Every time of the file is checked against `duration`: what would start
+    // at or after the end never happens, and is refused rather than dropped.
+    const std::string ends = "the scenario ends at duration = " + seconds(s.duration);
     double previous_t = 0.0;
     for (TomlFields& sp : root.tableArray("setpoint")) {
         control::Setpoint p;
+        // A ramp (linear, minjerk) arriving at the end still shapes the flight
+        // before it: t = duration is allowed, later is not.
         p.t = sp.number("t", Range::nonNegative());
         if (!(p.t > previous_t)) {
             sp.fail("t",
                     "setpoint times must increase (previous " + std::to_string(previous_t) + ")");
         }
+        if (p.t > s.duration)
+            sp.fail("t", "must be in (0, " + seconds(s.duration) + "] (got " + seconds(p.t) +
+                             "): " + ends + ", and this setpoint would never be reached");
+        if (p.t - previous_t < kMinSegment)
+            sp.fail("t", "must be at least 1 ms after the previous setpoint (" +
+                             seconds(previous_t) + "): the reference is sampled once a tick");
         previous_t = p.t;
         p.position = sp.vector<3>("position");
         p.yaw = sp.number("yaw", Range::closed(-4 * M_PI, 4 * M_PI));
@@ -71,6 +94,11 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
         p.shape = shape == "step"     ? control::SetpointShape::kStep
                   : shape == "linear" ? control::SetpointShape::kLinear
                                       : control::SetpointShape::kMinJerk;
+        // A step happens at its t: at the end it never does.
+        if (p.shape == control::SetpointShape::kStep && p.t >= s.duration)
+            sp.fail("t", "a step setpoint must be before the end, in (0, " + seconds(s.duration) +
+                             ") (got " + seconds(p.t) + "): " + ends +
+                             ", and the step would never happen");
         sp.finish();
         if (static_cast<int>(s.setpoints.size()) >= control::kMaxSetpoints) {
             sp.fail("", "at most " + std::to_string(control::kMaxSetpoints) +
@@ -86,7 +114,12 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
     for (TomlFields& d : root.tableArray("disturbance")) {
         Disturbance dist;
         dist.from = d.number("from", Range::nonNegative());
-        dist.to = d.number("to", Range::nonNegative());
+        if (dist.from >= s.duration)
+            d.fail("from", "must be in [0, " + seconds(s.duration) + ") (got " +
+                               seconds(dist.from) + "): " + ends +
+                               ", and the disturbance would never happen");
+        // Past the end a disturbance is simply cut off; the cap keeps `to` a time.
+        dist.to = d.number("to", Range::closed(0.0, kMaxScenarioDuration));
         if (!(dist.to > dist.from)) d.fail("to", "must be after `from`");
         dist.force = d.vector<3>("force", control::Vec3::Zero(), Range::closed(-1000, 1000));
         dist.torque = d.vector<3>("torque", control::Vec3::Zero(), Range::closed(-100, 100));
@@ -100,13 +133,18 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
         ScenarioEvent event;
         event.t = ev.number("t", Range::nonNegative());
         const std::string kind = ev.string("kind", names);
+        if (event.t >= s.duration)
+            ev.fail("t", "must be in [0, " + seconds(s.duration) + ") (got " + seconds(event.t) +
+                             "): " + ends + ", and event \"" + kind + "\" would never happen");
         const EventName* spec = nullptr;
         for (const EventName& e : kEventNames) {
             if (kind == e.name) spec = &e;
         }
         event.kind = spec->kind;
         if (spec->has_duration) {
-            event.duration = ev.number("duration", Range::positive());
+            // A fault may outlast the flight (cut off at its end); capped at the
+            // longest scenario, so t + duration stays a time in nanoseconds.
+            event.duration = ev.number("duration", Range::leftOpen(0.0, kMaxScenarioDuration));
         } else if (ev.has("duration")) {
             event.duration = ev.number("duration", Range::closed(0.0, 0.0));
         }
@@ -128,7 +166,8 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
                      [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.t < b.t; });
     for (TomlFields& c : root.tableArray("console")) {
         ConsoleLine line;
-        line.t = c.number("t", Range::closed(0.0, s.duration));
+        // At t = duration the flight is over: the line would never be typed.
+        line.t = c.number("t", Range{0.0, s.duration, true, false});
         line.line = c.string("line");
         if (line.line.empty() || line.line.size() > 256)
             c.fail("line", "must hold 1 to 256 characters (a console line)");

@@ -18,6 +18,11 @@ class TomlFields;
 
 namespace rigidlift::firmware::scenario {
 
+// The longest scenario (24 h): every time of a file (event, setpoint,
+// disturbance, a fault's duration) is at most this, so any sum of two stays
+// exact in nanoseconds.
+inline constexpr double kMaxScenarioDuration = 24 * 3600.0;  // s
+
 enum class EventKind {
     kArm,
     kTakeoff,

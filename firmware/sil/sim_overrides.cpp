@@ -1,6 +1,7 @@
 #include "firmware/sil/sim_overrides.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace rigidlift::firmware::sil {
 namespace {
@@ -9,33 +10,38 @@ using P = hal::host::SimParams;
 constexpr Range kPos{0.0, 1e300, false, true};
 constexpr Range kNonNeg{0.0, 1e300, true, true};
 constexpr Range kProbability{0.0, 1.0, true, true};
+// Latencies and jitters: the team's failsafe timeouts are at most 1 s
+// (timeouts.*), so 10 s is already a link or capture system that never
+// delivers in time, and every time plus it stays exact in nanoseconds.
+constexpr Range kDelay{0.0, 10.0, true, true};
 constexpr const char* kSubsteps = "physics_substeps";
 
 const SimParamSpec kSimParams[] = {
     {"physics_step", "s", Range{1e-5, 0.001, true, true}, &P::physics_step,
      "world integration step (<= the 1 kHz tick)"},
-    {"motor_time_constant", "s", kNonNeg, &P::motor_time_constant,
-     "first-order lag of each rotor's thrust"},
+    {"motor_time_constant", "s", Range{0.0, 1.0, true, true}, &P::motor_time_constant,
+     "first-order lag of each rotor's thrust (tens of ms; 1 s is a rotor that cannot fly)"},
     {"crash_touchdown_speed", "m/s", kPos, &P::crash_touchdown_speed,
      "touching down faster is a crash"},
-    {"crash_tilt", "rad", kPos, &P::crash_tilt, "touching down more tilted is a crash"},
+    {"crash_tilt", "rad", Range{0.0, M_PI, false, true}, &P::crash_tilt,
+     "touching down more tilted is a crash"},
     {"mass_error", "-", Range{-0.5, 0.5, true, true}, &P::mass_error,
      "true masses and inertias relative to nominal"},
     {"com_error", "m", Range{0.0, 0.5, true, true}, &P::com_error,
      "true total CoM off the nominal one"},
     {"mounting_error", "rad", Range{0.0, 0.5, true, true}, &P::mounting_error,
      "true mounting angles off nominal, each"},
-    {"follower_latency", "s", kNonNeg, &P::follower_latency, "leader <-> follower link latency"},
-    {"follower_jitter", "s", kNonNeg, &P::follower_jitter, "uniform +- jitter on it"},
+    {"follower_latency", "s", kDelay, &P::follower_latency, "leader <-> follower link latency"},
+    {"follower_jitter", "s", kDelay, &P::follower_jitter, "uniform +- jitter on it"},
     {"follower_loss", "-", kProbability, &P::follower_loss,
      "probability a leader <-> follower datagram is lost"},
-    {"ground_latency", "s", kNonNeg, &P::ground_latency, "ground station <-> leader link latency"},
-    {"ground_jitter", "s", kNonNeg, &P::ground_jitter, "uniform +- jitter on it"},
+    {"ground_latency", "s", kDelay, &P::ground_latency, "ground station <-> leader link latency"},
+    {"ground_jitter", "s", kDelay, &P::ground_jitter, "uniform +- jitter on it"},
     {"ground_loss", "-", kProbability, &P::ground_loss,
      "probability a ground <-> leader datagram is lost"},
     {"mocap_rate", "Hz", Range{1.0, 1000.0, true, true}, &P::mocap_rate,
      "motion-capture frame rate"},
-    {"mocap_latency", "s", kNonNeg, &P::mocap_latency, "motion-capture latency"},
+    {"mocap_latency", "s", kDelay, &P::mocap_latency, "motion-capture latency"},
     {"mocap_position_noise", "m", kNonNeg, &P::mocap_position_noise,
      "1-sigma position noise per axis"},
     {"mocap_yaw_noise", "rad", kNonNeg, &P::mocap_yaw_noise, "1-sigma yaw noise"},

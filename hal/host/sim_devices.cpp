@@ -70,7 +70,8 @@ void SimMocap::tick() noexcept {
         --count_;
         ++overflows_;
     }
-    queue_[(head_ + count_) % kQueueDepth] = Entry{now + latency_, s};
+    // Saturating: a latency at its cap (or any) cannot wrap the due time.
+    queue_[(head_ + count_) % kQueueDepth] = Entry{base::addSaturating(now, latency_), s};
     ++count_;
 }
 
@@ -128,7 +129,9 @@ bool SimLinkPair::Endpoint::send(std::span<const std::uint8_t> datagram) noexcep
     }
     const Nanoseconds now = pair_.clock_.now();
     const double offset = (2.0 * u_jitter - 1.0) * static_cast<double>(pair_.jitter_);
-    Nanoseconds due = now + pair_.latency_ + static_cast<Nanoseconds>(std::llround(offset));
+    // Saturating sums: a latency or jitter at any size cannot wrap the due time.
+    Nanoseconds due = base::addSaturating(base::addSaturating(now, pair_.latency_),
+                                          base::roundNanosecondsSaturating(offset));
     due = std::max({due, now, d.last_due});  // causal and FIFO
     d.last_due = due;
     Slot& slot = d.slots[(d.head + d.count) % kQueueDepth];

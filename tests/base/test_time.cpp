@@ -43,3 +43,43 @@ TEST(Time, RateGroups) {
     CHECK(inSlowSlot(0, 0));
     CHECK(inSlowSlot(15, 5));
 }
+
+// Issue 15, hostile numbers: a duration that does not fit in int64
+// nanoseconds (from 2^63 ns, about 9.22e9 s) is refused by the checked
+// conversion and saturates in toNanoseconds; before, 9.3e9 s gave LLONG_MIN.
+TEST(Time, ConversionToNanosecondsNeverWraps) {
+    Nanoseconds out = 42;
+    CHECK_FALSE(checkedNanoseconds(9.3e9, out));
+    CHECK_FALSE(checkedNanoseconds(-9.3e9, out));
+    CHECK_FALSE(checkedNanoseconds(std::nan(""), out));
+    CHECK_FALSE(checkedNanoseconds(HUGE_VAL, out));
+    CHECK_FALSE(checkedNanoseconds(1e300, out));
+    CHECK_EQUAL(42, out);  // untouched when refused
+    CHECK_EQUAL(kMaxNanoseconds, toNanoseconds(9.3e9));
+    CHECK_EQUAL(kMaxNanoseconds, toNanoseconds(1e10));
+    CHECK_EQUAL(kMinNanoseconds, toNanoseconds(-9.3e9));
+    CHECK_EQUAL(0, toNanoseconds(std::nan("")));
+    // 2^63 ns itself does not fit; the largest double below it does, exactly.
+    CHECK_FALSE(checkedRoundNanoseconds(9223372036854775808.0, out));
+    CHECK(checkedRoundNanoseconds(std::nextafter(9223372036854775808.0, 0.0), out));
+    CHECK_EQUAL(9223372036854774784LL, out);  // 2^63 - 1024, the double's spacing there
+    // The configuration caps convert exactly (1 s timeouts, 600 s shutdown
+    // landing, 10 s simulated latency, a 24 h scenario).
+    CHECK(checkedNanoseconds(1.0, out));
+    CHECK_EQUAL(1'000'000'000, out);
+    CHECK_EQUAL(600'000'000'000, toNanoseconds(600.0));
+    CHECK_EQUAL(10'000'000'000, toNanoseconds(10.0));
+    CHECK_EQUAL(86'400'000'000'000, toNanoseconds(86400.0));
+    CHECK_EQUAL(1'000'000, toNanoseconds(0.001));
+}
+
+TEST(Time, SaturatingAddition) {
+    CHECK_EQUAL(kMaxNanoseconds, addSaturating(kMaxNanoseconds - 5, 10));
+    CHECK_EQUAL(kMaxNanoseconds, addSaturating(1, kMaxNanoseconds));
+    CHECK_EQUAL(kMinNanoseconds, addSaturating(kMinNanoseconds + 5, -10));
+    CHECK_EQUAL(kMaxNanoseconds - 5, addSaturating(kMaxNanoseconds - 15, 10));
+    CHECK_EQUAL(3'000'000'001, addSaturating(1, 3'000'000'000));
+    CHECK_EQUAL(kMaxNanoseconds, roundNanosecondsSaturating(1e19));
+    CHECK_EQUAL(kMinNanoseconds, roundNanosecondsSaturating(-1e19));
+    CHECK_EQUAL(-3, roundNanosecondsSaturating(-2.5));  // halves away from zero, as llround
+}

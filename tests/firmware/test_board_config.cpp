@@ -5,9 +5,13 @@
 #include <sstream>
 #include <string>
 
+#include "base/time.hpp"
 #include "board_text.hpp"
+#include "control/allocation.hpp"
+#include "control/team_model.hpp"
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
+#include "firmware/config/role_params.hpp"
 
 #include "test_data.hpp"
 
@@ -137,16 +141,16 @@ TEST(BoardConfig, NonFiniteNumbersAreRejected) {
 
 TEST(BoardConfig, NonPositiveMassesAndWeightsAreRejected) {
     expectRejected(test::boardWith("mass = 0.453", "mass = 0.0"), "payload.mass",
-                   "must be > 0 (got 0)");
+                   "must be in [0.001, 10000] (got 0)");
     expectRejected(test::boardWith("mass = 1.121", "mass = -1.121"), "airframe.mass",
-                   "must be > 0");
+                   "must be in [0.001, 10000] (got -1.121)");
     expectRejected(test::boardWith("max_thrust = 26.0", "max_thrust = 0"), "airframe.max_thrust",
-                   "must be > 0");
+                   "must be in (0, 1e+300] (got 0)");
     expectRejected(
         test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]", "weight = [0.5, 0.0, 1.0, 1.0]"),
-        "vehicle[1].weight[1]", "must be > 0 (got 0)");
+        "vehicle[1].weight[1]", "must be in [0.001, 1000] (got 0)");
     expectRejected(test::boardWith("delta = 1e-9", "delta = -1e-9"), "control.delta",
-                   "must be > 0");
+                   "must be in [1e-12, 0.01] (got -1e-09)");
 }
 
 TEST(BoardConfig, InertiaMustBeSymmetricPositiveDefinite) {
@@ -202,7 +206,8 @@ TEST(BoardConfig, MissingKeysSchemaAndSyntaxAreReported) {
         loadBoardConfig("/nonexistent/board.toml");
         FAIL("a missing file must be rejected");
     } catch (const ConfigError& e) {
-        STRCMP_EQUAL("/nonexistent/board.toml: cannot open file", e.what());
+        STRCMP_EQUAL("/nonexistent/board.toml: cannot open file: No such file or directory",
+                     e.what());
     }
 }
 
@@ -231,7 +236,8 @@ TEST(BoardConfig, ParametersOfTheSettingsTableAreRead) {
 }
 
 TEST(BoardConfig, ParameterRangesAndShapesAreChecked) {
-    expectRejected(test::boardWith("w0 = 1.5", "w0 = 0"), "control.w0", "must be > 0 (got 0)");
+    expectRejected(test::boardWith("w0 = 1.5", "w0 = 0"), "control.w0",
+                   "must be in [0.001, 100] (got 0)");
     expectRejected(test::boardWith("kp = [6.9, 5.56, 35.0]", "kp = [6.9, 5.56]"), "control.kp",
                    "expected an array of 3 numbers, got 2 elements");
     expectRejected(test::boardWith("max_tilt = 0.6", "max_tilt = 2.0"), "control.max_tilt",
@@ -248,7 +254,7 @@ TEST(BoardConfig, ParameterRangesAndShapesAreChecked) {
                                    "thrust_model_factor = 0.3\nrotor_spin = [1, 0.5, -1, -1]"),
                    "airframe.rotor_spin[1]", "must be +1 (counter-clockwise) or -1 (clockwise)");
     expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocap = -1\n[[vehicle]]"),
-                   "timeouts.mocap", "must be > 0");
+                   "timeouts.mocap", "must be in [0.001, 1] (got -1)");
     expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\nmocapp = 1\n[[vehicle]]"),
                    "timeouts.mocapp", "unknown key");
 }
@@ -286,7 +292,7 @@ TEST(BoardConfig, AllocatorKeysOfIssue10) {
     expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nmin_rotor_thrust = 6.5"),
                    "control.min_rotor_thrust", "below airframe.max_thrust / 4");
     expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nmin_rotor_thrust = -1"),
-                   "control.min_rotor_thrust", "must be >= 0");
+                   "control.min_rotor_thrust", "must be in [0, 1e+300]");
 }
 
 TEST(BoardConfig, AccelMatchIsZeroOrOne) {
@@ -384,4 +390,102 @@ TEST(BoardConfig, ConsoleTable) {
         "console.allow_flight_commands", "");
     expectRejected(test::boardWith("[[vehicle]]", "[console]\nbaudrate = 9600\n[[vehicle]]"),
                    "console.baudrate", "unknown key");
+}
+
+// Issue 15, hostile numbers in the team file: every duration has a cap in
+// seconds, so the conversion to nanoseconds is exact, and the message states
+// the whole range. Before, timeouts.* of 9.3e9 s loaded and converted to
+// LLONG_MIN: the team never armed, or the follower never obeyed.
+TEST(BoardConfig, TimeoutsAreCappedAndTheMessageStatesTheRange) {
+    const char* const keys[] = {"mocap", "imu", "follower", "command"};
+    for (const char* key : keys) {
+        const std::string line = std::string(key) + " = 9.3e9";
+        expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\n" + line + "\n[[vehicle]]"),
+                       std::string("timeouts.") + key, "must be in [0.001, 1] (got 9.3e+09)");
+    }
+    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\ncommand_hold = 61\n[[vehicle]]"),
+                   "timeouts.command_hold", "must be in [0.001, 60] (got 61)");
+    expectRejected(
+        test::boardWith("[[vehicle]]", "[timeouts]\nshutdown_landing = 1e10\n[[vehicle]]"),
+        "timeouts.shutdown_landing", "must be in [0.001, 600] (got 1e+10)");
+    expectRejected(test::boardWith("[[vehicle]]", "[timeouts]\ncommand = 1e-320\n[[vehicle]]"),
+                   "timeouts.command", "must be in [0.001, 1]");
+}
+
+TEST(BoardConfig, TimeoutsAtTheirCapsConvertExactly) {
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("[[vehicle]]",
+                        "[timeouts]\nmocap = 1.0\nimu = 1.0\nfollower = 1.0\ncommand = 1.0\n"
+                        "command_hold = 60.0\nshutdown_landing = 600.0\n[[vehicle]]"),
+        "unit.toml");
+    const FollowerTunables f = makeFollowerTunables(c);
+    CHECK_EQUAL(1'000'000'000, f.machine.command_timeout);
+    DOUBLES_EQUAL(60.0, f.machine.command_hold, 0.0);
+    const LeaderParams p = makeLeaderParams(c);
+    CHECK_EQUAL(1'000'000'000, p.tunables.mocap_timeout);
+    CHECK_EQUAL(1'000'000'000, p.tunables.follower_timeout);
+    CHECK_EQUAL(600'000'000'000, base::toNanoseconds(c.timeouts.shutdown_landing));
+    // And at the lower end, one 1 kHz tick.
+    const BoardConfig low = parseBoardConfig(
+        test::boardWith("[[vehicle]]", "[timeouts]\ncommand = 0.001\n[[vehicle]]"), "unit.toml");
+    CHECK_EQUAL(1'000'000, makeFollowerTunables(low).machine.command_timeout);
+}
+
+// control.delta = 1e-320 made 1/delta inf in eq. 27's damped branch and the
+// allocation NaN; the bound keeps delta where u stays finite and right.
+TEST(BoardConfig, DeltaAndWeightsExcludeDenormals) {
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-320"), "control.delta",
+                   "must be in [1e-12, 0.01]");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1"), "control.delta",
+                   "must be in [1e-12, 0.01] (got 1)");
+    expectRejected(
+        test::boardWith("weight = [0.5, 10.0, 1.0, 1.0]", "weight = [1e-320, 10.0, 1.0, 1.0]"),
+        "vehicle[1].weight[0]", "must be in [0.001, 1000]");
+    expectRejected(test::boardWith("w0 = 1.5", "w0 = 1e-320"), "control.w0",
+                   "must be in [0.001, 100]");
+    expectRejected(test::boardWith("gamma = 0.0005", "gamma = 1e-320"), "control.gamma",
+                   "must be in [1e-09, 1000]");
+    expectRejected(test::boardWith("mass = 0.453", "mass = 1e-320"), "payload.mass",
+                   "must be in [0.001, 10000]");
+    // At the lower cap the damped allocation (the pair cannot push sideways,
+    // so G is singular and eq. 27 damps) still reproduces the hover wrench:
+    // the null-space round-off times 1/delta is ~1e-16 / 1e-12 per newton.
+    const BoardConfig c =
+        parseBoardConfig(test::boardWith("delta = 1e-9", "delta = 1e-12"), "unit.toml");
+    const control::TeamModel model = control::buildTeamModel(c.team);
+    const control::Allocation alloc = control::computeAllocation(
+        model.effectiveness, allocationWeights(c), model.vehicle_count, c.allocation);
+    CHECK(alloc.mode == control::AllocationMode::kDamped);
+    CHECK(alloc.matrix.allFinite());
+    control::Wrench hover = control::Wrench::Zero();
+    hover(2) = model.mass * c.team.gravity;
+    control::InputVector u;
+    control::allocate(alloc, hover, u);
+    CHECK(u.allFinite());
+    const double residual = (model.effectiveness * u - hover).norm();
+    CHECK_TEXT(residual < 1e-4 * hover.norm(), std::to_string(residual).c_str());
+}
+
+// 1e308 was refused with "must be > 0": the message now states the cap too.
+TEST(BoardConfig, RangeMessagesStateBothEnds) {
+    expectRejected(test::boardWith("kp = [6.9, 5.56, 35.0]", "kp = [1e308, 5.56, 35.0]"),
+                   "control.kp[0]", "must be in (0, 1e+300] (got 1e+308)");
+    expectRejected(test::boardWith("epsilon = 1e-6", "epsilon = 1e308"), "control.epsilon",
+                   "must be in (0, 1e+300] (got 1e+308)");
+}
+
+// A directory as the team file reported "schema: missing required key".
+TEST(BoardConfig, APathThatIsNotAFileIsNamedWithTheReason) {
+    try {
+        loadBoardConfig("/tmp");
+        FAIL("a directory must be rejected");
+    } catch (const ConfigError& e) {
+        STRCMP_EQUAL("/tmp: is a directory, not a file", e.what());
+    }
+    try {
+        loadBoardConfig("/dev/null");
+        FAIL("a character device must be rejected");
+    } catch (const ConfigError& e) {
+        STRCMP_EQUAL("/dev/null: is not a regular file", e.what());
+    }
 }

@@ -127,7 +127,7 @@ TEST(InspectTool, BadBoardExitsTwoWithTheKeyNamed) {
     CHECK_TEXT(r.err.find(path + ":" + std::to_string(rigidlift::test::lineOf("weight = [0.5")) +
                           ":") != std::string::npos,
                r.err.c_str());
-    CHECK_TEXT(r.err.find("vehicle[1].weight[1]: must be > 0 (got -10)") != std::string::npos,
+    CHECK_TEXT(r.err.find("vehicle[1].weight[1]: must be in [0.001, 1000] (got -10)") != std::string::npos,
                r.err.c_str());
 }
 

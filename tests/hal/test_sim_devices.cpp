@@ -250,3 +250,69 @@ TEST(SimLink, SameSeedSameDeliveries) {
     }
     CHECK(differs);
 }
+
+// Issue 15: latencies as large as a double allows (the loader caps them at
+// 10 s; hal/host gets whatever SimParams holds) must not overflow the due
+// time (UBSan flagged now + latency_): the frame or datagram is simply never due.
+TEST(SimMocap, AnEnormousLatencyNeverDeliversAndNeverOverflows) {
+    SimParams p;
+    p.mocap_latency = 1e300;
+    const World world(pairTeam(), p, Vec3::Zero(), 0.0);
+    LockstepClock clock(5 * kMs);
+    SimMocap mocap(world, clock, p, 3);
+    MocapSample s;
+    for (int k = 0; k < 100; ++k) {
+        mocap.tick();
+        CHECK_FALSE(mocap.read(s));
+        clock.advance(kMs);
+    }
+}
+
+TEST(SimMocap, TheLatencyCapDeliversExactlyTenSecondsLater) {
+    SimParams p;
+    p.mocap_latency = 10.0;  // the [sim] cap
+    const World world(pairTeam(), p, Vec3::Zero(), 0.0);
+    LockstepClock clock;
+    SimMocap mocap(world, clock, p, 3);
+    mocap.tick();  // the frame of t = 0
+    MocapSample s;
+    clock.advance(10'000 * kMs - 1);
+    CHECK_FALSE(mocap.read(s));
+    clock.advance(1);
+    CHECK(mocap.read(s));
+    CHECK_EQUAL(0, s.time);
+}
+
+TEST(SimLink, AnEnormousLatencyNeverDeliversAndNeverOverflows) {
+    LockstepClock clock(kMs);
+    SimLinkPair link(clock, LinkParams{1e300, 0.0, 0.0}, 1);
+    std::array<std::uint8_t, 256> buf{};
+    for (std::uint32_t k = 0; k < 10; ++k) CHECK(link.a().send(packet(k)));
+    // Wrapped, now + latency would be in the past and deliver at once.
+    clock.advance(3'600'000 * kMs);
+    CHECK_EQUAL(0, link.b().receive(buf));
+}
+
+TEST(SimLink, AnEnormousJitterKeepsDeliveriesCausal) {
+    LockstepClock clock(kMs);
+    SimLinkPair link(clock, LinkParams{0.0, 1e300, 0.0}, 1);
+    std::array<std::uint8_t, 256> buf{};
+    // Offsets of about +-2^63 ns: the due time is clamped to [now, INT64_MAX],
+    // so nothing arrives before it was sent.
+    for (std::uint32_t k = 0; k < 10; ++k) CHECK(link.a().send(packet(k)));
+    int delivered = 0;
+    while (link.b().receive(buf) > 0) ++delivered;
+    CHECK(delivered <= 10);
+}
+
+TEST(SimLink, TheLatencyCapDeliversExactlyTenSecondsLater) {
+    LockstepClock clock;
+    SimLinkPair link(clock, LinkParams{10.0, 0.0, 0.0}, 1);
+    std::array<std::uint8_t, 256> buf{};
+    CHECK(link.a().send(packet(5)));
+    clock.advance(10'000 * kMs - 1);
+    CHECK_EQUAL(0, link.b().receive(buf));
+    clock.advance(1);
+    CHECK_EQUAL(8, link.b().receive(buf));
+    CHECK_EQUAL(5u, seqOf(buf));
+}

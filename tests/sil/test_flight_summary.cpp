@@ -93,7 +93,7 @@ TEST(FlightSummary, LockstepRunsAreJudged) {
     CHECK(ok.airborne_time_s > 2.0 && ok.airborne_time_s < 3.0);
     // Motion capture that never arrives: the leader never arms.
     sil::Scenario blind = shortScenario();
-    blind.sim.mocap_latency = 100.0;
+    blind.sim.mocap_latency = 10.0;  // the [sim] cap, longer than the 3 s flight
     sil::LockstepSim never(board, blind, 1);
     const sil::SimSummary failed = never.run(nullptr);
     CHECK_FALSE(failed.crashed);
@@ -105,7 +105,7 @@ TEST(FlightSummary, LockstepRunsAreJudged) {
 TEST(FlightSummary, TheToolExitsThreeWhenTheRunFailed) {
     const std::string dir = "/tmp/rigidlift-summary-" + std::to_string(::getpid());
     const std::string file = dir + "-blind.toml";
-    std::ofstream(file) << test::kShortScenario << "[sim]\nmocap_latency = 100.0\n";
+    std::ofstream(file) << test::kShortScenario << "[sim]\nmocap_latency = 10.0\n";
     const auto r = test::runSim("--board " + test::source("board/qdrone-pair-tuned.toml") +
                                     " --scenario " + file + " --out " + dir + "-failed",
                                 "summary-failed");

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "base/time.hpp"
 #include "firmware/config/config_error.hpp"
 #include "firmware/scenario/scenario.hpp"
 #include "firmware/sil/sim_overrides.hpp"
@@ -91,7 +92,7 @@ TEST(ScenarioFile, BadInputsNameTheKey) {
     expectRejected(with("motor_time_constant = 0.03", "motor_time_konstant = 0.03"),
                    "sim.motor_time_konstant", "unknown key");
     expectRejected(with("follower_latency = 0.005", "follower_latency = -0.005"),
-                   "sim.follower_latency", "must be >= 0");
+                   "sim.follower_latency", "must be in [0, 10] (got -0.005)");
     expectRejected(with("duration = 10.0", "duration = 0.0"), "duration", "must be in (0, 86400]");
     expectRejected(with("shape = \"minjerk\"", "shape = \"cubic\""), "setpoint[1].shape",
                    "must be one of \"step\", \"linear\", \"minjerk\"");
@@ -237,7 +238,7 @@ TEST(ScenarioFile, ConsoleLinesAreReadInTimeOrderAndCheckedAsConsoleLines) {
     STRCMP_EQUAL("set control.k_r 4", s.console[0].line.c_str());
     STRCMP_EQUAL("get control.kp", s.console[1].line.c_str());
     expectRejected(base + "[[console]]\nt = 11.0\nline = \"status\"\n", "console[1].t",
-                   "must be in [0, 10]");
+                   "must be in [0, 10)");
     expectRejected(base + "[[console]]\nt = 1.0\nline = \"\"\n", "console[1].line",
                    "1 to 256 characters");
     expectRejected(base + "[[console]]\nt = 1.0\nline = \"" + std::string(257, 'x') + "\"\n",
@@ -246,4 +247,77 @@ TEST(ScenarioFile, ConsoleLinesAreReadInTimeOrderAndCheckedAsConsoleLines) {
                    "printable ASCII");
     expectRejected(base + "[[console]]\nt = 1.0\nline = \"status\"\ncolour = 2\n",
                    "console[1].colour", "unknown key");
+}
+
+namespace {
+// `text` with the first `from` replaced by `to`.
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    if (at == std::string::npos) return "<<test bug: '" + from + "' not found>>";
+    return text.replace(at, from.size(), to);
+}
+}  // namespace
+
+// Issue 15: what the scenario schedules at or after its end never happens;
+// before, it was accepted and silently dropped. The message names the entry
+// (file:line, key) and the duration.
+TEST(ScenarioFile, TimesAtOrAfterTheEndAreRefused) {
+    expectRejected(with("t = 7.0", "t = 10.0"), "event[1].t",
+                   "must be in [0, 10 s) (got 10 s): the scenario ends at duration = 10 s, and "
+                   "event \"follower_link_loss\" would never happen");
+    expectRejected(with("t = 7.0", "t = 1e300"), "event[1].t", "duration = 10 s");
+    expectRejected(with("t = 4.0", "t = 12.0"), "setpoint[1].t",
+                   "must be in (0, 10 s] (got 12 s): the scenario ends at duration = 10 s");
+    expectRejected(replaced(with("shape = \"minjerk\"", "shape = \"step\""), "t = 4.0", "t = 10.0"),
+                   "setpoint[1].t", "a step setpoint must be before the end, in (0, 10 s)");
+    expectRejected(with("from = 5.0", "from = 10.0"), "disturbance[1].from",
+                   "must be in [0, 10 s) (got 10 s)");
+    expectRejected(with("duration = 0.5", "duration = 1e300"), "event[1].duration",
+                   "must be in (0, 86400] (got 1e+300)");
+    expectRejected(with("to = 6.0", "to = 1e300"), "disturbance[1].to", "must be in [0, 86400]");
+    const std::string base = kScenario;
+    expectRejected(base + "[[console]]\nt = 10.0\nline = \"status\"\n", "console[1].t",
+                   "must be in [0, 10)");
+    // A ramp arriving exactly at the end shapes the flight before it: kept.
+    const sil::Scenario ends = sil::parseScenario(with("t = 4.0", "t = 10.0"), "unit.toml", {1, 2});
+    DOUBLES_EQUAL(10.0, ends.setpoints[0].t, 0.0);
+    // An event just before the end, and a fault lasting past it, are kept.
+    const sil::Scenario late = sil::parseScenario(
+        replaced(with("t = 7.0", "t = 9.999"), "duration = 0.5", "duration = 86400"), "unit.toml",
+        {1, 2});
+    DOUBLES_EQUAL(9.999, late.events[0].t, 0.0);
+    DOUBLES_EQUAL(86400.0, late.events[0].duration, 0.0);
+}
+
+// Setpoint segments divide by their length (up to its cube for minjerk).
+TEST(ScenarioFile, SetpointSegmentsAreAtLeastATick) {
+    expectRejected(with("t = 4.0", "t = 1e-320"), "setpoint[1].t",
+                   "must be at least 1 ms after the previous setpoint");
+}
+
+// [sim] latencies near INT64_MAX ns overflowed the due time (UBSan at
+// sim_devices.cpp), and from 1e10 s they silently became zero.
+TEST(ScenarioFile, SimLatenciesAreCapped) {
+    const char* const keys[] = {"follower_latency", "follower_jitter", "ground_latency",
+                                "ground_jitter", "mocap_latency"};
+    for (const char* key : keys) {
+        expectRejected(with("follower_latency = 0.005", std::string(key) + " = 9.2e9"),
+                       std::string("sim.") + key, "must be in [0, 10] (got 9.2e+09)");
+    }
+    expectRejected(with("motor_time_constant = 0.03", "motor_time_constant = 1e10"),
+                   "sim.motor_time_constant", "must be in [0, 1] (got 1e+10)");
+    const sil::Scenario s = sil::parseScenario(
+        with("follower_latency = 0.005", "follower_latency = 10.0\nmocap_latency = 10.0"),
+        "unit.toml", {1, 2});
+    DOUBLES_EQUAL(10.0, s.sim.follower_latency, 0.0);
+    CHECK_EQUAL(10'000'000'000, base::toNanoseconds(s.sim.mocap_latency));
+}
+
+TEST(ScenarioFile, ADirectoryIsNamedAsOne) {
+    try {
+        sil::loadScenario("/tmp", {1, 2});
+        FAIL("a directory must be rejected");
+    } catch (const ConfigError& e) {
+        STRCMP_EQUAL("/tmp: is a directory, not a file", e.what());
+    }
 }

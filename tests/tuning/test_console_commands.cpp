@@ -256,7 +256,7 @@ TEST(ConsoleCommands, SettingTheValueInForceIsNoChange) {
 TEST(ConsoleCommands, ListGetHelpStatusSaveLog) {
     const std::string l = console.execute("list control.k");
     CHECK_TEXT(startsWith(l, "OK 5 parameters"), l.c_str());  // kp ki kd k_r k_omega
-    CHECK(contains(l, "control.k_r = 3.9 N m/rad  (> 0; next tick)"));
+    CHECK(contains(l, "control.k_r = 3.9 N m/rad  (in (0, 1e+300]; next tick)"));
     // 32 team-wide rows and the weights of the pair's 2 vehicles.
     CHECK(startsWith(console.execute("list"), "OK 34 parameters"));
     CHECK(startsWith(console.execute("help"), "OK commands"));
