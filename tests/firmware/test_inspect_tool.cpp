@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "board_text.hpp"
+#include "firmware/config/team_report.hpp"
 
 #include "test_data.hpp"
 
@@ -127,12 +128,44 @@ TEST(InspectTool, BadBoardExitsTwoWithTheKeyNamed) {
     CHECK_TEXT(r.err.find(path + ":" + std::to_string(rigidlift::test::lineOf("weight = [0.5")) +
                           ":") != std::string::npos,
                r.err.c_str());
-    CHECK_TEXT(r.err.find("vehicle[1].weight[1]: must be in [0.001, 1000] (got -10)") != std::string::npos,
-               r.err.c_str());
+    CHECK_TEXT(
+        r.err.find("vehicle[1].weight[1]: must be in [0.001, 1000] (got -10)") != std::string::npos,
+        r.err.c_str());
 }
 
 TEST(InspectTool, MissingArgumentExitsTwo) {
     const int raw = std::system(
         (rigidlift::test::testProgramCommand("rigidlift-inspect") + ">/dev/null 2>&1").c_str());
     CHECK_EQUAL(2, WEXITSTATUS(raw));
+}
+
+// Issue 15: control.delta = 1e-320 gave an allocation of NaN that the tool
+// printed as 56 nulls with exit 0. The loader now refuses such values; the
+// report's own check refuses any that remain, naming the value and its keys.
+TEST(InspectTool, ANonFiniteReportValueIsNamedWithItsKeys) {
+    nlohmann::json report;
+    report["mass"] = 2.695;
+    report["allocation"] = nlohmann::json::array(
+        {nlohmann::json::array({1.0, 2.0}), nlohmann::json::array({3.0, std::nan("")})});
+    STRCMP_EQUAL(
+        "allocation[1][1] is not finite (it comes from control.delta, control.epsilon, "
+        "vehicleK.weight)",
+        rigidlift::firmware::nonFiniteReportValue(report).c_str());
+    report["allocation"][1][1] = 4.0;
+    report["eso_time_constant_s"] = HUGE_VAL;
+    STRCMP_EQUAL("eso_time_constant_s is not finite (it comes from control.w0)",
+                 rigidlift::firmware::nonFiniteReportValue(report).c_str());
+    report["eso_time_constant_s"] = 0.667;
+    STRCMP_EQUAL("", rigidlift::firmware::nonFiniteReportValue(report).c_str());
+}
+
+TEST(InspectTool, ADeltaOfADenormalIsRefusedNotPrintedAsNulls) {
+    const std::string path = "/tmp/rigidlift-inspect-delta-" + std::to_string(::getpid()) + ".toml";
+    std::ofstream(path) << rigidlift::test::boardWith("delta = 1e-9", "delta = 1e-320");
+    const Run r = inspect(path);
+    std::remove(path.c_str());
+    CHECK_EQUAL(2, r.status);
+    STRCMP_EQUAL("", r.out.c_str());
+    CHECK_TEXT(r.err.find("control.delta: must be in [1e-12, 0.01]") != std::string::npos,
+               r.err.c_str());
 }
