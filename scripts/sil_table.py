@@ -1,16 +1,18 @@
 """Prints the figures of rigidlift-sim runs beside the paper's (Section 4), read from
 each run's log.csv (the true state against the reference) and summary.json."""
-import csv
 import json
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from csv_log import read_dicts  # noqa: E402
 
 PAPER = {"paper-x": "5 cm (x, y, z, 'finally'); 13.2 cm y drift at take-off",
          "paper-y": "5 cm tracking"}
 
 
 def figures(run):
-    with open(run + "/log.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_dicts(run + "/log.csv", "sil_table")
     summary = json.load(open(run + "/summary.json"))
     after5 = [r for r in rows if float(r["t"]) >= 5.0]
     err = lambda r, k: abs(float(r[k]) - float(r[k + "d"]))

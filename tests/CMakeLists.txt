@@ -135,6 +135,10 @@ set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 # simulator (tests/campaign/fake_sim): seconds.
 add_test(NAME campaign_tool_tests
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign/test_campaign.py)
+# Every Python CSV reader (scripts/csv_log.py: plot, sil_table.py, campaign,
+# sim_log_compare.py, test_can_log.py) drops a torn last line and says so,
+# on real truncated files: seconds.
+add_test(NAME torn_csv_tests COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/csv/test_torn_csv.py)
 # Issue 10's campaign: seeds 9001-9030 of paper-x, paper-y and hover-long on
 # both pair boards (180 flights, about 35 s on 2 cores); fails on any crash or
 # failed run. It flies the RELEASE rigidlift-sim (the sanitizers would make it

@@ -37,13 +37,15 @@ Exit 0 when the logs agree, 1 when not, 77 when the reference sim is missing.
 """
 
 import argparse
-import csv
 import filecmp
 import os
 import shlex
 import subprocess
 import sys
 import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from csv_log import CsvError, read_rows  # noqa: E402
 
 ABS_TOL = 1e-12
 SCALE_TOL = 1e-6  # of the column's largest magnitude in the reference
@@ -62,11 +64,10 @@ def fly(command, out):
 
 
 def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    if not rows:
-        sys.exit("sim_log_compare: %s is empty" % path)
-    return rows[0], rows[1:]
+    try:
+        return read_rows(path, "sim_log_compare")
+    except CsvError as e:
+        sys.exit("sim_log_compare: %s" % e)
 
 
 def compare(reference_path, path, abs_tol, scale_tol):

@@ -22,12 +22,14 @@ format. This test reads vehicle 1's with python-can's CanutilsLogReader
 Usage: test_can_log.py --sim PATH/rigidlift-sim (from the source tree).
 """
 import argparse
-import csv
 import math
 import os
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+from csv_log import read_dicts  # noqa: E402
 
 import can
 
@@ -114,23 +116,22 @@ def main():
            "tz": 4 * Q * per_rotor}
     compared = flying = 0
     worst = dict.fromkeys(tol, 0.0)
-    with open(os.path.join(out, "log.csv")) as f:
-        for row in csv.DictReader(f):
-            t_us = round(float(row["t"]) * 1e6)
-            c = commands.get(t_us)
-            if c is None:
-                continue
-            T = [thrust(ck) for ck in c]
-            got = {"f": sum(T),
-                   "tx": sum(ARM * math.sin(a_) * Tk for a_, Tk in zip(AZIMUTH, T)),
-                   "ty": sum(-ARM * math.cos(a_) * Tk for a_, Tk in zip(AZIMUTH, T)),
-                   "tz": sum(-s * Q * Tk for s, Tk in zip(SPIN, T))}
-            want = {"f": float(row["f_1"]), "tx": float(row["tx_1"]),
-                    "ty": float(row["ty_1"]), "tz": float(row["tz_1"])}
-            for key in tol:
-                worst[key] = max(worst[key], abs(got[key] - want[key]))
-            compared += 1
-            flying += row["mode"] == "flying"
+    for row in read_dicts(os.path.join(out, "log.csv"), "test_can_log"):
+        t_us = round(float(row["t"]) * 1e6)
+        c = commands.get(t_us)
+        if c is None:
+            continue
+        T = [thrust(ck) for ck in c]
+        got = {"f": sum(T),
+               "tx": sum(ARM * math.sin(a_) * Tk for a_, Tk in zip(AZIMUTH, T)),
+               "ty": sum(-ARM * math.cos(a_) * Tk for a_, Tk in zip(AZIMUTH, T)),
+               "tz": sum(-s * Q * Tk for s, Tk in zip(SPIN, T))}
+        want = {"f": float(row["f_1"]), "tx": float(row["tx_1"]),
+                "ty": float(row["ty_1"]), "tz": float(row["tz_1"])}
+        for key in tol:
+            worst[key] = max(worst[key], abs(got[key] - want[key]))
+        compared += 1
+        flying += row["mode"] == "flying"
     if compared < 2000 or flying < 1500:
         fail(f"only {compared} log rows matched a RawCommand ({flying} flying)")
     for key, limit in tol.items():
