@@ -24,6 +24,10 @@ option(RIGIDLIFT_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" ON)
 # unit tests that run on the board are built, and they find their data relative
 # to their own executable (tests/test_data.hpp), never in this source tree.
 option(RIGIDLIFT_BOARD_BUILD "Build for a flight board: no simulator in rigidlift-fw" OFF)
+# The libFuzzer targets of every parser (the `fuzz` preset, clang only;
+# tests/fuzz, docs/fuzzing.md). Every library is built with the fuzzer's
+# coverage instrumentation and ASan + UBSan; the targets link libFuzzer.
+option(RIGIDLIFT_FUZZ "Build the libFuzzer targets (tests/fuzz), clang only" OFF)
 
 if(RIGIDLIFT_BOARD_BUILD)
   # The board's binaries carry no path of this machine: __FILE__ (in every
@@ -40,8 +44,26 @@ if(RIGIDLIFT_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(RIGIDLIFT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RIGIDLIFT_FUZZ needs clang (libFuzzer): cmake --preset fuzz")
+  endif()
+  # -O1 -g with the assertions on (not RelWithDebInfo's -O3 -DNDEBUG): an
+  # assertion that fails on some input is a finding.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g")
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  # toml++ header-only, so that the TOML parser is compiled here with the
+  # fuzzer's instrumentation (Debian's libtomlplusplus.so is not): the same
+  # target name the loader links, defined before the package's config (which
+  # then defines nothing) would import the shared library.
+  add_library(tomlplusplus::tomlplusplus INTERFACE IMPORTED)
+  target_compile_definitions(tomlplusplus::tomlplusplus INTERFACE TOML_HEADER_ONLY=1)
+else()
+  find_package(tomlplusplus REQUIRED)
+endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
@@ -56,6 +78,10 @@ if(RIGIDLIFT_BUILD_TESTS)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
   add_subdirectory(tests)
+endif()
+
+if(RIGIDLIFT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(RIGIDLIFT_BUILD_BENCH)

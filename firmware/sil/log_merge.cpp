@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -54,16 +55,14 @@ std::vector<Field> split(const std::string& line) {
     return out;
 }
 
-Table readCsv(const std::string& path) {
-    std::ifstream file(path, std::ios::binary);
-    if (!file) throw ConfigError(path, "", "cannot open for reading");
-    std::ostringstream content;
-    content << file.rdbuf();
-    std::string text = content.str();
-    // A log cut short (SIGKILL, power loss) may end inside a row: the rows up
-    // to the last newline are whole (the writer flushes whole rows each
-    // second), the tail is dropped and said so, not taken for a bad row.
-    if (!text.empty() && text.back() != '\n') {
+// `text` is a whole file's contents; `path` names it in messages. A log cut
+// short (SIGKILL, power loss) may end inside a row: the rows before it are
+// whole (the writer flushes whole rows each second), so a torn last line
+// (one without its newline, or with another field count than the header's)
+// is dropped and said so, not taken for a bad row.
+Table parseCsv(std::string text, const std::string& path) {
+    const bool unterminated = !text.empty() && text.back() != '\n';
+    if (unterminated) {
         const auto last = text.rfind('\n');
         const std::size_t kept = last == std::string::npos ? 0 : last + 1;
         std::fprintf(stderr,
@@ -77,6 +76,15 @@ Table readCsv(const std::string& path) {
     t.file = path;
     std::string line;
     int number = 0;
+    // A row of the wrong length is an error unless it is the file's last line
+    // and that line was not cut short already (one torn line at most).
+    std::optional<Row> bad;
+    const auto reject = [&](const Row& r) {
+        return ConfigError(path, "",
+                           "row has " + std::to_string(r.fields.size()) + " fields, the header " +
+                               std::to_string(t.header.size()),
+                           r.line, 1);
+    };
     while (std::getline(in, line)) {
         ++number;
         if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -85,17 +93,31 @@ Table readCsv(const std::string& path) {
             continue;
         }
         if (line.empty()) continue;
+        if (bad) throw reject(*bad);
         Row r{number, split(line)};
         if (r.fields.size() != t.header.size()) {
-            throw ConfigError(path, "",
-                              "row has " + std::to_string(r.fields.size()) +
-                                  " fields, the header " + std::to_string(t.header.size()),
-                              number, 1);
+            bad = std::move(r);
+            continue;
         }
         t.rows.push_back(std::move(r));
     }
+    if (bad && unterminated) throw reject(*bad);
     if (number == 0) throw ConfigError(path, "", "empty file (no header)");
+    if (bad) {
+        std::fprintf(stderr,
+                     "rigidlift-sim --merge: %s:%d: the last line has %zu fields, the header "
+                     "%zu (a run cut short): it is dropped\n",
+                     path.c_str(), bad->line, bad->fields.size(), t.header.size());
+    }
     return t;
+}
+
+Table readCsv(const std::string& path) {
+    std::ifstream file(path, std::ios::binary);
+    if (!file) throw ConfigError(path, "", "cannot open for reading");
+    std::ostringstream content;
+    content << file.rdbuf();
+    return parseCsv(content.str(), path);
 }
 
 double number(const Table& t, const Row& r, int column) {
@@ -149,8 +171,8 @@ struct WorldRow {
 constexpr std::array<const char*, 9> kStateColumns = {"x",  "y",    "z",     "vx", "vy",
                                                       "vz", "roll", "pitch", "yaw"};
 
-std::vector<WorldRow> readWorld(const std::string& path) {
-    const Table t = readCsv(path);
+std::vector<WorldRow> readWorld(const Table& t) {
+    const std::string& path = t.file;
     const int c_clock = t.column("clock_ns"), c_t = t.column("t"), c_crash = t.column("crashed");
     std::array<int, 9> c_state{};
     for (std::size_t k = 0; k < kStateColumns.size(); ++k) c_state[k] = t.column(kStateColumns[k]);
@@ -177,13 +199,11 @@ double tiltOf(double roll, double pitch) {
     return std::acos(std::clamp(std::cos(roll) * std::cos(pitch), -1.0, 1.0));
 }
 
-}  // namespace
-
-MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
-                      const std::string& world_csv, const std::string& flight_csv,
-                      const std::string& log_path) {
-    const std::vector<WorldRow> world = readWorld(world_csv);
-    const Table flight = readCsv(flight_csv);
+MergeResult mergeTables(const BoardConfig& board, const Scenario& scenario,
+                        const Table& world_table, const Table& flight,
+                        const std::string& log_path) {
+    const std::vector<WorldRow> world = readWorld(world_table);
+    const std::string& flight_csv = flight.file;
     const std::vector<std::string> columns = logColumns(board);
     if (flight.header.size() < columns.size()) {
         throw ConfigError(flight_csv, "",
@@ -279,6 +299,22 @@ MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
     s.wall_time_s = static_cast<double>(last_clock - world.front().clock_ns) * 1e-9;
     score.finish(final_error, s);
     return result;
+}
+
+}  // namespace
+
+MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
+                      const std::string& world_csv, const std::string& flight_csv,
+                      const std::string& log_path) {
+    return mergeTables(board, scenario, readCsv(world_csv), readCsv(flight_csv), log_path);
+}
+
+MergeResult mergeLogTexts(const BoardConfig& board, const Scenario& scenario,
+                          const std::string& world_text, const std::string& world_name,
+                          const std::string& flight_text, const std::string& flight_name,
+                          const std::string& log_path) {
+    return mergeTables(board, scenario, parseCsv(world_text, world_name),
+                       parseCsv(flight_text, flight_name), log_path);
 }
 
 }  // namespace rigidlift::firmware::sil

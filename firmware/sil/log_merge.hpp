@@ -34,9 +34,17 @@ struct MergeResult {
 
 // Reads both files and writes `log_path`. Throws ConfigError naming file:line
 // and the reason for a bad CSV (missing column, wrong row length, a number
-// that does not parse) or an unwritable output.
+// that does not parse) or an unwritable output. A torn last line (no newline,
+// or another field count than the header's: a process killed mid-row) is
+// dropped with a message on stderr.
 MergeResult mergeLogs(const BoardConfig& board, const Scenario& scenario,
                       const std::string& world_csv, const std::string& flight_csv,
                       const std::string& log_path);
+// The same from the two files' contents already in memory (the fuzz target,
+// tests/fuzz); the names stand in for the files' in messages.
+MergeResult mergeLogTexts(const BoardConfig& board, const Scenario& scenario,
+                          const std::string& world_text, const std::string& world_name,
+                          const std::string& flight_text, const std::string& flight_name,
+                          const std::string& log_path);
 
 }  // namespace rigidlift::firmware::sil

@@ -243,7 +243,8 @@ TEST(LogMerge, BadFilesAreNamedWithLineAndReason) {
     std::string e = mergeError(board, scenario, f);
     CHECK_TEXT(e.find(f.world + ":1:1: pitch: missing column") != std::string::npos, e.c_str());
 
-    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0\n");
+    // A short row before the last is an error (only the last line may be torn).
+    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0\n" + kWorldRows);
     e = mergeError(board, scenario, f);
     CHECK_TEXT(e.find(f.world + ":2:1: row has 4 fields, the header 12") != std::string::npos,
                e.c_str());
@@ -277,7 +278,7 @@ TEST(LogMerge, BadFilesAreNamedWithLineAndReason) {
 
 TEST(LogMerge, TheToolExitsTwoOnBadInput) {
     const Files f = files("tool");
-    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0\n");
+    write(f.world, std::string(kWorldHeader) + "1000000000,0.001,1.0,2.0\n" + kWorldRows);
     write(f.flight, example().text);
     write(f.dir + "/merge.toml", kScenario);
     const test::ProcessResult r = test::runSim(
@@ -361,4 +362,21 @@ TEST(LogMerge, ATornLastLineIsDropped) {
     const sil::MergeResult r = sil::mergeLogs(board, scenario, f.world, f.flight, f.log);
     CHECK_EQUAL(5, r.flight_rows);
     CHECK_EQUAL(3u, readCsv(f.log).size());  // header and the same two rows as above
+}
+
+// The same with the newline written but fields lost (the last line has another
+// field count than the header's): dropped and said so, where the same row
+// before the last is an error (BadFilesAreNamedWithLineAndReason). One torn
+// line at most: a short row followed by an unterminated one is an error.
+TEST(LogMerge, ALastLineWithAnotherFieldCountIsDropped) {
+    const Files f = files("torn-fields");
+    write(f.world, std::string(kWorldHeader) + kWorldRows + "1008000000,0.009,1.4\n");
+    write(f.flight, example().text + "1003700000,9,9,9\n");
+    const sil::MergeResult r = sil::mergeLogs(board, scenario, f.world, f.flight, f.log);
+    CHECK_EQUAL(5, r.flight_rows);
+    CHECK_EQUAL(3u, readCsv(f.log).size());
+
+    write(f.flight, example().text + "1003700000,9,9,9\n1003800000,9");
+    const std::string e = mergeError(board, scenario, f);
+    CHECK_TEXT(e.find(f.flight + ":7:1: row has 4 fields") != std::string::npos, e.c_str());
 }
