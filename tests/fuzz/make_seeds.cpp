@@ -17,6 +17,7 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/crc32c.hpp"
 #include "firmware/link_protocol.hpp"
+#include "fuzz_link_keys.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "hal/host/world_wire.hpp"
 
@@ -37,11 +38,14 @@ void put(const std::string& target, const std::string& name, const Bytes& bytes)
     if (!out) std::fprintf(stderr, "make_seeds: cannot write %s\n", path.c_str());
 }
 
-constexpr std::uint64_t kTeamHash = 0x0123456789ABCDEFull;  // fuzz_link_datagram.cpp's
-
+// Signed for the fuzz target's receiver, fresh at its receive time.
 template <class M>
 Bytes linkMessage(const M& m, lp::MessageType type, std::uint16_t sender) {
-    lp::SendHeader h{sender, 7, kTeamHash, 123'456'789};
+    using namespace rigidlift::fuzz;
+    lp::SendHeader h{sender, 7, kLinkTeamHash, 123'456'789};
+    const lp::MacKey key = linkKeyFrom(sender);
+    h.key = &key;
+    h.auth = {kSenderSession, kReceiverSession, kReceiveTime - 1'000'000};
     std::array<std::uint8_t, lp::kMaxDatagramSize> out{};
     const std::size_t n = lp::encode(m, h, out);
     if (n == 0) std::fprintf(stderr, "make_seeds: link type %d did not encode\n", int(type));
@@ -128,6 +132,7 @@ void linkSeeds() {
     put("link_datagram", "v3_telemetry", asVersion(telemetry, 3, 4));
     put("link_datagram", "v1_telemetry", asVersion(telemetry, 1, 12));
     put("link_datagram", "v2_follower_command", asVersion(command, 2, 0));
+    put("link_datagram", "v4_follower_command", asVersion(command, 4, 0));  // unauthenticated
 }
 
 template <class F>
