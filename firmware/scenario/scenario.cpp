@@ -13,6 +13,8 @@ struct EventName {
     EventKind kind;
     bool per_vehicle;
     bool has_duration;
+    bool has_rotor = false;  // a `rotor` key, 1..4
+    bool has_scale = false;  // a `scale` key, 0..1
 };
 
 constexpr EventName kEventNames[] = {
@@ -25,6 +27,9 @@ constexpr EventName kEventNames[] = {
     {"follower_link_loss", EventKind::kFollowerLinkLoss, true, true},
     {"ground_link_loss", EventKind::kGroundLinkLoss, false, true},
     {"imu_fault", EventKind::kImuFault, true, true},
+    {"imu_stuck", EventKind::kImuStuck, true, true},
+    {"esc_silent", EventKind::kEscSilent, true, true, true},
+    {"rotor_thrust", EventKind::kRotorThrust, true, true, true, true},
 };
 
 }  // namespace
@@ -120,6 +125,18 @@ Scenario parseScenario(const std::string& text, const std::string& source_name,
         } else if (ev.has("vehicle")) {
             ev.fail("vehicle",
                     "event \"" + kind + "\" concerns the whole team and takes no vehicle");
+        }
+        if (spec->has_rotor) {
+            event.rotor = static_cast<int>(ev.integer("rotor", 1, 4)) - 1;
+        } else if (ev.has("rotor")) {
+            ev.fail("rotor", "event \"" + kind + "\" concerns no single rotor");
+        }
+        if (spec->has_scale) {
+            // A rotor that gives more than its model's thrust is no fault;
+            // 0 is a lost propeller.
+            event.scale = ev.number("scale", Range::closed(0.0, 1.0));
+        } else if (ev.has("scale")) {
+            ev.fail("scale", "event \"" + kind + "\" takes no scale");
         }
         ev.finish();
         s.events.push_back(event);

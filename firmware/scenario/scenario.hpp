@@ -28,13 +28,18 @@ enum class EventKind {
     kFollowerLinkLoss,  // leader <-> follower `vehicle` link down for `duration`
     kGroundLinkLoss,    // ground station <-> leader link down for `duration`
     kImuFault,          // vehicle `vehicle`'s IMU stops delivering for `duration`
+    kImuStuck,          // vehicle `vehicle`'s IMU data frozen at its last values for `duration`
+    kEscSilent,    // vehicle `vehicle`'s ESC of rotor `rotor` silent (and stopped) for `duration`
+    kRotorThrust,  // vehicle `vehicle`'s rotor `rotor` gives `scale` of its thrust for `duration`
 };
 
 struct ScenarioEvent {
     double t = 0.0;
     EventKind kind = EventKind::kLand;
     double duration = 0.0;
-    int vehicle = 0;  // vehicle id, for per-vehicle faults
+    int vehicle = 0;     // vehicle id, for per-vehicle faults
+    int rotor = -1;      // 0-based rotor (the file's `rotor` 1..4, the mixer's order), rotor faults
+    double scale = 1.0;  // rotor_thrust: the fraction of its thrust the rotor delivers
 };
 
 // A line typed into the leader's console at time t (the lockstep simulator

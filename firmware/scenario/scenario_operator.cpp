@@ -23,6 +23,9 @@ bool ScenarioOperator::commandOf(EventKind kind, link::Command& c) noexcept {
         case EventKind::kFollowerLinkLoss:
         case EventKind::kGroundLinkLoss:
         case EventKind::kImuFault:
+        case EventKind::kImuStuck:
+        case EventKind::kEscSilent:
+        case EventKind::kRotorThrust:
             return false;
     }
     return false;

@@ -66,6 +66,20 @@ void VehicleBusDevices::setImuFailed(bool failed) noexcept {
                                   : hal::host::Bmi160Model::Presence::kPresent);
 }
 
+void VehicleBusDevices::setEscSilent(int rotor, bool silent) noexcept {
+    if (rotor < 0 || rotor >= hal::kRotorsPerVehicle) return;
+    if (silent == scenario_esc_silent_[rotor]) return;
+    scenario_esc_silent_[rotor] = silent;
+    esc_models_[rotor]->setFault(silent ? hal::host::EscModelFault::kSilent
+                                        : hal::host::EscModelFault::kNone);
+}
+
+void VehicleBusDevices::setImuStuck(bool stuck) noexcept {
+    if (stuck == scenario_imu_stuck_) return;
+    scenario_imu_stuck_ = stuck;
+    imu_model_.setStuck(stuck);
+}
+
 void VehicleBusDevices::logBusTo(std::FILE* out, const char* interface, hal::Nanoseconds epoch) {
     candump_ = std::make_unique<hal::host::CandumpLog>(out, interface, epoch);
     bus_.setObserver(candump_.get());

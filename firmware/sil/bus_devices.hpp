@@ -68,6 +68,15 @@ class VehicleBusDevices final : public DeviceTasks {
 
     // The scenario's imu_fault: the chip stops answering on the bus.
     void setImuFailed(bool failed) noexcept;
+    // The scenario's imu_stuck: the chip answers, its data frozen at the
+    // last frame (Bmi160Model::setStuck).
+    // Only a change of the scenario's flag touches the model, so a fault a
+    // test injected in the model itself stays.
+    void setImuStuck(bool stuck) noexcept;
+    // The scenario's esc_silent: rotor `rotor`'s ESC sends nothing and stops
+    // its rotor (EscModelFault::kSilent) while `silent`; back to healthy after.
+    // Only a change of the scenario's flag touches the model, as above.
+    void setEscSilent(int rotor, bool silent) noexcept;
     // Writes every frame on the bus to `out` in candump -l format as
     // `interface`, stamped with the bus clock plus `epoch` (the caller owns
     // the file; flushLog() before closing it).
@@ -89,6 +98,8 @@ class VehicleBusDevices final : public DeviceTasks {
     std::array<std::unique_ptr<hal::host::EscModel>, hal::kRotorsPerVehicle> esc_models_;
     drivers::DroneCanEscs esc_driver_;
     std::unique_ptr<hal::host::CandumpLog> candump_;
+    bool scenario_imu_stuck_ = false;
+    std::array<bool, hal::kRotorsPerVehicle> scenario_esc_silent_{};
 };
 
 // The bus's frames handed from the tick's thread to a writer thread: the

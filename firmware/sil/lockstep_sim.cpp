@@ -135,10 +135,14 @@ void LockstepSim::applyEvents(double t) noexcept {
     const ActiveFaults f = activeFaults(scenario_, board_, t);
     ground_link_->setDown(f.ground_link_down);
     for (int i = 0; i < board_.vehicle_count; ++i) {
-        devices_.devices[i]->setImuFailed(f.imu_failed[i]);
+        VehicleBusDevices& d = *devices_.devices[i];
+        d.setImuFailed(f.imu_failed[i]);
+        d.setImuStuck(f.imu_stuck[i]);
+        for (int k = 0; k < hal::kRotorsPerVehicle; ++k) d.setEscSilent(k, f.esc_silent[i][k]);
         if (follower_slot_of_vehicle_[i] >= 0)
             follower_links_[follower_slot_of_vehicle_[i]]->setDown(f.follower_link_down[i]);
     }
+    applyRotorFaults(*world_, f);
     applyDisturbances(*world_, scenario_, t);
 }
 

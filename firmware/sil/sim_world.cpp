@@ -51,6 +51,13 @@ void applyDisturbances(hal::host::World& world, const Scenario& scenario, double
     world.setDisturbance(force, torque);
 }
 
+void applyRotorFaults(hal::host::World& world, const ActiveFaults& faults) noexcept {
+    for (int i = 0; i < world.vehicleCount(); ++i) {
+        for (int k = 0; k < hal::kRotorsPerVehicle; ++k)
+            world.setRotorThrustScale(i, k, faults.rotor_scale[i][k]);
+    }
+}
+
 bool SimMocapSource::poll(MocapFix& fix) noexcept {
     hal::host::MocapSample s;
     if (!mocap_.read(s)) return false;
@@ -86,6 +93,11 @@ ActiveFaults activeFaults(const Scenario& scenario, const BoardConfig& board, do
             if (board.vehicles[i].id != e.vehicle) continue;
             if (e.kind == EventKind::kFollowerLinkLoss) f.follower_link_down[i] = true;
             if (e.kind == EventKind::kImuFault) f.imu_failed[i] = true;
+            if (e.kind == EventKind::kImuStuck) f.imu_stuck[i] = true;
+            if (e.rotor >= 0 && e.rotor < hal::kRotorsPerVehicle) {
+                if (e.kind == EventKind::kEscSilent) f.esc_silent[i][e.rotor] = true;
+                if (e.kind == EventKind::kRotorThrust) f.rotor_scale[i][e.rotor] *= e.scale;
+            }
         }
         if (e.kind == EventKind::kGroundLinkLoss) f.ground_link_down = true;
     }

@@ -57,14 +57,33 @@ SimTeamDevices makeTeamDevices(hal::host::World& world, const hal::Clock& clock,
                                const BoardConfig& board, const hal::host::SimParams& params,
                                std::uint64_t seed);
 
-// The scenario's faults with a duration (link losses, IMU faults) that are on
-// at scenario time t: each while t is in [t_event, t_event + duration).
+// The scenario's faults with a duration (link losses, IMU and ESC faults, a
+// weak rotor) that are on at scenario time t: each while t is in
+// [t_event, t_event + duration).
 struct ActiveFaults {
+    using PerRotor = std::array<std::array<bool, hal::kRotorsPerVehicle>, control::kMaxVehicles>;
+    using RotorScale =
+        std::array<std::array<double, hal::kRotorsPerVehicle>, control::kMaxVehicles>;
     bool ground_link_down = false;
     std::array<bool, control::kMaxVehicles> follower_link_down{};  // by team index
     std::array<bool, control::kMaxVehicles> imu_failed{};          // by team index
+    std::array<bool, control::kMaxVehicles> imu_stuck{};           // by team index
+    PerRotor esc_silent{};                                         // by team index, rotor
+    // The thrust fraction each rotor delivers: 1 unless a rotor_thrust event
+    // is on (overlapping ones multiply).
+    RotorScale rotor_scale = allOnes();
+
+  private:
+    static RotorScale allOnes() noexcept {
+        RotorScale r{};
+        for (auto& v : r) v.fill(1.0);
+        return r;
+    }
 };
 ActiveFaults activeFaults(const Scenario& scenario, const BoardConfig& board, double t) noexcept;
+
+// The world's side of the active faults: every rotor's thrust scale.
+void applyRotorFaults(hal::host::World& world, const ActiveFaults& faults) noexcept;
 
 // The scenario's disturbances acting at scenario time t.
 void applyDisturbances(hal::host::World& world, const Scenario& scenario, double t) noexcept;

@@ -59,6 +59,14 @@ WorldServer::WorldServer(const BoardConfig& board, const Scenario& scenario, std
                                   " s cannot be modelled with real sockets in --serve (the "
                                   "processes' links are real UDP); use the lockstep simulator");
         }
+        if (e.kind == EventKind::kImuStuck || e.kind == EventKind::kEscSilent) {
+            throw ConfigError(scenario.file, "event",
+                              std::string(eventKindName(e.kind)) +
+                                  " at t = " + std::to_string(e.t) +
+                                  " s is a fault of a bus model inside each rigidlift-fw "
+                                  "process, which the world wire does not carry; use the "
+                                  "lockstep simulator");
+        }
     }
     // The same world as the lockstep run for this seed.
     const hal::host::SimParams& p = scenario.sim;
@@ -136,6 +144,7 @@ void WorldServer::applyEvents(double t) noexcept {
     // IMU faults (the links' are refused in --serve: they are real sockets).
     const ActiveFaults f = activeFaults(scenario_, board_, t);
     for (int i = 0; i < n_; ++i) imu_failed_[i] = f.imu_failed[i];
+    applyRotorFaults(*world_, f);
     applyDisturbances(*world_, scenario_, t);
 }
 

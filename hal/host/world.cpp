@@ -154,6 +154,8 @@ World::World(const control::TeamDescription& true_team, const SimParams& params,
         precomputeRotor(i);
         thrust_[i].fill(0.0);
         thrust_target_[i].fill(0.0);
+        thrust_asked_[i].fill(0.0);
+        thrust_scale_[i].fill(1.0);
     }
     position_ = start_position;
     ground_height_ = start_position.z();
@@ -185,20 +187,32 @@ void World::setRotorGeometry(int vehicle, const RotorGeometry& geometry) noexcep
 void World::setRotorCommands(int vehicle, const RotorCommands& commands, bool armed) noexcept {
     if (vehicle < 0 || vehicle >= n_) return;
     const double kf = geometry_[vehicle].thrust_model_factor;
-    for (int k = 0; k < kRotorsPerVehicle; ++k)
-        thrust_target_[vehicle][k] = armed ? rotorThrust(commands[k], rotor_max_thrust_, kf) : 0.0;
+    for (int k = 0; k < kRotorsPerVehicle; ++k) {
+        thrust_asked_[vehicle][k] = armed ? rotorThrust(commands[k], rotor_max_thrust_, kf) : 0.0;
+        thrust_target_[vehicle][k] = thrust_asked_[vehicle][k] * thrust_scale_[vehicle][k];
+    }
 }
 
 void World::setRotorCommand(int vehicle, int rotor, double command, bool armed) noexcept {
     if (vehicle < 0 || vehicle >= n_ || rotor < 0 || rotor >= kRotorsPerVehicle) return;
     const double kf = geometry_[vehicle].thrust_model_factor;
-    thrust_target_[vehicle][rotor] = armed ? rotorThrust(command, rotor_max_thrust_, kf) : 0.0;
+    thrust_asked_[vehicle][rotor] = armed ? rotorThrust(command, rotor_max_thrust_, kf) : 0.0;
+    thrust_target_[vehicle][rotor] = thrust_asked_[vehicle][rotor] * thrust_scale_[vehicle][rotor];
+}
+
+void World::setRotorThrustScale(int vehicle, int rotor, double scale) noexcept {
+    if (vehicle < 0 || vehicle >= n_ || rotor < 0 || rotor >= kRotorsPerVehicle) return;
+    const double s = std::isfinite(scale) ? std::clamp(scale, 0.0, 1.0) : 1.0;
+    thrust_scale_[vehicle][rotor] = s;
+    // The command already given now pushes the rotor towards its new thrust.
+    thrust_target_[vehicle][rotor] = thrust_asked_[vehicle][rotor] * s;
 }
 
 void World::kill(int vehicle) noexcept {
     if (vehicle < 0 || vehicle >= n_) return;
     thrust_[vehicle].fill(0.0);
     thrust_target_[vehicle].fill(0.0);
+    thrust_asked_[vehicle].fill(0.0);
 }
 
 void World::setDisturbance(const Vec3& force_world, const Vec3& torque_body) noexcept {

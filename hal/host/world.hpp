@@ -168,6 +168,14 @@ class World {
     // One rotor alone (an ESC model driving its rotor), same rules.
     void setRotorCommand(int vehicle, int rotor, double command, bool armed) noexcept;
     void kill(int vehicle) noexcept;
+    // A rotor that delivers only `scale` (in [0, 1]) of the thrust its command
+    // asks for (a chipped propeller, a weak motor): its thrust and with it its
+    // reaction torque, through the same motor lag. Held until changed; 1 is
+    // the healthy rotor. The ESC behind it knows nothing of it.
+    void setRotorThrustScale(int vehicle, int rotor, double scale) noexcept;
+    double rotorThrustScale(int vehicle, int rotor) const noexcept {
+        return thrust_scale_[vehicle][rotor];
+    }
 
     // External disturbance held until changed: force in the world frame (N),
     // torque in the system body frame (N m, about C).
@@ -234,6 +242,9 @@ class World {
     std::array<std::array<Vec3, kRotorsPerVehicle>, kMaxVehicles> unit_torque_{};
     std::array<std::array<double, kRotorsPerVehicle>, kMaxVehicles> thrust_{};
     std::array<std::array<double, kRotorsPerVehicle>, kMaxVehicles> thrust_target_{};
+    // What the command asks for, before the rotor's thrust scale.
+    std::array<std::array<double, kRotorsPerVehicle>, kMaxVehicles> thrust_asked_{};
+    std::array<std::array<double, kRotorsPerVehicle>, kMaxVehicles> thrust_scale_{};
 
     Vec3 disturbance_force_ = Vec3::Zero();
     Vec3 disturbance_torque_ = Vec3::Zero();

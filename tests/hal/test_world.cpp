@@ -330,3 +330,47 @@ TEST(World, DisturbanceForceAcceleratesTheCom) {
     DOUBLES_EQUAL(0.1, w.position().x(), 1e-12);
     DOUBLES_EQUAL(0.1, w.angularVelocity().z(), 1e-12);
 }
+
+TEST(World, AWeakRotorGivesItsShareOfThrustAndReactionTorqueThroughTheLag) {
+    // pairTeam: C at the origin, vehicle 0 at y = +0.5, quad-X at 0.15 m, k =
+    // 0.016 m. Rotor 1 (front-right, CCW) sits at hub (0.15/sqrt2, 0.5 -
+    // 0.15/sqrt2, 0); per newton it pushes +z and torques hub x z - k z =
+    // (hub_y, -hub_x, -k). At 3 N every rotor, scale 0.5 removes 1.5 N of it.
+    World healthy(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);
+    World weak(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);
+    for (World* w : {&healthy, &weak}) {
+        w->setState(Vec3(0, 0, 5), Vec3::Zero(), Mat3::Identity(), Vec3::Zero());
+        allRotors(*w, 3.0);
+        w->settleMotors();
+    }
+    // Set after the command: the command already given is scaled, through the lag.
+    weak.setRotorThrustScale(0, 0, 0.5);
+    DOUBLES_EQUAL(3.0, weak.rotorThrustState(0, 0), 1e-12);
+    for (int k = 0; k < 20; ++k) weak.step();  // one time constant, 0.02 s
+    DOUBLES_EQUAL(1.5 + 1.5 * std::exp(-1.0), weak.rotorThrustState(0, 0), 1e-12);
+    weak.settleMotors();
+    healthy.settleMotors();
+    DOUBLES_EQUAL(1.5, weak.rotorThrustState(0, 0), 1e-12);
+    DOUBLES_EQUAL(3.0, weak.rotorThrustState(0, 1), 1e-12);  // the others untouched
+    DOUBLES_EQUAL(3.0, weak.rotorThrustState(1, 0), 1e-12);
+    Vec3 fh, th, fw, tw;
+    healthy.rotorWrench(fh, th);
+    weak.rotorWrench(fw, tw);
+    const double a = 0.15 / std::sqrt(2.0);
+    const Vec3 unit_torque(0.5 - a, -a, -0.016);
+    DOUBLES_EQUAL(-1.5, (fw - fh).z(), 1e-12);
+    DOUBLES_EQUAL(0.0, (fw - fh).head<2>().norm(), 1e-12);
+    CHECK(((tw - th) - (-1.5 * unit_torque)).norm() < 1e-12);
+    // Later commands are scaled too; 1 is the healthy rotor again, and a
+    // scale outside [0, 1] is held to it.
+    weak.setRotorCommands(0, {0.4, 0.4, 0.4, 0.4}, true);
+    weak.settleMotors();
+    DOUBLES_EQUAL(2.0, weak.rotorThrustState(0, 0), 1e-12);
+    weak.setRotorThrustScale(0, 0, 1.0);
+    weak.settleMotors();
+    DOUBLES_EQUAL(4.0, weak.rotorThrustState(0, 0), 1e-12);
+    weak.setRotorThrustScale(0, 0, 7.0);
+    DOUBLES_EQUAL(1.0, weak.rotorThrustScale(0, 0), 0.0);
+    weak.setRotorThrustScale(0, 0, -1.0);
+    DOUBLES_EQUAL(0.0, weak.rotorThrustScale(0, 0), 0.0);
+}

@@ -109,6 +109,34 @@ TEST(ScenarioFile, BadInputsNameTheKey) {
     expectRejected(with("schema = 1", "schema = 5"), "schema", "unsupported schema 5");
 }
 
+TEST(ScenarioFile, RotorFaultsTakeARotorAndTheWeakRotorAScale) {
+    const std::string rotor = "kind = \"rotor_thrust\"\nduration = 0.5\nvehicle = 2\nrotor = 4\n";
+    const sil::Scenario s =
+        sil::parseScenario(with("kind = \"follower_link_loss\"\nduration = 0.5\nvehicle = 2\n",
+                                rotor + "scale = 0.5\n"),
+                           "unit.toml", {1, 2});
+    LONGS_EQUAL(1, static_cast<long>(s.events.size()));
+    CHECK(s.events[0].kind == sil::EventKind::kRotorThrust);
+    LONGS_EQUAL(3, s.events[0].rotor);  // rotor 4 of the file, 0-based
+    DOUBLES_EQUAL(0.5, s.events[0].scale, 0.0);
+    LONGS_EQUAL(2, s.events[0].vehicle);
+    const std::string link = "kind = \"follower_link_loss\"\nduration = 0.5\nvehicle = 2\n";
+    expectRejected(with(link, rotor), "event[1].scale", "missing required key");
+    expectRejected(with(link, rotor + "scale = 1.5\n"), "event[1].scale", "must be in [0, 1]");
+    expectRejected(with(link, "kind = \"esc_silent\"\nduration = 1\nvehicle = 2\nrotor = 5\n"),
+                   "event[1].rotor", "must be in [1, 4] (got 5)");
+    expectRejected(with(link, "kind = \"esc_silent\"\nduration = 1\nvehicle = 2\n"),
+                   "event[1].rotor", "missing required key");
+    expectRejected(with(link,
+                        "kind = \"esc_silent\"\nduration = 1\nvehicle = 2\nrotor = 1\n"
+                        "scale = 0.5\n"),
+                   "event[1].scale", "takes no scale");
+    expectRejected(with(link, "kind = \"imu_stuck\"\nduration = 1\nvehicle = 2\nrotor = 1\n"),
+                   "event[1].rotor", "concerns no single rotor");
+    expectRejected(with(link, "kind = \"imu_stuck\"\nvehicle = 2\n"), "event[1].duration",
+                   "missing required key");
+}
+
 TEST(ScenarioFile, SimulatorExitsTwoOnABadScenario) {
     const std::string path = "/tmp/rigidlift-bad-scenario-" + std::to_string(::getpid()) + ".toml";
     {
@@ -136,8 +164,9 @@ TEST(ScenarioFile, ReadmeNamesEverySimKeyAndEventKind) {
     for (const sil::SimParamSpec& p : sil::simParameterTable()) {
         CHECK_TEXT(readme.find(std::string("`") + p.key + "`") != std::string::npos, p.key);
     }
-    for (const char* kind : {"arm", "takeoff", "land", "disarm", "kill", "mocap_dropout",
-                             "follower_link_loss", "ground_link_loss", "imu_fault"}) {
+    for (const char* kind :
+         {"arm", "takeoff", "land", "disarm", "kill", "mocap_dropout", "follower_link_loss",
+          "ground_link_loss", "imu_fault", "imu_stuck", "esc_silent", "rotor_thrust"}) {
         CHECK_TEXT(readme.find(std::string("`") + kind + "`") != std::string::npos, kind);
     }
 }
