@@ -156,6 +156,31 @@ add_test(NAME campaign_tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # Every core: alone.
 set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+# The fault-injection flight suite (issue 15, tests/faults/faults.py): every
+# scenario of tests/faults with its pass criterion in its header. The lockstep
+# entries fly 20 seeds each on the release rigidlift-sim (the one
+# campaign_tests flies), 2 at once: alone. The live entries (real processes
+# in real time, this build's, as live_tests) fly 3 times each, one at a time;
+# the spoofed ground station's is skipped with a message without CAP_NET_RAW.
+if(RIGIDLIFT_CAMPAIGN_SIM)
+  get_filename_component(faults_sim_dir ${RIGIDLIFT_CAMPAIGN_SIM} DIRECTORY)
+elseif(RIGIDLIFT_SANITIZE)
+  set(faults_sim_dir ${PROJECT_SOURCE_DIR}/build/release/bin)
+else()
+  set(faults_sim_dir $<TARGET_FILE_DIR:rigidlift-sim>)
+endif()
+add_test(NAME fault_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults.py --lockstep
+                 --bin ${faults_sim_dir} --out ${CMAKE_CURRENT_BINARY_DIR}/faults)
+set_tests_properties(fault_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+add_test(NAME fault_live_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults.py --live
+                 --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --out ${CMAKE_CURRENT_BINARY_DIR}/faults-live)
+set_tests_properties(fault_live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+# The spoofed ground station's injector itself: CRC-32C, and a raw datagram a
+# socket connected to the ground station takes for the ground station's.
+add_test(NAME fault_injector_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/test_spoof.py)
 # The board's packages (issue 14): scripts/test builds the aero ones with
 # scripts/package before ctest; RIGIDLIFT_PACKAGE_DIR names other ones.
 set(RIGIDLIFT_PACKAGE_DIR "${PROJECT_SOURCE_DIR}/build/aero" CACHE PATH
