@@ -199,6 +199,8 @@ void expectSameScenario(const sil::Scenario& a, const scenario::Scenario& b) {
         CHECK_TEXT(a.events[k].kind == b.events[k].kind, f.c_str());
         DOUBLES_EQUAL_TEXT(a.events[k].duration, b.events[k].duration, 0.0, f.c_str());
         CHECK_EQUAL_TEXT(a.events[k].vehicle, b.events[k].vehicle, f.c_str());
+        CHECK_EQUAL_TEXT(a.events[k].rotor, b.events[k].rotor, f.c_str());
+        DOUBLES_EQUAL_TEXT(a.events[k].scale, b.events[k].scale, 0.0, f.c_str());
     }
     CHECK_EQUAL_TEXT(a.disturbances.size(), b.disturbances.size(), f.c_str());
     for (std::size_t k = 0; k < a.disturbances.size() && k < b.disturbances.size(); ++k) {
@@ -221,6 +223,16 @@ TEST(ScenarioFile, TheOperatorReadsEveryShippedScenarioAsTheSimulatorDoes) {
         ++files;
     }
     CHECK(files >= 11);  // README, board files: the shipped scenarios
+    // And the fault suite's (tests/faults/, docs/faults.md).
+    int faults = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(test::source("tests/faults"))) {
+        const std::string path = entry.path().string();
+        if (entry.path().extension() != ".toml") continue;
+        expectSameScenario(sil::loadScenario(path, test::idsOf(board)),
+                           scenario::loadScenario(path, test::idsOf(board)));
+        ++faults;
+    }
+    CHECK(faults >= 12);
     expectSameScenario(sil::parseScenario(kScenario, "unit.toml", {1, 2}),
                        scenario::parseScenario(kScenario, "unit.toml", {1, 2}));
 }
