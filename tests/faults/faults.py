@@ -338,7 +338,9 @@ def run_lockstep_entry(h, pool, sim, out_dir):
         groups.setdefault((board, label), []).append(run)
     result = {"entry": h["entry"], "file": h["file"], "kind": "lockstep", "fault": h["fault"],
               "injected": h["injected"], "criterion": h["pass"], "groups": [], "passed": True,
-              "failures": []}
+              "failures": [],
+              "lands": any(n in ("failsafe_after", "ends_disarmed_on_ground", "never_armed")
+                           for n, _ in h["checks"])}
     for board in boards:
         for label, _ in points + ([("baseline", base)] if base else []):
             runs = sorted(groups[(board, label)], key=lambda r: r["seed"])
@@ -355,6 +357,7 @@ def run_lockstep_entry(h, pool, sim, out_dir):
 def outcome_text(result):
     """What happened, one cell of the table."""
     parts = []
+    lands = result.get("lands", False)
     for g in result["groups"]:
         s = g["summary"]
         head = f"{g['point']}: " if g["point"] else ""
@@ -372,9 +375,14 @@ def outcome_text(result):
             text += f"; failsafe in {s['failsafe_runs']}"
         if "landed" in s:
             text += f"; landed and disarmed in {s['landed']}"
-        if s["runs"] > s["crashed"] and s["failed"] < s["runs"]:
+        # A landing entry's error is the descent against the hover's
+        # reference: no figure of tracking.
+        if s["runs"] > s["crashed"] and s["failed"] < s["runs"] and not lands:
             text += (f"; max \\|e\\| x/y/z p50/p95/max cm {s['max_error_x_cm']}, "
-                     f"{s['max_error_y_cm']}, {s['max_error_z_cm']}")
+                     f"{s['max_error_y_cm']}, {s['max_error_z_cm']}; final \\|e\\| "
+                     f"{s['final_error_x_cm']}, {s['final_error_y_cm']}, {s['final_error_z_cm']}")
+        if s["failed"] < s["runs"]:
+            text += f"; max tilt {s['max_tilt_rad']:.2f} rad"
         parts.append(text)
     return "<br>".join(parts)
 

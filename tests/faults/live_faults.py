@@ -153,9 +153,10 @@ def follower_kill(team, args):
         if not timeout - 0.011 <= delay <= timeout + 0.08:
             fails.append(f"failsafe {delay:.3f} s after the kill, expected "
                          f"{timeout - 0.011:.3f}-{timeout + 0.08:.3f} s")
+    # Measured, not a criterion: with the follower's rotors stopped (the
+    # world stops a vehicle whose MotorFrames end) half the team's thrust is
+    # gone, and what the descent comes to is physics.
     crashed, z = world_crashed(team)
-    if crashed:
-        fails.append(f"the world crashed (last z {z:.3f} m)")
     modes = [r["mode"] for r in log if int(r["clock_ns"]) >= killed_ns]
     return {"failsafe_delay_s": delay, "crashed": crashed, "final_z": z,
             "final_mode": modes[-1] if modes else "?"}, fails
