@@ -229,6 +229,13 @@ def check_measured_after(run, args):
     return (True, "")
 
 
+def check_no_crash_before(run, args):
+    s = run["summary"]
+    t = float(args["t"])
+    ok = not (s["crashed"] and s["sim_time_s"] < t)
+    return (ok, f"crashed: {s.get('crash_reason', '')} at {s['sim_time_s']:.2f} s, before {t} s")
+
+
 def check_no_crash_up_to(run, args):
     # Evaluated per run: runs whose swept value is at most `value` must not crash.
     v = float(run["sets"].get(args["key"], "nan"))
@@ -249,6 +256,7 @@ CHECKS = {
     "landing_measured": check_landing_measured,
     "measured_after": check_measured_after,
     "no_crash_up_to": check_no_crash_up_to,
+    "no_crash_before": check_no_crash_before,
 }
 # Checks that only record: an entry needs at least one other.
 RECORDING = {"landing_measured", "measured_after"}
