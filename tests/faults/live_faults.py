@@ -146,8 +146,13 @@ def follower_kill(team, args):
     fails = []
     k = first_row(log, "mode", "failsafe", killed_ns)
     delay = None
+    before = [r for r in log if int(r["clock_ns"]) < killed_ns]
     if k <= 0 or log[k - 1]["mode"] != "flying":
-        fails.append("the leader did not go from flying to failsafe after the kill")
+        since = next((r["t"] for r in reversed(before) if r["mode"] != (before[-1]["mode"]
+                      if before else "")), "?") if before else "?"
+        fails.append("the leader did not go from flying to failsafe after the kill: it was "
+                     f"{before[-1]['mode'] if before else 'silent'} at the kill (since after "
+                     f"t = {since} s of its log)")
     else:
         delay = (int(log[k]["clock_ns"]) - killed_ns) * 1e-9
         if not timeout - 0.011 <= delay <= timeout + 0.08:
