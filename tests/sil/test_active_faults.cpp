@@ -68,12 +68,12 @@ TEST(ActiveFaults, RotorAndImuFaultsAreOnForTheirVehicleAndRotorOnly) {
 
 namespace {
 
-// The team on the ground (no flight asked for), 0.6 s, with `events`.
+// The team on the ground (no flight asked for), 1 s, with `events`.
 sil::Scenario groundScenario(const BoardConfig& board,
                              const std::vector<sil::ScenarioEvent>& events) {
     sil::Scenario s = sil::parseScenario(R"(schema = 1
 name = "ground"
-duration = 0.6
+duration = 1.0
 auto_takeoff = false
 [start]
 position = [0.0, 0.0, 0.0]
@@ -102,11 +102,11 @@ TEST(ActiveFaults, TheLockstepRunInjectsEachFaultIntoItsModel) {
     CHECK(sim.devices(0).escModel(2).fault() == EscModelFault::kNone);
     DOUBLES_EQUAL(0.5, sim.world().rotorThrustScale(1, 0), 0.0);
     DOUBLES_EQUAL(1.0, sim.world().rotorThrustScale(0, 0), 0.0);
-    // A stuck chip keeps its FIFO coming, every frame the same (the BMI160
-    // model's frames are generated at each transfer, so compare two reads).
-    const std::uint64_t frames = sim.devices(1).imuModel().counters().frames_generated;
-    while (sim.time() < 0.35) sim.step();
-    CHECK(sim.devices(1).imuModel().counters().frames_generated > frames);
+    // The stuck chip's frames are frozen: its driver has called them stuck
+    // (100 identical frames, 62.5 ms at 1600 Hz) and restarts the chip; the
+    // leader's is untouched.
+    CHECK(sim.devices(1).imuDriver().fault() != hal::ImuFault::kNone);
+    CHECK(sim.devices(0).imuDriver().fault() == hal::ImuFault::kNone);
     // The silent ESC sent no Status in the window: 50 Hz would be 5 by now.
     const std::uint64_t statuses = sim.devices(1).escModel(2).statusesSent();
     while (sim.time() < 0.39) sim.step();
@@ -115,6 +115,9 @@ TEST(ActiveFaults, TheLockstepRunInjectsEachFaultIntoItsModel) {
     CHECK(sim.devices(1).escModel(2).fault() == EscModelFault::kNone);
     DOUBLES_EQUAL(1.0, sim.world().rotorThrustScale(1, 0), 0.0);
     CHECK(sim.devices(1).escModel(2).statusesSent() > statuses);
+    // Unstuck, the chip's fresh frames bring its driver back.
+    while (sim.time() < 0.95) sim.step();
+    CHECK(sim.devices(1).imuDriver().fault() == hal::ImuFault::kNone);
 }
 
 TEST(ActiveFaults, AnImuStuckInTheSimulatorIsDiagnosedStuckByTheDriver) {

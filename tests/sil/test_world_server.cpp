@@ -224,6 +224,26 @@ TEST(WorldServer, LinkLossEventsCannotBeServed) {
     }
 }
 
+TEST(WorldServer, BusModelFaultsCannotBeServedButAWeakRotorIs) {
+    // imu_stuck and esc_silent live in each fw process's bus models, which
+    // the world wire does not reach; rotor_thrust is the world's own.
+    for (const char* file :
+         {"tests/faults/imu-stuck-leader.toml", "tests/faults/esc-silent-flight.toml"}) {
+        const sil::Scenario s = sil::loadScenario(test::source(file), test::idsOf(board));
+        try {
+            sil::WorldServer server(board, s, 1, 27000);
+            FAIL(file);
+        } catch (const ConfigError& e) {
+            const std::string what = e.what();
+            CHECK_TEXT(what.find("bus model") != std::string::npos, what.c_str());
+        }
+    }
+    const sil::Scenario weak =
+        sil::loadScenario(test::source("tests/faults/rotor-half.toml"), test::idsOf(board));
+    sil::WorldServer server(board, weak, 1, 27000);
+    CHECK(server.world().rotorThrustScale(1, 0) == 1.0);
+}
+
 TEST(WorldServer, TheToolRefusesLinkLossAndStopsOnSigterm) {
     const std::string board_arg = " --board " + test::source("board/qdrone-pair.toml");
     test::ProcessResult r =
