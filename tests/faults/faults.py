@@ -31,6 +31,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 DEFAULT_BIN = os.path.join(ROOT, "build", "release", "bin")
 EXIT_COMPLETED, EXIT_CRASHED, EXIT_BAD, EXIT_FAILED = 0, 1, 2, 3  # rigidlift-sim's
+# What the measurements mean, written by hand when the entries were measured:
+# appended to the generated page as it is.
+FINDINGS = os.path.join(HERE, "findings.md")
 LAND_TOLERANCE = 0.05  # m: the firmware's landed test (README "Failsafes": within 5 cm)
 
 
@@ -139,8 +142,17 @@ def fly(sim, board, scenario, seed, sets, out):
         summary = json.load(f)
     run = {"seed": seed, "sets": dict(sets), "exit": r.returncode, "summary": summary,
            "wall_s": wall, "log": read_log(os.path.join(out, "log.csv")),
-           "command": " ".join(cmd), "dir": out}
+           "command": replay_command(sim, board, scenario, seed, sets), "dir": out}
     return run
+
+
+def replay_command(sim, board, scenario, seed, sets):
+    """The run's command line from the source tree, any output directory."""
+    rel = lambda p: os.path.relpath(os.path.abspath(p), ROOT)
+    words = [rel(sim), "--board", board, "--scenario", scenario, "--seed", str(seed)]
+    for k, v in sets:
+        words += ["--set", f"{k}={v}"]
+    return " ".join(words + ["--out", "DIR"])
 
 
 def first_mode_at(log, mode, after):
@@ -193,6 +205,7 @@ def on_ground_disarmed(run):
 
 def check_ends_disarmed_on_ground(run, args):
     ok = on_ground_disarmed(run) and not run["summary"]["crashed"]
+    run["figures"]["landed"] = ok
     log = run["log"]
     return (ok, f"last row: mode {log['mode'][-1] if log['mode'] else '?'}, "
             f"z {log['z'][-1] if log['z'] else float('nan'):.3f} m")
@@ -445,7 +458,11 @@ def write_doc(path, results, notes):
     text = DOC_HEAD.format(when=when, host=host) + table(results)
     fails = failures_text(results)
     if fails:
-        text += "\n## Failed runs (first five of each entry)\n\n" + fails
+        text += ("\n## Failed runs (first five of each entry)\n\nEach with the command "
+                 "that replays it exactly.\n\n" + fails)
+    if os.path.exists(FINDINGS):
+        with open(FINDINGS) as f:
+            text += "\n" + f.read()
     text += notes
     with open(path, "w") as f:
         f.write(text)
@@ -476,7 +493,15 @@ def main(argv):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--bin", default=DEFAULT_BIN, help="rigidlift-sim, -fw, -gcs (release)")
     ap.add_argument("--live-runs", type=int, default=3)
+    ap.add_argument("--from-json", help="write --table from a run's faults.json, flying nothing")
     a = ap.parse_args(argv)
+    if a.from_json:
+        if not a.table:
+            print("faults: --from-json needs --table", file=sys.stderr)
+            return 2
+        with open(a.from_json) as f:
+            write_doc(a.table, json.load(f), "")
+        return 0
     if not a.lockstep and not a.live:
         a.lockstep = a.live = True
     try:
