@@ -90,6 +90,9 @@ TEST(ScenarioOperator, EventsAtTheirTimesFaultsIgnored) {
                 event(0.3, EventKind::kImuFault, 1.0),
                 event(0.4, EventKind::kFollowerLinkLoss, 1.0),
                 event(0.45, EventKind::kGroundLinkLoss, 1.0),
+                event(0.5, EventKind::kImuStuck, 1.0),
+                event(0.55, EventKind::kEscSilent, 1.0),
+                event(0.6, EventKind::kRotorThrust, 1.0),
                 event(2.0, EventKind::kLand),
                 event(2.5005, EventKind::kDisarm)};
     // Armed at 0.2 s: the initial arm, then the t = 0 arm event in the same
