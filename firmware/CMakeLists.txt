@@ -34,9 +34,15 @@ add_library(rigidlift_config STATIC
   config/team_report.cpp
   config/role_params.cpp
   config/service_env.cpp
+  config/team_key.cpp
 )
+# libsodium: the team key file's randomness and fingerprint (config/team_key).
+# scripts/bootstrap lists libsodium-dev (and libsodium-dev:arm64 for the
+# aarch64 build, whose pkg-config path toolchain/aarch64.cmake sets).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 target_link_libraries(rigidlift_config PUBLIC rigidlift_firmware rigidlift_drivers tomlplusplus::tomlplusplus
-                      nlohmann_json::nlohmann_json)
+                      nlohmann_json::nlohmann_json PRIVATE PkgConfig::SODIUM)
 
 # tuning/: the run-time parameter store and the console's commands (issue 13),
 # off the real-time thread. Linked by the composition roots.
@@ -62,6 +68,10 @@ target_link_libraries(rigidlift_scenario PUBLIC rigidlift_config)
 add_executable(rigidlift-inspect apps/inspect_main.cpp)
 target_link_libraries(rigidlift-inspect PRIVATE rigidlift_config CLI11::CLI11)
 
+# rigidlift-keygen PATH: a new team key file (config/team_key).
+add_executable(rigidlift-keygen apps/keygen_main.cpp)
+target_link_libraries(rigidlift-keygen PRIVATE rigidlift_config CLI11::CLI11)
+
 # A vehicle's real drivers over their bus models (sil/bus_devices): what every
 # SIL mode flies, the lockstep simulator and `rigidlift-fw --hal host` alike.
 add_library(rigidlift_bus_devices STATIC sil/bus_devices.cpp)
@@ -78,9 +88,10 @@ add_library(rigidlift_sil STATIC
   sil/flight_score.cpp
   sil/sim_world.cpp
   sil/sim_console.cpp
+  sil/sim_credentials.cpp
 )
 target_link_libraries(rigidlift_sil PUBLIC rigidlift_record rigidlift_ground rigidlift_scenario
-                      rigidlift_bus_devices rigidlift_tuning)
+                      rigidlift_bus_devices rigidlift_tuning PRIVATE PkgConfig::SODIUM)
 
 # The live SIL's world server (real UDP, real time) and the merge of its logs.
 add_library(rigidlift_sil_live STATIC

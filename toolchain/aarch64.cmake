@@ -24,7 +24,7 @@ set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 
-# pkg-config (CppUTest, libsystemd): only the arm64 .pc files and the
+# pkg-config (CppUTest, libsystemd, libsodium): only the arm64 .pc files and the
 # architecture-independent ones, never the host's /usr/lib/x86_64-linux-gnu/pkgconfig.
 set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig")
 set(ENV{PKG_CONFIG_PATH} "")
