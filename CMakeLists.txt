@@ -94,7 +94,7 @@ endif()
 # libraries: the shared libraries rigidlift-fw and the tests link (ldd), at
 # Debian 12's versions, and what the unit and its pre-start check run.
 set(rigidlift_runtime_depends
-    "libc6 (>= 2.36), libgcc-s1 (>= 3.0), libstdc++6 (>= 12), libtomlplusplus3 (>= 3.3.0)")
+    "libc6 (>= 2.36), libgcc-s1 (>= 3.0), libstdc++6 (>= 12), libtomlplusplus3 (>= 3.3.0), libsodium23 (>= 1.0.18)")
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME rigidlift)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_DEPENDS "${rigidlift_runtime_depends}, libsystemd0, systemd, iproute2")
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_CONTROL_EXTRA

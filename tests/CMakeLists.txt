@@ -62,7 +62,7 @@ target_compile_definitions(noheap_tests PRIVATE RIGIDLIFT_SOURCE_DIR="${PROJECT_
 add_test(NAME noheap_tests COMMAND noheap_tests)
 endif()
 # The firmware tests run rigidlift-inspect as a real process.
-add_dependencies(firmware_tests rigidlift-inspect rigidlift-gcs)
+add_dependencies(firmware_tests rigidlift-inspect rigidlift-gcs rigidlift-keygen)
 
 # Every library `target` links, directly or through others (our targets only).
 function(rigidlift_link_closure target out)
@@ -128,7 +128,7 @@ add_test(NAME rt_alloc_trap_selftest COMMAND rt_alloc_trap_selftest)
 # time. Run alone (RUN_SERIAL): each flight is real-time and the machine has 2 cores.
 rigidlift_add_test_suite(live_tests live rigidlift_config)
 add_dependencies(live_tests rigidlift-fw rigidlift-fw-alloctrap rigidlift-sim rigidlift-inspect
-                 rigidlift-gcs)
+                 rigidlift-gcs rigidlift-keygen)
 set_tests_properties(live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 
 # Monte Carlo campaigns (scripts/campaign). The tool's own logic, on a fake

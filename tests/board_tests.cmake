@@ -64,14 +64,15 @@ add_test(NAME board_binaries_name_no_source_dir
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/no_source_dir.sh ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/CTestTestfile.cmake
                  $<TARGET_FILE:rigidlift-fw> $<TARGET_FILE:rigidlift-inspect>
-                 $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:base_tests>
+                 $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:rigidlift-keygen>
+                 $<TARGET_FILE:base_tests>
                  $<TARGET_FILE:control_tests> $<TARGET_FILE:hal_tests>
                  $<TARGET_FILE:drivers_tests> $<TARGET_FILE:console_tests>
                  $<TARGET_FILE:tuning_tests> $<TARGET_FILE:runtime_tests>
                  $<TARGET_FILE:firmware_tests>)
 
 # The installed suites as the board runs them: `cmake --install` of the tests
-# component into a temporary root, rigidlift-inspect and rigidlift-gcs copied to
+# component into a temporary root, rigidlift-inspect, rigidlift-gcs and rigidlift-keygen copied to
 # its usr/bin (standing in for the rigidlift package, which installs them
 # there), then its run-tests, from another working directory. Natively only:
 # under qemu it would run every suite a second time (minutes).
@@ -79,7 +80,7 @@ if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
   add_test(NAME installed_tests_run
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/installed_tests_run.sh ${CMAKE_BINARY_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/installed-root $<TARGET_FILE:rigidlift-inspect>
-                   $<TARGET_FILE:rigidlift-gcs>)
+                   $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:rigidlift-keygen>)
   # It runs every suite again: alone, after them.
   set_tests_properties(installed_tests_run PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 endif()

@@ -1,18 +1,18 @@
 #!/bin/sh
 # The on-target suites as the rigidlift-tests package installs them, run by
 # their run-tests: `cmake --install BUILD --component tests` into ROOT/usr,
-# rigidlift-inspect and rigidlift-gcs copied into ROOT/usr/bin (standing in for
+# rigidlift-inspect, rigidlift-gcs and rigidlift-keygen copied into ROOT/usr/bin (standing in for
 # the rigidlift package, which installs them there; this test is about the
 # tests' package), then ROOT/usr/libexec/rigidlift-tests/run-tests from /.
 # The suites must find their data in ROOT/usr/share/rigidlift/tests.
-#   installed_tests_run.sh BUILD_DIR ROOT INSPECT GCS
+#   installed_tests_run.sh BUILD_DIR ROOT INSPECT GCS KEYGEN
 set -eu
 build=$1
 root=$2
 rm -rf "$root"
 cmake --install "$build" --component tests --prefix "$root/usr" >/dev/null
 mkdir -p "$root/usr/bin"
-cp "$3" "$4" "$root/usr/bin/"
+cp "$3" "$4" "$5" "$root/usr/bin/"
 for d in board board/scenarios firmware; do
     [ -d "$root/usr/share/rigidlift/tests/$d" ] || { echo "installed_tests_run: no share/rigidlift/tests/$d" >&2; exit 1; }
 done

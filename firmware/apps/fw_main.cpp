@@ -1,5 +1,5 @@
 // rigidlift-fw --board BOARD.toml [--vehicle ID | --vehicle-file PATH]
-//              [--hal linux|host] [--world HOST:PORT] [--log DIR]
+//              [--key-file PATH] [--hal linux|host] [--world HOST:PORT] [--log DIR]
 //              [--console DEVICE|pty] [--status-file PATH]
 // One vehicle's flight firmware as a process: its role comes from the team
 // file at boot, its links are the team file's [network] endpoints (moved onto
@@ -14,6 +14,9 @@
 // Under systemd (rigidlift.service, Type=notify) the log thread sends READY=1
 // and the watchdog pings (firmware/runtime/flight_runtime.hpp); --status-file
 // PATH is rewritten about once a second for scripts/flash (status_file.hpp).
+// The team key (firmware/config/team_key.hpp) is read right after the team
+// file, from --key-file or the file's network.key_file, before any device or
+// link is opened: a missing or world-readable key file is bad input.
 // Exit 0 after a clean stop, 1 on a run-time failure, 2 on bad input.
 // A board build (RIGIDLIFT_WITH_SIL_HAL 0: the aero and aarch64 presets) has no
 // --hal host and no --world, and links no simulator code (no hal/host, no bus
@@ -43,6 +46,7 @@
 #include "firmware/config/param_overlay.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/config/service_env.hpp"
+#include "firmware/config/team_key.hpp"
 #include "firmware/runtime/board_devices.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/runtime/runtime_console.hpp"
@@ -129,7 +133,8 @@ UdpLink openLink(const LinkEndpoints& e, const char* what) {
 
 int main(int argc, char** argv) {
     CLI::App app{"rigidlift flight firmware: one vehicle of the team"};
-    std::string board_path, hal_name = "linux", world, log_dir, console_device, status_file;
+    std::string board_path, hal_name = "linux", world, log_dir, console_device, status_file,
+                            key_file;
     std::string vehicle_file = "/etc/rigidlift/vehicle";  // written by scripts/flash
     int vehicle_id = 0;
     app.add_option("--board", board_path, "team file (board/*.toml)")->required();
@@ -137,6 +142,9 @@ int main(int argc, char** argv) {
                           ->check(CLI::Range(1, 65535));
     app.add_option("--vehicle-file", vehicle_file,
                    "file holding the id when --vehicle is not given (provisioned on the board)");
+    app.add_option("--key-file", key_file,
+                   "the team key file (default: the team file's network.key_file, "
+                   "/etc/rigidlift/team.key)");
 #if RIGIDLIFT_WITH_SIL_HAL
     app.add_option("--hal", hal_name, "devices: linux (the board's) or host (a served world)")
         ->check(CLI::IsMember({"linux", "host"}));
@@ -174,6 +182,9 @@ int main(int argc, char** argv) {
 
     try {
         const BoardConfig team_file = loadBoardConfig(board_path);
+        // The team key and this boot's session, before anything else.
+        const link::Credentials credentials =
+            loadCredentials(key_file.empty() ? team_file.network.key_file : key_file);
         // The saved parameters (console `save`), whole or not at all.
         BoardConfig board = team_file;
         const OverlayResult overlay = applyOverlay(overlayPathFor(board_path), board);
@@ -264,6 +275,8 @@ int main(int argc, char** argv) {
         }
 
         VehicleParams vehicle_params = makeVehicleParams(board, vehicle_id);
+        vehicle_params.leader.team.credentials = credentials;
+        vehicle_params.follower.team.credentials = credentials;
         if (vehicle_params.role == Role::kLeader) {
             // This boot's session, salting the parameter revisions it pushes
             // (firmware/flight_params.hpp): never 0.

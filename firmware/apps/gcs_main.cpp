@@ -1,5 +1,9 @@
 // rigidlift-gcs --board BOARD [--scenario SCENARIO] [--leader HOST:PORT]
 //               [--mocap world|none] [--world HOST:PORT] [--status-period S]
+//               [--key-file PATH]
+// The team key (firmware/config/team_key.hpp: --key-file, else the team
+// file's network.key_file) is read right after the team file, before any
+// link opens; a missing or world-readable key file exits 2 with the reason.
 // The workstation side (Section 4): streams motion capture and the reference
 // to the leader at 100 Hz (firmware::GroundStation, ticked at 1 kHz on
 // absolute CLOCK_MONOTONIC deadlines), sends its commands and prints its
@@ -34,6 +38,7 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/network_config.hpp"
+#include "firmware/config/team_key.hpp"
 #include "firmware/gcs/gcs_options.hpp"
 #include "firmware/gcs/goto_planner.hpp"
 #include "firmware/gcs/operator_line.hpp"
@@ -210,6 +215,9 @@ void console(bool interactive, double status_period) {
 
 int run(const GcsOptions& options) {
     const BoardConfig board = loadBoardConfig(options.board);
+    // The team key and this run's session, before anything else.
+    const link::Credentials credentials =
+        loadCredentials(options.key_file.empty() ? board.network.key_file : options.key_file);
     std::optional<scenario::Scenario> scenario;
     if (!options.scenario.empty()) {
         std::vector<int> ids;
@@ -297,7 +305,7 @@ int run(const GcsOptions& options) {
                 planner.holdAt(control::Vec3(f.position[0], f.position[1], f.position[2]), f.yaw);
                 held_at_first_fix = true;
             }
-            ground.emplace(board, trajectory, *leader_link, clock, mocap, start);
+            ground.emplace(board, trajectory, *leader_link, clock, mocap, start, credentials);
         }
         const double t = hal::toSeconds(now - start);
         Request q;

@@ -2,7 +2,9 @@
 // rigidlift-inspect BOARD.toml --service-env (--vehicle ID | --vehicle-file F):
 // check the team file and this board's vehicle id as rigidlift-fw would, and
 // print the settings the service applies before starting it (KEY=VALUE lines,
-// firmware/service/rigidlift-prestart).
+// firmware/service/rigidlift-prestart). It also reads the team key file as
+// rigidlift-fw would (network.key_file, or --key-file) and refuses a missing
+// or world-readable one; the lines then name the file and its fingerprint.
 // Exit 0 on success, 2 on a bad board file or id (message on stderr).
 #include <iostream>
 
@@ -12,6 +14,7 @@
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/parameters.hpp"
 #include "firmware/config/service_env.hpp"
+#include "firmware/config/team_key.hpp"
 #include "firmware/config/team_report.hpp"
 
 int main(int argc, char** argv) {
@@ -21,7 +24,7 @@ int main(int argc, char** argv) {
     bool params_markdown = false;
     bool service_env = false;
     int vehicle_id = 0;
-    std::string vehicle_file;
+    std::string vehicle_file, key_file;
     app.add_option("board", board, "team file (board/*.toml)");
     app.add_flag("--params-markdown", params_markdown,
                  "print the parameter reference table (Markdown, for the README) and exit");
@@ -32,6 +35,9 @@ int main(int argc, char** argv) {
     auto* file_option =
         app.add_option("--vehicle-file", vehicle_file, "file holding the id (--service-env)");
     id_option->excludes(file_option);
+    app.add_option("--key-file", key_file,
+                   "the team key file to check (--service-env; default: the team file's "
+                   "network.key_file)");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -54,7 +60,11 @@ int main(int argc, char** argv) {
                 return kExitBadInput;
             }
             if (id_option->count() == 0) vehicle_id = readVehicleIdFile(vehicle_file);
-            std::cout << serviceEnvironment(config, vehicle_id);
+            const std::string settings = serviceEnvironment(config, vehicle_id);
+            const std::string key_path = key_file.empty() ? config.network.key_file : key_file;
+            const link::TeamKey key = readTeamKeyFile(key_path);
+            std::cout << settings << "RIGIDLIFT_KEY_FILE=" << key_path
+                      << "\nRIGIDLIFT_KEY_FINGERPRINT=" << teamKeyFingerprint(key) << "\n";
             return 0;
         }
         std::cout << teamReport(config).dump(2) << "\n";

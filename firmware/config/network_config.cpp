@@ -88,6 +88,19 @@ void readNetwork(TomlFields& root, std::vector<TomlFields>& vehicles, BoardConfi
     n.ground_port = static_cast<int>(table->integer("ground_port", 1, 65535));
     n.leader_port = static_cast<int>(table->integer("leader_port", 1, 65535));
     n.team_port = static_cast<int>(table->integer("team_port", 1, 65535));
+    if (table->has("key_file")) {
+        n.key_file = table->string("key_file");
+        for (char c : n.key_file) {
+            if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F)
+                table->fail("key_file", "a control character in the path");
+        }
+        if (n.key_file.empty() || n.key_file.front() != '/') {
+            table->fail("key_file", "\"" + n.key_file +
+                                        "\" is not an absolute path (the team key stays out "
+                                        "of the team files' directory; default " +
+                                        std::string(kDefaultTeamKeyPath) + ")");
+        }
+    }
 
     const int family = addressFamily(n.ground_address);
     if (family == 0) {

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "control/math.hpp"
+#include "firmware/config/team_key.hpp"
 #include "firmware/config/toml_fields.hpp"
 
 namespace rigidlift::firmware {
@@ -44,6 +45,12 @@ struct NetworkConfig {
     int team_port = 0;           // see the table above
     std::array<std::string, control::kMaxVehicles> vehicle_address{};  // file order
     int lowest_port = 0;
+    // network.key_file: the team key file rigidlift-fw and rigidlift-gcs read
+    // at boot (config/team_key.hpp), unless --key-file names another. An
+    // absolute path: a relative one is refused rather than resolved against
+    // the team file's directory, which is often a source checkout, where a
+    // key beside the team files would be one `git add` from being published.
+    std::string key_file = kDefaultTeamKeyPath;
 };
 
 struct RealtimeConfig {

@@ -38,6 +38,9 @@ GcsOptionsResult parseGcsOptions(const std::vector<std::string>& args) {
     app.add_option("--world", world, "HOST:PORT of the live SIL's world (rigidlift-sim --serve)");
     app.add_option("--status-period", o.status_period,
                    "seconds between telemetry lines, 0: none (default 1)");
+    app.add_option("--key-file", o.key_file,
+                   "the team key file (default: the team file's network.key_file, "
+                   "/etc/rigidlift/team.key)");
     // CLI11 takes the arguments without the program name, last one first.
     std::vector<std::string> reversed(args.rbegin(), args.rend());
     try {

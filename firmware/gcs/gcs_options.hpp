@@ -1,6 +1,7 @@
 // rigidlift-gcs's command line:
 //   rigidlift-gcs --board BOARD [--scenario SCENARIO] [--leader HOST:PORT]
 //                 [--mocap world|none] [--world HOST:PORT] [--status-period S]
+//                 [--key-file PATH]
 // Parsed into values and checked here (pure, unit-tested); the files are
 // loaded by the caller.
 #pragma once
@@ -26,6 +27,7 @@ struct GcsOptions {
     bool world_given = false;
     LoopbackMap world;           // with --world
     double status_period = 1.0;  // s; 0: no status lines
+    std::string key_file;        // empty: the team file's network.key_file
 };
 
 struct GcsOptionsResult {

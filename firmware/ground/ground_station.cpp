@@ -7,7 +7,7 @@ namespace rigidlift::firmware {
 
 GroundStation::GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
                              hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
-                             hal::Nanoseconds start)
+                             hal::Nanoseconds start, const link::Credentials& credentials)
     : clock_(clock),
       leader_(leader),
       mocap_(mocap),
@@ -16,7 +16,8 @@ GroundStation::GroundStation(const BoardConfig& config, const control::Trajector
       team_hash_(link::teamFileHash(config.text)),
       stamp_(link::kGroundStationId, team_hash_),
       rx_(link::ReceiverConfig{static_cast<std::uint16_t>(config.vehicles[config.leader_index].id),
-                               team_hash_}) {}
+                               team_hash_}),
+      credentials_(credentials) {}
 
 void GroundStation::command(link::Command c) noexcept {
     command_ = c;

@@ -9,6 +9,7 @@
 
 #include "control/trajectory.hpp"
 #include "firmware/config/board_config.hpp"
+#include "firmware/link_credentials.hpp"
 #include "firmware/link_protocol.hpp"
 #include "firmware/link_receiver.hpp"
 #include "hal/clock.hpp"
@@ -33,9 +34,11 @@ class MocapSource {
 class GroundStation {
   public:
     // The reference is `trajectory` evaluated at (clock time - start).
+    // `credentials`: the team key and this ground station's session nonce
+    // (link_credentials.hpp), copied.
     GroundStation(const BoardConfig& config, const control::Trajectory& trajectory,
                   hal::DatagramLink& leader, const hal::Clock& clock, MocapSource& mocap,
-                  hal::Nanoseconds start);
+                  hal::Nanoseconds start, const link::Credentials& credentials);
 
     // Queue a command; it is repeated with one sequence number for 0.2 s so a
     // lost datagram does not lose it (the leader runs it once).
@@ -68,6 +71,7 @@ class GroundStation {
     std::uint64_t team_hash_;
     link::SenderStamp stamp_;
     link::LinkReceiver rx_;
+    link::Credentials credentials_;
     MocapFix fix_{};
     static constexpr hal::Nanoseconds kStreamPeriod = 10'000'000;  // 100 Hz (Section 4)
     bool streamed_ = false;

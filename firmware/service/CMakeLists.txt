@@ -8,7 +8,7 @@
 # unit and the udev rule go to /lib, where Debian 12's packages put them.
 include(GNUInstallDirs)
 
-install(TARGETS rigidlift-fw rigidlift-inspect rigidlift-gcs RUNTIME DESTINATION bin
+install(TARGETS rigidlift-fw rigidlift-inspect rigidlift-gcs rigidlift-keygen RUNTIME DESTINATION bin
         COMPONENT firmware)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/board/ DESTINATION share/rigidlift/board
         COMPONENT firmware FILES_MATCHING PATTERN "*.toml")
@@ -41,5 +41,5 @@ install(FILES ${PROJECT_SOURCE_DIR}/docs/service.md DESTINATION share/doc/rigidl
 # (installing builds nothing: CMAKE_SKIP_INSTALL_ALL_DEPENDENCY). tests/ adds
 # the on-target unit tests and their staged data.
 add_custom_target(rigidlift_package_contents)
-add_dependencies(rigidlift_package_contents rigidlift-fw rigidlift-inspect rigidlift-gcs
+add_dependencies(rigidlift_package_contents rigidlift-fw rigidlift-inspect rigidlift-gcs rigidlift-keygen
                  rigidlift_debian_changelog)

@@ -8,6 +8,7 @@
 #include "base/rates.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/link_layout.hpp"
+#include "firmware/sil/sim_credentials.hpp"
 
 namespace rigidlift::firmware::sil {
 namespace {
@@ -51,6 +52,9 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
         follower_links_.push_back(std::make_unique<hal::host::SimLinkPair>(
             clock_, hal::host::followerLinkParams(p), seed + 200 + i));
     }
+    // One throw-away key for the run, every role and the ground station its
+    // own session (sim_credentials.hpp: from the seed, for determinism).
+    const SimCredentials credentials = seededCredentials(seed);
     for (int i = 0; i < n; ++i) {
         VehicleIo io;
         io.clock = clocks_[i].get();
@@ -65,12 +69,15 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
         }
         const BoardConfig& own =
             (i != leader_index_ && follower_board != nullptr) ? *follower_board : board;
-        vehicles_.push_back(
-            std::make_unique<Vehicle>(makeVehicleParams(own, board.vehicles[i].id), io));
+        VehicleParams params = makeVehicleParams(own, board.vehicles[i].id);
+        params.leader.team.credentials = credentials.vehicle(i);
+        params.follower.team.credentials = credentials.vehicle(i);
+        vehicles_.push_back(std::make_unique<Vehicle>(params, io));
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
-    ground_ = std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
-                                              *mocap_source_, ground_clock.now());
+    ground_ =
+        std::make_unique<GroundStation>(board, trajectory_, ground_link_->a(), ground_clock,
+                                        *mocap_source_, ground_clock.now(), credentials.ground());
     const hal::Nanoseconds landing_timeout = hal::toNanoseconds(board.timeouts.shutdown_landing);
     for (int i = 0; i < board.vehicle_count; ++i) {
         shutdown_.emplace_back(landing_timeout);

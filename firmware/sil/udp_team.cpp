@@ -5,6 +5,7 @@
 #include "base/rates.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
+#include "firmware/sil/sim_credentials.hpp"
 
 namespace rigidlift::firmware::sil {
 namespace {
@@ -64,7 +65,11 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     leader_io.motors = &devices_.devices[leader_index]->motors();
     leader_io.ground = leader_links_[0].get();
     for (int k = 1; k < n; ++k) leader_io.peers[k - 1] = leader_links_[k].get();
-    leader_ = std::make_unique<LeaderCore>(makeLeaderParams(board), leader_io);
+    // A throw-away random key for this team, each role its own session.
+    const SimCredentials credentials = randomCredentials();
+    LeaderParams leader_params = makeLeaderParams(board);
+    leader_params.team.credentials = credentials.vehicle(leader_index);
+    leader_ = std::make_unique<LeaderCore>(leader_params, leader_io);
 
     int slot = 1;
     for (int i = 0; i < n; ++i) {
@@ -75,13 +80,15 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
         io.motors = &devices_.devices[i]->motors();
         follower_index_.push_back(i);
         io.peers[0] = far_links_[slot].get();
-        followers_.push_back(
-            std::make_unique<FollowerCore>(makeFollowerParams(board, board.vehicles[i].id), io));
+        FollowerParams follower_params = makeFollowerParams(board, board.vehicles[i].id);
+        follower_params.team.credentials = credentials.vehicle(i);
+        followers_.push_back(std::make_unique<FollowerCore>(follower_params, io));
         ++slot;
     }
     const hal::host::OffsetClock& ground_clock = *clocks_.back();
-    ground_ = std::make_unique<GroundStation>(board, trajectory_, *far_links_[0], ground_clock,
-                                              *mocap_source_, ground_clock.now());
+    ground_ =
+        std::make_unique<GroundStation>(board, trajectory_, *far_links_[0], ground_clock,
+                                        *mocap_source_, ground_clock.now(), credentials.ground());
     // Section 4: the ground station starts streaming at t = 0 and asks to arm.
     ground_->command(link::Command::kArm);
 }

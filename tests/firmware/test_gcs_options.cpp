@@ -49,10 +49,11 @@ TEST(GcsOptions, WorldDefaultsToWorldMocap) {
 }
 
 TEST(GcsOptions, EveryOption) {
-    const GcsOptionsResult r =
-        parse({"--board", "b.toml", "--scenario", "s.toml", "--leader", "[::1]:14551", "--mocap",
-               "none", "--world", "127.0.0.1:20000", "--status-period", "0.25"});
+    const GcsOptionsResult r = parse(
+        {"--board", "b.toml", "--scenario", "s.toml", "--leader", "[::1]:14551", "--mocap", "none",
+         "--world", "127.0.0.1:20000", "--status-period", "0.25", "--key-file", "/srv/team.key"});
     CHECK_TEXT(r.run, r.message.c_str());
+    STRCMP_EQUAL("/srv/team.key", r.options.key_file.c_str());
     STRCMP_EQUAL("s.toml", r.options.scenario.c_str());
     STRCMP_EQUAL("[::1]:14551", r.options.leader.c_str());
     STRCMP_EQUAL("127.0.0.1", r.options.world.host.c_str());

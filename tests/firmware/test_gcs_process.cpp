@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <fstream>
 #include <optional>
 #include <set>
@@ -17,6 +18,7 @@
 
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/network_config.hpp"
+#include "firmware/config/team_key.hpp"
 #include "firmware/link_protocol.hpp"
 #include "hal/host/world_wire.hpp"
 #include "hal/linux/monotonic_clock.hpp"
@@ -50,12 +52,36 @@ int worldPort() {
     return 40000 + 100 * static_cast<int>(::getpid() % 240);
 }
 
+// A throw-away team key for every gcs of this test program (removed at exit).
+// Plain arrays: a function-local static std::string would be heap that
+// CppUTest's leak check counts against the first test that made it.
+std::string sharedKeyFile() {
+    struct KeyDir {
+        char dir[40] = "/tmp/rigidlift-gcs-key-XXXXXX";
+        char key[64] = {};
+        KeyDir() {
+            if (::mkdtemp(dir) == nullptr) return;
+            std::snprintf(key, sizeof key, "%s/team.key", dir);
+            writeNewTeamKeyFile(key, randomTeamKey());
+        }
+        ~KeyDir() {
+            ::unlink(key);
+            ::rmdir(dir);
+        }
+    };
+    static const KeyDir k;
+    return k.key;
+}
+
 struct Gcs {
     pid_t pid = -1;
     int stdin_fd = -1;
     std::string out_path, err_path;
 
-    Gcs(const std::vector<std::string>& args, const std::string& tag) {
+    // `add_key`: --key-file sharedKeyFile() after `args`.
+    Gcs(const std::vector<std::string>& args, const std::string& tag, bool add_key = true) {
+        std::vector<std::string> all = args;
+        if (add_key) all.insert(all.end(), {"--key-file", sharedKeyFile()});
         const std::string dir = "/tmp/rigidlift-gcs-test-" + std::to_string(::getpid());
         ::mkdir(dir.c_str(), 0755);
         out_path = dir + "/" + tag + ".out";
@@ -70,7 +96,7 @@ struct Gcs {
             std::freopen(err_path.c_str(), "w", stderr);
             std::vector<char*> argv;
             std::vector<std::string> copy = rigidlift::test::testProgramArgv("rigidlift-gcs");
-            copy.insert(copy.end(), args.begin(), args.end());
+            copy.insert(copy.end(), all.begin(), all.end());
             for (std::string& a : copy) argv.push_back(a.data());
             argv.push_back(nullptr);
             ::execvp(argv[0], argv.data());
@@ -332,4 +358,31 @@ TEST(GcsProcess, WorldMocapStartsTheStreamAndIsForwarded) {
     CHECK_TEXT(streamed >= 40, std::to_string(streamed).c_str());  // 0.5 s at 100 Hz, -10 %
     ::kill(gcs.pid, SIGINT);
     CHECK_EQUAL(0, gcs.wait(3000 * kMs));
+}
+
+// The team key (issue 15): read right after the team file; a world-readable
+// or missing one is refused with its path and reason, exit 2, before any link.
+TEST(GcsProcess, RefusesAMissingOrWorldReadableTeamKey) {
+    char pattern[] = "/tmp/rigidlift-gcs-badkey-XXXXXX";
+    const std::string dir = ::mkdtemp(pattern);
+    const std::string key = dir + "/team.key";
+    writeNewTeamKeyFile(key, randomTeamKey());
+    ::chmod(key.c_str(), 0644);
+    {
+        Gcs gcs({"--board", kBoard, "--mocap", "none", "--key-file", key}, "key644", false);
+        LONGS_EQUAL(2, gcs.wait(10'000 * kMs));
+        const std::string err = slurp(gcs.err_path);
+        CHECK_TEXT(err.find("rigidlift-gcs: " + key +
+                            ": mode 0644 lets every user read the team key") != std::string::npos,
+                   err.c_str());
+    }
+    {
+        Gcs gcs({"--board", kBoard, "--mocap", "none", "--key-file", dir + "/none.key"}, "nokey",
+                false);
+        LONGS_EQUAL(2, gcs.wait(10'000 * kMs));
+        const std::string err = slurp(gcs.err_path);
+        CHECK_TEXT(err.find(dir + "/none.key: no team key file") != std::string::npos, err.c_str());
+    }
+    std::remove(key.c_str());
+    ::rmdir(dir.c_str());
 }

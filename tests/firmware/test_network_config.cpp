@@ -151,3 +151,22 @@ TEST(NetworkConfig, TheRuntimeRefusesATeamFileWithoutNetwork) {
         CHECK(std::string(e.what()).find("no [network] table") != std::string::npos);
     }
 }
+
+// network.key_file (issue 15): the default, an absolute path, a relative one refused.
+TEST(NetworkConfig, KeyFileDefaultsToTheEtcPath) {
+    const BoardConfig b = parseBoardConfig(networked(), "unit.toml");
+    STRCMP_EQUAL("/etc/rigidlift/team.key", b.network.key_file.c_str());
+}
+
+TEST(NetworkConfig, KeyFileTakesAnAbsolutePath) {
+    std::string network = kNetwork;
+    network.insert(network.find("[[vehicle]]"), "key_file = \"/srv/keys/team-a.key\"\n");
+    const BoardConfig b = parseBoardConfig(networked(network), "unit.toml");
+    STRCMP_EQUAL("/srv/keys/team-a.key", b.network.key_file.c_str());
+}
+
+TEST(NetworkConfig, KeyFileRelativePathRefused) {
+    std::string network = kNetwork;
+    network.insert(network.find("[[vehicle]]"), "key_file = \"team.key\"\n");
+    expectRejected(networked(network), "network.key_file", "is not an absolute path");
+}

@@ -91,9 +91,15 @@ def build_standin_debs(outdir, version="0.0.1", arch="amd64", failing_suite=Fals
     fw = os.path.join(stage, "firmware")
     control(fw, "rigidlift", version, arch, "rigidlift flight firmware (test stand-in)")
     write(os.path.join(fw, "DEBIAN", "conffiles"), "/etc/rigidlift/rigidlift.conf.example\n")
+    # The service's user, as the real postinst makes it (scripts/flash --key
+    # gives the team key to it).
+    write(os.path.join(fw, "DEBIAN", "postinst"),
+          "#!/bin/sh\nset -e\nif [ \"$1\" = configure ]; then\n"
+          "    systemd-sysusers ${DPKG_ROOT:+--root=\"$DPKG_ROOT\"} rigidlift.conf\nfi\nexit 0\n",
+          0o755)
     write(os.path.join(fw, "usr/bin/rigidlift-fw"),
           "#!/bin/sh\n# stand-in firmware\necho rigidlift-fw stand-in \"$@\"\n", 0o755)
-    for tool in ("rigidlift-inspect", "rigidlift-gcs"):
+    for tool in ("rigidlift-inspect", "rigidlift-gcs", "rigidlift-keygen"):
         write(os.path.join(fw, "usr/bin", tool), f"#!/bin/sh\necho {tool} stand-in\n", 0o755)
     boards = os.path.join(ROOT, "board")
     for sub in ("", "scenarios"):

@@ -21,6 +21,7 @@ import importlib.machinery
 import importlib.util
 import os
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -48,6 +49,7 @@ flash = load_flash()
 
 # The contract's install layout (/work/notes/issue14-contract.md).
 FIRMWARE_FILES = ["usr/bin/rigidlift-fw", "usr/bin/rigidlift-inspect", "usr/bin/rigidlift-gcs",
+                  "usr/bin/rigidlift-keygen",
                   "usr/share/rigidlift/board/qdrone-pair.toml",
                   "usr/share/rigidlift/board/scenarios/hover.toml",
                   "lib/systemd/system/rigidlift.service", "usr/lib/rigidlift/rigidlift-prestart",
@@ -66,6 +68,14 @@ def packages(tmp):
                 newer=os.path.dirname(build_standin_debs(
                     os.path.join(tmp, "newer"), version="0.0.2",
                     example_conf="# rigidlift example configuration, version 2\n")[0]))
+
+
+def write_key(path, hex_digits, mode=0o600):
+    """A team key file in rigidlift-keygen's format (firmware/config/team_key.hpp)."""
+    with open(path, "w") as f:
+        f.write(f"rigidlift-team-key-v1 {hex_digits}\n")
+    os.chmod(path, mode)
+    return path
 
 
 def read(path, mode="rb"):
@@ -88,6 +98,7 @@ class Flash(unittest.TestCase):
         cls.sshd = LoopbackSshd(cls.tmp, path_first=cls.bin)
         cls.addClassCleanup(cls.sshd.stop)
         cls.debs = packages(cls.tmp)
+        cls.key = write_key(os.path.join(cls.tmp, "team.key"), "5a" * 32)
 
     def setUp(self):
         open(self.record, "w").close()
@@ -102,10 +113,13 @@ class Flash(unittest.TestCase):
     def logins(self):
         return read(self.sshd.log, "r").count("Accepted publickey")
 
-    def flash(self, *args, debs="good", root=None, host=True):
+    def flash(self, *args, debs="good", root=None, host=True, key=True):
+        """`key`: --key the class's team key (False: none, a path: that file)."""
         cmd = [FLASH, "--target", "aero", "--port", str(self.sshd.port),
                "--package-dir", REAL_DEBS if debs == "real" else self.debs[debs],
                "--remote-root", root or self.root]
+        if key:
+            cmd += ["--key", self.key if key is True else key]
         for o in self.sshd.options():
             cmd += ["-o", o]
         if host:
@@ -144,7 +158,8 @@ class Flash(unittest.TestCase):
         os.chmod(os.path.join(etc, "team.key"), 0o600)
         before = set(glob.glob("/tmp/rigidlift-flash.*"))
 
-        r = self.flash("--vehicle", "2", "--board", BOARD)
+        # Without --key: the vehicle's own key is kept as it is.
+        r = self.flash("--vehicle", "2", "--board", BOARD, key=False)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         for path in FIRMWARE_FILES + TESTS_FILES:
             self.assertTrue(os.path.exists(os.path.join(self.root, path)), path)
@@ -252,7 +267,7 @@ class Flash(unittest.TestCase):
         expected = ["/run/rigidlift/status", "mktemp -d", "rigidlift_0.0.1_amd64.deb",
                     "rigidlift-tests_0.0.1_amd64.deb", "/run/rigidlift/status",
                     "DEBIAN_FRONTEND=noninteractive dpkg", "etc/rigidlift/vehicle",
-                    "etc/rigidlift/team.toml", "systemctl daemon-reload",
+                    "etc/rigidlift/team.toml", "etc/rigidlift/team.key", "systemctl daemon-reload",
                     "systemctl restart rigidlift.service", "usr/libexec/rigidlift-tests/run-tests"]
         self.assertEqual(len(steps), len(expected), r.stdout)
         for step, what in zip(steps, expected):
@@ -262,6 +277,8 @@ class Flash(unittest.TestCase):
         self.assertIn("--force-confdef --force-confold -i", steps[5])
         self.assertIn("echo 1 | ssh", steps[6])
         self.assertIn(f"< {BOARD}", steps[7])
+        self.assertIn(f"< {self.key}", steps[8])
+        self.assertNotIn("5a" * 8, r.stdout)  # the key's bytes are never shown
         # Without --package-dir, the first step builds the packages.
         r = subprocess.run([FLASH, "--target", "aero", "--host", "root@192.0.2.1", "--vehicle",
                             "2", "--dry-run"], capture_output=True, text=True)
@@ -305,6 +322,68 @@ class Flash(unittest.TestCase):
         self.assertIn("has no vehicle 9", r.stderr)
         self.assertEqual(os.listdir(self.root), [])
         self.assertEqual(self.logins(), logins)
+
+    def test_key_installs_the_team_key_0600_owned_by_the_service_user(self):
+        r = self.flash("--vehicle", "1")
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        key = os.path.join(self.root, "etc/rigidlift/team.key")
+        self.assertEqual(read(key), read(self.key))
+        st = os.stat(key)
+        self.assertEqual(stat.S_IMODE(st.st_mode), 0o600)
+        # rigidlift:rigidlift of the vehicle's own user database (its postinst made them).
+        with open(os.path.join(self.root, "etc/passwd")) as f:
+            uid = int([l.split(":") for l in f if l.startswith("rigidlift:")][0][2])
+        with open(os.path.join(self.root, "etc/group")) as f:
+            gid = int([l.split(":") for l in f if l.startswith("rigidlift:")][0][2])
+        self.assertNotEqual(uid, 0)
+        self.assertEqual((st.st_uid, st.st_gid), (uid, gid))
+        self.assertEqual([n for n in os.listdir(os.path.dirname(key)) if n.startswith(".flash")],
+                         [], "no temporary file left")
+        self.assertNotIn("5a" * 8, r.stdout + r.stderr)
+        # The restart comes after the key is in place.
+        self.assertGreater(self.calls()[-1][0], st.st_mtime_ns)
+        # A new key for the whole team: reflashing replaces it (rename, same mode and owner).
+        new = write_key(os.path.join(self.root, "..", "new-" + os.path.basename(self.root) + ".key"),
+                        "c3" * 32)
+        r = self.flash("--vehicle", "1", key=new)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertEqual(read(key), read(new))
+        st2 = os.stat(key)
+        self.assertEqual((stat.S_IMODE(st2.st_mode), st2.st_uid, st2.st_gid), (0o600, uid, gid))
+        self.assertNotEqual(st2.st_ino, st.st_ino, "replaced by a rename, not rewritten in place")
+        os.remove(new)
+
+    def test_a_world_readable_or_malformed_key_is_refused_before_connecting(self):
+        logins = self.logins()
+        bad = os.path.join(self.tmp, "bad.key")
+        for mode, text, why in ((0o644, "5a" * 32, "mode 0644 lets every user read the team key"),
+                                (0o602, "5a" * 32, "mode 0602 lets every user write"),
+                                (0o620, "5a" * 32, "mode 0620 lets the file's group replace"),
+                                (0o600, "5A" * 32, "expected one line"),
+                                (0o600, "5a" * 31, "expected one line"),
+                                (0o600, "0" * 64, "the key is all zeros")):
+            with self.subTest(why):
+                write_key(bad, text, mode)
+                r = self.flash("--vehicle", "1", key=bad)
+                self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+                self.assertIn(f"flash: --key {bad}: {why}", r.stderr)
+                self.assertUntouched(self.root)
+                os.remove(bad)
+        link = os.path.join(self.tmp, "link.key")
+        os.symlink(self.key, link)
+        r = self.flash("--vehicle", "1", key=link)
+        os.remove(link)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("is a symbolic link", r.stderr)
+        self.assertEqual(self.logins(), logins)  # refused here, before any connection
+        self.assertEqual(os.listdir(self.root), [])
+
+    def test_a_vehicle_without_a_key_needs_key(self):
+        r = self.flash("--vehicle", "1", key=False)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn(f"vehicle 1 has no team key at {self.root}/etc/rigidlift/team.key: "
+                      "give --key FILE", r.stderr)
+        self.assertUntouched(self.root)
 
     def test_the_packages_are_the_last_lines_scripts_package_prints(self):
         # The contract: scripts/package prints the .debs' paths on its last lines.

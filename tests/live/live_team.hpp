@@ -3,7 +3,9 @@
 // allocation-trap build, so every flight also checks the real-time thread
 // allocates nothing) and the ground station (`rigidlift-gcs --scenario`), all
 // real processes talking real UDP on loopback. Every process is killed when
-// the LiveTeam goes out of scope, whatever the test did.
+// the LiveTeam goes out of scope, whatever the test did. Every rigidlift-fw
+// and rigidlift-gcs gets --key-file DIR/team.key, a throw-away team key the
+// LiveTeam writes with rigidlift-keygen (as scripts/sil --live does).
 #pragma once
 
 #include <fcntl.h>
@@ -14,6 +16,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -49,6 +52,35 @@ inline void sleepSeconds(double s) {
     timespec ts{static_cast<time_t>(s),
                 static_cast<long>((s - static_cast<double>(static_cast<time_t>(s))) * 1e9)};
     ::nanosleep(&ts, nullptr);
+}
+
+// Runs `rigidlift-keygen path` (a new team key file, mode 0600); false on failure.
+inline bool makeKeyFile(const std::string& path) {
+    return std::system(
+               ("'" + binary("rigidlift-keygen") + "' '" + path + "' >/dev/null").c_str()) == 0;
+}
+
+// A throw-away team key for the process tests that start a lone rigidlift-fw
+// or rigidlift-gcs: made once per test program, removed at its exit. Plain
+// arrays: a function-local static std::string would be heap that CppUTest's
+// leak check counts against the first test that made it.
+inline std::string sharedKeyFile() {
+    struct KeyDir {
+        char dir[40] = "/tmp/rigidlift-test-key-XXXXXX";
+        char key[64] = "/nonexistent/rigidlift-keygen-failed";
+        KeyDir() {
+            if (::mkdtemp(dir) == nullptr) return;
+            char path[64];
+            std::snprintf(path, sizeof path, "%s/team.key", dir);
+            if (makeKeyFile(path)) std::snprintf(key, sizeof key, "%s", path);
+        }
+        ~KeyDir() {
+            ::unlink(key);
+            ::rmdir(dir);
+        }
+    };
+    static const KeyDir k;
+    return k.key;
 }
 
 // A CSV file by column name. `complete` is false when the last line has no
@@ -176,7 +208,11 @@ class LiveTeam {
              int port, const std::string& dir)
         : board_(board), scenario_(scenario), ids_(ids), port_(port), dir_(dir) {
         std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+        makeKeyFile(keyFile());
     }
+
+    // This run's throw-away team key (every process's --key-file).
+    std::string keyFile() const { return dir_ + "/team.key"; }
 
     std::string world() const { return "127.0.0.1:" + std::to_string(port_); }
     std::string vehicleDir(int id) const { return dir_ + "/vehicle-" + std::to_string(id); }
@@ -212,6 +248,8 @@ class LiveTeam {
                                           "host",
                                           "--world",
                                           world(),
+                                          "--key-file",
+                                          keyFile(),
                                           "--log",
                                           vehicleDir(id)};
             if (leader_console && id == ids_[0]) {
@@ -239,7 +277,7 @@ class LiveTeam {
     }
     void startGroundStation() {
         gcs_ = Process({binary("rigidlift-gcs"), "--board", board_, "--scenario", scenario_,
-                        "--world", world(), "--mocap", "world"},
+                        "--world", world(), "--key-file", keyFile(), "--mocap", "world"},
                        dir_ + "/gcs.out");
         gcs_started_ns_ = monotonicNs();
     }

@@ -31,10 +31,10 @@ struct Firmware {
 
 Firmware boot(const std::string& board, const std::string& log_dir, const std::string& out) {
     Firmware f;
-    f.process =
-        test::Process({test::binary("rigidlift-fw"), "--board", board, "--vehicle", "1", "--hal",
-                       "host", "--world", "127.0.0.1:47310", "--console", "pty", "--log", log_dir},
-                      out);
+    f.process = test::Process({test::binary("rigidlift-fw"), "--board", board, "--vehicle", "1",
+                               "--hal", "host", "--world", "127.0.0.1:47310", "--key-file",
+                               test::sharedKeyFile(), "--console", "pty", "--log", log_dir},
+                              out);
     const long long end = test::monotonicNs() + 10'000'000'000LL;
     while (test::monotonicNs() < end && f.process.running()) {
         const std::string text = f.process.output();

@@ -16,10 +16,14 @@ struct Result {
     std::string output;
 };
 
-Result runFw(const std::vector<std::string>& args, const char* tag) {
+Result runFw(const std::vector<std::string>& args, const char* tag, bool add_key = true) {
     const std::string log = "/tmp/rigidlift-fw-" + std::to_string(::getpid()) + "-" + tag + ".out";
     std::vector<std::string> argv{test::binary("rigidlift-fw")};
     argv.insert(argv.end(), args.begin(), args.end());
+    // A valid team key unless the test names its own: these checks come after it.
+    bool keyed = !add_key;
+    for (const std::string& a : args) keyed |= a == "--key-file";
+    if (!keyed) argv.insert(argv.end(), {"--key-file", test::sharedKeyFile()});
     test::Process p(argv, log);
     const int status = p.wait(10.0);
     Result r{status, p.output()};
@@ -86,4 +90,50 @@ TEST(FwProcess, BadBootInputIsNamedAndExitsTwo) {
               "nonet"),
         "no [network] table");
     std::remove(bare.c_str());
+}
+
+// The team key (issue 15): read right after the team file, refused with its
+// path and reason before any device or link opens.
+TEST(FwProcess, RefusesAMissingOrWorldReadableTeamKey) {
+    const std::string board = test::source("board/qdrone-pair-tuned.toml");
+    const std::vector<std::string> host{"--board", board,  "--vehicle", "1",
+                                        "--hal",   "host", "--world",   "127.0.0.1:34000"};
+    const auto with = [&](const std::vector<std::string>& more) {
+        std::vector<std::string> a = host;
+        a.insert(a.end(), more.begin(), more.end());
+        return a;
+    };
+    char pattern[] = "/tmp/rigidlift-fw-key-XXXXXX";
+    const std::string dir = ::mkdtemp(pattern);
+    const std::string key = dir + "/team.key";
+    CHECK(test::makeKeyFile(key));
+    ::chmod(key.c_str(), 0644);
+    expectBadInput(runFw(with({"--key-file", key}), "key644"),
+                   "rigidlift-fw: " + key + ": mode 0644 lets every user read the team key");
+    expectBadInput(runFw(with({"--key-file", dir + "/none.key"}), "nokey"),
+                   dir +
+                       "/none.key: no team key file: generate the team's key once with "
+                       "`rigidlift-keygen PATH`");
+    // Without --key-file: the team file's network.key_file, here the 0644 one.
+    const std::string keyed_board = dir + "/team.toml";
+    {
+        std::string text = test::slurp(board);
+        const auto at = text.find('\n', text.find("[network]"));
+        CHECK(at != std::string::npos);
+        text.insert(at + 1, "key_file = \"" + key + "\"\n");
+        std::ofstream(keyed_board) << text;
+    }
+    std::vector<std::string> from_board = host;
+    from_board[1] = keyed_board;
+    expectBadInput(runFw(from_board, "keyboard", false), key + ": mode 0644 lets every user read");
+    // Made private again, the same command line starts past the key (and
+    // stops at the next check: no world server on that port is needed for it).
+    ::chmod(key.c_str(), 0600);
+    expectBadInput(runFw({"--board", keyed_board, "--vehicle", "7", "--hal", "host", "--world",
+                          "127.0.0.1:34000"},
+                         "keyok", false),
+                   "no vehicle with id 7");
+    std::remove(keyed_board.c_str());
+    std::remove(key.c_str());
+    ::rmdir(dir.c_str());
 }

@@ -236,10 +236,10 @@ TEST(LiveFlights, DisarmedSigtermExitsAtOnceAndSigkillLeavesAReadableLog) {
     const std::string dir = dirFor("log");
     std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
     {
-        test::Process leader(
-            {test::binary("rigidlift-fw"), "--board", test::source(kBoard), "--vehicle", "1",
-             "--hal", "host", "--world", "127.0.0.1:33000", "--log", dir + "/a"},
-            dir + "/a.out");
+        test::Process leader({test::binary("rigidlift-fw"), "--board", test::source(kBoard),
+                              "--vehicle", "1", "--hal", "host", "--world", "127.0.0.1:33000",
+                              "--key-file", test::sharedKeyFile(), "--log", dir + "/a"},
+                             dir + "/a.out");
         test::sleepSeconds(1.0);
         const long long t0 = test::monotonicNs();
         leader.signal(SIGTERM);
@@ -260,10 +260,10 @@ TEST(LiveFlights, DisarmedSigtermExitsAtOnceAndSigkillLeavesAReadableLog) {
         LONGS_EQUAL(ticks, static_cast<long>(attitude.rows.size()));
     }
     {
-        test::Process leader(
-            {test::binary("rigidlift-fw"), "--board", test::source(kBoard), "--vehicle", "1",
-             "--hal", "host", "--world", "127.0.0.1:33000", "--log", dir + "/b"},
-            dir + "/b.out");
+        test::Process leader({test::binary("rigidlift-fw"), "--board", test::source(kBoard),
+                              "--vehicle", "1", "--hal", "host", "--world", "127.0.0.1:33000",
+                              "--key-file", test::sharedKeyFile(), "--log", dir + "/b"},
+                             dir + "/b.out");
         test::sleepSeconds(3.5);
         leader.signal(SIGKILL);
         LONGS_EQUAL(128 + SIGKILL, leader.wait(5.0));

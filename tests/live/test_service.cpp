@@ -116,6 +116,8 @@ std::vector<std::string> leaderAlone(int world_port, const std::string& log) {
             "host",
             "--world",
             "127.0.0.1:" + std::to_string(world_port),
+            "--key-file",
+            test::sharedKeyFile(),
             "--log",
             log};
 }

@@ -98,7 +98,7 @@ class PackageContents(unittest.TestCase):
         main, _ = debs()
         files = contents(main)
         for p in ("/usr/bin/rigidlift-fw", "/usr/bin/rigidlift-inspect", "/usr/bin/rigidlift-gcs",
-                  "/usr/share/rigidlift/board/qdrone-pair.toml",
+                  "/usr/bin/rigidlift-keygen", "/usr/share/rigidlift/board/qdrone-pair.toml",
                   "/usr/share/rigidlift/board/scenarios/paper-y.toml",
                   "/lib/systemd/system/rigidlift.service", "/usr/lib/rigidlift/rigidlift-prestart",
                   "/usr/lib/sysusers.d/rigidlift.conf", "/etc/rigidlift/rigidlift.conf.example",
@@ -132,6 +132,8 @@ class PackageContents(unittest.TestCase):
             self.assertEqual(os.path.basename(deb), f"{name}_{version}_{arch}.deb")
         self.assertIn(f"rigidlift (= {control_field(main, 'Version')})",
                       control_field(tests, "Depends"))
+        # The team key's randomness and hashes (firmware/config/team_key).
+        self.assertIn("libsodium23", control_field(main, "Depends"))
         # The aarch64 build is checked on its binary, not on the build machine's.
         expected = {"amd64": "x86-64", "arm64": "ARM aarch64"}[control_field(main, "Architecture")]
         with tempfile.TemporaryDirectory() as d:
@@ -264,11 +266,19 @@ exit 0
         if hasattr(self, "work"):
             shutil.rmtree(self.work, ignore_errors=True)
 
-    def team(self, extra=""):
+    def team(self, extra="", key="made"):
+        """The shipped team file with network.key_file = ETC/team.key; `key`:
+        "made" (the package's rigidlift-keygen writes it, mode 0600), or None."""
         with open(os.path.join(SOURCE, "board", "qdrone-pair.toml")) as f:
             text = f.read()
+        self.key = os.path.join(self.etc, "team.key")
+        at = text.index("\n", text.index("[network]")) + 1
+        text = text[:at] + f'key_file = "{self.key}"\n' + text[at:]
         with open(os.path.join(self.etc, "team.toml"), "w") as f:
             f.write(text + extra)
+        if key == "made" and not os.path.exists(self.key):
+            r = run([self.root.path("/usr/bin/rigidlift-keygen"), self.key])
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
 
     def vehicle(self, text):
         with open(os.path.join(self.etc, "vehicle"), "w") as f:
@@ -344,6 +354,30 @@ exit 0
             "link set dev can1 up",
         ])
         self.assertIn("vehicle 2 (follower)", r.stdout)
+
+    def test_a_missing_team_key_is_refused(self):
+        self.team(key=None)
+        self.vehicle("1\n")
+        self.assertRefused(self.prestart(), self.key, "no team key file", "rigidlift-keygen")
+
+    def test_a_world_readable_team_key_is_refused(self):
+        self.team()
+        self.vehicle("1\n")
+        os.chmod(self.key, 0o644)
+        self.assertRefused(self.prestart(), self.key, "mode 0644 lets every user read the team key")
+        os.chmod(self.key, 0o640)  # the service's group may read it
+        r = self.prestart()
+        self.assertEqual(r.returncode, 0, r.stderr)
+
+    def test_the_start_line_names_the_key_and_its_fingerprint_not_the_key(self):
+        self.team()
+        self.vehicle("1\n")
+        r = self.prestart()
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(self.key) as f:
+            digits = f.read().split()[1]
+        self.assertRegex(r.stdout, "team key " + self.key + r" \(fingerprint [0-9a-f]{16}\)")
+        self.assertNotIn(digits[:16], r.stdout + r.stderr)
 
     def test_each_start_keeps_the_last_ten_runs_logs(self):
         self.team()
