@@ -410,5 +410,9 @@ int main(int argc, char** argv) {
     } catch (const ConfigError& e) {
         complain(e.what());
         return kExitBadInput;
+    } catch (const std::runtime_error& e) {
+        // Before the loop starts (libsodium unable to initialise, say).
+        complain(e.what());
+        return 1;
     }
 }
