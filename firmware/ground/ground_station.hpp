@@ -9,6 +9,7 @@
 
 #include "control/trajectory.hpp"
 #include "firmware/config/board_config.hpp"
+#include "firmware/link_credentials.hpp"
 #include "firmware/link_protocol.hpp"
 #include "firmware/link_receiver.hpp"
 #include "hal/clock.hpp"
