@@ -347,8 +347,8 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
         if (io_.peers[k] != nullptr) kernel_drops += io_.peers[k]->kernelDrops();
     t.links.kernel_drops = static_cast<std::uint32_t>(kernel_drops);  // wraps like the others
     t.timing = loop_timing_;
-    t.timing.max_lateness = std::clamp<hal::Nanoseconds>(t.timing.max_lateness, 0,
-                                                         link::kMaxReportedAge);
+    t.timing.max_lateness =
+        std::clamp<hal::Nanoseconds>(t.timing.max_lateness, 0, link::kMaxReportedAge);
     t.timing.tick_count = status_.ticks;
     t.param_revision = tunables_.current().revision;
     const std::size_t size =
@@ -378,9 +378,8 @@ void LeaderCore::sendParamChanged(hal::Nanoseconds now) noexcept {
         m.old_value[k] = c.old_value[k];
         m.new_value[k] = c.new_value[k];
     }
-    const std::size_t size =
-        link::encode(m, ground_rx_.sign(stamp_.next(link::MessageType::kParamChanged, now)),
-                     buffer_);
+    const std::size_t size = link::encode(
+        m, ground_rx_.sign(stamp_.next(link::MessageType::kParamChanged, now)), buffer_);
     sendEncoded(*io_.ground, buffer_, size, ground_send_failures_);
 }
 

@@ -392,9 +392,9 @@ DecodeResult decodeImpl(std::span<const std::uint8_t> d, const std::uint64_t* ex
     }
     // The MAC before any payload field is read: a forged datagram is judged
     // on its tag alone, not on whether its numbers look plausible.
-    if (key != nullptr && !verifyMac(*key, d.first(mac_at),
-                                     std::span<const std::uint8_t, kMacBytes>(
-                                         d.data() + mac_at, kMacBytes))) {
+    if (key != nullptr &&
+        !verifyMac(*key, d.first(mac_at),
+                   std::span<const std::uint8_t, kMacBytes>(d.data() + mac_at, kMacBytes))) {
         res.status = DecodeStatus::kBadMac;
         return res;
     }

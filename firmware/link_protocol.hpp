@@ -159,9 +159,9 @@ struct FollowerLinkStatus {
     bool alive = false;
     std::uint32_t last_heard_age_ms = kNeverHeardMs;  // saturates below kNeverHeardMs
     hal::EscFault esc_fault = hal::EscFault::kNone;   // its last FollowerHealth's
-    bool params_confirmed = false;  // alive and runs the leader's current FollowerParams
-    std::uint32_t dropped = 0;          // the leader's end: read and not accepted
-    std::uint32_t unauthenticated = 0;  // of those: unauthenticated or bad MAC
+    bool params_confirmed = false;       // alive and runs the leader's current FollowerParams
+    std::uint32_t dropped = 0;           // the leader's end: read and not accepted
+    std::uint32_t unauthenticated = 0;   // of those: unauthenticated or bad MAC
     std::uint32_t follower_dropped = 0;  // the follower's end, as its FollowerHealth reports
     std::uint32_t send_failures = 0;     // the leader's sends to it that failed
 };

@@ -83,7 +83,7 @@ struct LinkCounters {
     std::uint32_t unauthenticated = 0;  // no auth fields and MAC (e.g. an older protocol's layout)
     std::uint32_t bad_mac = 0;          // the MAC did not verify: forged or wrongly keyed
     std::uint32_t sessions = 0;         // sessions of the peer adopted (1 + its reboots)
-    std::uint32_t strangers = 0;  // dropped by the link: from another address than the peer's
+    std::uint32_t strangers = 0;        // dropped by the link: from another address than the peer's
     // drain() calls that read hal::kMaxDatagramsPerTick datagrams and stopped there.
     std::uint32_t drains_at_bound = 0;
     // Decode rejections by reason, indexed by DecodeStatus (kOk stays 0).

@@ -34,6 +34,8 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -50,6 +52,7 @@
 #include "firmware/runtime/board_devices.hpp"
 #include "firmware/runtime/flight_runtime.hpp"
 #include "firmware/runtime/runtime_console.hpp"
+#include "firmware/tuning/status_report.hpp"
 #include "firmware/vehicle.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/serial_console.hpp"
@@ -389,6 +392,10 @@ int main(int argc, char** argv) {
 #else
         std::cerr << "\n";
 #endif
+        // Every link's counters by reason, for the journal (issue 15).
+        std::istringstream links(tuning::linkReport(vehicle));
+        for (std::string line; std::getline(links, line);)
+            std::cerr << "rigidlift-fw: " << line << "\n";
         if (r.log_write_error) {
             std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
             return kExitFailure;

@@ -87,7 +87,8 @@ class Scanner {
     // A basic ("), literal ('), or multi-line (""" or ''') string, from its
     // opening quote to past its closing one (or the end of the text).
     void string(char quote) noexcept {
-        const bool multi = i_ + 2 < text_.size() && text_[i_ + 1] == quote && text_[i_ + 2] == quote;
+        const bool multi =
+            i_ + 2 < text_.size() && text_[i_ + 1] == quote && text_[i_ + 2] == quote;
         i_ += multi ? 3 : 1;
         while (i_ < text_.size()) {
             const char c = text_[i_];

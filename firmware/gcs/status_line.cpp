@@ -58,13 +58,15 @@ std::string formatStatus(const GcsSnapshot& s) {
     const link::LinkCounterSummary& l = m.links;
     std::snprintf(buffer, sizeof buffer,
                   "\n  leader links: accepted %u dup %u ooo %u foreign %u malformed %u lost %u "
-                  "send-fail %u | loop: %llu ticks, %u misses, max late %lld us | params: "
+                  "send-fail %u stale %u replayed %u unauth %u bad-mac %u strangers %u | loop: "
+                  "%llu ticks, %u misses, max late %lld us | params: "
                   "revision %u | gcs: telemetry %u, rejected %u, mocap %llu (bad %llu), misses "
                   "%llu, max late %lld us",
                   l.accepted, l.duplicates, l.out_of_order, l.foreign, l.malformed, l.lost,
-                  l.send_failures, static_cast<unsigned long long>(m.timing.tick_count),
-                  m.timing.deadline_misses, static_cast<long long>(m.timing.max_lateness / 1000),
-                  m.param_revision, s.telemetry_accepted, s.telemetry_rejected,
+                  l.send_failures, l.stale, l.replayed, l.unauthenticated, l.bad_mac, l.strangers,
+                  static_cast<unsigned long long>(m.timing.tick_count), m.timing.deadline_misses,
+                  static_cast<long long>(m.timing.max_lateness / 1000), m.param_revision,
+                  s.telemetry_accepted, s.telemetry_rejected,
                   static_cast<unsigned long long>(s.mocap_frames),
                   static_cast<unsigned long long>(s.mocap_bad),
                   static_cast<unsigned long long>(s.gcs_deadline_misses),

@@ -101,8 +101,8 @@ void GroundStation::tick() noexcept {
         link::GroundCommand c;
         c.command = command_;
         c.command_sequence = command_sequence_;
-        size = link::encode(c, rx_.sign(stamp_.next(link::MessageType::kGroundCommand, now)),
-                            buffer_);
+        size =
+            link::encode(c, rx_.sign(stamp_.next(link::MessageType::kGroundCommand, now)), buffer_);
         if (size == 0 || !leader_.send(std::span<const std::uint8_t>(buffer_.data(), size)))
             ++send_failures_;
     }

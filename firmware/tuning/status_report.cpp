@@ -24,6 +24,18 @@ std::string failureText(std::uint8_t failures) {
 }
 
 // A pushed revision: the leader's salt (its boot session) in the high 16 bits.
+// Every receive counter of one link end, by reason (link_receiver.hpp).
+std::string linkCountersText(const link::LinkCounters& c) {
+    return std::to_string(c.accepted) + " accepted, " + std::to_string(c.lost) +
+           " lost; dropped: " + std::to_string(c.duplicates) + " duplicates, " +
+           std::to_string(c.out_of_order) + " out of order, " + std::to_string(c.stale) +
+           " stale, " + std::to_string(c.replayed) + " replayed, " +
+           std::to_string(c.unauthenticated) + " unauthenticated, " + std::to_string(c.bad_mac) +
+           " bad MAC, " + std::to_string(c.foreign) + " foreign, " + std::to_string(c.malformed) +
+           " malformed, " + std::to_string(c.strangers) + " from strangers; " +
+           std::to_string(c.sessions) + " sessions";
+}
+
 std::string pushedRevision(std::uint32_t r) {
     if ((r >> 16) == 0) return std::to_string(r);
     char text[48];
@@ -67,6 +79,9 @@ StatusSnapshot snapshotOf(const LeaderCore& leader) noexcept {
         out.esc_fault = f.health.esc_fault;
         out.commands_received = f.health.commands_received;
         const link::LinkCounters& c = leader.followerReceiver(k).counters();
+        out.link = c;
+        out.link_send_failures = leader.followerSendFailures(k);
+        out.follower_dropped = f.health.link_dropped;
         s.follower_link_accepted += c.accepted;
         s.follower_link_malformed += c.malformed;
         s.follower_link_lost += c.lost;
@@ -108,10 +123,12 @@ std::string formatStatus(const StatusSnapshot& s) {
                std::to_string(f.commands_received) + " commands received\n";
     }
     const link::LinkCounters& g = s.ground_link;
-    out += "ground link: " + std::to_string(g.accepted) + " accepted, " +
-           std::to_string(g.duplicates) + " duplicates, " + std::to_string(g.out_of_order) +
-           " out of order, " + std::to_string(g.foreign) + " foreign, " +
-           std::to_string(g.malformed) + " malformed, " + std::to_string(g.lost) + " lost\n";
+    out += "ground link: " + linkCountersText(g) + "\n";
+    for (int k = 0; k < s.follower_count; ++k)
+        out += "link to follower " + std::to_string(s.followers[k].id) + ": " +
+               linkCountersText(s.followers[k].link) + ", " +
+               std::to_string(s.followers[k].link_send_failures) + " send failures; its own end " +
+               std::to_string(s.followers[k].follower_dropped) + " dropped\n";
     out += "team links: " + std::to_string(s.follower_link_accepted) + " accepted, " +
            std::to_string(s.follower_link_malformed) + " malformed, " +
            std::to_string(s.follower_link_lost) + " lost\n";
@@ -134,6 +151,22 @@ std::string formatStatus(const StatusSnapshot& s) {
         out += ", not confirmed by follower " + std::to_string(s.unconfirmed_follower);
     if (s.tunables_rejected > 0)
         out += ", " + std::to_string(s.tunables_rejected) + " dropped (the team armed meanwhile)";
+    return out;
+}
+
+std::string linkReport(const Vehicle& vehicle) {
+    std::string out;
+    if (const LeaderCore* l = vehicle.leader()) {
+        out += "ground link: " + linkCountersText(l->groundReceiver().counters()) + ", " +
+               std::to_string(l->groundSendFailures()) + " send failures\n";
+        for (int k = 0; k < l->followerCount(); ++k)
+            out += "link to follower " + std::to_string(l->follower(k).id) + ": " +
+                   linkCountersText(l->followerReceiver(k).counters()) + ", " +
+                   std::to_string(l->followerSendFailures(k)) + " send failures\n";
+    } else if (const FollowerCore* f = vehicle.follower()) {
+        out += "leader link: " + linkCountersText(f->receiver().counters()) + ", " +
+               std::to_string(f->sendFailures()) + " send failures\n";
+    }
     return out;
 }
 

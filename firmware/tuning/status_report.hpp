@@ -9,16 +9,20 @@
 #include <string>
 
 #include "firmware/leader.hpp"
+#include "firmware/vehicle.hpp"
 
 namespace rigidlift::firmware::tuning {
 
 struct FollowerSnapshot {
     int id = 0;
-    bool heard = false;  // a health report ever arrived
-    bool params_confirmed = false;       // alive and runs the pushed revision
-    std::uint32_t params_revision = 0;   // the revision it reports
+    bool heard = false;                 // a health report ever arrived
+    bool params_confirmed = false;      // alive and runs the pushed revision
+    std::uint32_t params_revision = 0;  // the revision it reports
     hal::EscFault esc_fault = hal::EscFault::kNone;
     std::uint32_t commands_received = 0;
+    link::LinkCounters link{};             // the leader's receiving end of its link
+    std::uint32_t link_send_failures = 0;  // the leader's failed sends to it
+    std::uint32_t follower_dropped = 0;    // what it reports its own end dropped
 };
 
 // The runtime's loop timing (the lockstep simulator has none: `measured` false).
@@ -59,5 +63,10 @@ StatusSnapshot snapshotOf(const LeaderCore& leader) noexcept;
 
 // The status text: several lines, "\n"-separated, no OK.
 std::string formatStatus(const StatusSnapshot& s);
+
+// Every link of `vehicle`'s role, one line each, with all its receive
+// counters by reason and its failed sends (rigidlift-fw prints it at exit, so
+// the journal keeps it). Call it when the real-time thread has stopped.
+std::string linkReport(const Vehicle& vehicle);
 
 }  // namespace rigidlift::firmware::tuning

@@ -75,7 +75,8 @@ const BoardConfig& pairBoard() {
 // The largest team: a leader and seven followers (control::kMaxVehicles = 8),
 // so the tick signs seven FollowerCommands and verifies their health.
 const BoardConfig& ringBoard() {
-    static const BoardConfig board = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/tests/bench/ring-8.toml");
+    static const BoardConfig board =
+        loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/tests/bench/ring-8.toml");
     return board;
 }
 

@@ -62,9 +62,9 @@ DecodeResult decodeChecked(std::span<const std::uint8_t> b) {
 DecodeResult decodeChecked(std::span<const std::uint8_t> b, std::uint64_t hash) {
     const DecodeResult r = decodeUnverified(b, hash);
     if (r.ok())
-        CHECK_TEXT(decode(b, hash, testMacKey(r.header.sender_id, receiverOf(r.header.sender_id)))
-                       .ok(),
-                   "decodeUnverified accepts what the MAC check refuses");
+        CHECK_TEXT(
+            decode(b, hash, testMacKey(r.header.sender_id, receiverOf(r.header.sender_id))).ok(),
+            "decodeUnverified accepts what the MAC check refuses");
     return r;
 }
 
@@ -359,8 +359,8 @@ TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
 TEST_GROUP(LinkRoundTrip){};
 
 TEST(LinkRoundTrip, HeaderFieldsTravelExactly) {
-    const SendHeader h =
-        header(SendHeader{65535, 0xFFFFFFFFu, 0xFEDCBA9876543210ull, -42});  // a clock may be negative
+    const SendHeader h = header(
+        SendHeader{65535, 0xFFFFFFFFu, 0xFEDCBA9876543210ull, -42});  // a clock may be negative
     const DecodeResult r = decodeChecked(encoded(GroundCommand{1, Command::kArm}, h));
     CHECK(r.ok());
     CHECK_EQUAL(kProtocolVersion, r.header.version);

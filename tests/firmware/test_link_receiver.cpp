@@ -350,20 +350,27 @@ TEST(LinkReceiver, ARebootedSenderIsHeardOneRoundTripAfterItsBoot) {
     // not heard us yet: stale, but once 200 ms have passed without anything
     // accepted, it teaches what we echo.
     const std::uint64_t b_session = kPeerSession + 1;
-    CHECK(feed(r, command(0, {.sender_time = 2 * kSec, .echo = 0, .session = b_session,
-                              .echo_session = 0}),
-               t + 100 * kMs) == Verdict::kStale);
+    CHECK(
+        feed(r,
+             command(0,
+                     {.sender_time = 2 * kSec, .echo = 0, .session = b_session, .echo_session = 0}),
+             t + 100 * kMs) == Verdict::kStale);
     CHECK_EQUAL(kPeerSession, r.sign({}).auth.echo_session);  // 100 ms: not yet relearnt
-    CHECK(feed(r, command(1, {.sender_time = 2 * kSec + 300 * kMs, .echo = 0,
-                              .session = b_session, .echo_session = 0}),
+    CHECK(feed(r,
+               command(1, {.sender_time = 2 * kSec + 300 * kMs,
+                           .echo = 0,
+                           .session = b_session,
+                           .echo_session = 0}),
                t + 400 * kMs) == Verdict::kStale);
     const AuthFields echo = r.sign({}).auth;
     CHECK_EQUAL(b_session, echo.echo_session);
     CHECK_EQUAL(2 * kSec + 300 * kMs, echo.echo_timestamp);
     // B's next datagram echoes us: fresh, a session not retired: B is adopted
     // with sequence 2 as its baseline, nothing waits for 50000 to be passed.
-    CHECK(feed(r, command(2, {.sender_time = 2 * kSec + 301 * kMs, .echo = t + 400 * kMs,
-                              .session = b_session}),
+    CHECK(feed(r,
+               command(2, {.sender_time = 2 * kSec + 301 * kMs,
+                           .echo = t + 400 * kMs,
+                           .session = b_session}),
                t + 402 * kMs) == Verdict::kAccepted);
     CHECK_EQUAL(2u, r.counters().sessions);
     CHECK_EQUAL(b_session, r.peerSession());
@@ -373,8 +380,10 @@ TEST(LinkReceiver, ARebootedSenderIsHeardOneRoundTripAfterItsBoot) {
                t + 403 * kMs) == Verdict::kReplayed);
     CHECK(feed(r, last_of_a, t + 404 * kMs) == Verdict::kReplayed);
     CHECK_EQUAL(2u, r.counters().replayed);
-    CHECK(feed(r, command(3, {.sender_time = 2 * kSec + 302 * kMs, .echo = t + 400 * kMs,
-                              .session = b_session}),
+    CHECK(feed(r,
+               command(3, {.sender_time = 2 * kSec + 302 * kMs,
+                           .echo = t + 400 * kMs,
+                           .session = b_session}),
                t + 405 * kMs) == Verdict::kAccepted);
 }
 
@@ -384,8 +393,8 @@ TEST(LinkReceiver, AReplayCannotSpoilTheEchoWhileTheLinkIsUp) {
     CHECK(feed(r, command(1, {.sender_time = 5 * kSec, .echo = t}), t) == Verdict::kAccepted);
     // An authentic datagram of an older boot of the peer (not retired: we
     // never accepted it in this boot of ours), replayed at 1 kHz.
-    const Bytes old_boot = command(9, {.sender_time = 1, .echo = 0, .session = 0xB007,
-                                       .echo_session = 0});
+    const Bytes old_boot =
+        command(9, {.sender_time = 1, .echo = 0, .session = 0xB007, .echo_session = 0});
     for (int k = 1; k <= 50; ++k) CHECK(feed(r, old_boot, t + k * kMs / 10) == Verdict::kStale);
     CHECK_EQUAL(kPeerSession, r.sign({}).auth.echo_session);  // accepted 5 ms ago: locked
     // After 200 ms without an accepted datagram the echo is learnt again from
@@ -393,8 +402,7 @@ TEST(LinkReceiver, AReplayCannotSpoilTheEchoWhileTheLinkIsUp) {
     // datagram sets it back (newest timestamp of the newest session heard).
     CHECK(feed(r, old_boot, t + 300 * kMs) == Verdict::kStale);
     CHECK_EQUAL(0xB007u, r.sign({}).auth.echo_session);
-    CHECK(feed(r, command(2, {.sender_time = 5 * kSec + 301 * kMs, .echo = 0,
-                              .echo_session = 0}),
+    CHECK(feed(r, command(2, {.sender_time = 5 * kSec + 301 * kMs, .echo = 0, .echo_session = 0}),
                t + 301 * kMs) == Verdict::kStale);
     CHECK_EQUAL(kPeerSession, r.sign({}).auth.echo_session);
     CHECK_EQUAL(5 * kSec + 301 * kMs, r.sign({}).auth.echo_timestamp);
@@ -590,7 +598,7 @@ TEST(LinkDrain, DroppedDatagramsCountTowardsTheBound) {
     CHECK_EQUAL(static_cast<std::uint64_t>(bound), p.b->counters().foreign);
     // Dropped by the socket before any decoding, and counted per link.
     CHECK_EQUAL(static_cast<std::uint32_t>(bound), rx.counters().strangers);
-    CHECK(tick(2 * kMs));                      // the 8 oversize
+    CHECK(tick(2 * kMs));  // the 8 oversize
     CHECK_EQUAL(static_cast<std::uint32_t>(bound),
                 rx.counters().rejectedFor(DecodeStatus::kTooLong));
     CHECK_FALSE(tick(3 * kMs));

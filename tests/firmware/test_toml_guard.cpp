@@ -23,7 +23,7 @@ TEST(TomlGuard, TheFuzzersInputIsFoundWhereItIs) {
     CHECK_EQUAL(3, later.line);
     CHECK_EQUAL(3, later.column);
     CHECK(findUnclosedTableHeader("[a.\"b\n\"]\n").found);  // a quoted part cannot span lines
-    CHECK(findUnclosedTableHeader("[vehicle").found);        // the end of the text
+    CHECK(findUnclosedTableHeader("[vehicle").found);       // the end of the text
 }
 
 TEST(TomlGuard, ValidTomlIsNeverRefused) {

@@ -17,8 +17,8 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/crc32c.hpp"
 #include "firmware/link_protocol.hpp"
-#include "fuzz_link_keys.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
+#include "fuzz_link_keys.hpp"
 #include "hal/host/world_wire.hpp"
 
 namespace lp = rigidlift::firmware::link;
