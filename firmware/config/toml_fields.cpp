@@ -65,12 +65,10 @@ std::string formatNumber(double v) {
 }  // namespace
 
 toml::table parseTomlText(std::string_view text, const std::string& source_name) {
-    // toml++ 3.3.0 does not survive this input (toml_guard.hpp): refused first.
-    const TomlTextProblem header = findUnclosedTableHeader(text);
+    // toml++ 3.3.0 does not survive some inputs (toml_guard.hpp): refused first.
+    const TomlTextProblem header = findMalformedTableHeader(text);
     if (header.found)
-        throw ConfigError(source_name, "",
-                          "TOML syntax error: table header not closed on its line (a header "
-                          "must be one line: [name])",
+        throw ConfigError(source_name, "", std::string("TOML syntax error: ") + header.reason,
                           header.line, header.column);
     try {
         return toml::parse(text, source_name);
