@@ -19,8 +19,8 @@ add_library(rigidlift_firmware STATIC
 )
 target_include_directories(rigidlift_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 # libsodium: the link's MAC (link_auth.cpp), BLAKE2b, which computes only.
-target_link_libraries(rigidlift_firmware PUBLIC rigidlift_base rigidlift_control rigidlift_hal
-                      PRIVATE PkgConfig::SODIUM)
+target_link_libraries(rigidlift_firmware PUBLIC rigidlift_base rigidlift_control rigidlift_hal)
+target_link_libraries(rigidlift_firmware PRIVATE PkgConfig::SODIUM)
 
 # config/: the team-file loader (toml++), the parameter table and the role
 # parameters built from it. Linked by the composition roots, never by the core.
