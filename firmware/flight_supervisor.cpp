@@ -61,12 +61,23 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
     if (mode_ == Mode::kLanding || mode_ == Mode::kFailsafe) {
         const control::ReferenceSample ref = descentReference(in.now, 0.0);
         const double height = in.position.z() - ground_height_;
-        if (in.health.mocap_fresh) {
+        const double elapsed = base::toSeconds(in.now - descent_started_);
+        const double fall = descent_start_.z() - ground_height_;
+        if (!in.health.mocap_fresh) {
+            went_open_loop_ = true;
+            // The reference is on the ground: so may the team be (the open
+            // loop descends no faster than land_speed after its ramp).
+            if (elapsed >= fall / params_.land_speed) open_loop_latched_ = true;
+        } else if (went_open_loop_) {
+            // The returning fix: on the ground, open loop to the end; in the
+            // air the loop is closed again from here.
+            if (height < kLandedHeight) open_loop_latched_ = true;
+            went_open_loop_ = false;
+        }
+        if (in.health.mocap_fresh && !open_loop_latched_) {
             low = ref.velocity.z() == 0.0 && height < kLandedHeight &&
                   std::abs(in.vertical_velocity) < kLandedSpeed;
         } else {
-            const double elapsed = base::toSeconds(in.now - descent_started_);
-            const double fall = descent_start_.z() - ground_height_;
             low = elapsed > fall / params_.land_speed + kOpenLoopMargin;
         }
     }
@@ -102,10 +113,14 @@ void FlightSupervisor::enter(Mode next, const SupervisorInput& in) noexcept {
             if (previous != Mode::kLanding && previous != Mode::kFailsafe) {
                 descent_start_ = in.position;
                 descent_started_ = in.now;
+                went_open_loop_ = false;
+                open_loop_latched_ = false;
             }
             low_since_ = -1;
             break;
         case Mode::kDisarmed:
+            went_open_loop_ = false;
+            open_loop_latched_ = false;
             break;
     }
 }

@@ -13,7 +13,14 @@
 //     the descent began, at land_speed, to the ground height measured at
 //     arming, yaw held;
 //   - the open-loop descent without motion capture: accelerate down at
-//     0.5 m/s^2 until land_speed is reached, then hover thrust;
+//     0.5 m/s^2 until land_speed is reached, then hover thrust. It stays open
+//     loop until landed (the timer above) once the team may be on the ground:
+//     motion capture still lost when the descent reference reached the ground
+//     (fall / land_speed), or a returning fix within 5 cm of the ground. A
+//     fix returning after such a touch-down must not fly the team again: the
+//     position loop's state is from before the loss (it measured the hover
+//     height), and closing the loop on the ground lifted it (issue 15,
+//     mocap-loss-3s). Earlier, in the air, the descent resumes closed loop;
 //   - the kill latch the followers are told about.
 #pragma once
 
@@ -54,6 +61,9 @@ class FlightSupervisor {
     bool landed() const noexcept { return landed_; }
     // The last step entered flying (the controllers reset for take-off).
     bool tookOff() const noexcept { return took_off_; }
+    // The descent flies open loop though motion capture may be fresh (see the
+    // header): the position controller must not close the loop.
+    bool openLoopLatched() const noexcept { return open_loop_latched_; }
     // A kill was commanded and not yet cleared by arming again.
     bool killLatched() const noexcept { return kill_latched_; }
     double groundHeight() const noexcept { return ground_height_; }
@@ -73,7 +83,9 @@ class FlightSupervisor {
     bool landed_ = false;
     bool took_off_ = false;
     bool kill_latched_ = false;
-    double ground_height_ = 0.0;  // z of C resting on the ground, from mocap at arming
+    bool went_open_loop_ = false;     // this descent has flown without motion capture
+    bool open_loop_latched_ = false;  // ... and may be on the ground: open loop to the end
+    double ground_height_ = 0.0;      // z of C resting on the ground, from mocap at arming
     control::Vec3 descent_start_ = control::Vec3::Zero();
     hal::Nanoseconds descent_started_ = 0;
     hal::Nanoseconds low_since_ = -1;

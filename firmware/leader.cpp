@@ -226,7 +226,8 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
                             : supervisor_.descentReference(now, status_.reference.yaw);
     control::TeamPositionInput p;
     p.reference = status_.reference;
-    p.mocap_fresh = status_.mocap_fresh;
+    // A descent that may have touched down open loop stays open loop (flight_supervisor.hpp).
+    p.mocap_fresh = status_.mocap_fresh && !supervisor_.openLoopLatched();
     p.measured_position = status_.position;
     p.output_saturated = status_.any_saturated;
     p.open_loop_descent_acceleration = supervisor_.openLoopDescentAcceleration(now);

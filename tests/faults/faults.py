@@ -13,6 +13,11 @@ times each (default 3), one at a time. Writes DIR/faults.json and, with
 --table, the Markdown table of docs/faults.md. Exit 0 when every entry
 passed, 1 when one failed, 2 on bad input; a live entry that cannot run
 (no CAP_NET_RAW) is skipped with a message and counts as neither.
+
+An entry whose header has `# known_failure: REASON (issue N)` is an expected
+failure, strictly: it is still flown and checked, the table says
+"FAIL (known: REASON)" and it does not fail the run; but if it passes, the
+run fails ("pass, UNEXPECTED"), so the list of known failures stays true.
 """
 import argparse
 import concurrent.futures
@@ -411,14 +416,24 @@ def outcome_text(result):
 # ---------------------------------------------------------------- table
 
 
+def verdict_of(r):
+    """(table cell, fails the run): known failures are strict expected failures."""
+    if r.get("skipped"):
+        return "skipped: " + r["skipped"], False
+    known = r.get("known_failure")
+    if known:
+        if r["passed"]:
+            return (f"**pass, UNEXPECTED** (marked known failure: {known}; remove the "
+                    "marker)"), True
+        return f"**FAIL** (known: {known})", False
+    return ("**pass**", False) if r["passed"] else ("**FAIL**", True)
+
+
 def table(results):
     lines = ["| entry | fault | what was injected | what happened | criterion | result |",
              "|---|---|---|---|---|---|"]
     for r in results:
-        if r.get("skipped"):
-            verdict = "skipped: " + r["skipped"]
-        else:
-            verdict = "**pass**" if r["passed"] else "**FAIL**"
+        verdict = verdict_of(r)[0].replace("|", "\\|")
         what = r.get("outcome") or outcome_text(r)
         cell = lambda s: s.replace("|", "\\|").replace("\\\\|", "\\|")
         lines.append(f"| `{r['entry']}` ([file]({os.path.relpath(os.path.join(ROOT, r['file']), os.path.join(ROOT, 'docs'))})) "
@@ -509,7 +524,8 @@ def main(argv):
         sim = os.path.join(a.bin, "rigidlift-sim")
         if shutil.which(sim) is None:
             raise BadInput(f"{sim}: not built (cmake --preset release && cmake --build "
-                           "--preset release --target rigidlift-sim rigidlift-fw rigidlift-gcs)")
+                           "--preset release --target rigidlift-sim rigidlift-fw rigidlift-gcs "
+                           "rigidlift-keygen)")
         if a.jobs < 1 or a.jobs > 2:
             raise BadInput("--jobs: 1 or 2 (the suite's CI budget is two cores)")
     except BadInput as e:
@@ -527,8 +543,10 @@ def main(argv):
                     t0 = time.monotonic()
                     r = run_lockstep_entry(h, pool, sim, a.out)
                     r["outcome"] = outcome_text(r)
+                    if "known_failure" in h:
+                        r["known_failure"] = h["known_failure"]
                     results.append(r)
-                    print(f"faults: {h['entry']}: {'pass' if r['passed'] else 'FAIL'} "
+                    print(f"faults: {h['entry']}: {verdict_of(r)[0].replace('**', '')} "
                           f"({time.monotonic() - t0:.0f} s)\n  {r['outcome']}", flush=True)
                     for f in r["failures"][:5]:
                         print(f"  {f}", flush=True)
@@ -540,9 +558,10 @@ def main(argv):
                     continue
                 t0 = time.monotonic()
                 r = live_faults.run_entry(h, a.bin, a.out, a.live_runs)
+                if "known_failure" in h:
+                    r["known_failure"] = h["known_failure"]
                 results.append(r)
-                verdict = ("skipped: " + r["skipped"]) if r.get("skipped") else \
-                    ("pass" if r["passed"] else "FAIL")
+                verdict = verdict_of(r)[0].replace("**", "")
                 print(f"faults: {h['entry']}: {verdict} ({time.monotonic() - t0:.0f} s)\n"
                       f"  {r['outcome']}", flush=True)
                 for f in r["failures"]:
@@ -555,9 +574,12 @@ def main(argv):
         json.dump(slim, f, indent=1)
     if a.table:
         write_doc(a.table, results, "")
-    failed = [r["entry"] for r in results if not r.get("skipped") and not r["passed"]]
+    failed = [r["entry"] for r in results if verdict_of(r)[1]]
+    known = [r["entry"] for r in results if r.get("known_failure") and not r.get("skipped")
+             and not r["passed"]]
     print(f"faults: {len(results)} entries, {len(failed)} failed"
-          f"{': ' + ', '.join(failed) if failed else ''} ({time.monotonic() - t_start:.0f} s)")
+          f"{': ' + ', '.join(failed) if failed else ''}, {len(known)} known failures"
+          f"{': ' + ', '.join(known) if known else ''} ({time.monotonic() - t_start:.0f} s)")
     return 1 if failed else 0
 
 

@@ -2,7 +2,9 @@
 processes over real UDP on loopback in real time, started as the live tests
 start them (tests/live/live_team.hpp: `rigidlift-sim --serve`, one
 `rigidlift-fw --hal host --world` per vehicle, `rigidlift-gcs --scenario
---mocap world`), one run at a time.
+--mocap world`; every rigidlift-fw and rigidlift-gcs with --key-file
+OUT/team.key, a throw-away team key written by rigidlift-keygen for the run),
+one run at a time.
 
 follower_kill: SIGKILL to a follower's process in the hover; the leader's
 failsafe, from its flight.csv (as tests/live/test_process_death.cpp).
@@ -60,6 +62,10 @@ class Team:
     def world(self):
         return f"127.0.0.1:{self.port}"
 
+    def key_file(self):
+        """This run's throw-away team key (every rigidlift-fw's and the gcs's --key-file)."""
+        return os.path.join(self.out, "team.key")
+
     def spawn(self, name, args):
         log = open(os.path.join(self.out, name + ".out"), "w")
         self.procs[name] = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=log,
@@ -67,16 +73,21 @@ class Team:
 
     def start(self):
         b = lambda n: os.path.join(self.bin, n)
+        # As LiveTeam: a new key per run, mode 0600 (rigidlift-keygen's); the
+        # protocol-5 link refuses to start without one.
+        subprocess.run([b("rigidlift-keygen"), self.key_file()], check=True,
+                       stdout=subprocess.DEVNULL)
         self.spawn("world", [b("rigidlift-sim"), "--serve", "--board", self.board, "--scenario",
                              self.scenario, "--port", str(self.port), "--out", self.out])
         for vid in self.ids:
             self.spawn(f"vehicle-{vid}", [b("rigidlift-fw"), "--board", self.board, "--vehicle",
                                           str(vid), "--hal", "host", "--world", self.world(),
-                                          "--log", os.path.join(self.out, f"vehicle-{vid}")])
+                                          "--key-file", self.key_file(), "--log", os.path.join(self.out, f"vehicle-{vid}")])
         time.sleep(0.5)  # every process binds its sockets before the clock starts
         self.gcs_start_ns = now_ns()
         self.spawn("gcs", [b("rigidlift-gcs"), "--board", self.board, "--scenario", self.scenario,
-                           "--world", self.world(), "--mocap", "world", "--status-period",
+                           "--world", self.world(), "--key-file", self.key_file(),
+                           "--mocap", "world", "--status-period",
                            str(STATUS_PERIOD)])
 
     def at(self, seconds):

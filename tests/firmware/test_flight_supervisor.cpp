@@ -156,6 +156,72 @@ TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeco
     DOUBLES_EQUAL(6.0, t, 0.03);
 }
 
+// mocap-loss-3s (issue 15): 3 s without motion capture from the hover; the
+// open-loop descent touches down (0.6 m at 0.3 m/s after a 0.6 s ramp: 2.3 s)
+// before the frames return. The returning fix must not close the loop on the
+// ground (the position loop's state is from before the loss and lifted the
+// team 0.35 m in every seed): the descent stays open loop and the landing is
+// the timer's, 2 s + 3 s + 1 s from the failsafe, whatever the stale velocity
+// estimate says.
+TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop) {
+    Rig r;
+    r.flyAt(0.65);  // ground 0.05: a 0.6 m fall
+    r.in.health.mocap_fresh = false;
+    const hal::Nanoseconds start = r.in.now;
+    r.step();
+    CHECK(r.sup.mode() == Mode::kFailsafe);
+    while (r.in.now - start < 29 * kSecond / 10) r.step();
+    CHECK(r.sup.openLoopLatched());  // the reference reached the ground at 2 s
+    r.in.health.mocap_fresh = true;  // back at 2.9 s: on the ground
+    r.in.position.z() = 0.05;
+    r.in.vertical_velocity = 0.5;  // the position loop's 3 s old state, not slow
+    while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
+        r.step();
+        CHECK(r.sup.openLoopLatched());
+    }
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    DOUBLES_EQUAL(6.0, base::toSeconds(r.in.now - start), 0.03);
+}
+
+// mocap-loss-0.3s: frames back in the air (0.2 s into the descent, still at
+// the hover's height): the descent closes the loop again and lands on the
+// measured test (reference on the ground at 2 s, then 1 s low and slow).
+TEST(FlightSupervisor, AFixReturningInTheAirResumesTheClosedLoopDescent) {
+    Rig r;
+    r.flyAt(0.65);
+    r.in.health.mocap_fresh = false;
+    const hal::Nanoseconds start = r.in.now;
+    r.step();
+    while (r.in.now - start < kSecond / 5) r.step();
+    r.in.health.mocap_fresh = true;
+    r.step();
+    CHECK_FALSE(r.sup.openLoopLatched());
+    r.in.position.z() = 0.06;  // on the ground, slow
+    r.in.vertical_velocity = 0.0;
+    while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
+        r.step();
+        CHECK_FALSE(r.sup.openLoopLatched());
+    }
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    DOUBLES_EQUAL(3.0, base::toSeconds(r.in.now - start), 0.03);
+}
+
+// A fix returning early but within 5 cm of the ground (a faster fall than
+// planned): on the ground, so open loop to the end as well.
+TEST(FlightSupervisor, AFixReturningOnTheGroundBeforeTheFallTimeLatchesOpenLoop) {
+    Rig r;
+    r.flyAt(0.65);
+    r.in.health.mocap_fresh = false;
+    const hal::Nanoseconds start = r.in.now;
+    r.step();
+    while (r.in.now - start < kSecond) r.step();
+    CHECK_FALSE(r.sup.openLoopLatched());
+    r.in.health.mocap_fresh = true;
+    r.in.position.z() = 0.08;  // 3 cm above the ground
+    r.step();
+    CHECK(r.sup.openLoopLatched());
+}
+
 TEST(FlightSupervisor, OpenLoopDescentAcceleratesUntilLandSpeedThenHolds) {
     Rig r;
     r.flyAt(1.0);
