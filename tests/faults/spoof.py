@@ -12,8 +12,12 @@ address (hal/linux/udp_link), cannot tell them from the ground station's:
 forged references, a forged kill, and the genuine arm replayed byte for byte.
 
 The forgeries keep the captured header's team hash and fix the CRC-32C
-(every byte before the last four); they cannot fix an authentication tag,
-which is what protocol version 5 adds. Both sockets need CAP_NET_RAW.
+(every byte before the last four); they cannot fix the MAC, which is what
+protocol version 5 adds: a forgery keeps the captured auth fields and MAC
+(version 5's shape, a forged MAC), and the forged kill is also sent in
+version 4's layout (no auth fields and MAC, flags and auth_tag_length 0,
+the current version byte), what an attacker who knows only the old protocol
+sends. Both sockets need CAP_NET_RAW.
 """
 import socket
 import struct
@@ -27,6 +31,7 @@ COMMAND_ARM, COMMAND_KILL = 1, 5
 REF_Z = HEADER + 40 + 16  # GroundToLeader ref_position z, f64
 COMMAND_SEQUENCE, COMMAND = HEADER + 0, HEADER + 4  # GroundCommand
 SEQUENCE, TIMESTAMP = 12, 24  # header u32, i64
+FLAGS, AUTH_TAG_LENGTH, PAYLOAD_LENGTH = 6, 7, 10  # header u8, u8, u16
 ETH_P_IP = 0x0800
 PACKET_OUTGOING = 4
 LOOPBACK = "127.0.0.1"
@@ -189,11 +194,24 @@ class Sniffer:
         d[COMMAND] = COMMAND_KILL
         return with_crc(d)
 
+    def forged_kill_v4(self, k):
+        """forged_kill(k) in version 4's layout: the payload then the CRC, no
+        auth fields or MAC, flags and auth_tag_length 0."""
+        d = self.forged_kill(k)
+        payload = struct.unpack_from("<H", d, PAYLOAD_LENGTH)[0]
+        old = bytearray(d[:HEADER + payload] + b"\0\0\0\0")
+        old[FLAGS] = 0
+        old[AUTH_TAG_LENGTH] = 0
+        return with_crc(old)
+
     def forge_kill(self, count):
+        """`count` forged kills, each in version 5's shape (a forged MAC) and
+        in version 4's layout: 2 * count datagrams."""
         for k in range(count):  # repeated as the ground station repeats a command
             self.send(self.forged_kill(k))
+            self.send(self.forged_kill_v4(k))
             time.sleep(0.02)
-        return count
+        return 2 * count
 
     def replay_arm(self, count):
         if self.arm is None:

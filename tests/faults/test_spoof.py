@@ -13,10 +13,11 @@ import spoof
 
 
 def genuine(kind, seq, payload):
-    """A datagram as PROTOCOL.md lays it out (version 4: no tag), sender 0."""
-    head = struct.pack("<4sBBBBHHIQq", b"RLNK", 4, kind, 0, 0, 0, len(payload), seq,
+    """A datagram as PROTOCOL.md lays it out (version 5: flags bit 0, 24 bytes of
+    auth fields and a 16-byte MAC, here arbitrary, before the CRC), sender 0."""
+    head = struct.pack("<4sBBBBHHIQq", b"RLNK", 5, kind, 1, 40, 0, len(payload), seq,
                        0x1122334455667788, 123_000_000)
-    return spoof.with_crc(head + payload + b"\0\0\0\0")
+    return spoof.with_crc(head + payload + bytes(range(1, 41)) + b"\0\0\0\0")
 
 
 def main():
@@ -54,6 +55,12 @@ def main():
         assert struct.unpack_from("<I", kill, spoof.COMMAND_SEQUENCE)[0] == 141
         assert struct.unpack_from("<I", kill, spoof.SEQUENCE)[0] == 107
         assert kill[16:24] == arm[16:24]  # the team hash kept
+        old = sniffer.forged_kill_v4(0)
+        assert kill[-44:-4] == arm[-44:-4]  # the captured auth fields and MAC kept
+        assert spoof.crc_ok(old) and old[:6] == kill[:6] and old[8:spoof.HEADER + 5] == \
+            kill[8:spoof.HEADER + 5]
+        assert old[spoof.FLAGS] == 0 and old[spoof.AUTH_TAG_LENGTH] == 0
+        assert len(old) == spoof.HEADER + 5 + 4 and old[spoof.HEADER + 4] == spoof.COMMAND_KILL
         sniffer.send(kill)
         got, source = leader.recvfrom(512)
         assert got == kill and source == gcs.getsockname(), (source, gcs.getsockname())
