@@ -393,8 +393,8 @@ int main(int argc, char** argv) {
         std::cerr << "\n";
 #endif
         // Every link's counters by reason, for the journal (issue 15).
-        std::istringstream links(tuning::linkReport(vehicle));
-        for (std::string line; std::getline(links, line);)
+        std::istringstream report(tuning::linkReport(vehicle));
+        for (std::string line; std::getline(report, line);)
             std::cerr << "rigidlift-fw: " << line << "\n";
         if (r.log_write_error) {
             std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
