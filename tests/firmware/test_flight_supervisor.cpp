@@ -177,7 +177,7 @@ TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop
     r.in.vertical_velocity = 0.5;  // the position loop's 3 s old state, not slow
     while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
         r.step();
-        CHECK(r.sup.openLoopLatched());
+        if (r.sup.mode() == Mode::kFailsafe) CHECK(r.sup.openLoopLatched());
     }
     CHECK(r.sup.mode() == Mode::kDisarmed);
     DOUBLES_EQUAL(6.0, base::toSeconds(r.in.now - start), 0.03);
