@@ -63,16 +63,23 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
         const double height = in.position.z() - ground_height_;
         const double elapsed = base::toSeconds(in.now - descent_started_);
         const double fall = descent_start_.z() - ground_height_;
+        const bool reference_down = elapsed >= fall / params_.land_speed;
         if (!in.health.mocap_fresh) {
-            went_open_loop_ = true;
+            // A stretch without frames that began in the air, while the
+            // reference still descended, has flown blind; one that began with
+            // the reference on the ground (a glitch at the end of a landing)
+            // has not, and the loop's state is fresh when the frames return.
+            if (!blind_) blind_in_air_ = !reference_down;
+            blind_ = true;
             // The reference is on the ground: so may the team be (the open
             // loop descends no faster than land_speed after its ramp).
-            if (elapsed >= fall / params_.land_speed) open_loop_latched_ = true;
-        } else if (went_open_loop_) {
-            // The returning fix: on the ground, open loop to the end; in the
-            // air the loop is closed again from here.
-            if (height < kLandedHeight) open_loop_latched_ = true;
-            went_open_loop_ = false;
+            if (blind_in_air_ && reference_down) open_loop_latched_ = true;
+        } else {
+            // The returning fix of a blind stretch: on the ground, open loop
+            // to the end; in the air the loop is closed again from here.
+            if (blind_ && blind_in_air_ && height < kLandedHeight) open_loop_latched_ = true;
+            blind_ = false;
+            blind_in_air_ = false;
         }
         if (in.health.mocap_fresh && !open_loop_latched_) {
             low = ref.velocity.z() == 0.0 && height < kLandedHeight &&
@@ -113,13 +120,13 @@ void FlightSupervisor::enter(Mode next, const SupervisorInput& in) noexcept {
             if (previous != Mode::kLanding && previous != Mode::kFailsafe) {
                 descent_start_ = in.position;
                 descent_started_ = in.now;
-                went_open_loop_ = false;
+                blind_ = blind_in_air_ = false;
                 open_loop_latched_ = false;
             }
             low_since_ = -1;
             break;
         case Mode::kDisarmed:
-            went_open_loop_ = false;
+            blind_ = blind_in_air_ = false;
             open_loop_latched_ = false;
             break;
     }

@@ -14,9 +14,12 @@
 //     arming, yaw held;
 //   - the open-loop descent without motion capture: accelerate down at
 //     0.5 m/s^2 until land_speed is reached, then hover thrust. It stays open
-//     loop until landed (the timer above) once the team may be on the ground:
-//     motion capture still lost when the descent reference reached the ground
-//     (fall / land_speed), or a returning fix within 5 cm of the ground. A
+//     loop until landed (the timer above) once the team may be on the ground
+//     after descending blind: motion capture, lost while the descent
+//     reference still descended, is still lost when it reaches the ground
+//     (fall / land_speed), or its returning fix is within 5 cm of the ground.
+//     (Frames lost with the reference already on the ground, a glitch at the
+//     end of a landing, leave the loop's state fresh: the loop closes again.) A
 //     fix returning after such a touch-down must not fly the team again: the
 //     position loop's state is from before the loss (it measured the hover
 //     height), and closing the loop on the ground lifted it (issue 15,
@@ -83,7 +86,8 @@ class FlightSupervisor {
     bool landed_ = false;
     bool took_off_ = false;
     bool kill_latched_ = false;
-    bool went_open_loop_ = false;     // this descent has flown without motion capture
+    bool blind_ = false;              // no motion capture since the last slot with it
+    bool blind_in_air_ = false;       // ... and it was lost with the reference still descending
     bool open_loop_latched_ = false;  // ... and may be on the ground: open loop to the end
     double ground_height_ = 0.0;      // z of C resting on the ground, from mocap at arming
     control::Vec3 descent_start_ = control::Vec3::Zero();

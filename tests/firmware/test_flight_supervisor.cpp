@@ -222,6 +222,37 @@ TEST(FlightSupervisor, AFixReturningOnTheGroundBeforeTheFallTimeLatchesOpenLoop)
     CHECK(r.sup.openLoopLatched());
 }
 
+// live-spoof run on a loaded VM: a commanded landing, the reference on the
+// ground, the team at 4 cm; the VM stalls 0.1 s and the frames go stale for a
+// slot: failsafe. The loop's state is fresh (the team did not descend blind):
+// the descent closes the loop again and lands on the measured test, and does
+// not sit open loop on the ground on a disturbance estimate taken in contact.
+TEST(FlightSupervisor, AGlitchWithTheReferenceOnTheGroundDoesNotLatchOpenLoop) {
+    Rig r;
+    r.flyAt(0.65);
+    r.command(GroundCommandKind::kLand);
+    const hal::Nanoseconds start = r.in.now;
+    CHECK(r.sup.mode() == Mode::kLanding);
+    r.in.position.z() = 0.09;  // 4 cm above the ground, closing in
+    r.in.vertical_velocity = 0.2;
+    while (r.in.now - start < 24 * kSecond / 10) r.step();
+    r.in.health.mocap_fresh = false;
+    r.step();
+    r.step();
+    CHECK(r.sup.mode() == Mode::kFailsafe);
+    CHECK_FALSE(r.sup.openLoopLatched());
+    r.in.health.mocap_fresh = true;
+    r.in.vertical_velocity = 0.0;
+    const hal::Nanoseconds back = r.in.now;
+    while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
+        r.step();
+        CHECK_FALSE(r.sup.openLoopLatched());
+    }
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    // 1 s low and slow from the frames' return.
+    DOUBLES_EQUAL(1.0, base::toSeconds(r.in.now - back), 0.03);
+}
+
 TEST(FlightSupervisor, OpenLoopDescentAcceleratesUntilLandSpeedThenHolds) {
     Rig r;
     r.flyAt(1.0);
