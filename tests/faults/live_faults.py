@@ -32,6 +32,7 @@ STATUS_PERIOD = 0.2  # s, the ground station's status lines (leader counters)
 # counter of the status line's "leader links:" part but these (the integrator
 # adds the authentication's counters there; they count as rejections here).
 NOT_REJECTIONS = {"accepted", "lost", "send-fail"}
+PORT_SPAN = 100 * (8 + 2)  # firmware/config/network_config.hpp: kPortBlock x (kMaxVehicles + 2)
 
 
 def now_ns():
@@ -214,7 +215,10 @@ def counted(samples, t_from, t_to):
 
 def spoof_flight(team, args):
     fails = []
-    sniffer = spoof.Sniffer()  # before the ground station starts: its first arm is captured
+    # Before the ground station starts: its first arm is captured. Only this
+    # team's ports: the world's port and the blocks above it (kPortBlock 100
+    # each for up to kMaxVehicles + 2 owners, network_config.hpp).
+    sniffer = spoof.Sniffer(port_range=(team.port, team.port + PORT_SPAN))
     team.start()
     sent = {}
     marks = {}

@@ -104,7 +104,12 @@ def ipv4_udp(src, sport, dst, dport, payload):
 class Sniffer:
     """The ground station's datagrams to the leader, as they cross lo."""
 
-    def __init__(self):
+    def __init__(self, port_range=None):
+        # [lo, hi): the ports of this team's links (rigidlift-fw --world moves
+        # every port into blocks above the world's port). Other teams on the
+        # same loopback (another live test on this machine) are not captured:
+        # their ground station's ports would send the forgeries to their leader.
+        self.port_range = port_range
         self.sock = socket.socket(socket.AF_PACKET, socket.SOCK_DGRAM, socket.htons(ETH_P_IP))
         self.sock.bind(("lo", ETH_P_IP))
         self.sock.settimeout(0.1)
@@ -135,6 +140,9 @@ class Sniffer:
             if pkt[9] != socket.IPPROTO_UDP or len(pkt) < ihl + 8 + HEADER + 4:
                 continue
             sport, dport = struct.unpack_from("!HH", pkt, ihl)
+            if self.port_range and not all(self.port_range[0] <= p < self.port_range[1]
+                                           for p in (sport, dport)):
+                continue
             d = pkt[ihl + 8:]
             if d[:4] != MAGIC or struct.unpack_from("<H", d, 8)[0] != 0 or d in self.own:
                 continue
