@@ -2,7 +2,9 @@
 processes over real UDP on loopback in real time, started as the live tests
 start them (tests/live/live_team.hpp: `rigidlift-sim --serve`, one
 `rigidlift-fw --hal host --world` per vehicle, `rigidlift-gcs --scenario
---mocap world`), one run at a time.
+--mocap world`; every rigidlift-fw and rigidlift-gcs with --key-file
+OUT/team.key, a throw-away team key written by rigidlift-keygen for the run),
+one run at a time.
 
 follower_kill: SIGKILL to a follower's process in the hover; the leader's
 failsafe, from its flight.csv (as tests/live/test_process_death.cpp).
@@ -30,6 +32,7 @@ STATUS_PERIOD = 0.2  # s, the ground station's status lines (leader counters)
 # counter of the status line's "leader links:" part but these (the integrator
 # adds the authentication's counters there; they count as rejections here).
 NOT_REJECTIONS = {"accepted", "lost", "send-fail"}
+PORT_SPAN = 100 * (8 + 2)  # firmware/config/network_config.hpp: kPortBlock x (kMaxVehicles + 2)
 
 
 def now_ns():
@@ -60,6 +63,10 @@ class Team:
     def world(self):
         return f"127.0.0.1:{self.port}"
 
+    def key_file(self):
+        """This run's throw-away team key (every rigidlift-fw's and the gcs's --key-file)."""
+        return os.path.join(self.out, "team.key")
+
     def spawn(self, name, args):
         log = open(os.path.join(self.out, name + ".out"), "w")
         self.procs[name] = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=log,
@@ -67,16 +74,21 @@ class Team:
 
     def start(self):
         b = lambda n: os.path.join(self.bin, n)
+        # As LiveTeam: a new key per run, mode 0600 (rigidlift-keygen's); the
+        # protocol-5 link refuses to start without one.
+        subprocess.run([b("rigidlift-keygen"), self.key_file()], check=True,
+                       stdout=subprocess.DEVNULL)
         self.spawn("world", [b("rigidlift-sim"), "--serve", "--board", self.board, "--scenario",
                              self.scenario, "--port", str(self.port), "--out", self.out])
         for vid in self.ids:
             self.spawn(f"vehicle-{vid}", [b("rigidlift-fw"), "--board", self.board, "--vehicle",
                                           str(vid), "--hal", "host", "--world", self.world(),
-                                          "--log", os.path.join(self.out, f"vehicle-{vid}")])
+                                          "--key-file", self.key_file(), "--log", os.path.join(self.out, f"vehicle-{vid}")])
         time.sleep(0.5)  # every process binds its sockets before the clock starts
         self.gcs_start_ns = now_ns()
         self.spawn("gcs", [b("rigidlift-gcs"), "--board", self.board, "--scenario", self.scenario,
-                           "--world", self.world(), "--mocap", "world", "--status-period",
+                           "--world", self.world(), "--key-file", self.key_file(),
+                           "--mocap", "world", "--status-period",
                            str(STATUS_PERIOD)])
 
     def at(self, seconds):
@@ -203,7 +215,10 @@ def counted(samples, t_from, t_to):
 
 def spoof_flight(team, args):
     fails = []
-    sniffer = spoof.Sniffer()  # before the ground station starts: its first arm is captured
+    # Before the ground station starts: its first arm is captured. Only this
+    # team's ports: the world's port and the blocks above it (kPortBlock 100
+    # each for up to kMaxVehicles + 2 owners, network_config.hpp).
+    sniffer = spoof.Sniffer(port_range=(team.port, team.port + PORT_SPAN))
     team.start()
     sent = {}
     marks = {}
