@@ -16,14 +16,8 @@ GroundStation::GroundStation(const BoardConfig& config, const control::Trajector
       start_(start),
       team_hash_(link::teamFileHash(config.text)),
       stamp_(link::kGroundStationId, team_hash_),
-      rx_([&] {
-          link::ReceiverConfig c;
-          c.peer_id = static_cast<std::uint16_t>(config.vehicles[config.leader_index].id);
-          c.own_id = link::kGroundStationId;
-          c.team_hash = team_hash_;
-          c.credentials = credentials;
-          return c;
-      }()) {}
+      rx_(linkConfig(team_hash_, credentials, link::kGroundStationId,
+                     static_cast<std::uint16_t>(config.vehicles[config.leader_index].id))) {}
 
 void GroundStation::command(link::Command c) noexcept {
     command_ = c;

@@ -82,8 +82,8 @@ const BoardConfig& ringBoard() {
 
 // Google Benchmark's own CPU time of the tick: the timer is paused around
 // everything else (its Pause/Resume pair costs what BM_PauseResumeOnly shows).
-void BM_LeaderTickInFlightUdp(benchmark::State& state) {
-    const std::unique_ptr<sil::UdpTeam> team = flyingTeam(state, pairBoard());
+void leaderTickLoop(benchmark::State& state, const BoardConfig& board) {
+    const std::unique_ptr<sil::UdpTeam> team = flyingTeam(state, board);
     if (!team) return;
     const std::uint64_t before = team->follower(0).status().commands_received;
     for (auto _ : state) {
@@ -94,21 +94,16 @@ void BM_LeaderTickInFlightUdp(benchmark::State& state) {
     }
     checkFlight(state, *team, before, static_cast<std::int64_t>(state.iterations()));
 }
+
+void BM_LeaderTickInFlightUdp(benchmark::State& state) {
+    leaderTickLoop(state, pairBoard());
+}
 BENCHMARK(BM_LeaderTickInFlightUdp)->Unit(benchmark::kMicrosecond);
 
 // The same with eight vehicles (issue 15: the whole tick, every
 // FollowerCommand signed, under 20 us warm).
 void BM_LeaderTickInFlightUdp8(benchmark::State& state) {
-    const std::unique_ptr<sil::UdpTeam> team = flyingTeam(state, ringBoard());
-    if (!team) return;
-    const std::uint64_t before = team->follower(0).status().commands_received;
-    for (auto _ : state) {
-        team->tickLeader();
-        state.PauseTiming();
-        team->stepOthers();
-        state.ResumeTiming();
-    }
-    checkFlight(state, *team, before, static_cast<std::int64_t>(state.iterations()));
+    leaderTickLoop(state, ringBoard());
 }
 BENCHMARK(BM_LeaderTickInFlightUdp8)->Unit(benchmark::kMicrosecond);
 

@@ -101,11 +101,8 @@ Params withTestCredentials(Params p, std::uint64_t session) {
 struct FakePeer {
     FakePeer(const firmware::TeamIdentity& team, std::uint16_t own_id, std::uint16_t role_id,
              std::uint64_t session)
-        : stamp(own_id, team.team_hash), rx([&] {
-              firmware::TeamIdentity t = team;
-              t.credentials = testCredentials(session);
-              return firmware::linkConfig(t, own_id, role_id);
-          }()) {}
+        : stamp(own_id, team.team_hash),
+          rx(firmware::linkConfig(team.team_hash, testCredentials(session), own_id, role_id)) {}
     firmware::link::SenderStamp stamp;
     firmware::link::LinkReceiver rx;
 };
