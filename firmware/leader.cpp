@@ -105,6 +105,7 @@ void LeaderCore::tick() noexcept {
     attitudeAndAllocation();
     actuate(now);
     if (base::inSlowSlot(status_.ticks, kParamPushSlot)) pushFollowerParams(now);
+    if (io_.peer_batch != nullptr) io_.peer_batch->flush();
     if (base::inSlowSlot(status_.ticks, 5)) sendTelemetry(now);
     ++status_.ticks;
 }
@@ -118,6 +119,9 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
         return n;
     };
     const std::uint32_t drains_at_bound_before = drains_at_bound();
+    // The batch's one read is bounded as the drains are: stopping at its
+    // bound makes this a tick at the bound too.
+    const bool batch_at_bound = io_.peer_batch != nullptr && io_.peer_batch->poll();
     if (io_.ground != nullptr) {
         link::drain(*io_.ground, ground_rx_, buffer_, now, [&](const link::DecodeResult& d) {
             if (const auto* g = d.get<link::GroundToLeader>()) {
@@ -150,7 +154,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
             }
         });
     }
-    if (drains_at_bound() != drains_at_bound_before) ++drain_bound_ticks_;
+    if (batch_at_bound || drains_at_bound() != drains_at_bound_before) ++drain_bound_ticks_;
     // Judged by our own clock: how long since each follower was last heard.
     const hal::Nanoseconds follower_timeout = tunables_.current().follower_timeout;
     bool ok = true;
@@ -301,6 +305,13 @@ void LeaderCore::pushFollowerParams(hal::Nanoseconds now) noexcept {
     }
 }
 
+std::uint32_t LeaderCore::followerSendFailures(int k) const noexcept {
+    const std::uint64_t deferred =
+        io_.peers[k] != nullptr ? io_.peers[k]->deferredSendFailures() : 0;
+    return follower_send_failures_[k] +
+           static_cast<std::uint32_t>(deferred);  // wraps like the others
+}
+
 void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     if (io_.ground == nullptr) return;
     link::Telemetry t;
@@ -327,7 +338,7 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
         s.dropped = c.dropped();
         s.unauthenticated = c.unauthenticatedTotal();
         s.follower_dropped = followers_[k].health.link_dropped;
-        s.send_failures = follower_send_failures_[k];
+        s.send_failures = followerSendFailures(k);
     }
     const link::LinkCounters& g = ground_rx_.counters();
     t.links.accepted = g.accepted;

@@ -11,7 +11,8 @@
 //
 // Task table (run by tick(), in this order every 1 kHz tick; "slow" tasks on
 // the ticks with base::inSlowSlot(tick, slot)):
-//   1 kHz            receiveLinks        drain ground and follower links
+//   1 kHz            receiveLinks        poll the follower links' batch (if any), drain
+//                                        ground and follower links
 //   1 kHz            estimateAttitude    IMU -> LeaderEstimation
 //   100 Hz, slot 0   superviseAndPosition  FlightSupervisor, then TeamController::positionStep
 //   1 kHz            attitudeAndAllocation  TeamController::attitudeStep (or groundStep)
@@ -19,6 +20,8 @@
 //   100 Hz, slot 2   pushFollowerParams  FollowerParams: 10 Hz (every 10th slot) to each
 //                                        follower that has not confirmed the current revision,
 //                                        1 Hz (every 100th) to those that have
+//   1 kHz            flush of the follower links' batch (if any): what actuate and
+//                                        pushFollowerParams queued goes out in one system call
 //   100 Hz, slot 5   sendTelemetry       to the ground station, then one ParamChanged while
 //                                        a new revision's changes are being reported
 //
@@ -134,7 +137,8 @@ class LeaderCore {
     const link::LinkReceiver& followerReceiver(int k) const noexcept { return follower_rx_[k]; }
     int followerCount() const noexcept { return follower_count_; }
     std::uint32_t groundSendFailures() const noexcept { return ground_send_failures_; }
-    std::uint32_t followerSendFailures(int k) const noexcept { return follower_send_failures_[k]; }
+    // Refused sends, and those a batched link accepted and then failed to send.
+    std::uint32_t followerSendFailures(int k) const noexcept;
     const FollowerLink& follower(int k) const noexcept { return followers_[k]; }
     const LeaderParams& params() const noexcept { return params_; }
 

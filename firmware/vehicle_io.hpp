@@ -21,6 +21,12 @@ struct VehicleIo {
     // Leader: one link per follower, in the team file's order (the leader's own
     // slot skipped). Follower: peers[0] is its link to the leader.
     std::array<hal::DatagramLink*, control::kMaxVehicles> peers{};
+    // Leader: when the peers are views of one batched transport (the board's
+    // team socket, hal/linux/udp_team_socket.hpp), that transport: polled at
+    // the start of receiveLinks, flushed after the tick's last send to a
+    // follower. Null when each peer sends and receives on its own (the
+    // simulator's links, UdpLink).
+    hal::DatagramBatch* peer_batch = nullptr;
 };
 
 }  // namespace rigidlift::firmware

@@ -24,7 +24,7 @@ target_link_libraries(rigidlift_world_wire PUBLIC rigidlift_hal)
 # The board backend: CLOCK_MONOTONIC, UDP links, SocketCAN, the real-time thread, the
 # serial console's device or pseudo-terminal. Never includes hal/host (the board build
 # carries no simulator).
-add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/realtime.cpp linux/spidev.cpp
+add_library(rigidlift_hal_linux STATIC linux/udp_link.cpp linux/udp_team_socket.cpp linux/realtime.cpp linux/spidev.cpp
                                       linux/socketcan.cpp linux/serial_console.cpp)
 target_include_directories(rigidlift_hal_linux PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigidlift_hal_linux PUBLIC rigidlift_hal)

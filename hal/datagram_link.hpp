@@ -34,6 +34,29 @@ class DatagramLink {
     // read (its receive buffer was full), since it was opened. A link without
     // a kernel queue (the simulator's) drops nothing unseen: 0.
     virtual std::uint64_t kernelDrops() const noexcept { return 0; }
+    // Datagrams send() accepted (returned true) that the transport failed to
+    // put on the wire later, when a DatagramBatch flushed them; a link that
+    // sends at once (UdpLink, the simulator's) fails only in send(): 0. The
+    // caller's count of refused sends plus this is the link's total.
+    virtual std::uint64_t deferredSendFailures() const noexcept { return 0; }
+};
+
+// Links that share one transport and batch its system calls per tick (the
+// leader's team socket, hal/linux/udp_team_socket.hpp: one recvmmsg and one
+// sendmmsg a tick for every follower instead of a recvmsg and a sendto per
+// follower). The owner marks the tick's boundaries explicitly:
+//   poll()   before the tick's first receive() on any of the links: reads what
+//            is waiting (a bounded number of datagrams) into the links' queues
+//   flush()  after the tick's last send() on any of them: sends what they queued
+// Links without a batch (UdpLink, the simulator's) need neither; their owner
+// holds a null DatagramBatch pointer. Both non-blocking, no heap.
+class DatagramBatch {
+  public:
+    virtual ~DatagramBatch() = default;
+    // True when the read stopped at its bound (more may be waiting: the tick
+    // counts as one whose receive loops hit their bound, drain_bound_ticks).
+    virtual bool poll() noexcept = 0;
+    virtual void flush() noexcept = 0;
 };
 
 }  // namespace rigidlift::hal

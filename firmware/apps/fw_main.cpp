@@ -33,6 +33,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -57,6 +58,7 @@
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/serial_console.hpp"
 #include "hal/linux/udp_link.hpp"
+#include "hal/linux/udp_team_socket.hpp"
 
 #ifndef RIGIDLIFT_WITH_SIL_HAL
 #error "RIGIDLIFT_WITH_SIL_HAL must be 0 (board build) or 1 (host build with --hal host)"
@@ -124,6 +126,9 @@ class BusLogWriter {
     std::thread thread_;
 };
 #endif
+
+// The team socket's slots hold any datagram of the link protocol.
+static_assert(hal::linux_board::UdpTeamSocket::kSlotBytes >= link::kMaxDatagramSize);
 
 UdpLink openLink(const LinkEndpoints& e, const char* what) {
     std::string error;
@@ -239,9 +244,22 @@ int main(int argc, char** argv) {
             links.push_back(openLink(plan.ground, "ground-station link"));
             io.ground = &links.back();
         }
-        for (int k = 0; k < plan.peer_count; ++k) {
-            links.push_back(openLink(plan.peers[k], "team link"));
-            io.peers[k] = &links.back();
+        // The leader: one socket for every follower link, its system calls
+        // batched per tick (hal/linux/udp_team_socket.hpp). A follower: its one link.
+        std::unique_ptr<hal::linux_board::UdpTeamSocket> team_socket;
+        if (me->role == Role::kLeader && plan.peer_count > 0) {
+            std::vector<std::string> peers;
+            for (int k = 0; k < plan.peer_count; ++k) peers.push_back(plan.peers[k].peer);
+            std::string error;
+            team_socket = hal::linux_board::UdpTeamSocket::open(plan.peers[0].local, peers, error);
+            if (!team_socket) throw std::runtime_error("team socket: " + error);
+            for (int k = 0; k < plan.peer_count; ++k) io.peers[k] = &team_socket->link(k);
+            io.peer_batch = team_socket.get();
+        } else {
+            for (int k = 0; k < plan.peer_count; ++k) {
+                links.push_back(openLink(plan.peers[k], "team link"));
+                io.peers[k] = &links.back();
+            }
         }
         DeviceTasks* device_tasks = board_devices.get();
 #if RIGIDLIFT_WITH_SIL_HAL
@@ -396,6 +414,18 @@ int main(int argc, char** argv) {
         std::istringstream link_report(tuning::linkReport(vehicle));
         for (std::string line; std::getline(link_report, line);)
             std::cerr << "rigidlift-fw: " << line << "\n";
+        if (team_socket) {
+            // What only the shared socket sees: strangers (no follower's
+            // address), datagrams dropped for a full queue, reads at the bound.
+            const auto& c = team_socket->counters();
+            std::uint64_t queue_full = 0;
+            for (int k = 0; k < team_socket->peerCount(); ++k)
+                queue_full += team_socket->peerCounters(k).queue_full;
+            std::cerr << "rigidlift-fw: team socket: " << c.datagrams << " datagrams read, "
+                      << c.foreign << " from strangers, " << queue_full
+                      << " dropped for a full queue, " << c.polls_at_bound
+                      << " reads at the bound, " << c.kernel_drops << " kernel drops\n";
+        }
         if (r.log_write_error) {
             std::cerr << "rigidlift-fw: a log write failed (disk full?)\n";
             return kExitFailure;

@@ -167,9 +167,13 @@ int main(int argc, char** argv) {
               << ",\n \"lateness_histogram_us_pow2\": [" << buckets << "]";
     if (leader_mode) {
         const std::uint64_t heard = team->follower(0).status().commands_received - commands_before;
-        std::uint64_t send_failures = 0;
-        for (int k = 0; k <= team->followerCount(); ++k)
-            send_failures += team->leaderLink(k).counters().send_failures;
+        // The ground link's and every follower link's (refused or failed at flush).
+        std::uint64_t send_failures = team->groundLink().counters().send_failures;
+        if (const auto* socket = team->teamSocket()) {
+            for (int k = 0; k < socket->peerCount(); ++k)
+                send_failures +=
+                    socket->peerCounters(k).send_refused + socket->peerCounters(k).flush_failures;
+        }
         std::cout << ",\n \"leader_tick_cpu_us\": " << summary(tick_cpu)
                   << ",\n \"leader_ticks_over_20us\": " << over_budget
                   << ",\n \"cpu_clock_read_us\": " << summary(clock_read)

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 
 #include "firmware/config/board_config.hpp"
@@ -17,6 +18,14 @@ int addressFamily(const std::string& text) {
     if (::inet_pton(AF_INET, text.c_str(), buffer) == 1) return AF_INET;
     if (::inet_pton(AF_INET6, text.c_str(), buffer) == 1) return AF_INET6;
     return 0;
+}
+
+// The address's bytes (16 for IPv6, 4 then zeros for IPv4): two spellings
+// of one IPv6 address compare equal.
+std::array<unsigned char, 16> addressBytes(const std::string& text, int family) {
+    std::array<unsigned char, 16> bytes{};
+    (void)::inet_pton(family, text.c_str(), bytes.data());
+    return bytes;
 }
 
 int loopbackPort(const NetworkConfig& n, const LoopbackMap& map, int slot, int port) {
@@ -119,26 +128,30 @@ void readNetwork(TomlFields& root, std::vector<TomlFields>& vehicles, BoardConfi
                              "must be of the same family (IPv4 or IPv6) as "
                              "network.ground_address");
         }
-    }
-    int lowest = std::min({n.ground_port, n.leader_port, n.team_port});
-    int highest = std::max({n.ground_port, n.leader_port, n.team_port});
-    for (std::size_t k = 0; k < vehicles.size(); ++k) {
-        if (static_cast<int>(k) == cfg.leader_index) continue;
-        const int port = n.team_port + cfg.vehicles[k].id;
-        if (port > 65535) table->fail("team_port", "team_port + follower id passes 65535");
-        if (port == n.leader_port) {
-            table->fail("leader_port", "the leader also binds team_port + " +
-                                           std::to_string(cfg.vehicles[k].id) + " = " +
-                                           std::to_string(port) +
-                                           " for that follower; choose another port");
+        // The leader's one team socket tells its followers apart by source
+        // address (hal/linux/udp_team_socket.hpp): each vehicle its own host.
+        for (std::size_t j = 0; j < k; ++j) {
+            if (addressBytes(n.vehicle_address[j], f) == addressBytes(n.vehicle_address[k], f)) {
+                vehicles[k].fail("address", "\"" + n.vehicle_address[k] + "\" is also vehicle " +
+                                                std::to_string(cfg.vehicles[j].id) +
+                                                "'s address: each vehicle is its own host (the "
+                                                "leader tells its followers apart by address)");
+            }
         }
-        highest = std::max(highest, port);
-        lowest = std::min(lowest, port);
     }
+    // The leader binds both leader_port (the ground link) and team_port (its
+    // one socket for every follower) on its address.
+    if (n.leader_port == n.team_port) {
+        table->fail("leader_port",
+                    "the leader also binds team_port = " + std::to_string(n.team_port) +
+                        " for its followers; choose another port");
+    }
+    const int lowest = std::min({n.ground_port, n.leader_port, n.team_port});
+    const int highest = std::max({n.ground_port, n.leader_port, n.team_port});
     if (highest - lowest >= kPortSpan) {
         table->fail("team_port",
-                    "the team's ports (ground_port, leader_port, team_port + each "
-                    "follower id) must span fewer than " +
+                    "the team's ports (ground_port, leader_port, team_port) must span fewer "
+                    "than " +
                         std::to_string(kPortSpan) +
                         " values, so that the live SIL can move each process's "
                         "ports into its own block (they span " +
@@ -172,13 +185,13 @@ VehicleLinks vehicleLinks(const BoardConfig& config, int vehicle_id, const Loopb
         for (int i = 0; i < config.vehicle_count; ++i) {
             if (i == leader) continue;
             LinkEndpoints& e = links.peers[links.peer_count++];
-            e.local = at(vehicleSlot(leader), leader_address, n.team_port + config.vehicles[i].id);
+            e.local = at(vehicleSlot(leader), leader_address, n.team_port);  // one socket for all
             e.peer = at(vehicleSlot(i), n.vehicle_address[i], n.team_port);
         }
     } else {
         LinkEndpoints& e = links.peers[links.peer_count++];
         e.local = at(vehicleSlot(index), n.vehicle_address[index], n.team_port);
-        e.peer = at(vehicleSlot(leader), leader_address, n.team_port + vehicle_id);
+        e.peer = at(vehicleSlot(leader), leader_address, n.team_port);
     }
     return links;
 }

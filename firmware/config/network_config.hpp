@@ -5,9 +5,12 @@
 // ports repeat across hosts:
 //   ground station  binds ground_station (ADDR:PORT)        peer: leader ADDR : leader_port
 //   leader          binds ADDR : leader_port (ground link)  peer: ground_station
-//                   binds ADDR : team_port + k, one per follower with id k,
-//                                                           peer: follower k ADDR : team_port
-//   follower k      binds ADDR : team_port                  peer: leader ADDR : team_port + k
+//                   binds ADDR : team_port, one socket for all its followers
+//                                                           peers: each follower k ADDR : team_port
+//   follower k      binds ADDR : team_port                  peer: leader ADDR : team_port
+// The leader's team socket (hal/linux/udp_team_socket.hpp) tells its
+// followers apart by source address, so leader_port != team_port is the one
+// rule between them (on one host both would be bound).
 //
 // In the live SIL (`--world HOST:P`) every process runs on one host, so each
 // endpoint moves onto that host's loopback and its port into the block of the
@@ -95,7 +98,8 @@ struct LinkEndpoints {
 
 struct VehicleLinks {
     LinkEndpoints ground;  // leader only
-    // Leader: one per follower, team-file order, leader skipped. Follower: [0] to the leader.
+    // Leader: one per follower, team-file order, leader skipped; every local
+    // is the same (ADDR:team_port, the one team socket). Follower: [0] to the leader.
     std::array<LinkEndpoints, control::kMaxVehicles> peers{};
     int peer_count = 0;
 };

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "firmware/link_protocol.hpp"
+
 #include "base/rates.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
@@ -12,6 +14,8 @@ namespace {
 
 using hal::Nanoseconds;
 using hal::linux_board::UdpLink;
+
+static_assert(hal::linux_board::UdpTeamSocket::kSlotBytes >= link::kMaxDatagramSize);
 
 }  // namespace
 
@@ -49,22 +53,24 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
     devices_ = makeTeamDevices(*world_, clock_, board, p, seed);
     clocks_ = std::move(devices_.clocks);
 
-    // Links: the ground link first, then one per follower in file order.
-    for (int k = 0; k < n; ++k) {
+    // Links: the ground link, a pair of UdpLinks; the followers' links, the
+    // leader's one team socket (as rigidlift-fw's leader) and each
+    // follower's own UdpLink aimed at it.
+    {
         std::string error;
         hal::linux_board::UdpLinkPair pair = hal::linux_board::openUdpLinkPair("127.0.0.1", error);
-        if (!pair.a)
-            throw std::runtime_error("UdpTeam: loopback link " + std::to_string(k) + ": " + error);
+        if (!pair.a) throw std::runtime_error("UdpTeam: loopback ground link: " + error);
         leader_links_.push_back(std::make_unique<UdpLink>(std::move(*pair.a)));
         far_links_.push_back(std::make_unique<UdpLink>(std::move(*pair.b)));
     }
-
+    if (n > 1) openTeamSocket(n - 1);
     VehicleIo leader_io;
     leader_io.clock = clocks_[leader_index].get();
     leader_io.imu = &devices_.devices[leader_index]->imu();
     leader_io.motors = &devices_.devices[leader_index]->motors();
     leader_io.ground = leader_links_[0].get();
-    for (int k = 1; k < n; ++k) leader_io.peers[k - 1] = leader_links_[k].get();
+    for (int k = 1; k < n; ++k) leader_io.peers[k - 1] = &team_socket_->link(k - 1);
+    leader_io.peer_batch = team_socket_.get();
     // A throw-away random key for this team, each role its own session.
     const SimCredentials credentials = randomCredentials();
     LeaderParams leader_params = makeLeaderParams(board);
@@ -94,6 +100,41 @@ UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64
 }
 
 UdpTeam::~UdpTeam() = default;
+
+void UdpTeam::openTeamSocket(int followers) {
+    // The followers bind free ports first; the leader's socket binds a free
+    // port with them as its peers; then each follower re-opens its port
+    // aimed at the leader's. Another process may take a follower's port in
+    // between: retry a few times (as openUdpLinkPair).
+    std::string error;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        std::vector<int> ports;
+        std::vector<std::string> peers;
+        {
+            std::vector<UdpLink> probes;
+            for (int k = 0; k < followers; ++k) {
+                std::optional<UdpLink> probe = UdpLink::open("127.0.0.1:0", "127.0.0.1:9", error);
+                if (!probe) throw std::runtime_error("UdpTeam: follower socket: " + error);
+                ports.push_back(probe->localPort());
+                peers.push_back("127.0.0.1:" + std::to_string(ports.back()));
+                probes.push_back(std::move(*probe));
+            }
+            team_socket_ = hal::linux_board::UdpTeamSocket::open("127.0.0.1:0", peers, error);
+            if (!team_socket_) throw std::runtime_error("UdpTeam: team socket: " + error);
+        }
+        const std::string leader = "127.0.0.1:" + std::to_string(team_socket_->localPort());
+        std::vector<std::unique_ptr<UdpLink>> ends;
+        for (int k = 0; k < followers; ++k) {
+            std::optional<UdpLink> end = UdpLink::open(peers[k], leader, error);
+            if (!end) break;
+            ends.push_back(std::make_unique<UdpLink>(std::move(*end)));
+        }
+        if (static_cast<int>(ends.size()) != followers) continue;
+        for (auto& e : ends) far_links_.push_back(std::move(e));
+        return;
+    }
+    throw std::runtime_error("UdpTeam: the followers' loopback links (8 attempts): " + error);
+}
 
 void UdpTeam::tickLeader() noexcept {
     leader_->tick();

@@ -1,6 +1,7 @@
 // A team flying in the host world with every link on a real UDP socket over
-// loopback (hal/linux UdpLink): the leader's ground link and its link to each
-// follower. What the timing benchmarks (issue 6) run, so the leader's measured
+// loopback (hal/linux): the leader's ground link (a UdpLink) and its links to
+// the followers (one UdpTeamSocket, as rigidlift-fw's leader, each follower a
+// UdpLink aimed at it). What the timing benchmarks (issue 6) run, so the leader's measured
 // tick pays the real sendto/recvfrom system calls it pays on the board.
 //
 // The world, the devices and every firmware clock run on one lockstep clock
@@ -32,6 +33,7 @@
 #include "hal/host/offset_clock.hpp"
 #include "hal/host/world.hpp"
 #include "hal/linux/udp_link.hpp"
+#include "hal/linux/udp_team_socket.hpp"
 
 namespace rigidlift::firmware::sil {
 
@@ -66,8 +68,12 @@ class UdpTeam {
     const FollowerCore& follower(int k) const noexcept { return *followers_[k]; }
     const hal::host::World& world() const noexcept { return *world_; }
     const GroundStation& groundStation() const noexcept { return *ground_; }
-    // The leader's sockets: [0] the ground link, then one per follower.
-    const hal::linux_board::UdpLink& leaderLink(int k) const noexcept { return *leader_links_[k]; }
+    // The leader's ground link, and its one socket for the followers (null
+    // for a team of one).
+    const hal::linux_board::UdpLink& groundLink() const noexcept { return *leader_links_[0]; }
+    const hal::linux_board::UdpTeamSocket* teamSocket() const noexcept {
+        return team_socket_.get();
+    }
 
   private:
     const BoardConfig& board_;
@@ -79,8 +85,12 @@ class UdpTeam {
     std::vector<std::unique_ptr<hal::host::OffsetClock>> clocks_;  // per vehicle, then ground
     SimTeamDevices devices_;           // the drivers over their bus models
     std::vector<int> follower_index_;  // team index of each follower
-    // Sockets: leader ends (ground first, then per follower) and the far ends.
+    void openTeamSocket(int followers);
+
+    // Sockets: the leader's ground link, its team socket, and the far ends
+    // (the ground station's first, then each follower's).
     std::vector<std::unique_ptr<hal::linux_board::UdpLink>> leader_links_;
+    std::unique_ptr<hal::linux_board::UdpTeamSocket> team_socket_;
     std::vector<std::unique_ptr<hal::linux_board::UdpLink>> far_links_;
     std::unique_ptr<LeaderCore> leader_;
     std::vector<std::unique_ptr<FollowerCore>> followers_;

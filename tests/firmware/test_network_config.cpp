@@ -58,12 +58,12 @@ TEST(NetworkConfig, RigEndpointsFollowTheTable) {
     STRCMP_EQUAL("192.168.2.11:14551", leader.ground.local.c_str());
     STRCMP_EQUAL("192.168.2.10:14550", leader.ground.peer.c_str());
     LONGS_EQUAL(1, leader.peer_count);
-    STRCMP_EQUAL("192.168.2.11:14562", leader.peers[0].local.c_str());  // team_port + id 2
+    STRCMP_EQUAL("192.168.2.11:14560", leader.peers[0].local.c_str());  // the one team socket
     STRCMP_EQUAL("192.168.2.12:14560", leader.peers[0].peer.c_str());
     const VehicleLinks follower = vehicleLinks(b, 2, nullptr);
     LONGS_EQUAL(1, follower.peer_count);
     STRCMP_EQUAL("192.168.2.12:14560", follower.peers[0].local.c_str());
-    STRCMP_EQUAL("192.168.2.11:14562", follower.peers[0].peer.c_str());
+    STRCMP_EQUAL("192.168.2.11:14560", follower.peers[0].peer.c_str());
     const LinkEndpoints gcs = groundStationLink(b, nullptr);
     STRCMP_EQUAL("192.168.2.10:14550", gcs.local.c_str());
     STRCMP_EQUAL("192.168.2.11:14551", gcs.peer.c_str());
@@ -77,11 +77,11 @@ TEST(NetworkConfig, LoopbackMapMovesEachEndpointIntoItsOwnersBlock) {
     const VehicleLinks leader = vehicleLinks(b, 1, &map);
     STRCMP_EQUAL("127.0.0.1:20201", leader.ground.local.c_str());
     STRCMP_EQUAL("127.0.0.1:20100", leader.ground.peer.c_str());
-    STRCMP_EQUAL("127.0.0.1:20212", leader.peers[0].local.c_str());
+    STRCMP_EQUAL("127.0.0.1:20210", leader.peers[0].local.c_str());
     STRCMP_EQUAL("127.0.0.1:20310", leader.peers[0].peer.c_str());
     const VehicleLinks follower = vehicleLinks(b, 2, &map);
     STRCMP_EQUAL("127.0.0.1:20310", follower.peers[0].local.c_str());
-    STRCMP_EQUAL("127.0.0.1:20212", follower.peers[0].peer.c_str());
+    STRCMP_EQUAL("127.0.0.1:20210", follower.peers[0].peer.c_str());
     const LinkEndpoints gcs = groundStationLink(b, &map);
     STRCMP_EQUAL("127.0.0.1:20100", gcs.local.c_str());
     STRCMP_EQUAL("127.0.0.1:20201", gcs.peer.c_str());
@@ -123,8 +123,21 @@ TEST(NetworkConfig, BadNetworkTablesAreRejected) {
     net.replace(net.find("ground_address = \"192.168.2.10\""), 31, "ground_address = \"gcs\"");
     expectRejected(networked(net), "network.ground_address", "not an IPv4 or IPv6");
     net = kNetwork;
+    net.replace(net.find("leader_port = 14551"), 19, "leader_port = 14560");
+    expectRejected(networked(net), "network.leader_port", "also binds team_port = 14560");
+    // team_port + a follower's id is no port of the leader's any more.
+    net = kNetwork;
     net.replace(net.find("leader_port = 14551"), 19, "leader_port = 14562");
-    expectRejected(networked(net), "network.leader_port", "team_port + 2");
+    (void)parseBoardConfig(networked(net), "unit.toml");
+    // The leader tells its followers apart by address: two vehicles on one
+    // address (spelt alike or not) are refused.
+    expectRejected(networked(kNetwork, "id = 2\naddress = \"192.168.2.11\"\n"),
+                   "vehicle[2].address", "also vehicle 1's address");
+    net = kNetwork;
+    net.replace(net.find("192.168.2.10"), 12, "fd00::a");
+    net.replace(net.find("192.168.2.11"), 12, "fd00::b");
+    expectRejected(networked(net, "id = 2\naddress = \"fd00:0:0::b\"\n"), "vehicle[2].address",
+                   "also vehicle 1's address");
     net = kNetwork;
     net.replace(net.find("team_port = 14560"), 17, "team_port = 14700");
     expectRejected(networked(net), "network.team_port", "span fewer than 98");

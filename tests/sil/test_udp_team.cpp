@@ -47,11 +47,21 @@ TEST(UdpTeam, FliesAndHoversOverRealSockets) {
     const std::uint64_t heard = team.follower(0).status().commands_received - commands_before;
     CHECK(heard + 2 >= sent);
     CHECK(heard <= sent);
-    for (int k = 0; k <= team.followerCount(); ++k) {
-        CHECK_EQUAL(0u, team.leaderLink(k).counters().send_failures);
-        CHECK_EQUAL(0u, team.leaderLink(k).counters().foreign);
+    CHECK_EQUAL(0u, team.groundLink().counters().send_failures);
+    CHECK_EQUAL(0u, team.groundLink().counters().foreign);
+    CHECK(team.groundLink().counters().received > 0);  // the ground station's stream
+    // The followers' links: the leader's one team socket, a read and a send
+    // call a tick, nothing refused or from a stranger.
+    const hal::linux_board::UdpTeamSocket& socket = *team.teamSocket();
+    LONGS_EQUAL(team.followerCount(), socket.peerCount());
+    CHECK_EQUAL(0u, socket.counters().foreign);
+    CHECK_EQUAL(socket.counters().flushes, socket.counters().send_calls);
+    for (int k = 0; k < socket.peerCount(); ++k) {
+        CHECK_EQUAL(0u, socket.peerCounters(k).send_refused);
+        CHECK_EQUAL(0u, socket.peerCounters(k).flush_failures);
+        CHECK_EQUAL(0u, socket.peerCounters(k).queue_full);
+        CHECK(socket.peerCounters(k).received > 0);  // the follower's FollowerHealth
     }
-    CHECK(team.leaderLink(0).counters().received > 0);  // the ground station's stream
 }
 
 TEST(UdpTeam, TheLeadersTelemetryCountsTicksAtTheReceiveBoundAndKernelDrops) {
@@ -66,7 +76,7 @@ TEST(UdpTeam, TheLeadersTelemetryCountsTicksAtTheReceiveBoundAndKernelDrops) {
     // receive buffer: the kernel drops the rest, and the leader reads the
     // queued ones kMaxDatagramsPerTick a tick (PROTOCOL.md, receive loops).
     std::string error;
-    const hal::linux_board::UdpLink& ground = team.leaderLink(0);
+    const hal::linux_board::UdpLink& ground = team.groundLink();
     auto stranger = hal::linux_board::UdpLink::open(
         "127.0.0.1:0", "127.0.0.1:" + std::to_string(ground.localPort()), error);
     CHECK(stranger.has_value());

@@ -1,0 +1,251 @@
+#include "hal/linux/udp_team_socket.hpp"
+
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace rigidlift::hal::linux_board {
+namespace {
+
+bool sameAddress(const sockaddr_storage& a, const SocketAddress& b) noexcept {
+    if (a.ss_family != b.family) return false;
+    if (a.ss_family == AF_INET) {
+        const auto& x = reinterpret_cast<const sockaddr_in&>(a);
+        const auto& y = reinterpret_cast<const sockaddr_in&>(b.storage);
+        return x.sin_port == y.sin_port && x.sin_addr.s_addr == y.sin_addr.s_addr;
+    }
+    const auto& x = reinterpret_cast<const sockaddr_in6&>(a);
+    const auto& y = reinterpret_cast<const sockaddr_in6&>(b.storage);
+    return x.sin6_port == y.sin6_port &&
+           std::memcmp(&x.sin6_addr, &y.sin6_addr, sizeof x.sin6_addr) == 0;
+}
+
+// The socket's buffer is full (or the kernel has no memory for it): every
+// later datagram of the same flush would be refused the same way.
+bool socketFull(int error) noexcept {
+    return error == EAGAIN || error == EWOULDBLOCK || error == ENOBUFS;
+}
+
+}  // namespace
+
+std::unique_ptr<UdpTeamSocket> UdpTeamSocket::open(const std::string& local,
+                                                   const std::vector<std::string>& peers,
+                                                   std::string& error) {
+    if (peers.empty() || peers.size() > static_cast<std::size_t>(kMaxPeers)) {
+        error = "team socket \"" + local + "\": " + std::to_string(peers.size()) + " peers (1.." +
+                std::to_string(kMaxPeers) + ")";
+        return nullptr;
+    }
+    const auto l = parseSocketAddress(local, error);
+    if (!l) return nullptr;
+    std::vector<SocketAddress> addresses;
+    for (const std::string& text : peers) {
+        const auto p = parseSocketAddress(text, error);
+        if (!p) return nullptr;
+        if (p->family != l->family) {
+            error = "\"" + local + "\" and \"" + text +
+                    "\": local and peer addresses are of different families";
+            return nullptr;
+        }
+        for (const SocketAddress& q : addresses) {
+            if (sameAddress(p->storage, q)) {
+                // Two views on one address could not be told apart on receipt.
+                error = "team socket \"" + local + "\": peer \"" + text + "\" is listed twice";
+                return nullptr;
+            }
+        }
+        addresses.push_back(*p);
+    }
+    const int fd = ::socket(l->family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        error = "socket: " + std::string(std::strerror(errno));
+        return nullptr;
+    }
+    // As UdpLink: every datagram read carries the socket's kernel drop count.
+    const int one = 1;
+    if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
+        error = "setsockopt SO_RXQ_OVFL: " + std::string(std::strerror(errno));
+        ::close(fd);
+        return nullptr;
+    }
+    if (::bind(fd, reinterpret_cast<const sockaddr*>(&l->storage), l->length) != 0) {
+        error = "\"" + local + "\": bind: " + std::strerror(errno);
+        ::close(fd);
+        return nullptr;
+    }
+    std::unique_ptr<UdpTeamSocket> s(new UdpTeamSocket(fd));
+    s->peer_count_ = static_cast<int>(addresses.size());
+    for (int k = 0; k < s->peer_count_; ++k) {
+        View& v = s->views_[k];
+        v.owner = s.get();
+        v.index = k;
+        v.peer = addresses[k];
+    }
+    // The headers of both batches point at fixed buffers: set once, here.
+    for (int i = 0; i < kBatch; ++i) {
+        s->rx_iov_[i] = iovec{s->rx_bytes_[i].data(), s->rx_bytes_[i].size()};
+    }
+    return s;
+}
+
+UdpTeamSocket::~UdpTeamSocket() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+int UdpTeamSocket::peerOf(const sockaddr_storage& from) const noexcept {
+    for (int k = 0; k < peer_count_; ++k) {
+        if (sameAddress(from, views_[k].peer)) return k;
+    }
+    return -1;
+}
+
+// As UdpLink::noteKernelDrops: the cumulative u32 count, differences modulo 2^32.
+void UdpTeamSocket::noteKernelDrops(const msghdr& message) noexcept {
+    for (const cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr;
+         c = CMSG_NXTHDR(const_cast<msghdr*>(&message), const_cast<cmsghdr*>(c))) {
+        if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_RXQ_OVFL ||
+            c->cmsg_len < CMSG_LEN(sizeof(std::uint32_t)))
+            continue;
+        std::uint32_t count = 0;
+        std::memcpy(&count, CMSG_DATA(c), sizeof count);
+        counters_.kernel_drops += static_cast<std::uint32_t>(count - drop_count_);
+        drop_count_ = count;
+    }
+}
+
+bool UdpTeamSocket::poll() noexcept {
+    ++counters_.polls;
+    // The bound: what peer_count_ UdpLinks drained kMaxDatagramsPerTick each
+    // would read, strangers' datagrams included, so a flood costs the tick a
+    // bounded time (PROTOCOL.md, receive loops).
+    const int batch = kMaxDatagramsPerTick * peer_count_;
+    for (int i = 0; i < batch; ++i) {
+        msghdr& m = rx_headers_[i].msg_hdr;
+        m.msg_name = &rx_from_[i];
+        m.msg_namelen = sizeof rx_from_[i];
+        m.msg_iov = &rx_iov_[i];
+        m.msg_iovlen = 1;
+        m.msg_control = rx_control_[i].bytes;
+        m.msg_controllen = kControlBytes;
+        m.msg_flags = 0;
+        rx_headers_[i].msg_len = 0;
+    }
+    // MSG_TRUNC: each length is the datagram's real size, so an oversize one
+    // is recognised and dropped instead of read cut short.
+    const int n = ::recvmmsg(fd_, rx_headers_.data(), static_cast<unsigned>(batch),
+                             MSG_DONTWAIT | MSG_TRUNC, nullptr);
+    if (n <= 0) return false;  // EAGAIN: nothing waiting (other errors: nothing usable either)
+    counters_.datagrams += static_cast<std::uint64_t>(n);
+    for (int i = 0; i < n; ++i) {
+        const msghdr& m = rx_headers_[i].msg_hdr;
+        noteKernelDrops(m);
+        const int k = peerOf(rx_from_[i]);
+        if (k < 0) {
+            ++counters_.foreign;
+            continue;
+        }
+        View& v = views_[k];
+        if (v.rx_count == kReceiveDepth) {
+            ++v.counters.queue_full;
+            continue;
+        }
+        Slot& slot = v.rx[(v.rx_head + v.rx_count) % kReceiveDepth];
+        const std::size_t size = rx_headers_[i].msg_len;
+        slot.oversize = size > kSlotBytes || (m.msg_flags & MSG_TRUNC) != 0;
+        slot.size = slot.oversize ? 0 : static_cast<std::uint16_t>(size);
+        if (!slot.oversize) std::memcpy(slot.bytes.data(), rx_bytes_[i].data(), size);
+        ++v.rx_count;
+    }
+    const bool at_bound = n == batch;
+    if (at_bound) ++counters_.polls_at_bound;
+    return at_bound;
+}
+
+void UdpTeamSocket::flush() noexcept {
+    int queued = 0;
+    for (int k = 0; k < peer_count_; ++k) {
+        View& v = views_[k];
+        for (int j = 0; j < v.tx_count; ++j) {
+            tx_iov_[queued] = iovec{v.tx[j].bytes.data(), v.tx[j].size};
+            msghdr& m = tx_headers_[queued].msg_hdr;
+            m = msghdr{};
+            m.msg_name = &v.peer.storage;
+            m.msg_namelen = v.peer.length;
+            m.msg_iov = &tx_iov_[queued];
+            m.msg_iovlen = 1;
+            tx_headers_[queued].msg_len = 0;
+            tx_view_[queued] = k;
+            ++queued;
+        }
+        v.tx_count = 0;
+    }
+    if (queued == 0) return;
+    ++counters_.flushes;
+    // sendmmsg stops at the first datagram the kernel refuses: a short count
+    // (the error itself is not reported, sendmmsg(2)) means "try again from
+    // there", and the next call returns that datagram's error. A refused
+    // datagram is a failure of its link; the rest are tried again unless the
+    // refusal says the socket is full (they would be refused alike). Every
+    // call advances by at least one datagram: at most `queued` calls.
+    int at = 0;
+    while (at < queued) {
+        ++counters_.send_calls;
+        const int n = ::sendmmsg(fd_, tx_headers_.data() + at, static_cast<unsigned>(queued - at),
+                                 MSG_DONTWAIT);
+        if (n > 0) {
+            for (int i = at; i < at + n; ++i) {
+                // A UDP datagram goes whole or not at all; checked all the same.
+                PeerCounters& c = views_[tx_view_[i]].counters;
+                ++(tx_headers_[i].msg_len == tx_iov_[i].iov_len ? c.sent : c.flush_failures);
+            }
+            at += n;
+            continue;
+        }
+        const bool full = socketFull(errno);
+        ++views_[tx_view_[at++]].counters.flush_failures;
+        if (full) {
+            for (; at < queued; ++at) ++views_[tx_view_[at]].counters.flush_failures;
+        }
+    }
+}
+
+bool UdpTeamSocket::View::send(std::span<const std::uint8_t> datagram) noexcept {
+    if (tx_count == kSendDepth || datagram.size() > kSlotBytes) {
+        ++counters.send_refused;
+        return false;
+    }
+    Slot& slot = tx[tx_count++];
+    std::memcpy(slot.bytes.data(), datagram.data(), datagram.size());
+    slot.size = static_cast<std::uint16_t>(datagram.size());
+    return true;
+}
+
+int UdpTeamSocket::View::receive(std::span<std::uint8_t> buffer) noexcept {
+    if (rx_count == 0) return 0;
+    const Slot& slot = rx[rx_head];
+    rx_head = (rx_head + 1) % kReceiveDepth;
+    --rx_count;
+    if (slot.oversize || slot.size > buffer.size()) {
+        ++counters.oversize;
+        return kDroppedOversize;
+    }
+    std::memcpy(buffer.data(), slot.bytes.data(), slot.size);
+    ++counters.received;
+    return slot.size;
+}
+
+std::uint64_t UdpTeamSocket::View::kernelDrops() const noexcept {
+    return index == 0 ? owner->counters_.kernel_drops : 0;
+}
+
+int UdpTeamSocket::localPort() const noexcept {
+    sockaddr_storage s{};
+    socklen_t len = sizeof s;
+    if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&s), &len) != 0) return -1;
+    if (s.ss_family == AF_INET) return ntohs(reinterpret_cast<sockaddr_in&>(s).sin_port);
+    return ntohs(reinterpret_cast<sockaddr_in6&>(s).sin6_port);
+}
+
+}  // namespace rigidlift::hal::linux_board
