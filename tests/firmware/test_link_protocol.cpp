@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "firmware/crc32c.hpp"
@@ -221,6 +223,74 @@ TEST(Crc32c, IncrementalFeedEqualsOneShot) {
     state = crc32cUpdate(state, text.subspan(4));
     CHECK_EQUAL(0xE3069283u, state ^ kCrc32cFinalXor);
     CHECK_EQUAL(0u, crc32c({}));  // init and final XOR cancel on no data
+}
+
+// crc32cUpdate picks a path (the CPU's instruction or slicing-by-8); each
+// path is held to the catalogue's values on its own, so the portable one stays
+// tested on a CPU that has the instruction.
+using CrcUpdate = std::uint32_t (*)(std::uint32_t, std::span<const std::uint8_t>) noexcept;
+const std::array<std::pair<const char*, CrcUpdate>, 3> kCrcPaths = {{
+    {"portable (slicing-by-8)", &crc32cUpdatePortable},
+    {"bytewise", &crc32cUpdateBytewise},
+    {"hardware (or its fallback)", &crc32cUpdateHardware},
+}};
+
+// The definition itself, one bit at a time (reflected polynomial 0x82F63B78,
+// RFC 3720 B.4): the reference no table or instruction shares any code with.
+std::uint32_t crc32cBitwise(std::span<const std::uint8_t> data) {
+    std::uint32_t crc = 0xFFFFFFFFu;
+    for (const std::uint8_t byte : data) {
+        crc ^= byte;
+        for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1) ^ (0x82F63B78u & (0u - (crc & 1u)));
+    }
+    return crc ^ 0xFFFFFFFFu;
+}
+
+TEST(Crc32c, EveryPathGivesTheCatalogueValues) {
+    std::array<std::uint8_t, 32> zeros{}, ones{}, up{}, down{};
+    ones.fill(0xFF);
+    for (int k = 0; k < 32; ++k) {
+        up[k] = static_cast<std::uint8_t>(k);
+        down[k] = static_cast<std::uint8_t>(31 - k);
+    }
+    for (const auto& [name, update] : kCrcPaths) {
+        const auto finished = [&](std::span<const std::uint8_t> d) {
+            return update(kCrc32cInit, d) ^ kCrc32cFinalXor;
+        };
+        CHECK_EQUAL_TEXT(0xE3069283u, finished(textBytes("123456789")), name);
+        CHECK_EQUAL_TEXT(0x8A9136AAu, finished(zeros), name);
+        CHECK_EQUAL_TEXT(0x62A8AB43u, finished(ones), name);
+        CHECK_EQUAL_TEXT(0x46DD794Eu, finished(up), name);
+        CHECK_EQUAL_TEXT(0x113FDB5Cu, finished(down), name);
+    }
+}
+
+TEST(Crc32c, EveryPathAgreesWithTheBitwiseDefinitionAtEveryLengthAndOffset) {
+    // Lengths 0..300 (the 8-byte blocks and every tail), starting at each
+    // offset 0..7 of a buffer (loads need not be aligned), fed whole and in
+    // two pieces split anywhere.
+    std::array<std::uint8_t, 320> bytes{};
+    std::uint32_t x = 0x12345678u;
+    for (auto& b : bytes) {
+        x = x * 1664525u + 1013904223u;  // Numerical Recipes' LCG: any bytes will do
+        b = static_cast<std::uint8_t>(x >> 24);
+    }
+    UT_PRINT(crc32cHardwareAvailable() ? "CRC-32C instruction: available"
+                                       : "CRC-32C instruction: not available (fallback)");
+    for (std::size_t offset = 0; offset < 8; ++offset) {
+        for (std::size_t length = 0; length <= 300; ++length) {
+            const auto data = std::span<const std::uint8_t>(bytes).subspan(offset, length);
+            const std::uint32_t expected = crc32cBitwise(data);
+            for (const auto& [name, update] : kCrcPaths) {
+                CHECK_EQUAL_TEXT(expected, update(kCrc32cInit, data) ^ kCrc32cFinalXor, name);
+                const std::size_t cut = (length * 5) / 7;
+                const std::uint32_t split =
+                    update(update(kCrc32cInit, data.first(cut)), data.subspan(cut));
+                CHECK_EQUAL_TEXT(expected, split ^ kCrc32cFinalXor, name);
+            }
+            CHECK_EQUAL(expected, crc32c(data));
+        }
+    }
 }
 
 TEST_GROUP(TeamFileHash){};
