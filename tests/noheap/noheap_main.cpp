@@ -54,7 +54,8 @@ int main() {
     }
 
     // The same firmware on real UDP sockets (the timing benchmarks' team):
-    // the sendto/recvfrom path from take-off to 10 s of hover.
+    // the ground link's sendto/recvmsg and the team socket's recvmmsg/sendmmsg
+    // (hal/linux/udp_team_socket) from take-off to 10 s of hover.
     sil::UdpTeam udp(board, sil::timingHoverScenario(ids), 1);
     g_counting = true;
     const bool flew = udp.flyUntilSettled(10.0, 30.0);
@@ -65,6 +66,26 @@ int main() {
     if (g_allocations.load() != 0) return 1;
     if (!flew) {
         std::printf("noheap: the UDP team did not reach 10 s in flying mode\n");
+        return 1;
+    }
+
+    // The largest team (a leader and seven followers, tests/bench/ring-8.toml):
+    // the team socket with every peer slot but one in use, its batches full.
+    const BoardConfig ring = loadBoardConfig(RIGIDLIFT_SOURCE_DIR "/tests/bench/ring-8.toml");
+    std::vector<int> ring_ids;
+    for (int i = 0; i < ring.vehicle_count; ++i) ring_ids.push_back(ring.vehicles[i].id);
+    sil::UdpTeam ring_team(ring, sil::timingHoverScenario(ring_ids), 1);
+    g_counting = true;
+    const bool ring_flew = ring_team.flyUntilSettled(2.0, 30.0);
+    g_counting = false;
+    std::printf(
+        "noheap: 8-vehicle UDP team: %llu ticks, %ld heap allocations in all, final mode "
+        "%s\n",
+        static_cast<unsigned long long>(ring_team.leader().status().ticks), g_allocations.load(),
+        modeName(ring_team.leader().status().mode));
+    if (g_allocations.load() != 0) return 1;
+    if (!ring_flew) {
+        std::printf("noheap: the 8-vehicle UDP team did not reach 2 s in flying mode\n");
         return 1;
     }
     return 0;
