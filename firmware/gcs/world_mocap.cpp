@@ -6,7 +6,11 @@ namespace wire = hal::host::wire;
 
 void WorldMocapSource::tick() noexcept {
     const hal::Nanoseconds now = clock_.now();
-    for (;;) {
+    // At most hal::kMaxDatagramsPerTick reads a tick (the world sends one
+    // frame per 10 ms): a flood at the ground station's port costs each tick
+    // a bounded time, and what it leaves waits for the next tick.
+    int reads = 0;
+    for (; reads < hal::kMaxDatagramsPerTick; ++reads) {
         const int n = world_.receive(buffer_);
         if (n == 0) break;
         if (n < 0) {
@@ -39,6 +43,7 @@ void WorldMocapSource::tick() noexcept {
             first_frame_time_ = now;
         }
     }
+    if (reads == hal::kMaxDatagramsPerTick) ++counters_.ticks_at_bound;
     if (!started_ && (!start_sent_once_ || now >= next_start_)) {
         start_sent_once_ = true;
         next_start_ = now + kStartRepeatPeriod;

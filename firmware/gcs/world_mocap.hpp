@@ -32,13 +32,16 @@ class WorldMocapSource final : public MocapSource {
         std::uint64_t oversize = 0;    // larger than the buffer
         std::uint64_t start_sent = 0;  // StartFrames sent
         std::uint64_t send_failures = 0;
+        std::uint64_t ticks_at_bound =
+            0;  // tick() calls that stopped at hal::kMaxDatagramsPerTick reads
         hal::host::wire::Status last_bad = hal::host::wire::Status::kOk;
     };
 
     WorldMocapSource(hal::DatagramLink& world, const hal::Clock& clock) noexcept
         : world_(world), clock_(clock) {}
 
-    // Every tick: drains the link (the newest frame wins) and, until the
+    // Every tick: drains the link, at most hal::kMaxDatagramsPerTick
+    // datagrams (the newest frame read wins), and, until the
     // first frame, asks the world to start every 100 ms.
     void tick() noexcept;
     // The fix from the newest frame, once.

@@ -1,5 +1,6 @@
 #include "firmware/sil/world_server.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -107,7 +108,11 @@ void WorldServer::drain(Nanoseconds now) noexcept {
     std::array<std::uint8_t, wire::kMaxSize> buffer{};
     for (int s = 0; s <= n_; ++s) {
         Slot& slot = slots_[s];
-        for (;;) {
+        // At most hal::kMaxDatagramsPerTick reads per slot per wake-up: a
+        // flood at one slot's port costs each wake-up a bounded time, and what
+        // it leaves waits for the next one (a vehicle sends one frame per ms).
+        int reads = 0;
+        for (; reads < hal::kMaxDatagramsPerTick; ++reads) {
             const int got = slot.link->receive(buffer);
             if (got == 0) break;
             if (got < 0) {  // larger than any world datagram, or a stranger's
@@ -137,6 +142,8 @@ void WorldServer::drain(Nanoseconds now) noexcept {
             }
             ++(ok ? stats_.accepted[s] : stats_.rejected[s]);
         }
+        if (reads == hal::kMaxDatagramsPerTick) ++stats_.drains_at_bound[s];
+        stats_.most_reads_per_drain[s] = std::max(stats_.most_reads_per_drain[s], reads);
     }
 }
 
@@ -299,6 +306,8 @@ std::string WorldServer::summaryLine() const {
     // Datagrams from an address other than the slot's process (UdpLink drops them).
     s << "; foreign";
     for (int k = 0; k <= n_; ++k) s << " slot" << k << "=" << slots_[k].link->counters().foreign;
+    s << "; wake-ups at the read bound";
+    for (int k = 0; k <= n_; ++k) s << " slot" << k << "=" << stats_.drains_at_bound[k];
     s << "; ESC timeouts";
     for (int k = 1; k <= n_; ++k) s << " slot" << k << "=" << stats_.esc_timeouts[k];
     if (world_->crashed()) s << "; CRASHED: " << hal::host::crashReasonName(world_->crashReason());

@@ -50,6 +50,10 @@ struct WorldServerStats {
     std::array<std::int64_t, control::kMaxVehicles + 1> rejected{};  // bad decode or wrong slot
     std::array<std::int64_t, control::kMaxVehicles + 1> accepted{};
     std::array<std::int64_t, control::kMaxVehicles + 1> esc_timeouts{};  // vehicle slots
+    // Wake-ups whose drain of the slot stopped at hal::kMaxDatagramsPerTick
+    // reads (the rest waited), and the most reads one drain made.
+    std::array<std::int64_t, control::kMaxVehicles + 1> drains_at_bound{};
+    std::array<int, control::kMaxVehicles + 1> most_reads_per_drain{};
     // World time (s) of the last ESC timeout of each vehicle slot and of the
     // last motor frame before it (-1: none).
     std::array<double, control::kMaxVehicles + 1> esc_timeout_t{};

@@ -46,7 +46,7 @@ std::string slurp(const std::string& path) {
 }
 
 // A world port whose loopback blocks no other test uses: the world-server
-// tests (sil_tests) take 26000-27299, the live tests 30000-34999 (run alone),
+// tests (sil_tests) take 26000-27999, the live tests 30000-34999 (run alone),
 // and ctest runs firmware_tests beside sil_tests.
 int worldPort() {
     return 40000 + 100 * static_cast<int>(::getpid() % 240);

@@ -121,3 +121,30 @@ TEST(WorldMocap, BadDatagramsAreCountedAndDropped) {
     CHECK(source.poll(fix));
     DOUBLES_EQUAL(3.0, fix.position.z(), 0.0);
 }
+
+// A flood at the ground station's world port: each tick reads at most
+// hal::kMaxDatagramsPerTick datagrams; the rest wait, none is lost, and the
+// fix is the newest frame read so far.
+TEST(WorldMocap, EachTickReadsAtMostTheBoundAndTheRestWait) {
+    WorldMocapSource source(link, clock);
+    constexpr int kFrames = 20;
+    for (int i = 0; i < kFrames; ++i) {
+        wire::MocapFrame frame;
+        frame.position = {0.0, 0.0, static_cast<double>(i)};
+        link.deliver(frame);
+    }
+    source.tick();
+    CHECK_EQUAL(static_cast<std::uint64_t>(hal::kMaxDatagramsPerTick), source.counters().frames);
+    CHECK_EQUAL(static_cast<std::size_t>(kFrames - hal::kMaxDatagramsPerTick), link.inbox.size());
+    CHECK_EQUAL(1u, source.counters().ticks_at_bound);
+    MocapFix fix;
+    CHECK(source.poll(fix));
+    DOUBLES_EQUAL(hal::kMaxDatagramsPerTick - 1, fix.position.z(), 0.0);
+    source.tick();
+    source.tick();  // 8 + 8 + 4: the third tick does not reach the bound
+    CHECK_EQUAL(static_cast<std::uint64_t>(kFrames), source.counters().frames);
+    CHECK(link.inbox.empty());
+    CHECK_EQUAL(2u, source.counters().ticks_at_bound);
+    CHECK(source.poll(fix));
+    DOUBLES_EQUAL(kFrames - 1, fix.position.z(), 0.0);
+}

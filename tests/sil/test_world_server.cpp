@@ -165,6 +165,36 @@ TEST(WorldServer, WaitsForTheStartFrameThenStepsInRealTime) {
     CHECK_EQUAL(1, s.accepted[kGroundSlot]);
 }
 
+// A flood at one slot's port: every wake-up reads at most
+// hal::kMaxDatagramsPerTick datagrams from it and leaves the rest for the
+// next one, so none is lost and each wake-up's work stays bounded.
+TEST(WorldServer, AFloodIsReadAtMostEightDatagramsPerWakeUp) {
+    const int port = 27600;
+    sil::WorldServer server(board, scenario, 1, port);
+    UdpLink vehicle = client(port, vehicleSlot(0));
+    Running running(server);
+    // 200 motor frames for another slot, sent as one burst (a few hundred
+    // microseconds on loopback, well under the 1 ms wake-up): far more than
+    // one wake-up may read, and within the socket's default receive buffer.
+    constexpr int kBurst = 200;
+    wire::MotorFrame wrong;
+    wrong.slot = 2;
+    for (int i = 0; i < kBurst; ++i) sendFrame(vehicle, wrong);
+    // 25 wake-ups at 8 reads each take 25 ms; give a loaded machine 2 s.
+    const hal::Nanoseconds until = now() + 2'000'000'000;
+    while (now() < until && server.stats().rejected[vehicleSlot(0)] < kBurst) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    running.join();
+    const sil::WorldServerStats& s = server.stats();
+    CHECK_EQUAL(kBurst, s.rejected[vehicleSlot(0)]);  // every one read in the end
+    CHECK_EQUAL(hal::kMaxDatagramsPerTick, s.most_reads_per_drain[vehicleSlot(0)]);
+    // At least kBurst / 8 - 1 wake-ups met the bound unless the burst itself
+    // was spread over many wake-ups; one is enough to show the bound held.
+    CHECK(s.drains_at_bound[vehicleSlot(0)] >= 1);
+    CHECK_EQUAL(0, s.drains_at_bound[kGroundSlot]);
+}
+
 TEST(WorldServer, TheEscTimeoutStopsTheRotorsOfASilentVehicle) {
     const int port = 26500;
     sil::WorldServer server(board, scenario, 1, port);
