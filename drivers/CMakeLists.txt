@@ -5,6 +5,7 @@
 add_library(rigidlift_drivers STATIC
   dronecan/crc16.cpp
   bmi160.cpp
+  bmi160_service.cpp
   dronecan/transport.cpp
   dronecan/messages.cpp
   dronecan_escs.cpp
