@@ -115,7 +115,8 @@ target_link_libraries(rigidlift-sim PRIVATE rigidlift_sil_live CLI11::CLI11)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(rigidlift_runtime STATIC runtime/flight_runtime.cpp runtime/board_devices.cpp
-            runtime/runtime_console.cpp runtime/service_notify.cpp runtime/status_file.cpp)
+            runtime/role_logs.cpp runtime/runtime_console.cpp runtime/service_notify.cpp
+            runtime/status_file.cpp)
 target_link_libraries(rigidlift_runtime PUBLIC rigidlift_record rigidlift_config rigidlift_drivers
                       rigidlift_hal_linux rigidlift_tuning rigidlift_console
                       PRIVATE PkgConfig::SYSTEMD)

@@ -40,7 +40,7 @@ rigidlift_add_test_suite(firmware_tests firmware rigidlift_firmware rigidlift_co
 # The parameter store and the console's commands (issue 13).
 rigidlift_add_test_suite(tuning_tests tuning rigidlift_tuning)
 # The board runtime's pure parts and files (watchdog gate, status file).
-rigidlift_add_test_suite(runtime_tests runtime rigidlift_runtime)
+rigidlift_add_test_suite(runtime_tests runtime rigidlift_runtime rigidlift_hal_host PkgConfig::SODIUM)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
 # The serial console over real pseudo-terminals: the line editor, the server's
 # thread, and hal/linux's device and pty opening.

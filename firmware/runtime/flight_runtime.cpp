@@ -14,8 +14,7 @@
 #include "base/rates.hpp"
 #include "base/spsc_ring.hpp"
 #include "base/time.hpp"
-#include "firmware/record/csv_writer.hpp"
-#include "firmware/record/flight_record.hpp"
+#include "firmware/runtime/role_logs.hpp"
 #include "firmware/runtime/service_notify.hpp"
 #include "firmware/runtime/status_file.hpp"
 #include "firmware/runtime/watchdog_gate.hpp"
@@ -25,7 +24,7 @@ namespace {
 
 constexpr hal::Nanoseconds kFlushPeriod = 1'000'000'000;
 constexpr hal::Nanoseconds kLogPoll = 5'000'000;
-constexpr std::uint64_t kStatusEveryTicks = 100;  // the console's status at 10 Hz
+constexpr std::uint64_t kServiceEveryTicks = 100;  // the service status at 10 Hz
 constexpr hal::Nanoseconds kStatusFilePeriod = 1'000'000'000;
 
 std::int64_t realtimeNs() {
@@ -43,20 +42,15 @@ struct RuntimeEvent {
 }  // namespace
 
 struct FlightRuntime::Shared {
-    base::SpscRing<FlightRecord, 256> flight;       // 2.5 s at 100 Hz
-    base::SpscRing<AttitudeRecord, 4096> attitude;  // 4 s at 1 kHz
-    base::SpscRing<FollowerRecord, 256> follower;   // 2.5 s at 100 Hz
     base::SpscRing<RuntimeEvent, 64> events;
-    std::atomic<std::uint64_t> dropped{0};
+    std::atomic<std::uint64_t> dropped{0};  // rows and events lost to full rings
     std::atomic<bool> realtime_done{false};
-    base::LatestValue<tuning::StatusSnapshot> status;  // read by the console thread
-    base::LatestValue<ServiceStatus> service;          // read by the log thread
+    // The role's rows, service status and console status (role_logs.hpp).
+    std::unique_ptr<RoleLogs> role;
+    base::LatestValue<ServiceStatus> service;  // read by the log thread
     // Ticks the real-time thread has run: its progress, which the log thread
     // watches before each systemd watchdog ping. One relaxed store a tick.
     std::atomic<std::uint64_t> rt_ticks{0};
-    std::unique_ptr<CsvWriter> flight_log;
-    std::unique_ptr<CsvWriter> attitude_log;
-    std::unique_ptr<CsvWriter> follower_log;
     hal::Nanoseconds boot = 0;
     hal::linux_board::PeriodicTimer timer{base::kTickPeriod};
 };
@@ -69,7 +63,9 @@ FlightRuntime::FlightRuntime(Vehicle& vehicle, const BoardConfig& config, const 
       motors_(motors),
       options_(std::move(options)),
       shared_(std::make_unique<Shared>()),
-      shutdown_(hal::toNanoseconds(config.timeouts.shutdown_landing)) {}
+      shutdown_(hal::toNanoseconds(config.timeouts.shutdown_landing)) {
+    shared_->role = makeRoleLogs(vehicle_, config_, shared_->dropped);
+}
 
 FlightRuntime::~FlightRuntime() {
     requestStop();
@@ -83,25 +79,7 @@ bool FlightRuntime::start(std::string& error) {
             error = options_.log_dir + ": cannot create the log directory: " + std::strerror(errno);
             return false;
         }
-        auto open = [&](const char* name, std::unique_ptr<CsvWriter>& out) {
-            const std::string path = options_.log_dir + "/" + name;
-            out = std::make_unique<CsvWriter>(path);
-            if (!out->ok()) {
-                error = path + ": cannot open for writing: " + std::strerror(errno);
-                return false;
-            }
-            return true;
-        };
-        if (vehicle_.role() == Role::kLeader) {
-            if (!open("flight.csv", shared_->flight_log) ||
-                !open("attitude.csv", shared_->attitude_log))
-                return false;
-            writeFlightHeader(*shared_->flight_log, config_, true);
-            writeAttitudeHeader(*shared_->attitude_log);
-        } else {
-            if (!open("follower.csv", shared_->follower_log)) return false;
-            writeFollowerHeader(*shared_->follower_log);
-        }
+        if (!shared_->role->open(options_.log_dir, error)) return false;
     }
     shared_->boot = clock_.now();
     log_thread_ = std::thread([this] { logLoop(); });
@@ -137,8 +115,7 @@ void FlightRuntime::realtimeLoop() noexcept {
     Shared& s = *shared_;
     hal::linux_board::PeriodicTimer& timer = s.timer;
     const hal::Nanoseconds boot = s.boot;
-    LeaderCore* leader = vehicle_.leaderMutable();
-    const FollowerCore* follower = vehicle_.follower();
+    RoleLogs& role = *s.role;
     hal::Nanoseconds lateness_max = 0, tick_max = 0, tick_window_max = 0;
     std::uint64_t tick = 0;
     timer.start();
@@ -148,12 +125,12 @@ void FlightRuntime::realtimeLoop() noexcept {
         const hal::Nanoseconds lateness = timer.wait();
         const hal::Nanoseconds start = clock_.now();
         lateness_max = std::max(lateness_max, lateness);
-        if (leader != nullptr) {
-            link::LoopTiming timing;
-            timing.deadline_misses = static_cast<std::uint32_t>(timer.deadlineMisses());
-            timing.max_lateness = timer.lateness().max();
-            leader->setLoopTiming(timing);
-        }
+        TickTiming timing;
+        timing.tick = tick;
+        timing.start = start;
+        timing.boot = boot;
+        timing.timer = &timer;
+        role.beforeTick(timing);
         // The console's commands, as the ground station's (the leader alone has
         // a console). Each is handed over; the supervisor keeps the most
         // safety-relevant of a slot's requests (kill over disarm over arm).
@@ -170,56 +147,13 @@ void FlightRuntime::realtimeLoop() noexcept {
             vehicle_, shutdown_, stop_requests_.load(std::memory_order_relaxed), start, events);
         reportShutdown(events, start);
         if (options_.devices != nullptr) options_.devices->afterTick(start);
-        if (leader != nullptr && tick % leader->tunables().attitude_log_every == 0) {
-            if (!s.attitude.push(leaderAttitudeRecord(*leader, start, boot)))
-                s.dropped.fetch_add(1, std::memory_order_relaxed);
-        }
-        if (leader != nullptr && tick % kStatusEveryTicks == 0) {
-            tuning::StatusSnapshot status = tuning::snapshotOf(*leader);
-            const hal::linux_board::LatenessHistogram& h = timer.lateness();
-            status.timing.measured = true;
-            status.timing.deadline_misses = timer.deadlineMisses();
-            status.timing.lateness_p50 = h.quantileUpperBound(0.5);
-            status.timing.lateness_p99 = h.quantileUpperBound(0.99);
-            status.timing.lateness_p999 = h.quantileUpperBound(0.999);
-            status.timing.lateness_max = h.max();
-            status.timing.tick_max = tick_max;
-            s.status.publish(status);
-        }
-        if (tick % kStatusEveryTicks == 0) {
-            ServiceStatus service;
-            service.valid = true;
-            if (leader != nullptr) {
-                const Mode mode = leader->status().mode;
-                service.mode = modeName(mode);
-                service.armed = motorsEnabled(mode);
-                service.airborne = airborneMode(mode);
-            } else {
-                // A follower's own state (idle, following, command_loss, ...);
-                // armed while its motors run, airborne while it follows a
-                // leader in the air or ramps its thrust down after losing it.
-                const FollowerStatus& f = follower->status();
-                service.mode = followerStateName(f.state);
-                service.armed = f.motors_enabled;
-                service.airborne = (f.state == FollowerState::kFollowing &&
-                                    airborneMode(follower->lastCommand().leader_mode)) ||
-                                   f.state == FollowerState::kCommandLoss;
-            }
-            s.service.publish(service);
-        }
-        // The row after the 100 Hz slot 0 (mode and position loop) has run.
+        timing.tick_max = tick_max;
+        timing.lateness_window_max = lateness_max;
+        timing.tick_window_max = tick_window_max;
+        role.afterTick(timing);
+        if (tick % kServiceEveryTicks == 0) s.service.publish(role.serviceStatus());
+        // The 100 Hz row (after slot 0) has taken the windows' maxima.
         if (base::inSlowSlot(tick, 0)) {
-            if (leader != nullptr) {
-                FlightRecord r = leaderFlightRecord(*leader, config_, start, boot);
-                r.lateness_max = lateness_max;
-                r.deadline_misses = timer.deadlineMisses();
-                r.tick_max = tick_window_max;
-                if (!s.flight.push(r)) s.dropped.fetch_add(1, std::memory_order_relaxed);
-            } else {
-                FollowerRecord r = followerRecord(*follower, start, boot);
-                r.lateness_max = lateness_max;
-                if (!s.follower.push(r)) s.dropped.fetch_add(1, std::memory_order_relaxed);
-            }
             lateness_max = 0;
             tick_window_max = 0;
         }
@@ -264,15 +198,12 @@ void FlightRuntime::deviceLoop() noexcept {
 }
 
 tuning::StatusSnapshot FlightRuntime::latestStatus() noexcept {
-    return shared_->status.latest();
+    return shared_->role->latestStatus();
 }
 
 void FlightRuntime::logLoop() noexcept {
     Shared& s = *shared_;
     hal::Nanoseconds last_flush = clock_.now();
-    FlightRecord flight;
-    AttitudeRecord attitude;
-    FollowerRecord follower;
     RuntimeEvent event;
     const ServiceNotifier notifier = ServiceNotifier::fromEnvironment();
     // sd_watchdog_enabled(3): ping at half the timeout. Without a watchdog the
@@ -294,23 +225,12 @@ void FlightRuntime::logLoop() noexcept {
                          shutdownEventText(event.kind));
         }
         // `log stop` on the console: the rows are taken off the rings and dropped.
-        const bool writing = logging_.load(std::memory_order_acquire);
-        while (s.flight.pop(flight)) {
-            if (s.flight_log && writing) writeFlightRow(*s.flight_log, flight, true);
-        }
-        while (s.attitude.pop(attitude)) {
-            if (s.attitude_log && writing) writeAttitudeRow(*s.attitude_log, attitude);
-        }
-        while (s.follower.pop(follower)) {
-            if (s.follower_log && writing) writeFollowerRow(*s.follower_log, follower);
-        }
+        s.role->drain(logging_.load(std::memory_order_acquire));
         const hal::Nanoseconds now = clock_.now();
         if (now - last_flush >= kFlushPeriod || last_pass) {
             // Once a second the rows reach the disk: a run cut short (even by
             // SIGKILL or a power cut) keeps everything up to the last flush.
-            for (auto* log : {s.flight_log.get(), s.attitude_log.get(), s.follower_log.get()}) {
-                if (log != nullptr && !log->flush()) report_.log_write_error = true;
-            }
+            if (!s.role->flush()) report_.log_write_error = true;
             last_flush = now;
         }
         // systemd: ready once the real-time thread has run a tick; then the
@@ -363,9 +283,7 @@ void FlightRuntime::logLoop() noexcept {
         timespec ts{0, kLogPoll};
         ::nanosleep(&ts, nullptr);
     }
-    for (auto* log : {s.flight_log.get(), s.attitude_log.get(), s.follower_log.get()}) {
-        if (log != nullptr && !log->close()) report_.log_write_error = true;
-    }
+    if (!s.role->close()) report_.log_write_error = true;
 }
 
 }  // namespace rigidlift::firmware::runtime
