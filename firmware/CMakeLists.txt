@@ -138,7 +138,7 @@ target_link_libraries(rigidlift-fw PRIVATE rigidlift_runtime ${rigidlift_fw_sil}
 
 # The same team with its links on real UDP sockets over loopback (hal/linux):
 # what the timing benchmarks run (tests/bench, rigidlift-rtbench).
-add_library(rigidlift_sil_udp STATIC sil/udp_team.cpp)
+add_library(rigidlift_sil_udp STATIC sil/udp_team.cpp sil/udp_flood.cpp)
 target_link_libraries(rigidlift_sil_udp PUBLIC rigidlift_sil rigidlift_hal_linux)
 
 # The 1 kHz real-time loop benchmark: the leader's tick (or the bare timer) on

@@ -9,13 +9,20 @@
 namespace rigidlift::hal {
 
 // The most datagrams any receive loop reads from one link in one tick
-// (link::drain, the world client); the rest wait in the socket for the next
-// tick, so a flood costs each tick a bounded time instead of starving it.
-// The busiest legitimate stream is a follower's 1 kHz commands, about 3 a
-// tick at most when delivery jitter bunches them; at a few microseconds per
-// read (a recvmsg plus a decode) 8 reads on each of 9 links stay well inside
-// the 1 ms tick (firmware/PROTOCOL.md, "Receive loops").
-inline constexpr int kMaxDatagramsPerTick = 8;
+// (link::drain, the world client, the world server, the ground station's
+// world source); the rest wait in the socket for the next tick, so a flood
+// costs each tick a bounded time instead of starving it.
+// Why 128: the bound must keep up with the flood issue 15 names, 100 000
+// datagrams a second at one port (100 a tick). Reading fewer than arrive
+// keeps the socket's buffer full, and the kernel then drops the genuine
+// peer's datagrams with the flood's: with a bound of 8 the leader accepted
+// 96 of its 500 ground datagrams in 5 s and left flying mode
+// (rigidlift-rtbench --flood-rate 100000, docs/flood.md). At about 3 us a
+// read (a recvmsg on a paravirtualised VM, a CRC and a MAC check) 128 reads
+// cost about 0.4 ms of the 1 ms tick. The busiest legitimate stream is a
+// follower's 1 kHz commands, about 3 a tick, so the bound is never met
+// without a flood (PROTOCOL.md, "Receive loops").
+inline constexpr int kMaxDatagramsPerTick = 128;
 
 // What receive() returns when it read a datagram and dropped it.
 inline constexpr int kDroppedOversize = -1;  // larger than the caller's buffer

@@ -1,5 +1,6 @@
 // rigidlift-rtbench [--mode leader|timer] [--seconds S] [--board FILE]
 //                   [--priority P] [--cpu C]
+//                   [--flood-rate R [--flood-kind stranger|spoofed]]
 // The board's 1 kHz loop for S seconds on absolute CLOCK_MONOTONIC deadlines
 // (SCHED_FIFO and locked memory when permitted); prints one JSON object with
 // the wake-up lateness (exact quantiles of every wake-up and the timer's
@@ -12,8 +13,15 @@
 //           booked, followed on the same thread by the follower's tick, the
 //           world's 1 ms step and the ground station (booked apart).
 //   timer:  the wake-up alone (hal/linux only), as on a board with no work.
+// --flood-rate R (leader mode): while the loop runs, a separate process floods
+// the leader's ground-link port with R datagrams a second (sil/udp_flood.hpp:
+// `stranger` from another address, `spoofed` from the ground station's own
+// address with a wrong MAC; pinned to another CPU than --cpu). The JSON then
+// reports what was sent and what the leader's ground link made of it, and how
+// many genuine ground datagrams it still accepted.
 // A benchmark, not a test: run it idle and under load.
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -30,6 +38,7 @@
 #include "base/time.hpp"
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
+#include "firmware/sil/udp_flood.hpp"
 #include "firmware/sil/udp_team.hpp"
 #include "hal/linux/realtime.hpp"
 
@@ -82,6 +91,8 @@ int main(int argc, char** argv) {
     std::string board_path = "board/qdrone-pair-tuned.toml";
     double seconds = 10.0;
     RealtimeSettings settings;
+    double flood_rate = 0.0;
+    std::string flood_kind = "spoofed";
     app.add_option("--mode", mode, "leader (the leader's tick in flight) or timer (wake-up only)")
         ->check(CLI::IsMember({"leader", "timer"}));
     app.add_option("--seconds", seconds, "how long the 1 kHz loop runs")
@@ -91,6 +102,11 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 99));
     app.add_option("--cpu", settings.cpu, "CPU to pin the loop to, -1: any")
         ->check(CLI::Range(-1, 1023));
+    app.add_option("--flood-rate", flood_rate,
+                   "datagrams a second flooding the leader's ground port (0: none)")
+        ->check(CLI::Range(0.0, 1'024'000.0));
+    app.add_option("--flood-kind", flood_kind, "stranger or spoofed (the ground station's address)")
+        ->check(CLI::IsMember({"stranger", "spoofed"}));
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -126,6 +142,31 @@ int main(int argc, char** argv) {
     std::vector<Nanoseconds> others_cpu(tick_cpu.size(), 0);
     std::vector<Nanoseconds> clock_read(tick_cpu.size(), 0);
 
+    // The flood's process, forked before this thread turns real-time (a child
+    // would inherit SCHED_FIFO), on another CPU than the loop's.
+    sil::UdpFlood flood;
+    const bool flooding = leader_mode && flood_rate > 0.0;
+    if (flooding) {
+        sil::FloodTarget target;
+        target.port = static_cast<std::uint16_t>(team->leaderLink(0).localPort());
+        target.peer_port = static_cast<std::uint16_t>(team->farLink(0).localPort());
+        target.team_hash = link::teamFileHash(board->text);
+        target.sender_id = link::kGroundStationId;
+        const int cpus = static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN));
+        const int flood_cpu = settings.cpu >= 0 && cpus > 1 ? (settings.cpu + 1) % cpus : -1;
+        std::string error;
+        if (!flood.start(
+                flood_kind == "spoofed" ? sil::FloodKind::kSpoofed : sil::FloodKind::kStranger,
+                target, flood_rate, flood_cpu, error)) {
+            std::cerr << "rigidlift-rtbench: --flood-rate: " << error << "\n";
+            return 1;
+        }
+    }
+    const link::LinkCounters ground_before =
+        leader_mode ? team->leader().groundReceiver().counters() : link::LinkCounters{};
+    const UdpLink::Counters socket_before =
+        leader_mode ? team->leaderLink(0).counters() : UdpLink::Counters{};
+
 #if defined(__SANITIZE_ADDRESS__)
     settings.lock_memory = false;  // ASan's shadow memory is terabytes of address space
 #endif
@@ -153,6 +194,7 @@ int main(int argc, char** argv) {
         not_flying += team->leader().status().mode == Mode::kFlying ? 0 : 1;
     }
 
+    const std::uint64_t flood_sent = flood.stop();
     const LatenessHistogram& h = timer.lateness();
     std::string buckets;
     for (int b = 0; b < LatenessHistogram::kBuckets; ++b)
@@ -177,6 +219,21 @@ int main(int argc, char** argv) {
                   << ",\n \"ticks_not_flying\": " << not_flying
                   << ", \"follower_commands_received\": " << heard
                   << ", \"leader_send_failures\": " << send_failures;
+        // The ground link over the loop: what reached the leader's socket and its receiver.
+        const link::LinkCounters& g = team->leader().groundReceiver().counters();
+        const UdpLink::Counters& sock = team->leaderLink(0).counters();
+        std::cout << ",\n \"ground_link\": {\"accepted\": " << g.accepted - ground_before.accepted
+                  << ", \"bad_mac\": " << g.bad_mac - ground_before.bad_mac
+                  << ", \"malformed\": " << g.malformed - ground_before.malformed
+                  << ", \"strangers\": " << sock.foreign - socket_before.foreign
+                  << ", \"kernel_drops\": " << sock.kernel_drops - socket_before.kernel_drops
+                  << ", \"drains_at_bound\": " << g.drains_at_bound - ground_before.drains_at_bound
+                  << "}";
+        if (flooding) {
+            std::cout << ",\n \"flood\": {\"kind\": \"" << flood_kind
+                      << "\", \"rate_per_s\": " << flood_rate << ", \"sent\": " << flood_sent
+                      << "}";
+        }
     }
     std::cout << "}\n";
     return leader_mode && not_flying > 0 ? 1 : 0;

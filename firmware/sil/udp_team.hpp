@@ -68,6 +68,8 @@ class UdpTeam {
     const GroundStation& groundStation() const noexcept { return *ground_; }
     // The leader's sockets: [0] the ground link, then one per follower.
     const hal::linux_board::UdpLink& leaderLink(int k) const noexcept { return *leader_links_[k]; }
+    // The far ends of those: [0] the ground station's socket, then each follower's.
+    const hal::linux_board::UdpLink& farLink(int k) const noexcept { return *far_links_[k]; }
 
   private:
     const BoardConfig& board_;

@@ -97,7 +97,10 @@ class SimLinkPair {
     // The link protocol's receive buffer (firmware::link::kMaxDatagramSize):
     // every message of its version fits (firmware/sil asserts it).
     static constexpr std::size_t kDatagramSize = 512;
-    static constexpr int kQueueDepth = 64;
+    // Room for two ticks of a flood at the receive bound and a 64 ms
+    // backlog of a 1 kHz stream (follower_latency), so that the receive
+    // loops' bound, not the channel, is what a flood in SIL meets.
+    static constexpr int kQueueDepth = 2 * kMaxDatagramsPerTick + 64;
 
     struct Stats {
         std::int64_t sent = 0;       // accepted by send()

@@ -79,6 +79,14 @@ std::optional<UdpLink> UdpLink::open(const std::string& local, const std::string
         ::close(fd);
         return std::nullopt;
     }
+    // The largest receive buffer the system allows an unprivileged socket
+    // (SO_RCVBUF is capped at net.core.rmem_max, 212992 bytes by default, and
+    // then doubled for the kernel's bookkeeping): room for a few ticks of
+    // datagrams, so that a flood the receive loop keeps up with
+    // (hal::kMaxDatagramsPerTick a tick) leaves space for the peer's own.
+    // A refusal is no error: the default buffer still works, only smaller.
+    const int wanted = kReceiveBufferBytes;
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &wanted, sizeof wanted);
     if (::bind(fd, reinterpret_cast<const sockaddr*>(&l->storage), l->length) != 0) {
         error = "\"" + local + "\": bind: " + std::strerror(errno);
         ::close(fd);

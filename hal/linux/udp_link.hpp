@@ -27,6 +27,12 @@ struct SocketAddress {
 };
 std::optional<SocketAddress> parseSocketAddress(const std::string& text, std::string& error);
 
+// What each UdpLink asks for as its receive buffer (SO_RCVBUF; the kernel
+// caps it at net.core.rmem_max, 212992 bytes on a default Debian, and doubles
+// it for its bookkeeping). About 1 KiB a small datagram: a few hundred
+// datagrams, three ticks of a flood at the receive bound.
+inline constexpr int kReceiveBufferBytes = 512 * 1024;
+
 class UdpLink final : public DatagramLink {
   public:
     struct Counters {

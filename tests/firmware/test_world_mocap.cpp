@@ -127,7 +127,7 @@ TEST(WorldMocap, BadDatagramsAreCountedAndDropped) {
 // fix is the newest frame read so far.
 TEST(WorldMocap, EachTickReadsAtMostTheBoundAndTheRestWait) {
     WorldMocapSource source(link, clock);
-    constexpr int kFrames = 20;
+    constexpr int kFrames = 2 * hal::kMaxDatagramsPerTick + 4;
     for (int i = 0; i < kFrames; ++i) {
         wire::MocapFrame frame;
         frame.position = {0.0, 0.0, static_cast<double>(i)};
@@ -141,7 +141,7 @@ TEST(WorldMocap, EachTickReadsAtMostTheBoundAndTheRestWait) {
     CHECK(source.poll(fix));
     DOUBLES_EQUAL(hal::kMaxDatagramsPerTick - 1, fix.position.z(), 0.0);
     source.tick();
-    source.tick();  // 8 + 8 + 4: the third tick does not reach the bound
+    source.tick();  // bound + bound + 4: the third tick does not reach the bound
     CHECK_EQUAL(static_cast<std::uint64_t>(kFrames), source.counters().frames);
     CHECK(link.inbox.empty());
     CHECK_EQUAL(2u, source.counters().ticks_at_bound);

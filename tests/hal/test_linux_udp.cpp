@@ -83,9 +83,10 @@ TEST(UdpLink, DatagramsFromAStrangerAreDroppedAndCounted) {
 
 TEST(UdpLink, KernelDropsOfAnOverrunReceiveBufferAreCounted) {
     if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
-    // Nothing read while far more is sent than the receive buffer holds (the
-    // default is about 200 KiB, and each queued datagram costs its payload
-    // plus about 1 KiB of bookkeeping): the kernel drops the rest, and
+    // Nothing read while far more is sent than the receive buffer holds (a
+    // UdpLink asks for 512 KiB, which the kernel caps at net.core.rmem_max
+    // and doubles: at most 1 MiB; each queued datagram costs its payload plus
+    // about 1 KiB of bookkeeping, so 4000 need about 5 MiB): the kernel drops the rest, and
     // SO_RXQ_OVFL reports how many with the datagrams read after the drops.
     Pair p = pair("127.0.0.1", false);
     CHECK(p.a && p.b);

@@ -79,7 +79,7 @@ TEST(UdpTeam, TheLeadersTelemetryCountsTicksAtTheReceiveBoundAndKernelDrops) {
     const link::Telemetry& after = team.groundStation().telemetry();
     // Every queued stranger's datagram cost a read; a tick read at most the bound.
     const std::uint64_t foreign = ground.counters().foreign;
-    CHECK(foreign > 10 * hal::kMaxDatagramsPerTick);  // the buffer held that many at least
+    CHECK(foreign > hal::kMaxDatagramsPerTick);  // the buffer held more than a tick's reads
     CHECK(foreign + ground.counters().received <= ticks * hal::kMaxDatagramsPerTick);
     CHECK(after.links.drain_bound_ticks + 1 >= foreign / hal::kMaxDatagramsPerTick);
     CHECK(after.links.drain_bound_ticks <= ticks);

@@ -168,19 +168,19 @@ TEST(WorldServer, WaitsForTheStartFrameThenStepsInRealTime) {
 // A flood at one slot's port: every wake-up reads at most
 // hal::kMaxDatagramsPerTick datagrams from it and leaves the rest for the
 // next one, so none is lost and each wake-up's work stays bounded.
-TEST(WorldServer, AFloodIsReadAtMostEightDatagramsPerWakeUp) {
+TEST(WorldServer, AFloodIsReadAtMostTheBoundPerWakeUp) {
     const int port = 27600;
     sil::WorldServer server(board, scenario, 1, port);
     UdpLink vehicle = client(port, vehicleSlot(0));
-    Running running(server);
-    // 200 motor frames for another slot, sent as one burst (a few hundred
-    // microseconds on loopback, well under the 1 ms wake-up): far more than
-    // one wake-up may read, and within the socket's default receive buffer.
-    constexpr int kBurst = 200;
+    // Three wake-ups' worth of motor frames for another slot, queued in the
+    // slot's socket before the server runs (its sockets are open), so the
+    // first wake-up finds them all waiting.
+    constexpr int kBurst = 3 * hal::kMaxDatagramsPerTick;
     wire::MotorFrame wrong;
     wrong.slot = 2;
     for (int i = 0; i < kBurst; ++i) sendFrame(vehicle, wrong);
-    // 25 wake-ups at 8 reads each take 25 ms; give a loaded machine 2 s.
+    Running running(server);
+    // Three wake-ups take 3 ms; give a loaded machine 2 s.
     const hal::Nanoseconds until = now() + 2'000'000'000;
     while (now() < until && server.stats().rejected[vehicleSlot(0)] < kBurst) {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -189,9 +189,9 @@ TEST(WorldServer, AFloodIsReadAtMostEightDatagramsPerWakeUp) {
     const sil::WorldServerStats& s = server.stats();
     CHECK_EQUAL(kBurst, s.rejected[vehicleSlot(0)]);  // every one read in the end
     CHECK_EQUAL(hal::kMaxDatagramsPerTick, s.most_reads_per_drain[vehicleSlot(0)]);
-    // At least kBurst / 8 - 1 wake-ups met the bound unless the burst itself
-    // was spread over many wake-ups; one is enough to show the bound held.
-    CHECK(s.drains_at_bound[vehicleSlot(0)] >= 1);
+    // The first three wake-ups each stopped at the bound (the third cannot
+    // tell that nothing was behind its reads).
+    CHECK_EQUAL(3, s.drains_at_bound[vehicleSlot(0)]);
     CHECK_EQUAL(0, s.drains_at_bound[kGroundSlot]);
 }
 
