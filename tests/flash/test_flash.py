@@ -323,20 +323,21 @@ class Flash(unittest.TestCase):
         self.assertEqual(os.listdir(self.root), [])
         self.assertEqual(self.logins(), logins)
 
-    def test_key_installs_the_team_key_0600_owned_by_the_service_user(self):
+    def test_key_installs_the_team_key_0640_owned_by_root_and_the_service_group(self):
         r = self.flash("--vehicle", "1")
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         key = os.path.join(self.root, "etc/rigidlift/team.key")
         self.assertEqual(read(key), read(self.key))
         st = os.stat(key)
-        self.assertEqual(stat.S_IMODE(st.st_mode), 0o600)
-        # rigidlift:rigidlift of the vehicle's own user database (its postinst made them).
-        with open(os.path.join(self.root, "etc/passwd")) as f:
-            uid = int([l.split(":") for l in f if l.startswith("rigidlift:")][0][2])
+        # Readable by the service through its group, writable by root alone
+        # (docs/service.md, "The team key"): the firmware's reader accepts
+        # 0640 and refuses group-writable.
+        self.assertEqual(stat.S_IMODE(st.st_mode), 0o640)
+        # root:rigidlift, the group of the vehicle's own database (its postinst made it).
         with open(os.path.join(self.root, "etc/group")) as f:
             gid = int([l.split(":") for l in f if l.startswith("rigidlift:")][0][2])
-        self.assertNotEqual(uid, 0)
-        self.assertEqual((st.st_uid, st.st_gid), (uid, gid))
+        self.assertNotEqual(gid, 0)
+        self.assertEqual((st.st_uid, st.st_gid), (0, gid))
         self.assertEqual([n for n in os.listdir(os.path.dirname(key)) if n.startswith(".flash")],
                          [], "no temporary file left")
         self.assertNotIn("5a" * 8, r.stdout + r.stderr)
@@ -349,7 +350,7 @@ class Flash(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertEqual(read(key), read(new))
         st2 = os.stat(key)
-        self.assertEqual((stat.S_IMODE(st2.st_mode), st2.st_uid, st2.st_gid), (0o600, uid, gid))
+        self.assertEqual((stat.S_IMODE(st2.st_mode), st2.st_uid, st2.st_gid), (0o640, 0, gid))
         self.assertNotEqual(st2.st_ino, st.st_ino, "replaced by a rename, not rewritten in place")
         os.remove(new)
 
