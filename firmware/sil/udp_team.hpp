@@ -74,6 +74,8 @@ class UdpTeam {
     const hal::linux_board::UdpTeamSocket* teamSocket() const noexcept {
         return team_socket_.get();
     }
+    // The far ends: [0] the ground station's socket, then each follower's.
+    const hal::linux_board::UdpLink& farLink(int k) const noexcept { return *far_links_[k]; }
 
   private:
     const BoardConfig& board_;

@@ -70,6 +70,10 @@ std::unique_ptr<UdpTeamSocket> UdpTeamSocket::open(const std::string& local,
         ::close(fd);
         return nullptr;
     }
+    // As UdpLink: the larger receive buffer, so that a flood the reads keep
+    // up with leaves room for the peers' own (a refusal leaves the default).
+    const int wanted = kReceiveBufferBytes;
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &wanted, sizeof wanted);
     if (::bind(fd, reinterpret_cast<const sockaddr*>(&l->storage), l->length) != 0) {
         error = "\"" + local + "\": bind: " + std::strerror(errno);
         ::close(fd);
@@ -83,9 +87,19 @@ std::unique_ptr<UdpTeamSocket> UdpTeamSocket::open(const std::string& local,
         v.index = k;
         v.peer = addresses[k];
     }
-    // The headers of both batches point at fixed buffers: set once, here.
+    // The receive headers point at fixed buffers: set once, here. The kernel
+    // writes only the name and control lengths and the flags back (of the
+    // headers it filled), which poll() resets.
     for (int i = 0; i < kBatch; ++i) {
         s->rx_iov_[i] = iovec{s->rx_bytes_[i].data(), s->rx_bytes_[i].size()};
+        msghdr& m = s->rx_headers_[i].msg_hdr;
+        m.msg_name = &s->rx_from_[i];
+        m.msg_namelen = sizeof s->rx_from_[i];
+        m.msg_iov = &s->rx_iov_[i];
+        m.msg_iovlen = 1;
+        m.msg_control = s->rx_control_[i].bytes;
+        m.msg_controllen = kControlBytes;
+        m.msg_flags = 0;
     }
     return s;
 }
@@ -117,26 +131,30 @@ void UdpTeamSocket::noteKernelDrops(const msghdr& message) noexcept {
 
 bool UdpTeamSocket::poll() noexcept {
     ++counters_.polls;
+    // The places the last poll handed out are reused now: what a reader left
+    // in its queue is dropped (the leader drains every link every tick).
+    for (int k = 0; k < peer_count_; ++k) {
+        View& v = views_[k];
+        v.counters.unread += static_cast<std::uint64_t>(v.rx_count - v.rx_head);
+        v.rx_head = v.rx_count = 0;
+    }
+    for (int i = 0; i < rx_used_; ++i) {
+        msghdr& m = rx_headers_[i].msg_hdr;
+        m.msg_namelen = sizeof rx_from_[i];
+        m.msg_controllen = kControlBytes;
+        m.msg_flags = 0;
+    }
+    rx_used_ = 0;
     // The bound: what peer_count_ UdpLinks drained kMaxDatagramsPerTick each
     // would read, strangers' datagrams included, so a flood costs the tick a
     // bounded time (PROTOCOL.md, receive loops).
     const int batch = kMaxDatagramsPerTick * peer_count_;
-    for (int i = 0; i < batch; ++i) {
-        msghdr& m = rx_headers_[i].msg_hdr;
-        m.msg_name = &rx_from_[i];
-        m.msg_namelen = sizeof rx_from_[i];
-        m.msg_iov = &rx_iov_[i];
-        m.msg_iovlen = 1;
-        m.msg_control = rx_control_[i].bytes;
-        m.msg_controllen = kControlBytes;
-        m.msg_flags = 0;
-        rx_headers_[i].msg_len = 0;
-    }
     // MSG_TRUNC: each length is the datagram's real size, so an oversize one
     // is recognised and dropped instead of read cut short.
     const int n = ::recvmmsg(fd_, rx_headers_.data(), static_cast<unsigned>(batch),
                              MSG_DONTWAIT | MSG_TRUNC, nullptr);
     if (n <= 0) return false;  // EAGAIN: nothing waiting (other errors: nothing usable either)
+    rx_used_ = n;
     counters_.datagrams += static_cast<std::uint64_t>(n);
     for (int i = 0; i < n; ++i) {
         const msghdr& m = rx_headers_[i].msg_hdr;
@@ -151,12 +169,10 @@ bool UdpTeamSocket::poll() noexcept {
             ++v.counters.queue_full;
             continue;
         }
-        Slot& slot = v.rx[(v.rx_head + v.rx_count) % kReceiveDepth];
-        const std::size_t size = rx_headers_[i].msg_len;
-        slot.oversize = size > kSlotBytes || (m.msg_flags & MSG_TRUNC) != 0;
-        slot.size = slot.oversize ? 0 : static_cast<std::uint16_t>(size);
-        if (!slot.oversize) std::memcpy(slot.bytes.data(), rx_bytes_[i].data(), size);
-        ++v.rx_count;
+        const bool truncated = (m.msg_flags & MSG_TRUNC) != 0;
+        rx_length_[i] = truncated ? static_cast<std::uint32_t>(kSlotBytes + 1)
+                                  : static_cast<std::uint32_t>(rx_headers_[i].msg_len);
+        v.rx[v.rx_count++] = static_cast<std::uint16_t>(i);
     }
     const bool at_bound = n == batch;
     if (at_bound) ++counters_.polls_at_bound;
@@ -223,17 +239,16 @@ bool UdpTeamSocket::View::send(std::span<const std::uint8_t> datagram) noexcept 
 }
 
 int UdpTeamSocket::View::receive(std::span<std::uint8_t> buffer) noexcept {
-    if (rx_count == 0) return 0;
-    const Slot& slot = rx[rx_head];
-    rx_head = (rx_head + 1) % kReceiveDepth;
-    --rx_count;
-    if (slot.oversize || slot.size > buffer.size()) {
+    if (rx_head == rx_count) return 0;
+    const int i = rx[rx_head++];
+    const std::uint32_t size = owner->rx_length_[i];
+    if (size > kSlotBytes || size > buffer.size()) {
         ++counters.oversize;
         return kDroppedOversize;
     }
-    std::memcpy(buffer.data(), slot.bytes.data(), slot.size);
+    std::memcpy(buffer.data(), owner->rx_bytes_[i].data(), size);
     ++counters.received;
-    return slot.size;
+    return static_cast<int>(size);
 }
 
 std::uint64_t UdpTeamSocket::View::kernelDrops() const noexcept {

@@ -18,7 +18,9 @@
 // the socket's, not any one peer's: view 0 reports them, the others 0, so a
 // sum over the links counts each once.
 //
-// Real time: open() allocates (the object and its fixed buffers); after it,
+// Real time: open() allocates (the object and its fixed buffers: about
+// 0.8 MB with kMaxDatagramsPerTick = 128, mostly poll()'s batch of
+// kMaxDatagramsPerTick x kMaxPeers datagrams); after it,
 // no heap, no lock, no blocking call. Not thread-safe: the 1 kHz thread owns it.
 #pragma once
 
@@ -47,7 +49,9 @@ class UdpTeamSocket final : public DatagramBatch {
     static constexpr std::size_t kSlotBytes = 512;
     // Each peer's receive queue: one tick's receive bound, which is what the
     // leader's drain reads from a link each tick, so the queue is empty again
-    // after every tick's drain.
+    // after every tick's drain. It holds places in poll()'s batch (no copy):
+    // the next poll reuses them, so what a reader left unread is dropped then
+    // (and counted, `unread`; the leader's drain never leaves any).
     static constexpr int kReceiveDepth = kMaxDatagramsPerTick;
     // Each peer's send slots: a tick sends a FollowerCommand and, on the push
     // slot, a FollowerParams; twice that is room to spare.
@@ -60,6 +64,7 @@ class UdpTeamSocket final : public DatagramBatch {
         std::uint64_t received = 0;        // delivered to the view's reader
         std::uint64_t oversize = 0;        // longer than the slot or the reader's buffer
         std::uint64_t queue_full = 0;      // read from the socket with the queue full: dropped
+        std::uint64_t unread = 0;          // still queued at the next poll: dropped
     };
     struct Counters {
         std::uint64_t polls = 0;
@@ -95,7 +100,6 @@ class UdpTeamSocket final : public DatagramBatch {
   private:
     struct Slot {
         std::uint16_t size = 0;
-        bool oversize = false;
         std::array<std::uint8_t, kSlotBytes> bytes{};
     };
     class View final : public DatagramLink {
@@ -111,14 +115,15 @@ class UdpTeamSocket final : public DatagramBatch {
         int index = 0;
         SocketAddress peer;
         PeerCounters counters;
-        // Receive queue: a ring of kReceiveDepth slots.
-        std::array<Slot, kReceiveDepth> rx{};
+        // Receive queue: places in the owner's batch, in arrival order.
+        std::array<std::uint16_t, kReceiveDepth> rx{};
         int rx_head = 0, rx_count = 0;
         // Send slots, sent in order at flush.
         std::array<Slot, kSendDepth> tx{};
         int tx_count = 0;
     };
     static constexpr int kBatch = kMaxDatagramsPerTick * kMaxPeers;
+    static_assert(kBatch <= 65536, "a queue holds places in the batch as u16");
     static constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(std::uint32_t));
 
     explicit UdpTeamSocket(int fd) : fd_(fd) {}
@@ -139,6 +144,8 @@ class UdpTeamSocket final : public DatagramBatch {
     };
     std::array<Control, kBatch> rx_control_{};
     std::array<std::array<std::uint8_t, kSlotBytes + 1>, kBatch> rx_bytes_{};
+    std::array<std::uint32_t, kBatch> rx_length_{};  // the datagram's real size (MSG_TRUNC)
+    int rx_used_ = 0;  // headers the last recvmmsg filled (their lengths need resetting)
     // flush()'s batch: one header per queued datagram, pointing into the views' slots.
     static constexpr int kSendBatch = kSendDepth * kMaxPeers;
     std::array<mmsghdr, kSendBatch> tx_headers_{};

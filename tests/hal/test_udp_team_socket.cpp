@@ -148,21 +148,24 @@ TEST(UdpTeamSocket, DatagramsFromAStrangerAreDroppedAndCounted) {
 
 TEST(UdpTeamSocket, AFloodingPeerGetsItsBoundAndTheOthersAreStillDelivered) {
     if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (the team socket sets it)")) return;
-    Team t = openTeam(3);
+    Team t = openTeam(2);
     CHECK(t.socket != nullptr);
-    // Follower 0 floods, 20 datagrams for every one of each other follower's.
-    const int rounds = 4, flood = 20;
+    // Follower 0 floods: more than its queue holds (kMaxDatagramsPerTick) in
+    // each round, so more than a whole poll's batch in all; follower 1 sends
+    // one datagram behind each round. Small datagrams, few enough that the
+    // socket's receive buffer holds them all (no kernel drops, checked).
+    const int rounds = 2, flood = kMaxDatagramsPerTick + 12;
     for (int r = 0; r < rounds; ++r) {
-        for (int n = 0; n < flood; ++n) CHECK(t.followers[0]->send(payload(0, r * flood + n)));
-        CHECK(t.followers[1]->send(payload(1, r)));
-        CHECK(t.followers[2]->send(payload(2, r)));
+        for (int n = 0; n < flood; ++n)
+            CHECK(t.followers[0]->send(payload(0, (r * flood + n) & 0xFF, 8)));
+        CHECK(t.followers[1]->send(payload(1, r, 8)));
     }
     settle();
     // Each poll (one tick) reads at most kMaxDatagramsPerTick per peer in all
-    // (3 x 8 = 24), and each view holds at most kMaxDatagramsPerTick of them.
-    const int total = rounds * (flood + 2);
-    const int batch = 3 * kMaxDatagramsPerTick;
-    std::vector<std::vector<std::uint8_t>> got[3];
+    // (2 x kMaxDatagramsPerTick), and each view holds at most kMaxDatagramsPerTick.
+    const int total = rounds * (flood + 1);
+    const int batch = 2 * kMaxDatagramsPerTick;
+    std::vector<std::vector<std::uint8_t>> got[2];
     int polls = 0;
     std::uint64_t read_before = 0;
     while (polls < 20) {
@@ -172,27 +175,45 @@ TEST(UdpTeamSocket, AFloodingPeerGetsItsBoundAndTheOthersAreStillDelivered) {
         read_before = t.socket->counters().datagrams;
         CHECK(read <= static_cast<std::uint64_t>(batch));
         CHECK_EQUAL(read == static_cast<std::uint64_t>(batch), at_bound);
-        for (int k = 0; k < 3; ++k) {
+        for (int k = 0; k < 2; ++k) {
             auto v = drainView(t.socket->link(k));
             CHECK(v.size() <= static_cast<std::size_t>(kMaxDatagramsPerTick));
             got[k].insert(got[k].end(), v.begin(), v.end());
         }
         if (read == 0) break;
     }
+    CHECK_EQUAL(0u, t.socket->counters().kernel_drops);
     // Every datagram was read within ceil(total / batch) polls (and one that read nothing).
     LONGS_EQUAL((total + batch - 1) / batch + 1, polls);
     CHECK_EQUAL(static_cast<std::uint64_t>(total), t.socket->counters().datagrams);
-    // The others lost nothing to the flood, and kept their order.
-    for (int k = 1; k < 3; ++k) {
-        LONGS_EQUAL(rounds, static_cast<long>(got[k].size()));
-        for (int r = 0; r < rounds; ++r) CHECK(got[k][r] == payload(k, r));
-        CHECK_EQUAL(0u, t.socket->peerCounters(k).queue_full);
-    }
+    // The other follower lost nothing to the flood, and kept its order.
+    LONGS_EQUAL(rounds, static_cast<long>(got[1].size()));
+    for (int r = 0; r < rounds; ++r) CHECK(got[1][r] == payload(1, r, 8));
+    CHECK_EQUAL(0u, t.socket->peerCounters(1).queue_full);
     // The flooder's surplus was dropped and counted, never waited for.
     const std::uint64_t flooded = rounds * flood;
     CHECK(got[0].size() < flooded);
     CHECK_EQUAL(flooded, got[0].size() + t.socket->peerCounters(0).queue_full);
     CHECK_EQUAL(static_cast<std::uint64_t>(polls - 2), t.socket->counters().polls_at_bound);
+    CHECK_EQUAL(0u, t.socket->peerCounters(0).unread);
+}
+
+TEST(UdpTeamSocket, WhatAReaderLeftIsDroppedAtTheNextPoll) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (the team socket sets it)")) return;
+    Team t = openTeam(1);
+    CHECK(t.socket != nullptr);
+    for (int n = 0; n < 3; ++n) CHECK(t.followers[0]->send(payload(0, n)));
+    settle();
+    t.socket->poll();
+    std::uint8_t buffer[64];
+    CHECK_EQUAL(16, t.socket->link(0).receive(buffer));  // one of three read
+    CHECK(t.followers[0]->send(payload(0, 7)));
+    settle();
+    t.socket->poll();
+    CHECK_EQUAL(2u, t.socket->peerCounters(0).unread);
+    const auto got = drainView(t.socket->link(0));
+    LONGS_EQUAL(1, static_cast<long>(got.size()));
+    CHECK(got[0] == payload(0, 7));
 }
 
 TEST(UdpTeamSocket, SendsAreQueuedAndGoOutInOneCallAtFlush) {

@@ -165,6 +165,36 @@ TEST(WorldServer, WaitsForTheStartFrameThenStepsInRealTime) {
     CHECK_EQUAL(1, s.accepted[kGroundSlot]);
 }
 
+// A flood at one slot's port: every wake-up reads at most
+// hal::kMaxDatagramsPerTick datagrams from it and leaves the rest for the
+// next one, so none is lost and each wake-up's work stays bounded.
+TEST(WorldServer, AFloodIsReadAtMostTheBoundPerWakeUp) {
+    const int port = 27600;
+    sil::WorldServer server(board, scenario, 1, port);
+    UdpLink vehicle = client(port, vehicleSlot(0));
+    // Three wake-ups' worth of motor frames for another slot, queued in the
+    // slot's socket before the server runs (its sockets are open), so the
+    // first wake-up finds them all waiting.
+    constexpr int kBurst = 3 * hal::kMaxDatagramsPerTick;
+    wire::MotorFrame wrong;
+    wrong.slot = 2;
+    for (int i = 0; i < kBurst; ++i) sendFrame(vehicle, wrong);
+    Running running(server);
+    // Three wake-ups take 3 ms; give a loaded machine 2 s.
+    const hal::Nanoseconds until = now() + 2'000'000'000;
+    while (now() < until && server.stats().rejected[vehicleSlot(0)] < kBurst) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    running.join();
+    const sil::WorldServerStats& s = server.stats();
+    CHECK_EQUAL(kBurst, s.rejected[vehicleSlot(0)]);  // every one read in the end
+    CHECK_EQUAL(hal::kMaxDatagramsPerTick, s.most_reads_per_drain[vehicleSlot(0)]);
+    // The first three wake-ups each stopped at the bound (the third cannot
+    // tell that nothing was behind its reads).
+    CHECK_EQUAL(3, s.drains_at_bound[vehicleSlot(0)]);
+    CHECK_EQUAL(0, s.drains_at_bound[kGroundSlot]);
+}
+
 TEST(WorldServer, TheEscTimeoutStopsTheRotorsOfASilentVehicle) {
     const int port = 26500;
     sil::WorldServer server(board, scenario, 1, port);
