@@ -66,6 +66,7 @@ LeaderCore::LeaderCore(const LeaderParams& params, const VehicleIo& io)
         f.team_index = i;
         follower_rx_[follower_count_] =
             link::LinkReceiver(receiverFor(params.team, static_cast<std::uint16_t>(f.id)));
+        follower_stamps_[follower_count_] = stamp_;
         ++follower_count_;
     }
     applyTunables();
@@ -278,7 +279,7 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
         cmd.motors_enabled = enabled;
         cmd.kill = supervisor_.killLatched() && status_.mode == Mode::kDisarmed;
         const std::size_t size = link::encode(
-            cmd, follower_rx_[k].sign(stamp_.next(link::MessageType::kFollowerCommand, now)),
+            cmd, follower_rx_[k].sign(follower_stamps_[k].next(link::MessageType::kFollowerCommand, now)),
             buffer_);
         sendEncoded(*io_.peers[k], buffer_, size, follower_send_failures_[k]);
     }
@@ -298,7 +299,7 @@ void LeaderCore::pushFollowerParams(hal::Nanoseconds now) noexcept {
         if (io_.peers[k] == nullptr) continue;
         if (!(followers_[k].params_confirmed ? confirmed_due : unconfirmed_due)) continue;
         p.target_id = static_cast<std::uint16_t>(followers_[k].id);
-        link::SendHeader h = stamp_.next(link::MessageType::kFollowerParams, now);
+        link::SendHeader h = follower_stamps_[k].next(link::MessageType::kFollowerParams, now);
         h.sequence = params_sequence_[k]++;
         const std::size_t size = link::encode(p, follower_rx_[k].sign(h), buffer_);
         sendEncoded(*io_.peers[k], buffer_, size, follower_send_failures_[k]);

@@ -163,7 +163,10 @@ class LeaderCore {
     int param_changes_left_ = 0;
     VehicleIo io_;
     int own_index_;
-    link::SenderStamp stamp_;
+    link::SenderStamp stamp_;  // the ground link's
+    // One per follower link, so that each follower sees its own gapless
+    // sequence of FollowerCommands and FollowerParams.
+    std::array<link::SenderStamp, control::kMaxVehicles> follower_stamps_{};
 
     LeaderEstimation estimation_;
     FlightSupervisor supervisor_;

@@ -80,8 +80,12 @@ struct SendHeader {
 
 // One sender's stamp for every message it sends: its id, its team-file hash,
 // its own clock, and a sequence number counted per message type.
+// A sender keeps one per receiver: each receiver judges loss and order by the
+// sequence numbers it sees (LinkCounters::lost), so a stamp shared by several
+// links would show every other link's datagrams as lost.
 class SenderStamp {
   public:
+    SenderStamp() noexcept = default;  // sender 0 and hash 0 until assigned
     SenderStamp(std::uint16_t sender_id, std::uint64_t team_hash) noexcept
         : sender_id_(sender_id), team_hash_(team_hash) {}
 
@@ -95,8 +99,8 @@ class SenderStamp {
     }
 
   private:
-    std::uint16_t sender_id_;
-    std::uint64_t team_hash_;
+    std::uint16_t sender_id_ = 0;
+    std::uint64_t team_hash_ = 0;
     std::array<std::uint32_t, kMessageTypeSlots> sequence_{};
 };
 

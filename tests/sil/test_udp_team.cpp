@@ -99,3 +99,21 @@ TEST(UdpTeam, TheLeadersTelemetryCountsTicksAtTheReceiveBoundAndKernelDrops) {
     CHECK(after.links.kernel_drops > 0);
     CHECK_EQUAL(ground.kernelDrops(), after.links.kernel_drops);
 }
+
+// Every follower sees its own gapless sequence of FollowerCommands (a stamp
+// per link): loopback loses nothing, so no receiver may count a datagram as
+// lost or out of order. With one stamp shared by the links, each of the two
+// followers here would count the other's commands as lost, one a tick.
+TEST(UdpTeam, EachFollowerSeesAGaplessCommandSequence) {
+    const BoardConfig board = loadBoardConfig(test::source("board/triangle-3.toml"));
+    sil::UdpTeam team(board, sil::timingHoverScenario(test::idsOf(board)), 1);
+    CHECK(team.flyUntilSettled(1.0, 30.0));
+    LONGS_EQUAL(2, team.followerCount());
+    for (int k = 0; k < team.followerCount(); ++k) {
+        const link::LinkCounters& c = team.follower(k).receiver().counters();
+        CHECK(c.accepted > 1000);  // seconds of 1 kHz commands
+        CHECK_EQUAL(0u, c.lost);
+        CHECK_EQUAL(0u, c.out_of_order);
+        CHECK_EQUAL(0u, c.duplicates);
+    }
+}
