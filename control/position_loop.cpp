@@ -156,8 +156,10 @@ PositionLoopOutput PositionLoop::step(const PositionLoopInput& in) noexcept {
         held.fault = true;
         return held;
     };
+    const bool use_applied =
+        in.output_saturated || (params_.predict_with_applied_force && in.applied_force_valid);
     if (!finite(in.measured_position) || !finite(in.reference) ||
-        (in.output_saturated && !finite(in.applied_force))) {
+        (use_applied && !finite(in.applied_force))) {
         return hold();
     }
     const PositionLoopParams& p = params_;
@@ -171,7 +173,7 @@ PositionLoopOutput PositionLoop::step(const PositionLoopInput& in) noexcept {
     // Predict over the ticks since the last valid step with the force that
     // was actually applied (eq. 9's f_d/m - g z_I).
     if (pending_ticks_ > 0) {
-        const Vec3 applied = in.output_saturated ? in.applied_force : last_.force;
+        const Vec3 applied = use_applied ? in.applied_force : last_.force;
         eso_.predict(applied / m - gz, pending_ticks_);
     }
     eso_.correct(in.measured_position);

@@ -83,6 +83,16 @@ struct PositionLoopParams {
     double integral_limit = 0.0;     // N, bound on each axis of Ki int(e)
     double disturbance_limit = 0.0;  // N, bound on each axis of m q3-hat
     double max_force = 0.0;          // N, bound on |f_d| (vertical priority)
+    // The ESO's model input (control.eso_applied_force). false: eq. 9 as the
+    // paper writes it, u = f_d (the applied force only while the output
+    // saturates). true: the force the team actually applied by the leader's
+    // estimate, every tick (PositionLoopInput::applied_force_valid). On a team
+    // whose body-x force is unreachable (the paper's pair, gram rank 5) that
+    // part of f = R^T f_d is dropped by eq. 27 and x is driven only through
+    // the pitch loop's lag; with u = f_d the ESO books that lag as the
+    // disturbance d1 and -m q3-hat feeds it back at w0, which undamps a
+    // 0.8 rad/s x mode under Table 2 (docs/robustness.md, "The x axis").
+    bool predict_with_applied_force = false;
 };
 
 // True when every field is finite and in range (positive mass, dt, w0, gains,
@@ -100,6 +110,10 @@ struct PositionLoopInput {
     // when saturation ends (the take-off windup the integral clamp cannot fix).
     bool output_saturated = false;
     Vec3 applied_force = Vec3::Zero();
+    // With params.predict_with_applied_force: `applied_force` holds the
+    // force applied over the last period (its mean) and the ESO predicts with
+    // it even when nothing saturated. False (nothing recorded yet): f_d.
+    bool applied_force_valid = false;
 };
 
 struct PositionLoopOutput {

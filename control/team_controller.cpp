@@ -55,6 +55,8 @@ void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_v
     attitude_loop_.reset(angular_velocity);
     bounded_.reset();
     shaper_reset_ = true;
+    applied_force_sum_.setZero();
+    applied_force_count_ = 0;
 }
 
 void TeamController::positionStep(const TeamPositionInput& input) noexcept {
@@ -62,6 +64,10 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
     if (shaper_reset_) shaper_.reset(input.reference);
     shaper_reset_ = false;
     const ReferenceSample ref = shaper_.step(input.reference);
+    const Vec3 applied_sum = applied_force_sum_;
+    const int applied_count = applied_force_count_;
+    applied_force_sum_.setZero();
+    applied_force_count_ = 0;
 
     if (input.mocap_fresh) {
         PositionLoopInput in;
@@ -69,6 +75,13 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
         in.reference = positionReference(ref);
         in.output_saturated = input.output_saturated;
         in.applied_force = applied_force_world_;
+        if (params_.position.predict_with_applied_force && applied_count > 0) {
+            // The ESO's input over the period just ended is held (zero-order)
+            // in its prediction: the mean of the 1 kHz applied force is the
+            // held value with the same velocity change.
+            in.applied_force = applied_sum / applied_count;
+            in.applied_force_valid = true;
+        }
         position_ = position_loop_.step(in);
     } else {
         // f_d = m (g - a) z_I - m q3-hat with the last q3-hat: level, and
@@ -92,6 +105,8 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
 }
 
 void TeamController::holdLevel(double yaw) noexcept {
+    applied_force_sum_.setZero();  // on the ground: nothing for the ESO to predict with
+    applied_force_count_ = 0;
     setpoint_ = AttitudeSetpoint{};
     setpoint_.rotation = rotationFromRollPitchYaw(0, 0, yaw);
 }
@@ -130,6 +145,8 @@ void TeamController::recordApplied(const InputVector& applied, const Mat3& rotat
     const Wrench produced = params_.model.effectiveness * applied;
     applied_torque_ = produced.tail<3>();
     applied_force_world_ = rotation * produced.head<3>();
+    applied_force_sum_ += applied_force_world_;
+    ++applied_force_count_;
 }
 
 }  // namespace rigidlift::control

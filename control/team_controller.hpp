@@ -130,6 +130,11 @@ class TeamController {
     bool allocation_saturated_ = false;
     Vec3 applied_torque_ = Vec3::Zero();
     Vec3 applied_force_world_ = Vec3::Zero();
+    // Sum and count of applied_force_world_ since the last positionStep: the
+    // mean force over the position loop's period, for the ESO's prediction
+    // when params.position.predict_with_applied_force.
+    Vec3 applied_force_sum_ = Vec3::Zero();
+    int applied_force_count_ = 0;
 };
 
 }  // namespace rigidlift::control

@@ -53,6 +53,9 @@ std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
     if (g.accel_match != 0.0 && g.accel_match != 1.0)
         return ParamProblem{"control.accel_match",
                             "must be 0 or 1 (got " + formatNumber(g.accel_match) + ")"};
+    if (g.eso_applied_force != 0.0 && g.eso_applied_force != 1.0)
+        return ParamProblem{"control.eso_applied_force",
+                            "must be 0 or 1 (got " + formatNumber(g.eso_applied_force) + ")"};
     if (g.min_rotor_thrust >= config.team.max_thrust / 4)
         return ParamProblem{"control.min_rotor_thrust",
                             "must be below airframe.max_thrust / 4 = " +

@@ -114,6 +114,13 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.gains.accel_match), ParamGuard::kDisarmed,
      "switches the accelerometer path of the attitude estimator: in flight it steps the attitude "
      "estimate"},
+    {"control", "eso_applied_force", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, false,
+     0.0, nullptr, ParamApply::kPositionStep,
+     "position loop: 1 makes the ESO predict with the force the team applied (by the attitude "
+     "estimate: on the paper's pair the unreachable body-x part of R^T f_d is dropped and x moves "
+     "only as fast as the pitch loop; docs/robustness.md), 0 with f_d as eq. 9 (the paper); 0 or "
+     "1",
+     RL_FIELD(&c.gains.eso_applied_force), ParamGuard::kAnytime, nullptr},
     {"control", "reference_bandwidth", ParamShape::kScalar, "1/s", kNonNegative, false, 0.0,
      nullptr, ParamApply::kPositionStep,
      "reference shaper: a velocity step of the reference becomes a transient decaying at this "

@@ -35,6 +35,7 @@ struct ControlGains {
                                     // the paper's IMU attitude)
     double min_rotor_thrust = 0.0;  // N: the bounded allocator's t_min while airborne
     double accel_match = 0.0;       // 1: accelerometer delay-matched to the mocap acceleration
+    double eso_applied_force = 0.0;  // 1: the ESO predicts with the applied force, not f_d (eq. 9)
     double reference_bandwidth = 0.0;  // 1/s: reference shaper (0: off, the paper's reference)
 };
 

@@ -41,6 +41,7 @@ control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config
     s.position.integral_limit = g.integral_limit;
     s.position.disturbance_limit = g.disturbance_limit;
     s.position.max_force = g.max_force;
+    s.position.predict_with_applied_force = g.eso_applied_force > 0.5;
 
     s.reference.max_tilt = g.max_tilt;
     // Below 5 % of the team's weight f_d has no usable direction (eq. 15 divides by it).
