@@ -166,9 +166,9 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
                            "must be 0 or 1 (got " + std::to_string(cfg.gains.accel_match) + ")");
     }
     if (cfg.gains.eso_applied_force != 0.0 && cfg.gains.eso_applied_force != 1.0) {
-        control_table.fail("eso_applied_force", "must be 0 or 1 (got " +
-                                                    std::to_string(cfg.gains.eso_applied_force) +
-                                                    ")");
+        control_table.fail(
+            "eso_applied_force",
+            "must be 0 or 1 (got " + std::to_string(cfg.gains.eso_applied_force) + ")");
     }
     if (cfg.gains.min_rotor_thrust < 0) {
         cfg.gains.min_rotor_thrust = rotorThrustAt(cfg, cfg.rotors.idle_command);

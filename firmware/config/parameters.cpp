@@ -110,7 +110,7 @@ const ParamSpec kParams[] = {
      "attitude estimator: 1 passes the accelerometer through the same filter as the "
      "motion-capture acceleration it is compared with (no lag between them; docs/robustness.md), "
      "0 compares the raw sample; 0 or 1. Default 0: with no lag the pitch-only x axis of the "
-     "paper's pair rings",
+     "paper's pair rings unless control.eso_applied_force = 1",
      RL_FIELD(&c.gains.accel_match), ParamGuard::kDisarmed,
      "switches the accelerometer path of the attitude estimator: in flight it steps the attitude "
      "estimate"},

@@ -481,3 +481,80 @@ TEST(PositionLoop, NonFiniteInputHoldsTheLastOutputAndFlagsAFault) {
     CHECK_FALSE(next.fault);
     CHECK(next.force.allFinite());
 }
+
+namespace {
+
+// An x step through an actuator that lags f_d: the horizontal force reaches
+// the body through a first-order lag of time constant 1/6.6 s (the slow pitch
+// pole of Table 2's attitude loop on the pair, J_yy = 0.0177 kg m^2:
+// J s^2 + k_Omega s + 2 k_R has its slow root at -6.6 1/s), discretised per
+// tick and held over it, so the plant of eq. 8 stays exactly sampled. No
+// disturbance acts (d1 = 0). Returns the largest |q3-hat_x| seen and the
+// largest |q2-hat_x - v_x|.
+struct LagRun {
+    double max_disturbance = 0.0;
+    double max_velocity_error = 0.0;
+};
+
+LagRun lagStep(bool applied_mode) {
+    PositionLoopParams p = table2();
+    p.predict_with_applied_force = applied_mode;
+    PositionLoop loop(p);
+    loop.reset(Vec3::Zero());
+    Plant plant;
+    const double alpha = 1.0 - std::exp(-6.6 * kT);
+    Vec3 actuated(0.0, 0.0, kMass * kG);  // the force the body got over the last tick
+    LagRun run;
+    for (int k = 0; k < 1000; ++k) {
+        PositionLoopInput in;
+        in.measured_position = plant.r;
+        in.reference.position = Vec3(0.2, 0.0, 0.0);
+        in.applied_force = actuated;
+        in.applied_force_valid = true;
+        const PositionLoopOutput out = loop.step(in);
+        run.max_disturbance = std::max(run.max_disturbance, std::abs(out.disturbance_estimate.x()));
+        run.max_velocity_error =
+            std::max(run.max_velocity_error, std::abs(out.velocity_estimate.x() - plant.v.x()));
+        actuated += alpha * (out.force - actuated);
+        plant.step(actuated, Vec3::Zero(), kMass, kT);
+    }
+    return run;
+}
+
+}  // namespace
+
+TEST(PositionLoop, AppliedForceModelKeepsTheEsoExactUnderAnActuatorLag) {
+    // Predicting with the force that acted (control.eso_applied_force), the
+    // ESO's model is the plant itself: its error starts at zero (reset at the
+    // true state, d1 = 0) and obeys the autonomous error map (I - M C) F, so
+    // it stays zero; only rounding remains (1e-9 of m/s^2 and m/s).
+    const LagRun applied = lagStep(true);
+    CHECK(applied.max_disturbance < 1e-9);
+    CHECK(applied.max_velocity_error < 1e-9);
+    // With eq. 9's u = f_d the lag f_act - f_d is booked as d1. The step asks
+    // for Kp 0.2 = 1.38 N at once, of which the lag delivers a fraction
+    // alpha = 6.4 % in the first tick: (f_act - f_d)/m starts near -0.48 m/s^2,
+    // decays at 6.6 1/s, and the observer (poles at w0 = 1.5) takes a part of
+    // it; at least 0.01 m/s^2 (2 % of the initial mismatch) must show.
+    const LagRun demand = lagStep(false);
+    CHECK(demand.max_disturbance > 0.01);
+}
+
+TEST(PositionLoop, AppliedForceIgnoredInThePapersModeUnlessSaturated) {
+    // predict_with_applied_force = false is eq. 9: an applied force marked
+    // valid must change nothing while the output is not saturated.
+    PositionLoop a(table2()), b(table2());
+    a.reset(Vec3::Zero());
+    b.reset(Vec3::Zero());
+    for (int k = 0; k < 200; ++k) {
+        PositionLoopInput in;
+        in.measured_position = Vec3(0.01 * std::sin(0.1 * k), 0.0, 0.002 * k);
+        in.reference.position = Vec3(0.1, -0.1, 0.5);
+        PositionLoopInput with = in;
+        with.applied_force = Vec3(3.0, -2.0, 20.0);
+        with.applied_force_valid = true;
+        const PositionLoopOutput oa = a.step(in), ob = b.step(with);
+        CHECK(oa.force == ob.force);
+        CHECK(oa.disturbance_estimate == ob.disturbance_estimate);
+    }
+}

@@ -303,6 +303,19 @@ TEST(BoardConfig, AccelMatchIsZeroOrOne) {
                    "control.accel_match", "must be 0 or 1");
 }
 
+TEST(BoardConfig, EsoAppliedForceIsZeroOrOneAndReachesThePositionLoop) {
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\neso_applied_force = 1"), "unit.toml");
+    DOUBLES_EQUAL(1.0, c.gains.eso_applied_force, 0.0);
+    CHECK(makeLeaderParams(c).control.position.predict_with_applied_force);
+    // Absent: eq. 9 as the paper writes it.
+    CHECK_FALSE(makeLeaderParams(
+                    parseBoardConfig(test::boardWith("delta = 1e-9", "delta = 1e-9"), "unit.toml"))
+                    .control.position.predict_with_applied_force);
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\neso_applied_force = 0.5"),
+                   "control.eso_applied_force", "must be 0 or 1");
+}
+
 namespace {
 // kValidBoard with `tables` inserted before the first [[vehicle]].
 std::string boardWithDevices(const std::string& tables) {

@@ -153,6 +153,7 @@ TEST(ConsoleCommands, BadValuesAreRefusedAndNothingChanges) {
         "list nothing.",
         "log",
         "set control.accel_match 0.5",
+        "set control.eso_applied_force 0.5",
         "set control.min_rotor_thrust 6.5",
     };
     for (const char* line : bad) {
