@@ -531,13 +531,19 @@ TEST(PositionLoop, AppliedForceModelKeepsTheEsoExactUnderAnActuatorLag) {
     const LagRun applied = lagStep(true);
     CHECK(applied.max_disturbance < 1e-9);
     CHECK(applied.max_velocity_error < 1e-9);
-    // With eq. 9's u = f_d the lag f_act - f_d is booked as d1. The step asks
-    // for Kp 0.2 = 1.38 N at once, of which the lag delivers a fraction
-    // alpha = 6.4 % in the first tick: (f_act - f_d)/m starts near -0.48 m/s^2,
-    // decays at 6.6 1/s, and the observer (poles at w0 = 1.5) takes a part of
-    // it; at least 0.01 m/s^2 (2 % of the initial mismatch) must show.
+    // With eq. 9's u = f_d the ESO believes the force was applied at once.
+    // The step asks f_dx = (Kp + Ki) 0.2 = 1.478 N; the lag delivers
+    // alpha = 1 - exp(-6.6 T) = 6.4 % of it over the first tick, so the
+    // predicted velocity runs ahead of the true one by T (1 - alpha) f_dx / m
+    // = 5.1 mm/s; the correction that follows removes only M2 times the
+    // position innovation T^2/2 of that deficit (M2 = 0.066: 0.03 %). Allow
+    // 10 %.
     const LagRun demand = lagStep(false);
-    CHECK(demand.max_disturbance > 0.01);
+    std::printf("\n  actuator lag, max |q2-hat x - v x|: applied %.3g, f_d %.5f m/s\n",
+                applied.max_velocity_error, demand.max_velocity_error);
+    const double alpha = 1.0 - std::exp(-6.6 * kT);
+    const double f_dx = (6.9 + 0.492) * 0.2;
+    CHECK(demand.max_velocity_error > 0.9 * kT * (1.0 - alpha) * f_dx / kMass);
 }
 
 TEST(PositionLoop, AppliedForceIgnoredInThePapersModeUnlessSaturated) {
