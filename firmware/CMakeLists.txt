@@ -12,6 +12,7 @@ add_library(rigidlift_firmware STATIC
   flight_supervisor.cpp
   leader_estimation.cpp
   leader.cpp
+  leader_reports.cpp
   follower_machine.cpp
   follower.cpp
   vehicle.cpp

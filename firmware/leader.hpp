@@ -22,7 +22,8 @@
 //                                        1 Hz (every 100th) to those that have
 //   1 kHz            flush of the follower links' batch (if any): what actuate and
 //                                        pushFollowerParams queued goes out in one system call
-//   100 Hz, slot 5   sendTelemetry       to the ground station, then one ParamChanged while
+//   100 Hz, slot 5   sendTelemetry (leader_reports.cpp)       to the ground station, then one
+//   ParamChanged while
 //                                        a new revision's changes are being reported
 //
 // Parameter push (PROTOCOL.md): the followers run on FollowerTunables the
