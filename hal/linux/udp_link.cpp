@@ -55,6 +55,64 @@ std::optional<SocketAddress> parseSocketAddress(const std::string& text, std::st
     return std::nullopt;
 }
 
+int openUdpSocket(const SocketAddress& local, const std::string& local_text, std::string& error) {
+    const int fd = ::socket(local.family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        error = "socket: " + std::string(std::strerror(errno));
+        return -1;
+    }
+    // Every datagram read then carries the socket's count of datagrams the
+    // kernel dropped so far (socket(7), SO_RXQ_OVFL; Linux 2.6.33 and later).
+    const int one = 1;
+    if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
+        error = "setsockopt SO_RXQ_OVFL: " + std::string(std::strerror(errno));
+        ::close(fd);
+        return -1;
+    }
+    // The largest receive buffer the system allows an unprivileged socket
+    // (SO_RCVBUF is capped at net.core.rmem_max, 212992 bytes by default, and
+    // then doubled for the kernel's bookkeeping): room for a few ticks of
+    // datagrams, so that a flood the receive loop keeps up with
+    // (hal::kMaxDatagramsPerTick a tick) leaves space for the peer's own.
+    // A refusal is no error: the default buffer still works, only smaller.
+    const int wanted = kReceiveBufferBytes;
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &wanted, sizeof wanted);
+    if (::bind(fd, reinterpret_cast<const sockaddr*>(&local.storage), local.length) != 0) {
+        error = "\"" + local_text + "\": bind: " + std::strerror(errno);
+        ::close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+bool sameSocketAddress(const sockaddr_storage& from, const SocketAddress& peer) noexcept {
+    if (from.ss_family != peer.family) return false;
+    if (from.ss_family == AF_INET) {
+        const auto& a = reinterpret_cast<const sockaddr_in&>(from);
+        const auto& b = reinterpret_cast<const sockaddr_in&>(peer.storage);
+        return a.sin_port == b.sin_port && a.sin_addr.s_addr == b.sin_addr.s_addr;
+    }
+    const auto& a = reinterpret_cast<const sockaddr_in6&>(from);
+    const auto& b = reinterpret_cast<const sockaddr_in6&>(peer.storage);
+    return a.sin6_port == b.sin6_port &&
+           std::memcmp(&a.sin6_addr, &b.sin6_addr, sizeof a.sin6_addr) == 0;
+}
+
+std::uint32_t KernelDropCount::note(const msghdr& message) noexcept {
+    std::uint32_t dropped = 0;
+    for (const cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr;
+         c = CMSG_NXTHDR(const_cast<msghdr*>(&message), const_cast<cmsghdr*>(c))) {
+        if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_RXQ_OVFL ||
+            c->cmsg_len < CMSG_LEN(sizeof(std::uint32_t)))
+            continue;
+        std::uint32_t count = 0;
+        std::memcpy(&count, CMSG_DATA(c), sizeof count);
+        dropped += static_cast<std::uint32_t>(count - last_);
+        last_ = count;
+    }
+    return dropped;
+}
+
 std::optional<UdpLink> UdpLink::open(const std::string& local, const std::string& peer,
                                      std::string& error) {
     const auto l = parseSocketAddress(local, error);
@@ -66,40 +124,13 @@ std::optional<UdpLink> UdpLink::open(const std::string& local, const std::string
                 "\": local and peer addresses are of different families";
         return std::nullopt;
     }
-    const int fd = ::socket(l->family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    if (fd < 0) {
-        error = "socket: " + std::string(std::strerror(errno));
-        return std::nullopt;
-    }
-    // Every datagram read then carries the socket's count of datagrams the
-    // kernel dropped so far (socket(7), SO_RXQ_OVFL; Linux 2.6.33 and later).
-    const int one = 1;
-    if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
-        error = "setsockopt SO_RXQ_OVFL: " + std::string(std::strerror(errno));
-        ::close(fd);
-        return std::nullopt;
-    }
-    // The largest receive buffer the system allows an unprivileged socket
-    // (SO_RCVBUF is capped at net.core.rmem_max, 212992 bytes by default, and
-    // then doubled for the kernel's bookkeeping): room for a few ticks of
-    // datagrams, so that a flood the receive loop keeps up with
-    // (hal::kMaxDatagramsPerTick a tick) leaves space for the peer's own.
-    // A refusal is no error: the default buffer still works, only smaller.
-    const int wanted = kReceiveBufferBytes;
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &wanted, sizeof wanted);
-    if (::bind(fd, reinterpret_cast<const sockaddr*>(&l->storage), l->length) != 0) {
-        error = "\"" + local + "\": bind: " + std::strerror(errno);
-        ::close(fd);
-        return std::nullopt;
-    }
+    const int fd = openUdpSocket(*l, local, error);
+    if (fd < 0) return std::nullopt;
     return UdpLink(fd, *p);
 }
 
 UdpLink::UdpLink(UdpLink&& other) noexcept
-    : fd_(other.fd_),
-      peer_(other.peer_),
-      counters_(other.counters_),
-      drop_count_(other.drop_count_) {
+    : fd_(other.fd_), peer_(other.peer_), counters_(other.counters_), drops_(other.drops_) {
     other.fd_ = -1;
 }
 
@@ -118,35 +149,6 @@ bool UdpLink::send(std::span<const std::uint8_t> datagram) noexcept {
     return true;
 }
 
-bool UdpLink::fromPeer(const sockaddr_storage& from) const noexcept {
-    if (from.ss_family != peer_.family) return false;
-    if (from.ss_family == AF_INET) {
-        const auto& a = reinterpret_cast<const sockaddr_in&>(from);
-        const auto& b = reinterpret_cast<const sockaddr_in&>(peer_.storage);
-        return a.sin_port == b.sin_port && a.sin_addr.s_addr == b.sin_addr.s_addr;
-    }
-    const auto& a = reinterpret_cast<const sockaddr_in6&>(from);
-    const auto& b = reinterpret_cast<const sockaddr_in6&>(peer_.storage);
-    return a.sin6_port == b.sin6_port &&
-           std::memcmp(&a.sin6_addr, &b.sin6_addr, sizeof a.sin6_addr) == 0;
-}
-
-// The SO_RXQ_OVFL message is the socket's cumulative drop count as a u32
-// (socket(7)); Linux leaves it out while that count is 0. Differences
-// modulo 2^32 keep the 64-bit total right across its wrap.
-void UdpLink::noteKernelDrops(const msghdr& message) noexcept {
-    for (const cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr;
-         c = CMSG_NXTHDR(const_cast<msghdr*>(&message), const_cast<cmsghdr*>(c))) {
-        if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_RXQ_OVFL ||
-            c->cmsg_len < CMSG_LEN(sizeof(std::uint32_t)))
-            continue;
-        std::uint32_t count = 0;
-        std::memcpy(&count, CMSG_DATA(c), sizeof count);
-        counters_.kernel_drops += static_cast<std::uint32_t>(count - drop_count_);
-        drop_count_ = count;
-    }
-}
-
 int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
     sockaddr_storage from{};
     iovec data{buffer.data(), buffer.size()};
@@ -162,10 +164,10 @@ int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
     // oversize one is recognised (and dropped) instead of read cut short.
     const ssize_t n = ::recvmsg(fd_, &message, MSG_DONTWAIT | MSG_TRUNC);
     if (n < 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
-    noteKernelDrops(message);
+    counters_.kernel_drops += drops_.note(message);
     // One datagram per call, a stranger's too, so the caller's bound on reads
     // per tick holds whoever floods the socket.
-    if (!fromPeer(from)) {
+    if (!sameSocketAddress(from, peer_)) {
         ++counters_.foreign;
         return kDroppedForeign;
     }

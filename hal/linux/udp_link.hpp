@@ -27,6 +27,27 @@ struct SocketAddress {
 };
 std::optional<SocketAddress> parseSocketAddress(const std::string& text, std::string& error);
 
+// True when `from` (as recvmsg filled it in) is `peer`: same family, port and address.
+bool sameSocketAddress(const sockaddr_storage& from, const SocketAddress& peer) noexcept;
+
+// The socket's kernel drops as SO_RXQ_OVFL reports them (socket(7)): a
+// cumulative u32 on each datagram read, left out while it is 0. note() returns
+// the drops since the last datagram that carried it (modulo 2^32, so the
+// 64-bit totals its callers keep stay right across the wrap).
+class KernelDropCount {
+  public:
+    std::uint32_t note(const msghdr& message) noexcept;
+
+  private:
+    std::uint32_t last_ = 0;
+};
+
+// A non-blocking UDP socket bound to `local` (`local_text` names it in an
+// error), reporting its kernel drops on every datagram read (SO_RXQ_OVFL) and
+// asking for kReceiveBufferBytes of receive buffer; -1 and `error` naming the
+// call and the system's reason on failure.
+int openUdpSocket(const SocketAddress& local, const std::string& local_text, std::string& error);
+
 // What each UdpLink asks for as its receive buffer (SO_RCVBUF; the kernel
 // caps it at net.core.rmem_max, 212992 bytes on a default Debian, and doubles
 // it for its bookkeeping). About 1 KiB a small datagram: a few hundred
@@ -67,13 +88,11 @@ class UdpLink final : public DatagramLink {
 
   private:
     UdpLink(int fd, const SocketAddress& peer) : fd_(fd), peer_(peer) {}
-    bool fromPeer(const sockaddr_storage& from) const noexcept;
-    void noteKernelDrops(const msghdr& message) noexcept;
 
     int fd_ = -1;
     SocketAddress peer_;
     Counters counters_{};
-    std::uint32_t drop_count_ = 0;  // the socket's own count at the last datagram read
+    KernelDropCount drops_;
 };
 
 // Two links on one host, bound to free ports and aimed at each other (the

@@ -9,19 +9,6 @@
 namespace rigidlift::hal::linux_board {
 namespace {
 
-bool sameAddress(const sockaddr_storage& a, const SocketAddress& b) noexcept {
-    if (a.ss_family != b.family) return false;
-    if (a.ss_family == AF_INET) {
-        const auto& x = reinterpret_cast<const sockaddr_in&>(a);
-        const auto& y = reinterpret_cast<const sockaddr_in&>(b.storage);
-        return x.sin_port == y.sin_port && x.sin_addr.s_addr == y.sin_addr.s_addr;
-    }
-    const auto& x = reinterpret_cast<const sockaddr_in6&>(a);
-    const auto& y = reinterpret_cast<const sockaddr_in6&>(b.storage);
-    return x.sin6_port == y.sin6_port &&
-           std::memcmp(&x.sin6_addr, &y.sin6_addr, sizeof x.sin6_addr) == 0;
-}
-
 // The socket's buffer is full (or the kernel has no memory for it): every
 // later datagram of the same flush would be refused the same way.
 bool socketFull(int error) noexcept {
@@ -50,7 +37,7 @@ std::unique_ptr<UdpTeamSocket> UdpTeamSocket::open(const std::string& local,
             return nullptr;
         }
         for (const SocketAddress& q : addresses) {
-            if (sameAddress(p->storage, q)) {
+            if (sameSocketAddress(p->storage, q)) {
                 // Two views on one address could not be told apart on receipt.
                 error = "team socket \"" + local + "\": peer \"" + text + "\" is listed twice";
                 return nullptr;
@@ -58,27 +45,10 @@ std::unique_ptr<UdpTeamSocket> UdpTeamSocket::open(const std::string& local,
         }
         addresses.push_back(*p);
     }
-    const int fd = ::socket(l->family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    if (fd < 0) {
-        error = "socket: " + std::string(std::strerror(errno));
-        return nullptr;
-    }
-    // As UdpLink: every datagram read carries the socket's kernel drop count.
-    const int one = 1;
-    if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
-        error = "setsockopt SO_RXQ_OVFL: " + std::string(std::strerror(errno));
-        ::close(fd);
-        return nullptr;
-    }
-    // As UdpLink: the larger receive buffer, so that a flood the reads keep
-    // up with leaves room for the peers' own (a refusal leaves the default).
-    const int wanted = kReceiveBufferBytes;
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &wanted, sizeof wanted);
-    if (::bind(fd, reinterpret_cast<const sockaddr*>(&l->storage), l->length) != 0) {
-        error = "\"" + local + "\": bind: " + std::strerror(errno);
-        ::close(fd);
-        return nullptr;
-    }
+    // As every UdpLink: kernel drops on each datagram read, the larger
+    // receive buffer (a refusal leaves the default).
+    const int fd = openUdpSocket(*l, local, error);
+    if (fd < 0) return nullptr;
     std::unique_ptr<UdpTeamSocket> s(new UdpTeamSocket(fd));
     s->peer_count_ = static_cast<int>(addresses.size());
     for (int k = 0; k < s->peer_count_; ++k) {
@@ -110,23 +80,9 @@ UdpTeamSocket::~UdpTeamSocket() {
 
 int UdpTeamSocket::peerOf(const sockaddr_storage& from) const noexcept {
     for (int k = 0; k < peer_count_; ++k) {
-        if (sameAddress(from, views_[k].peer)) return k;
+        if (sameSocketAddress(from, views_[k].peer)) return k;
     }
     return -1;
-}
-
-// As UdpLink::noteKernelDrops: the cumulative u32 count, differences modulo 2^32.
-void UdpTeamSocket::noteKernelDrops(const msghdr& message) noexcept {
-    for (const cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr;
-         c = CMSG_NXTHDR(const_cast<msghdr*>(&message), const_cast<cmsghdr*>(c))) {
-        if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_RXQ_OVFL ||
-            c->cmsg_len < CMSG_LEN(sizeof(std::uint32_t)))
-            continue;
-        std::uint32_t count = 0;
-        std::memcpy(&count, CMSG_DATA(c), sizeof count);
-        counters_.kernel_drops += static_cast<std::uint32_t>(count - drop_count_);
-        drop_count_ = count;
-    }
 }
 
 bool UdpTeamSocket::poll() noexcept {
@@ -158,7 +114,7 @@ bool UdpTeamSocket::poll() noexcept {
     counters_.datagrams += static_cast<std::uint64_t>(n);
     for (int i = 0; i < n; ++i) {
         const msghdr& m = rx_headers_[i].msg_hdr;
-        noteKernelDrops(m);
+        counters_.kernel_drops += drops_.note(m);
         const int k = peerOf(rx_from_[i]);
         if (k < 0) {
             ++counters_.foreign;

@@ -128,13 +128,12 @@ class UdpTeamSocket final : public DatagramBatch {
 
     explicit UdpTeamSocket(int fd) : fd_(fd) {}
     int peerOf(const sockaddr_storage& from) const noexcept;
-    void noteKernelDrops(const msghdr& message) noexcept;
 
     int fd_ = -1;
     int peer_count_ = 0;
     std::array<View, kMaxPeers> views_{};
     Counters counters_{};
-    std::uint32_t drop_count_ = 0;  // the socket's own count at the last datagram read
+    KernelDropCount drops_;
     // poll()'s batch: where recvmmsg puts each datagram before it is sorted.
     std::array<mmsghdr, kBatch> rx_headers_{};
     std::array<iovec, kBatch> rx_iov_{};
