@@ -45,6 +45,7 @@ AttitudeLoopGains::AttitudeLoopGains(const AttitudeLoopParams& p) : params(p) {
     const double g = params.gamma, h = params.dt;
     valid = symmetricPositiveDefinite(params.inertia) && std::isfinite(params.k_r) &&
             params.k_r >= 0.0 && std::isfinite(params.k_omega) && params.k_omega >= 0.0 &&
+            params.axis_scale.allFinite() && (params.axis_scale.array() > 0.0).all() &&
             std::isfinite(g) && g >= 0.0 && std::isfinite(h) && h > 0.0;
     if (!valid) return;
     inertia_inverse = params.inertia.inverse();
@@ -125,8 +126,11 @@ AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
     // hold exactly. eq. 19 prints "- J d2-dot"; eq. C.1 and eq. 16 show it is
     // the estimate, "- J d2-hat" (issue 3's list of misprints).
     const Vec3 feed_forward = j * (q * in.angular_acceleration_desired - omega.cross(omega_d_body));
-    const Vec3 tau = omega.cross(j_omega) - gains_.params.k_r * e_r -
-                     gains_.params.k_omega * e_omega + feed_forward - j * d2_hat;
+    // The feedback of eq. 19, scaled per body axis (AttitudeLoopParams::axis_scale;
+    // (1, 1, 1) leaves eq. 19 unchanged).
+    const Vec3 feedback = (gains_.params.k_r * e_r + gains_.params.k_omega * e_omega)
+                              .cwiseProduct(gains_.params.axis_scale);
+    const Vec3 tau = omega.cross(j_omega) - feedback + feed_forward - j * d2_hat;
 
     AttitudeLoopOutput out;
     out.torque = tau;

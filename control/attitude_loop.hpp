@@ -11,6 +11,15 @@ struct AttitudeLoopParams {
     Mat3 inertia = Mat3::Identity();  // J about C, system body axes (eq. A.3), kg m^2
     double k_r = 3.9;                 // k_R of eq. 19 (Table 2), N m per unit of e_R
     double k_omega = 1.3;             // k_Omega of eq. 19 (Table 2), N m s/rad
+    // s: eq. 19's k_R e_R + k_Omega E_Omega is multiplied, body axis by body
+    // axis, by s (control.attitude_axis_scale). (1, 1, 1) is eq. 19 exactly.
+    // A team whose inertia differs by 44x between axes (the paper's pair:
+    // J_yy = 0.018 against J_xx = 0.79 kg m^2) has, with scalar gains, a rate
+    // loop 44x faster on one axis than on another: on the pair's pitch axis
+    // k_Omega / J_yy is the pole that a link delay destabilises
+    // (docs/robustness.md, cause 5). Scaling k_R and k_Omega together keeps
+    // that axis's slow pole 2 k_R / k_Omega, the "actuator" of the x loop.
+    Vec3 axis_scale = Vec3::Ones();
     double gamma = 0.0005;         // Gamma of eq. 16 (Table 2), 1/s; error poles at -gamma (double)
     double dt = 0.001;             // s, the loop period (1 kHz)
     bool observer_enabled = true;  // false: d2-hat stays zero (plain eq. 19 without the observer)

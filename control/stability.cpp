@@ -56,4 +56,12 @@ std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_
     return out;
 }
 
+std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
+                                                                       const Mat3& inertia,
+                                                                       const Vec3& axis_scale) {
+    const Vec3 inv_sqrt = axis_scale.cwiseSqrt().cwiseInverse();
+    return attitudeLinearPoles(k_r, k_omega,
+                               inv_sqrt.asDiagonal() * inertia * inv_sqrt.asDiagonal());
+}
+
 }  // namespace rigidlift::control

@@ -48,5 +48,13 @@ double slowestTimeConstant(
 // Returns, per principal axis (ascending lambda), the two roots.
 std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
                                                                        const Mat3& inertia);
+// The same with eq. 19's feedback scaled per body axis by S = diag(axis_scale)
+// (AttitudeLoopParams::axis_scale): J s^2 + S (k_Omega s + 2 k_R) = 0. With
+// S^(1/2) factored out of both sides, det(.) = det(S) det(J' s^2 + k_Omega s +
+// 2 k_R), J' = S^(-1/2) J S^(-1/2): the scalar case with inertia J', exactly.
+// Returned per principal axis of J' (ascending moment).
+std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
+                                                                       const Mat3& inertia,
+                                                                       const Vec3& axis_scale);
 
 }  // namespace rigidlift::control

@@ -95,10 +95,11 @@ std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
                     "the loop's rate)"};
         }
     }
-    for (const auto& axis : control::attitudeLinearPoles(g.k_r, g.k_omega, model.inertia)) {
+    for (const auto& axis :
+         control::attitudeLinearPoles(g.k_r, g.k_omega, model.inertia, g.attitude_axis_scale)) {
         for (const std::complex<double>& p : axis) {
             if (p.real() < 0.0) continue;
-            return ParamProblem{"control.k_r/k_omega",
+            return ParamProblem{"control.k_r/k_omega/attitude_axis_scale",
                                 "the linearised attitude loop (eq. C.2) has a pole at " +
                                     formatPole(p) + " 1/s (Theorem 8 needs Re < 0)"};
         }

@@ -64,6 +64,14 @@ const ParamSpec kParams[] = {
     {"control", "k_omega", ParamShape::kScalar, "N m s/rad", kPositive, true, 0, nullptr,
      ParamApply::kTick, "k_Omega of eq. 19; Table 2: 1.3", RL_FIELD(&c.gains.k_omega),
      ParamGuard::kAnytime, nullptr},
+    {"control", "attitude_axis_scale", ParamShape::kVec3, "-", Range{0.01, 100.0, true, true},
+     false, 1.0, nullptr, ParamApply::kTick,
+     "multiplies eq. 19's k_R e_R + k_Omega E_Omega on each body axis, x y z; default 1 1 1 (eq. "
+     "19 "
+     "exactly). Scales the rate loop of an axis with a small moment of inertia (the paper's pair: "
+     "pitch) down to what a link delay allows (docs/robustness.md, cause 5). Range: a ratio of "
+     "1e4 between axes",
+     RL_FIELD(c.gains.attitude_axis_scale.data()), ParamGuard::kAnytime, nullptr},
     {"control", "max_tilt", ParamShape::kScalar, "rad", Range{0.0, M_PI / 2, false, false}, true, 0,
      nullptr, ParamApply::kPositionStep,
      "largest tilt of R_d from the world z axis (eq. 15 is clamped to it)",

@@ -50,6 +50,7 @@ control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config
     s.attitude.inertia = s.model.inertia;
     s.attitude.k_r = g.k_r;
     s.attitude.k_omega = g.k_omega;
+    s.attitude.axis_scale = g.attitude_axis_scale;
     s.attitude.gamma = g.gamma;
     s.attitude.dt = 1.0 / base::kFastRateHz;
 

@@ -46,9 +46,9 @@ constexpr ReportSource kReportSources[] = {
     {"position_poles", "control.kp, control.ki, control.kd"},
     {"position_time_constant_s", "control.kp, control.ki, control.kd"},
     {"eso_time_constant_s", "control.w0"},
-    {"attitude_time_constant_s", "control.k_r, control.k_omega"},
+    {"attitude_time_constant_s", "control.k_r, control.k_omega, control.attitude_axis_scale"},
     {"disturbance_observer_time_constant_s", "control.gamma"},
-    {"attitude_mu_range", "control.k_r, control.k_omega"},
+    {"attitude_mu_range", "control.k_r, control.k_omega, control.attitude_axis_scale"},
 };
 
 // The path of the first non-finite number under `j` ("" when none).
@@ -134,15 +134,26 @@ nlohmann::json teamReport(const BoardConfig& config) {
     j["position_stable"] = stable;
     j["position_time_constant_s"] = slowestTimeConstant(poles);
     j["eso_time_constant_s"] = 1.0 / g.w0;  // eq. 12: triple pole at -w0
-    const auto attitude = attitudeLinearPoles(g.k_r, g.k_omega, model.inertia);
+    const auto attitude =
+        attitudeLinearPoles(g.k_r, g.k_omega, model.inertia, g.attitude_axis_scale);
     j["attitude_time_constant_s"] = slowestTimeConstant(attitude);
     j["disturbance_observer_time_constant_s"] = 1.0 / g.gamma;  // eqs. 17-18: double pole at -Gamma
     // Theorem 8: exponential stability (almost global) for mu in this open
     // interval; its width tells how much margin the gains leave.
-    const MuInterval mu = attitudeMuInterval(g.k_r, g.k_omega, model.inertia);
-    j["attitude_mu_range"] = {mu.low, mu.high};
-    j["attitude_mu_bound"] =
-        mu.high_determinant < mu.high_lyapunov ? "eq. 20 determinant" : "eq. C.8 (W_0)";
+    // Theorem 8 is proved for scalar k_R and k_Omega: with a non-uniform
+    // control.attitude_axis_scale it certifies nothing, and no interval is shown.
+    const control::Vec3& scale = g.attitude_axis_scale;
+    if (scale.maxCoeff() != scale.minCoeff()) {
+        j["attitude_mu_range"] = nullptr;
+        j["attitude_mu_bound"] =
+            "none: control.attitude_axis_scale is not uniform (Theorem 8 is for scalar gains)";
+    } else {
+        const MuInterval mu =
+            attitudeMuInterval(scale.x() * g.k_r, scale.x() * g.k_omega, model.inertia);
+        j["attitude_mu_range"] = {mu.low, mu.high};
+        j["attitude_mu_bound"] =
+            mu.high_determinant < mu.high_lyapunov ? "eq. 20 determinant" : "eq. C.8 (W_0)";
+    }
     return j;
 }
 

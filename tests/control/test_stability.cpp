@@ -57,6 +57,30 @@ TEST(Stability, AttitudeLinearPolesOfTableTwo) {
     DOUBLES_EQUAL(2 * 0.7897 / 1.3, slowestTimeConstant(poles), 1e-9);
 }
 
+TEST(Stability, AttitudePolesWithAnAxisScaleAreThoseOfTheScaledQuadratic) {
+    // Diagonal J: each axis obeys J_k s^2 + s_k (k_Omega s + 2 k_R) = 0, so
+    // the poles are the roots of that quadratic. The tuned board's pitch
+    // (J 0.0177, k_R 10, k_Omega 3, s 0.3): 0.0177 s^2 + 0.9 s + 6 = 0,
+    // s = -7.89 and -43.0 1/s; unscaled it would be -6.84 and -163.
+    const Mat3 j = Vec3(0.7897, 0.0177, 0.7792).asDiagonal();
+    const auto poles = attitudeLinearPoles(10.0, 3.0, j, Vec3(1.0, 0.3, 1.0));
+    // J' = S^-1/2 J S^-1/2 = diag(0.7897, 0.059, 0.7792): its smallest moment is pitch's.
+    const double a = 0.0177, b = 0.9, c = 6.0, d = std::sqrt(b * b - 4 * a * c);
+    DOUBLES_EQUAL((-b - d) / (2 * a), poles[0][0].real(), 1e-9);
+    DOUBLES_EQUAL((-b + d) / (2 * a), poles[0][1].real(), 1e-9);
+    DOUBLES_EQUAL(-43.0, poles[0][0].real(), 0.1);
+    DOUBLES_EQUAL(-7.89, poles[0][1].real(), 0.01);
+    // The other axes are unscaled: 0.7792 s^2 + 3 s + 20 = 0.
+    DOUBLES_EQUAL(-3.0 / (2 * 0.7792), poles[1][0].real(), 1e-9);
+    DOUBLES_EQUAL(std::sqrt(20.0 / 0.7792 - std::pow(3.0 / (2 * 0.7792), 2)),
+                  std::abs(poles[1][0].imag()), 1e-9);
+    // A uniform scale of 1 is the scalar form exactly.
+    const auto plain = attitudeLinearPoles(3.9, 1.3, j);
+    const auto ones = attitudeLinearPoles(3.9, 1.3, j, Vec3::Ones());
+    for (int k = 0; k < 3; ++k)
+        for (int r = 0; r < 2; ++r) DOUBLES_EQUAL(0.0, std::abs(plain[k][r] - ones[k][r]), 1e-12);
+}
+
 TEST(Stability, SampledPolesTendToExpOfTheContinuousOnesAndCatchGainsBeyondTheRate) {
     // Table 2 on the paper's pair (m = 2.695 kg): the sampled loop's poles
     // tend to exp(s T) of eq. 14's as T -> 0 (the hold adds a half-period

@@ -256,6 +256,9 @@ def check_no_crash_before(run, args):
 
 def check_no_crash_up_to(run, args):
     # Evaluated per run: runs whose swept value is at most `value` must not crash.
+    # With board=NAME (a board file's name without .toml) only that board's runs.
+    if "board" in args and os.path.basename(run["board"])[:-5] != args["board"]:
+        return (True, "")
     v = float(run["sets"].get(args["key"], "nan"))
     if v <= float(args["value"]) + 1e-12:
         return check_no_crash(run, args)
@@ -346,6 +349,7 @@ def run_lockstep_entry(h, pool, sim, out_dir):
     for fut in concurrent.futures.as_completed(jobs):
         board, label = jobs[fut]
         run = fut.result()
+        run["board"] = board
         run["figures"] = {}
         run["failures"] = []
         if label != "baseline":

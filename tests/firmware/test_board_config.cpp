@@ -316,6 +316,26 @@ TEST(BoardConfig, EsoAppliedForceIsZeroOrOneAndReachesThePositionLoop) {
                    "control.eso_applied_force", "must be 0 or 1");
 }
 
+TEST(BoardConfig, AttitudeAxisScaleDefaultsToEquationNineteenAndReachesTheLoop) {
+    const BoardConfig plain =
+        parseBoardConfig(test::boardWith("delta = 1e-9", "delta = 1e-9"), "unit.toml");
+    // Absent: (1, 1, 1), eq. 19 with scalar gains.
+    DOUBLES_EQUAL(
+        0.0, (makeLeaderParams(plain).control.attitude.axis_scale - control::Vec3::Ones()).norm(),
+        0.0);
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\nattitude_axis_scale = [1, 0.3, 1]"),
+        "unit.toml");
+    const control::Vec3 s = makeLeaderParams(c).control.attitude.axis_scale;
+    DOUBLES_EQUAL(1.0, s.x(), 0.0);
+    DOUBLES_EQUAL(0.3, s.y(), 0.0);
+    DOUBLES_EQUAL(1.0, s.z(), 0.0);
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nattitude_axis_scale = [1, 0, 1]"),
+                   "control.attitude_axis_scale[1]", "must be in [0.01, 100] (got 0)");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nattitude_axis_scale = 0.5"),
+                   "control.attitude_axis_scale", "expected an array of 3 numbers, got a number");
+}
+
 namespace {
 // kValidBoard with `tables` inserted before the first [[vehicle]].
 std::string boardWithDevices(const std::string& tables) {
