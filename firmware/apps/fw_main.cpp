@@ -127,8 +127,10 @@ class BusLogWriter {
 };
 #endif
 
-// The team socket's slots hold any datagram of the link protocol.
+// The team socket's and UdpLink's read-ahead slots hold any datagram of the
+// link protocol (the link's receive buffer is kMaxDatagramSize: read ahead).
 static_assert(hal::linux_board::UdpTeamSocket::kSlotBytes >= link::kMaxDatagramSize);
+static_assert(UdpLink::kSlotBytes >= link::kMaxDatagramSize);
 
 UdpLink openLink(const LinkEndpoints& e, const char* what) {
     std::string error;

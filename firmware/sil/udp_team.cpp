@@ -16,6 +16,7 @@ using hal::Nanoseconds;
 using hal::linux_board::UdpLink;
 
 static_assert(hal::linux_board::UdpTeamSocket::kSlotBytes >= link::kMaxDatagramSize);
+static_assert(UdpLink::kSlotBytes >= link::kMaxDatagramSize);
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 
@@ -129,8 +130,46 @@ std::optional<UdpLink> UdpLink::open(const std::string& local, const std::string
     return UdpLink(fd, *p);
 }
 
+// recvmmsg's places: headers, sources, SO_RXQ_OVFL control space and data
+// slots, all fixed at open(); `head` of `count` read datagrams handed out.
+struct UdpLink::ReadAhead {
+    static constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(std::uint32_t));
+    std::array<mmsghdr, kReadAhead> headers{};
+    std::array<iovec, kReadAhead> data{};
+    std::array<sockaddr_storage, kReadAhead> from{};
+    alignas(cmsghdr) std::array<std::array<std::uint8_t, kControlBytes>, kReadAhead> control{};
+    std::array<std::array<std::uint8_t, kSlotBytes>, kReadAhead> slots{};
+    int head = 0;
+    int count = 0;
+
+    ReadAhead() {
+        for (int i = 0; i < kReadAhead; ++i) {
+            data[i] = iovec{slots[i].data(), slots[i].size()};
+            headers[i].msg_hdr.msg_iov = &data[i];
+            headers[i].msg_hdr.msg_iovlen = 1;
+            headers[i].msg_hdr.msg_name = &from[i];
+            headers[i].msg_hdr.msg_control = control[i].data();
+        }
+    }
+    // recvmmsg writes the lengths back: restore them before each read.
+    void rearm() noexcept {
+        for (auto& h : headers) {
+            h.msg_hdr.msg_namelen = sizeof(sockaddr_storage);
+            h.msg_hdr.msg_controllen = kControlBytes;
+            h.msg_hdr.msg_flags = 0;
+        }
+    }
+};
+
+UdpLink::UdpLink(int fd, const SocketAddress& peer)
+    : fd_(fd), peer_(peer), ahead_(std::make_unique<ReadAhead>()) {}
+
 UdpLink::UdpLink(UdpLink&& other) noexcept
-    : fd_(other.fd_), peer_(other.peer_), counters_(other.counters_), drops_(other.drops_) {
+    : fd_(other.fd_),
+      peer_(other.peer_),
+      counters_(other.counters_),
+      drops_(other.drops_),
+      ahead_(std::move(other.ahead_)) {
     other.fd_ = -1;
 }
 
@@ -150,6 +189,41 @@ bool UdpLink::send(std::span<const std::uint8_t> datagram) noexcept {
 }
 
 int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
+    if (buffer.size() > kSlotBytes) return receiveOne(buffer);
+    if (ahead_->head == ahead_->count) {
+        ahead_->rearm();
+        ahead_->head = ahead_->count = 0;
+        // MSG_TRUNC: each msg_flags says whether its datagram was longer than
+        // its slot, so an oversize one is recognised (and dropped).
+        const int n =
+            ::recvmmsg(fd_, ahead_->headers.data(), kReadAhead, MSG_DONTWAIT | MSG_TRUNC, nullptr);
+        if (n <= 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
+        ahead_->count = n;
+    }
+    return handOut(buffer);
+}
+
+int UdpLink::handOut(std::span<std::uint8_t> buffer) noexcept {
+    const int i = ahead_->head++;
+    const msghdr& m = ahead_->headers[i].msg_hdr;
+    counters_.kernel_drops += drops_.note(m);
+    // One datagram per call, a stranger's too, so the caller's bound on reads
+    // per tick holds whoever floods the socket.
+    if (!sameSocketAddress(ahead_->from[i], peer_)) {
+        ++counters_.foreign;
+        return kDroppedForeign;
+    }
+    const std::size_t n = ahead_->headers[i].msg_len;
+    if ((m.msg_flags & MSG_TRUNC) != 0 || n > buffer.size()) {
+        ++counters_.oversize;
+        return kDroppedOversize;
+    }
+    std::memcpy(buffer.data(), ahead_->slots[i].data(), n);
+    ++counters_.received;
+    return static_cast<int>(n);
+}
+
+int UdpLink::receiveOne(std::span<std::uint8_t> buffer) noexcept {
     sockaddr_storage from{};
     iovec data{buffer.data(), buffer.size()};
     alignas(cmsghdr) std::uint8_t control[CMSG_SPACE(sizeof(std::uint32_t))] = {};

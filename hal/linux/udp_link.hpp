@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -56,6 +57,18 @@ inline constexpr int kReceiveBufferBytes = 512 * 1024;
 
 class UdpLink final : public DatagramLink {
   public:
+    // receive() reads ahead: one recvmmsg takes up to kReadAhead waiting
+    // datagrams into the link's own slots, and the next receive() calls hand
+    // them out one at a time, so a tick that drains many datagrams (a flood at
+    // the receive bound, 100 a tick) pays one system call per kReadAhead of
+    // them instead of one each. Each handed-out datagram still counts towards
+    // the caller's kMaxDatagramsPerTick, and at most kReadAhead - 1 wait in
+    // the link for the next tick. A caller's buffer longer than kSlotBytes is
+    // served by a plain recvmsg per datagram instead (the slots could cut a
+    // datagram it would take short).
+    static constexpr int kReadAhead = 16;
+    static constexpr std::size_t kSlotBytes = 512;  // the link protocol's kMaxDatagramSize
+
     struct Counters {
         std::uint64_t sent = 0;
         std::uint64_t send_failures = 0;
@@ -87,12 +100,17 @@ class UdpLink final : public DatagramLink {
     int localPort() const noexcept;
 
   private:
-    UdpLink(int fd, const SocketAddress& peer) : fd_(fd), peer_(peer) {}
+    struct ReadAhead;  // the recvmmsg slots (udp_link.cpp), allocated by open()
+    UdpLink(int fd, const SocketAddress& peer);
+    int receiveOne(std::span<std::uint8_t> buffer) noexcept;
+    // The next read-ahead datagram into `buffer`: its size or a kDropped* code.
+    int handOut(std::span<std::uint8_t> buffer) noexcept;
 
     int fd_ = -1;
     SocketAddress peer_;
     Counters counters_{};
     KernelDropCount drops_;
+    std::unique_ptr<ReadAhead> ahead_;
 };
 
 // Two links on one host, bound to free ports and aimed at each other (the

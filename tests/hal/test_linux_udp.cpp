@@ -1,5 +1,6 @@
 // UDP links over real sockets on loopback (IPv4 and IPv6): what the board's
 // leader and followers use, and the live SIL on one machine.
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <string>
@@ -112,6 +113,73 @@ TEST(UdpLink, KernelDropsOfAnOverrunReceiveBufferAreCounted) {
     CHECK_EQUAL(p.b->counters().kernel_drops, p.b->kernelDrops());
     CHECK(p.b->kernelDrops() > 0);
     CHECK_EQUAL(0u, p.a->kernelDrops());
+}
+
+TEST(UdpLink, ReadAheadHandsOutEveryDatagramInOrderWithStrangersAndOversizeInPlace) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
+    // 3 x kReadAhead + 5 datagrams queued before the first read, so that
+    // several recvmmsg batches and a partial one are handed out: the peer's
+    // carry their index, every 7th comes from a stranger, one is 513 bytes
+    // (one more than a slot: dropped as oversize, not cut short) and one is
+    // exactly a slot (512: delivered whole). Loopback delivers each sendto
+    // before it returns, so the socket's queue is in send order.
+    Pair p = pair("127.0.0.1", false);
+    CHECK(p.a && p.b);
+    std::string error;
+    auto stranger =
+        UdpLink::open("127.0.0.1:0", "127.0.0.1:" + std::to_string(p.b->localPort()), error);
+    CHECK(stranger.has_value());
+    constexpr int kCount = 3 * UdpLink::kReadAhead + 5;
+    constexpr int kOversizeAt = 20, kFullSlotAt = 33;
+    enum class Expect { kPeer, kForeign, kOversize };
+    std::vector<Expect> expected;
+    for (int k = 0; k < kCount; ++k) {
+        if (k % 7 == 3) {
+            const std::uint8_t junk[] = {0xEE};
+            CHECK(stranger->send(junk));
+            expected.push_back(Expect::kForeign);
+            continue;
+        }
+        const std::size_t size = k == kOversizeAt   ? UdpLink::kSlotBytes + 1
+                                 : k == kFullSlotAt ? UdpLink::kSlotBytes
+                                                    : 8;
+        std::vector<std::uint8_t> d(size, static_cast<std::uint8_t>(k));
+        CHECK(p.a->send(d));
+        expected.push_back(k == kOversizeAt ? Expect::kOversize : Expect::kPeer);
+    }
+    std::vector<std::uint8_t> buffer(UdpLink::kSlotBytes);
+    for (int k = 0; k < kCount; ++k) {
+        const int n = p.b->receive(buffer);
+        if (expected[k] == Expect::kForeign) {
+            CHECK_EQUAL(rigidlift::hal::kDroppedForeign, n);
+        } else if (expected[k] == Expect::kOversize) {
+            CHECK_EQUAL(rigidlift::hal::kDroppedOversize, n);
+        } else {
+            CHECK_EQUAL(k == kFullSlotAt ? static_cast<int>(UdpLink::kSlotBytes) : 8, n);
+            CHECK_EQUAL(k, buffer[0]);
+            CHECK_EQUAL(k, buffer[n - 1]);
+        }
+    }
+    CHECK_EQUAL(0, p.b->receive(buffer));  // all handed out, nothing left
+    const int strangers = (kCount + 3) / 7;
+    CHECK_EQUAL(static_cast<std::uint64_t>(strangers), p.b->counters().foreign);
+    CHECK_EQUAL(1u, p.b->counters().oversize);
+    CHECK_EQUAL(static_cast<std::uint64_t>(kCount - strangers - 1), p.b->counters().received);
+}
+
+TEST(UdpLink, ABufferLongerThanASlotIsServedWholeWithoutTheReadAhead) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
+    // A reader with room for 2000 bytes (longer than a slot) gets a 1500-byte
+    // datagram whole: the read-ahead's 512-byte slots would have cut it.
+    Pair p = pair("127.0.0.1", false);
+    CHECK(p.a && p.b);
+    std::vector<std::uint8_t> d(1500);
+    for (std::size_t k = 0; k < d.size(); ++k) d[k] = static_cast<std::uint8_t>(k * 7);
+    CHECK(p.a->send(d));
+    std::vector<std::uint8_t> buffer(2000);
+    CHECK_EQUAL(1500, p.b->receive(buffer));
+    CHECK(std::equal(d.begin(), d.end(), buffer.begin()));
+    CHECK_EQUAL(0, p.b->receive(buffer));
 }
 
 TEST(UdpLink, BadAddressesAreRejectedWithAReason) {
