@@ -398,7 +398,8 @@ TEST(AttitudeLoop, AxisScaleSlowsOnlyItsAxisAsTheLinearisedPolesSay) {
     CHECK(predicted(0.3) - predicted(1.0) > 0.04 * theta0);  // the two are told apart
     // The roll axis is left alone: the same roll regulation with and without
     // the pitch scale is identical.
-    const RegulationResult roll_plain = regulate(p, expSo3(0.01 * Vec3::UnitX()), Vec3::Zero(), 1.0);
+    const RegulationResult roll_plain =
+        regulate(p, expSo3(0.01 * Vec3::UnitX()), Vec3::Zero(), 1.0);
     p.axis_scale = Vec3(1.0, 0.3, 1.0);
     const RegulationResult roll_scaled =
         regulate(p, expSo3(0.01 * Vec3::UnitX()), Vec3::Zero(), 1.0);
