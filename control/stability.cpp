@@ -64,4 +64,27 @@ std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_
                                inv_sqrt.asDiagonal() * inertia * inv_sqrt.asDiagonal());
 }
 
+std::array<std::array<std::complex<double>, 2>, 3> sampledAttitudePoles(double k_r, double k_omega,
+                                                                        const Mat3& inertia,
+                                                                        const Vec3& axis_scale,
+                                                                        double dt) {
+    const Vec3 inv_sqrt = axis_scale.cwiseSqrt().cwiseInverse();
+    const Mat3 scaled = inv_sqrt.asDiagonal() * inertia * inv_sqrt.asDiagonal();
+    const Vec3 lambda = Eigen::SelfAdjointEigenSolver<Mat3>(scaled).eigenvalues();
+    std::array<std::array<std::complex<double>, 2>, 3> out{};
+    for (int k = 0; k < 3; ++k) {
+        // F - G K = [1 - dt^2 k_R / lambda, dt - dt^2 k_Omega / (2 lambda);
+        //            -2 dt k_R / lambda,    1 - dt k_Omega / lambda]
+        const double a = lambda(k);
+        const double m00 = 1.0 - dt * dt * k_r / a, m01 = dt - dt * dt * k_omega / (2.0 * a);
+        const double m10 = -2.0 * dt * k_r / a, m11 = 1.0 - dt * k_omega / a;
+        const double trace = m00 + m11, det = m00 * m11 - m01 * m10;
+        const std::complex<double> root =
+            std::sqrt(std::complex<double>(trace * trace - 4.0 * det, 0.0));
+        out[k][0] = (trace - root) / 2.0;
+        out[k][1] = (trace + root) / 2.0;
+    }
+    return out;
+}
+
 }  // namespace rigidlift::control

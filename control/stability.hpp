@@ -57,4 +57,17 @@ std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_
                                                                        const Mat3& inertia,
                                                                        const Vec3& axis_scale);
 
+// The same loop as the 1 kHz attitude loop runs it: along each principal axis
+// of J' (moment lambda), theta'' = tau / lambda with the torque
+// tau = -(k_Omega theta' + 2 k_R theta) computed every dt and held (zero-order
+// hold), so x[k+1] = (F - G K) x[k] with x = [theta, theta'],
+// F = [1 dt; 0 1], G = [dt^2 / (2 lambda); dt / lambda], K = [2 k_R, k_Omega].
+// Its eigenvalues (z-plane; stable when every |z| < 1), per principal axis of
+// J' as above. The continuous poles are always stable for positive gains; a
+// rate pole k_Omega s / lambda of order 2 / dt is not, at 1 kHz.
+std::array<std::array<std::complex<double>, 2>, 3> sampledAttitudePoles(double k_r, double k_omega,
+                                                                        const Mat3& inertia,
+                                                                        const Vec3& axis_scale,
+                                                                        double dt);
+
 }  // namespace rigidlift::control

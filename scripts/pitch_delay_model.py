@@ -16,7 +16,7 @@ J s^2 + s k_Omega s + 2 s k_R (s: control.attitude_axis_scale on pitch).
 """
 import numpy as np
 
-J_YY = 0.0177  # kg m^2, the pair's pitch moment about C (rigidlift-inspect, J's smallest eigenvalue)
+J_YY = 0.01669  # kg m^2, the pair's smallest principal moment about C (pitch, tilted 2 deg by J_xy)
 MOTOR_LAG = 0.02  # s, [sim] motor_time_constant
 DT = 0.001  # s, the attitude loop's period
 

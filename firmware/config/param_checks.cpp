@@ -104,6 +104,20 @@ std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
                                     formatPole(p) + " 1/s (Theorem 8 needs Re < 0)"};
         }
     }
+    const auto sampled_attitude = control::sampledAttitudePoles(
+        g.k_r, g.k_omega, model.inertia, g.attitude_axis_scale, 1.0 / base::kFastRateHz);
+    for (int axis = 0; axis < 3; ++axis) {
+        for (const std::complex<double>& z : sampled_attitude[axis]) {
+            if (std::abs(z) < 1.0) continue;
+            return ParamProblem{
+                "control.k_r/k_omega/attitude_axis_scale",
+                "the 1 kHz sampled attitude loop is unstable about principal axis " +
+                    std::to_string(axis + 1) + " (of the smallest moment first): pole at z = " +
+                    formatPole(z) + " (|z| = " + formatNumber(std::abs(z)) +
+                    " >= 1; eq. 19 with a zero-order hold of 1 ms: the rate loop k_Omega s / J "
+                    "is beyond the loop's rate)"};
+        }
+    }
     return std::nullopt;
 }
 

@@ -189,17 +189,18 @@ bool UdpLink::send(std::span<const std::uint8_t> datagram) noexcept {
 }
 
 int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
+    if (!ahead_) return receiveOne(buffer);  // moved from: fd_ is -1, the read fails (0)
+    // What was read ahead goes first, whatever the buffer, so the order holds.
+    if (ahead_->head < ahead_->count) return handOut(buffer);
     if (buffer.size() > kSlotBytes) return receiveOne(buffer);
-    if (ahead_->head == ahead_->count) {
-        ahead_->rearm();
-        ahead_->head = ahead_->count = 0;
-        // MSG_TRUNC: each msg_flags says whether its datagram was longer than
-        // its slot, so an oversize one is recognised (and dropped).
-        const int n =
-            ::recvmmsg(fd_, ahead_->headers.data(), kReadAhead, MSG_DONTWAIT | MSG_TRUNC, nullptr);
-        if (n <= 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
-        ahead_->count = n;
-    }
+    ahead_->rearm();
+    ahead_->head = ahead_->count = 0;
+    // MSG_TRUNC: each msg_flags says whether its datagram was longer than
+    // its slot, so an oversize one is recognised (and dropped).
+    const int n =
+        ::recvmmsg(fd_, ahead_->headers.data(), kReadAhead, MSG_DONTWAIT | MSG_TRUNC, nullptr);
+    if (n <= 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
+    ahead_->count = n;
     return handOut(buffer);
 }
 

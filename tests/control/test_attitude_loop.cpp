@@ -372,22 +372,25 @@ TEST(AttitudeLoop, AxisScaleSlowsOnlyItsAxisAsTheLinearisedPolesSay) {
     // 2 s k_R theta = 0 (e_R ~ 2 theta). From theta0 at rest, with real roots
     // p1, p2: theta(t) = theta0 (p2 e^{p1 t} - p1 e^{p2 t}) / (p2 - p1).
     // The tuned board's gains (k_R 10, k_Omega 3) on J_yy = 0.0177: scaled by
-    // 0.3, p = -7.89, -43.0 and theta(30 ms) = 0.905 theta0; unscaled, p =
-    // -6.84, -163 and 0.850 theta0. Tolerance: at 2 mrad the cubic terms of
-    // e_R and Omega x J Omega are ~1e-6 of the linear ones; the 1 kHz
-    // zero-order hold delays the torque by dt / 2 on average, an error of
-    // |theta'| dt / 2 < 6 /s * 0.5 ms = 0.3 % of theta0 here. Assert 1 %.
+    // 0.3, p = -7.89, -43.0 and theta(29 ms) = 0.91 theta0; unscaled, p =
+    // -6.95, -162.3 and 0.85 theta0. regulate() reports the angle at the start
+    // of its last step, (steps - 1) dt = 29 ms, which is where it is predicted.
+    // Tolerance: at 2 mrad the cubic terms of e_R and Omega x J Omega are ~1e-6
+    // of the linear ones; the 1 kHz zero-order hold delays the torque by dt / 2
+    // on average, an error of |theta'| dt / 2 < 6 /s * 0.5 ms = 0.3 % of
+    // theta0 here. Assert 1 %.
     AttitudeLoopParams p = tableTwo();
     p.inertia = Vec3(0.79, 0.0177, 0.78).asDiagonal();
     p.k_r = 10.0;
     p.k_omega = 3.0;
     p.observer_enabled = false;
-    const double theta0 = 0.002, t = 0.03;
+    const double theta0 = 0.002, t = 0.03, t_reported = t - p.dt;
     const auto predicted = [&](double scale) {
         const double a = 0.0177, b = scale * 3.0, c = 2.0 * scale * 10.0;
         const double disc = std::sqrt(b * b - 4 * a * c);
         const double p1 = (-b + disc) / (2 * a), p2 = (-b - disc) / (2 * a);
-        return theta0 * (p2 * std::exp(p1 * t) - p1 * std::exp(p2 * t)) / (p2 - p1);
+        return theta0 * (p2 * std::exp(p1 * t_reported) - p1 * std::exp(p2 * t_reported)) /
+               (p2 - p1);
     };
     p.axis_scale = Vec3(1.0, 0.3, 1.0);
     const RegulationResult scaled = regulate(p, expSo3(theta0 * Vec3::UnitY()), Vec3::Zero(), t);

@@ -61,7 +61,7 @@ TEST(Stability, AttitudePolesWithAnAxisScaleAreThoseOfTheScaledQuadratic) {
     // Diagonal J: each axis obeys J_k s^2 + s_k (k_Omega s + 2 k_R) = 0, so
     // the poles are the roots of that quadratic. The tuned board's pitch
     // (J 0.0177, k_R 10, k_Omega 3, s 0.3): 0.0177 s^2 + 0.9 s + 6 = 0,
-    // s = -7.89 and -43.0 1/s; unscaled it would be -6.84 and -163.
+    // s = -7.89 and -43.0 1/s; unscaled it would be -6.95 and -162.3.
     const Mat3 j = Vec3(0.7897, 0.0177, 0.7792).asDiagonal();
     const auto poles = attitudeLinearPoles(10.0, 3.0, j, Vec3(1.0, 0.3, 1.0));
     // J' = S^-1/2 J S^-1/2 = diag(0.7897, 0.059, 0.7792): its smallest moment is pitch's.
@@ -79,6 +79,39 @@ TEST(Stability, AttitudePolesWithAnAxisScaleAreThoseOfTheScaledQuadratic) {
     const auto ones = attitudeLinearPoles(3.9, 1.3, j, Vec3::Ones());
     for (int k = 0; k < 3; ++k)
         for (int r = 0; r < 2; ++r) DOUBLES_EQUAL(0.0, std::abs(plain[k][r] - ones[k][r]), 1e-12);
+}
+
+TEST(Stability, SampledAttitudePolesTendToExpOfTheContinuousOnesAndCatchARateBeyondTheLoop) {
+    // At 1 kHz with Table 2 on the pair's moments the fastest pole is -66.9
+    // 1/s: p dt = 0.067, where the zero-order hold's sampled pole differs from
+    // e^{p dt} by O((p dt)^2 / 2) = 2e-3 of it. Assert 5e-3.
+    const Mat3 j = Vec3(0.7897, 0.0177, 0.7792).asDiagonal();
+    const double dt = 0.001;
+    const auto continuous = attitudeLinearPoles(3.9, 1.3, j);
+    const auto sampled = sampledAttitudePoles(3.9, 1.3, j, Vec3::Ones(), dt);
+    for (int k = 0; k < 3; ++k) {
+        for (int r = 0; r < 2; ++r) {
+            const std::complex<double> want = std::exp(continuous[k][r] * dt);
+            // Both lists are ordered per axis the same way (the smaller root first
+            // for real pairs); a complex pair may come in either order.
+            const double err =
+                std::min(std::abs(sampled[k][r] - want), std::abs(sampled[k][1 - r] - want));
+            CHECK(err < 5e-3 * std::abs(want));
+        }
+    }
+    // A rate loop beyond the sampling: a pure rate feedback's sampled pole is
+    // 1 - dt k_Omega s / lambda, which leaves the unit circle at dt k_Omega s /
+    // lambda = 2. The tuned gains (k_Omega 3) on pitch (0.0177) with s = 20 give
+    // 3.4: unstable; s = 1 (0.17) and 0.3 stay inside.
+    const auto max_abs = [](const auto& poles) {
+        double m = 0.0;
+        for (const auto& axis : poles)
+            for (const auto& z : axis) m = std::max(m, std::abs(z));
+        return m;
+    };
+    CHECK(max_abs(sampledAttitudePoles(10.0, 3.0, j, Vec3(1.0, 20.0, 1.0), dt)) > 1.0);
+    CHECK(max_abs(sampledAttitudePoles(10.0, 3.0, j, Vec3::Ones(), dt)) < 1.0);
+    CHECK(max_abs(sampledAttitudePoles(10.0, 3.0, j, Vec3(1.0, 0.3, 1.0), dt)) < 1.0);
 }
 
 TEST(Stability, SampledPolesTendToExpOfTheContinuousOnesAndCatchGainsBeyondTheRate) {

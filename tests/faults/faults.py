@@ -99,6 +99,12 @@ def parse_header(path):
         if len(h["seed_list"]) < 20:
             raise BadInput(f"{path}: seeds: at least 20 (one seed proves nothing)")
         h["checks"] = [parse_check(path, c) for c in h["check"]]
+        names = [os.path.basename(b.strip())[:-5] for b in h["board"].split(",")]
+        for name, args in h["checks"]:
+            if "board" in args and args["board"] not in names:
+                raise BadInput(f"{path}: check {name}: board={args['board']} is none of the "
+                               f"entry's boards ({', '.join(names)}; a board file's name "
+                               "without .toml)")
     return h
 
 

@@ -167,6 +167,30 @@ TEST(UdpLink, ReadAheadHandsOutEveryDatagramInOrderWithStrangersAndOversizeInPla
     CHECK_EQUAL(static_cast<std::uint64_t>(kCount - strangers - 1), p.b->counters().received);
 }
 
+TEST(UdpLink, ALongBufferAfterAShortOneStillGetsTheReadAheadDatagramsFirst) {
+    if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
+    // Three datagrams waiting; a short buffer reads them ahead and takes the
+    // first, then a reader with a long buffer must get the second and third
+    // in order, and only then the fourth, sent after the read-ahead.
+    Pair p = pair("127.0.0.1", false);
+    CHECK(p.a && p.b);
+    for (std::uint8_t k = 1; k <= 4; ++k) {
+        const std::uint8_t d[] = {k, k};
+        CHECK(p.a->send(d));
+        if (k == 3) {
+            std::uint8_t first[UdpLink::kSlotBytes];
+            CHECK_EQUAL(2, p.b->receive(first));
+            CHECK_EQUAL(1, first[0]);
+        }
+    }
+    std::vector<std::uint8_t> big(2000);
+    for (std::uint8_t k = 2; k <= 4; ++k) {
+        CHECK_EQUAL(2, p.b->receive(big));
+        CHECK_EQUAL(k, big[0]);
+    }
+    CHECK_EQUAL(0, p.b->receive(big));
+}
+
 TEST(UdpLink, ABufferLongerThanASlotIsServedWholeWithoutTheReadAhead) {
     if (rigidlift::test::skippedUnderEmulator("SO_RXQ_OVFL (every UdpLink sets it)")) return;
     // A reader with room for 2000 bytes (longer than a slot) gets a 1500-byte

@@ -135,6 +135,20 @@ TEST(ConsoleCommands, GainsBeyondTheLoopRateAreRefusedByTheSampledCheck) {
     LONGS_EQUAL(0, target.applies_);
 }
 
+TEST(ConsoleCommands, AnAttitudeAxisScaleBeyondTheLoopRateIsRefusedByTheSampledCheck) {
+    // In the key's range, but Table 2's k_Omega 1.3 times 40 on the pair's
+    // pitch moment (0.0167 kg m^2) is a 3100 1/s rate loop: dt k_Omega s / J =
+    // 3.1 > 2, outside the unit circle at 1 kHz (control/stability.hpp).
+    const std::string a = console.execute("set control.attitude_axis_scale 1 40 1");
+    CHECK_TEXT(startsWith(a,
+                          "ERR control.k_r/k_omega/attitude_axis_scale: the 1 kHz sampled "
+                          "attitude loop is unstable about principal axis 1"),
+               a.c_str());
+    LONGS_EQUAL(0, target.applies_);
+    // The tuned board's 0.3 is taken.
+    CHECK(startsWith(console.execute("set control.attitude_axis_scale 1 0.3 1"), "OK"));
+}
+
 TEST(ConsoleCommands, BadValuesAreRefusedAndNothingChanges) {
     const char* const bad[] = {
         "set control.kp 7 5.56",
