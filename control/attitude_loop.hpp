@@ -13,9 +13,9 @@ struct AttitudeLoopParams {
     double k_omega = 1.3;             // k_Omega of eq. 19 (Table 2), N m s/rad
     // s: eq. 19's k_R e_R + k_Omega E_Omega is multiplied, body axis by body
     // axis, by s (control.attitude_axis_scale). (1, 1, 1) is eq. 19 exactly.
-    // A team whose inertia differs by 44x between axes (the paper's pair:
-    // J_yy = 0.018 against J_xx = 0.79 kg m^2) has, with scalar gains, a rate
-    // loop 44x faster on one axis than on another: on the pair's pitch axis
+    // A team whose principal moments differ 47-fold (the paper's pair: 0.0167
+    // on pitch against 0.78-0.79 kg m^2) has, with scalar gains, a rate loop
+    // 47 times faster on one axis than on another: on the pair's pitch axis
     // k_Omega / J_yy is the pole that a link delay destabilises
     // (docs/robustness.md, cause 5). Scaling k_R and k_Omega together keeps
     // that axis's slow pole 2 k_R / k_Omega, the "actuator" of the x loop.

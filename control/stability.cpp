@@ -56,21 +56,27 @@ std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_
     return out;
 }
 
+namespace {
+// J' = S^(-1/2) J S^(-1/2): the inertia whose scalar-gain loop has the poles of
+// J with eq. 19's feedback scaled by S = diag(axis_scale) (stability.hpp).
+Mat3 scaledInertia(const Mat3& inertia, const Vec3& axis_scale) {
+    const Vec3 inv_sqrt = axis_scale.cwiseSqrt().cwiseInverse();
+    return inv_sqrt.asDiagonal() * inertia * inv_sqrt.asDiagonal();
+}
+}  // namespace
+
 std::array<std::array<std::complex<double>, 2>, 3> attitudeLinearPoles(double k_r, double k_omega,
                                                                        const Mat3& inertia,
                                                                        const Vec3& axis_scale) {
-    const Vec3 inv_sqrt = axis_scale.cwiseSqrt().cwiseInverse();
-    return attitudeLinearPoles(k_r, k_omega,
-                               inv_sqrt.asDiagonal() * inertia * inv_sqrt.asDiagonal());
+    return attitudeLinearPoles(k_r, k_omega, scaledInertia(inertia, axis_scale));
 }
 
 std::array<std::array<std::complex<double>, 2>, 3> sampledAttitudePoles(double k_r, double k_omega,
                                                                         const Mat3& inertia,
                                                                         const Vec3& axis_scale,
                                                                         double dt) {
-    const Vec3 inv_sqrt = axis_scale.cwiseSqrt().cwiseInverse();
-    const Mat3 scaled = inv_sqrt.asDiagonal() * inertia * inv_sqrt.asDiagonal();
-    const Vec3 lambda = Eigen::SelfAdjointEigenSolver<Mat3>(scaled).eigenvalues();
+    const Vec3 lambda =
+        Eigen::SelfAdjointEigenSolver<Mat3>(scaledInertia(inertia, axis_scale)).eigenvalues();
     std::array<std::array<std::complex<double>, 2>, 3> out{};
     for (int k = 0; k < 3; ++k) {
         // F - G K = [1 - dt^2 k_R / lambda, dt - dt^2 k_Omega / (2 lambda);

@@ -66,9 +66,9 @@ const ParamSpec kParams[] = {
      ParamGuard::kAnytime, nullptr},
     {"control", "attitude_axis_scale", ParamShape::kVec3, "-", Range{0.01, 100.0, true, true},
      false, 1.0, nullptr, ParamApply::kTick,
-     "multiplies eq. 19's k_R e_R + k_Omega E_Omega on each body axis, x y z; default 1 1 1 (eq. "
-     "19 "
-     "exactly). Scales the rate loop of an axis with a small moment of inertia (the paper's pair: "
+     "multiplies eq. 19's k_R e_R + k_Omega E_Omega on each body axis, x y z; default 1 1 1 "
+     "(eq. 19 exactly). Scales the rate loop of an axis with a small moment of inertia (the "
+     "paper's pair: "
      "pitch) down to what a link delay allows (docs/robustness.md, cause 5). Range: a ratio of "
      "1e4 between axes",
      RL_FIELD(c.gains.attitude_axis_scale.data()), ParamGuard::kAnytime, nullptr},

@@ -207,21 +207,28 @@ int UdpLink::receive(std::span<std::uint8_t> buffer) noexcept {
 int UdpLink::handOut(std::span<std::uint8_t> buffer) noexcept {
     const int i = ahead_->head++;
     const msghdr& m = ahead_->headers[i].msg_hdr;
-    counters_.kernel_drops += drops_.note(m);
+    const std::size_t n = ahead_->headers[i].msg_len;
+    const int verdict =
+        judge(m, ahead_->from[i], (m.msg_flags & MSG_TRUNC) != 0 || n > buffer.size());
+    if (verdict != 0) return verdict;
+    std::memcpy(buffer.data(), ahead_->slots[i].data(), n);
+    return static_cast<int>(n);
+}
+
+int UdpLink::judge(const msghdr& message, const sockaddr_storage& from, bool too_long) noexcept {
+    counters_.kernel_drops += drops_.note(message);
     // One datagram per call, a stranger's too, so the caller's bound on reads
     // per tick holds whoever floods the socket.
-    if (!sameSocketAddress(ahead_->from[i], peer_)) {
+    if (!sameSocketAddress(from, peer_)) {
         ++counters_.foreign;
         return kDroppedForeign;
     }
-    const std::size_t n = ahead_->headers[i].msg_len;
-    if ((m.msg_flags & MSG_TRUNC) != 0 || n > buffer.size()) {
+    if (too_long) {
         ++counters_.oversize;
         return kDroppedOversize;
     }
-    std::memcpy(buffer.data(), ahead_->slots[i].data(), n);
     ++counters_.received;
-    return static_cast<int>(n);
+    return 0;
 }
 
 int UdpLink::receiveOne(std::span<std::uint8_t> buffer) noexcept {
@@ -239,19 +246,8 @@ int UdpLink::receiveOne(std::span<std::uint8_t> buffer) noexcept {
     // oversize one is recognised (and dropped) instead of read cut short.
     const ssize_t n = ::recvmsg(fd_, &message, MSG_DONTWAIT | MSG_TRUNC);
     if (n < 0) return 0;  // EAGAIN: nothing waiting (other errors: nothing usable either)
-    counters_.kernel_drops += drops_.note(message);
-    // One datagram per call, a stranger's too, so the caller's bound on reads
-    // per tick holds whoever floods the socket.
-    if (!sameSocketAddress(from, peer_)) {
-        ++counters_.foreign;
-        return kDroppedForeign;
-    }
-    if (static_cast<std::size_t>(n) > buffer.size()) {
-        ++counters_.oversize;
-        return kDroppedOversize;
-    }
-    ++counters_.received;
-    return static_cast<int>(n);
+    const int verdict = judge(message, from, static_cast<std::size_t>(n) > buffer.size());
+    return verdict != 0 ? verdict : static_cast<int>(n);
 }
 
 int UdpLink::localPort() const noexcept {

@@ -105,6 +105,9 @@ class UdpLink final : public DatagramLink {
     int receiveOne(std::span<std::uint8_t> buffer) noexcept;
     // The next read-ahead datagram into `buffer`: its size or a kDropped* code.
     int handOut(std::span<std::uint8_t> buffer) noexcept;
+    // A datagram just read, by either path: counts its kernel drops, then 0
+    // (accepted, counted) or the kDropped* code it is dropped with.
+    int judge(const msghdr& message, const sockaddr_storage& from, bool too_long) noexcept;
 
     int fd_ = -1;
     SocketAddress peer_;

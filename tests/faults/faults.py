@@ -99,13 +99,18 @@ def parse_header(path):
         if len(h["seed_list"]) < 20:
             raise BadInput(f"{path}: seeds: at least 20 (one seed proves nothing)")
         h["checks"] = [parse_check(path, c) for c in h["check"]]
-        names = [os.path.basename(b.strip())[:-5] for b in h["board"].split(",")]
+        names = [board_name(b.strip()) for b in h["board"].split(",")]
         for name, args in h["checks"]:
             if "board" in args and args["board"] not in names:
                 raise BadInput(f"{path}: check {name}: board={args['board']} is none of the "
                                f"entry's boards ({', '.join(names)}; a board file's name "
                                "without .toml)")
     return h
+
+
+def board_name(path):
+    """A board file's name without .toml: how checks (board=) and run directories name it."""
+    return os.path.basename(path)[:-5]
 
 
 def parse_check(path, text):
@@ -263,7 +268,7 @@ def check_no_crash_before(run, args):
 def check_no_crash_up_to(run, args):
     # Evaluated per run: runs whose swept value is at most `value` must not crash.
     # With board=NAME (a board file's name without .toml) only that board's runs.
-    if "board" in args and os.path.basename(run["board"])[:-5] != args["board"]:
+    if "board" in args and board_name(run["board"]) != args["board"]:
         return (True, "")
     v = float(run["sets"].get(args["key"], "nan"))
     if v <= float(args["value"]) + 1e-12:
@@ -348,7 +353,7 @@ def run_lockstep_entry(h, pool, sim, out_dir):
     for board in boards:
         for label, sets in points + ([("baseline", base)] if base else []):
             for seed in h["seed_list"]:
-                d = os.path.join(out_dir, h["entry"], os.path.basename(board)[:-5],
+                d = os.path.join(out_dir, h["entry"], board_name(board),
                                  label.replace("sim.", "") or "run", f"seed-{seed}")
                 jobs[pool.submit(fly, sim, board, h["file"], seed, sets, d)] = (board, label)
     groups = {}
