@@ -42,6 +42,9 @@ rigidlift_add_test_suite(tuning_tests tuning rigidlift_tuning)
 # The board runtime's pure parts and files (watchdog gate, status file).
 rigidlift_add_test_suite(runtime_tests runtime rigidlift_runtime rigidlift_hal_host PkgConfig::SODIUM)
 rigidlift_add_test_suite(hal_tests hal rigidlift_hal rigidlift_hal_host rigidlift_hal_linux)
+# UdpLink's read-ahead counted in system calls: its own binary, since it
+# interposes libc's receive calls (tests/syscalls/receive_call_counter.cpp).
+rigidlift_add_test_suite(syscall_tests syscalls rigidlift_hal_linux ${CMAKE_DL_LIBS})
 # The serial console over real pseudo-terminals: the line editor, the server's
 # thread, and hal/linux's device and pty opening.
 rigidlift_add_test_suite(console_tests console rigidlift_console rigidlift_hal_linux Threads::Threads)

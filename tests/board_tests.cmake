@@ -3,8 +3,8 @@
 
 # The on-target suites: everything but the host SIL's tests (sil, live, noheap,
 # campaigns), which fly the simulator on this machine.
-set(rigidlift_board_suites base_tests control_tests hal_tests drivers_tests console_tests
-                           tuning_tests runtime_tests firmware_tests)
+set(rigidlift_board_suites base_tests control_tests hal_tests syscall_tests drivers_tests
+                           console_tests tuning_tests runtime_tests firmware_tests)
 
 # The data the suites read, staged where tests/test_data.hpp looks for it:
 # <build>/share/rigidlift/tests, beside <build>/bin (the executables), as
@@ -67,7 +67,7 @@ add_test(NAME board_binaries_name_no_source_dir
                  $<TARGET_FILE:rigidlift-gcs> $<TARGET_FILE:rigidlift-keygen>
                  $<TARGET_FILE:base_tests>
                  $<TARGET_FILE:control_tests> $<TARGET_FILE:hal_tests>
-                 $<TARGET_FILE:drivers_tests> $<TARGET_FILE:console_tests>
+                 $<TARGET_FILE:syscall_tests> $<TARGET_FILE:drivers_tests> $<TARGET_FILE:console_tests>
                  $<TARGET_FILE:tuning_tests> $<TARGET_FILE:runtime_tests>
                  $<TARGET_FILE:firmware_tests>)
 
