@@ -8,6 +8,8 @@
 #include <sys/socket.h>
 
 #include <atomic>
+#include <cstdio>
+#include <cstdlib>
 
 namespace {
 
@@ -15,9 +17,16 @@ std::atomic<long> g_recvmmsg{0};
 std::atomic<long> g_recvmsg{0};
 std::atomic<long> g_recvfrom{0};
 
+// The next definition of `name`; a missing one (no dynamic linking) aborts
+// with the reason instead of calling a null pointer.
 template <typename F>
 F next(const char* name) noexcept {
-    return reinterpret_cast<F>(::dlsym(RTLD_NEXT, name));
+    void* f = ::dlsym(RTLD_NEXT, name);
+    if (f == nullptr) {
+        std::fprintf(stderr, "receive_call_counter: no next definition of %s\n", name);
+        std::abort();
+    }
+    return reinterpret_cast<F>(f);
 }
 
 }  // namespace
