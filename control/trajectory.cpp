@@ -1,5 +1,7 @@
 #include "control/trajectory.hpp"
 
+#include <cmath>
+
 namespace rigidlift::control {
 
 Trajectory::Trajectory(const Vec3& start_position, double start_yaw) noexcept {
@@ -15,7 +17,75 @@ bool Trajectory::add(const Setpoint& setpoint) noexcept {
     return true;
 }
 
+namespace {
+
+// The velocity a segment (from -> to) has at its start and at its end: a
+// linear ramp's constant rate, zero for a minimum-jerk move (rest to rest) and
+// for a step (it jumps, it does not move).
+Vec3 segmentVelocity(const Setpoint& from, const Setpoint& to) noexcept {
+    if (to.shape != SetpointShape::kLinear) return Vec3::Zero();
+    return (to.position - from.position) / (to.t - from.t);
+}
+
+double segmentYawRate(const Setpoint& from, const Setpoint& to) noexcept {
+    if (to.shape != SetpointShape::kLinear) return 0.0;
+    return (to.yaw - from.yaw) / (to.t - from.t);
+}
+
+// The corner blend of a unit velocity step at s = 0 with half-width T: the
+// raw reference max(s, 0) convolved with the kernel k(s) = 30 u^2 (1 - u)^2 / (2T),
+// u = (s + T) / (2T) on [-T, T] (the minimum-jerk profile's rate), minus the
+// raw one. Its value, rate, acceleration (k itself) and jerk (k'); all four
+// are zero outside [-T, T], and value and rate are continuous at the ends.
+struct BlendJet {
+    double value = 0.0, rate = 0.0, acceleration = 0.0, jerk = 0.0;
+};
+
+BlendJet unitCornerBlend(double s, double half_width) noexcept {
+    BlendJet b;
+    if (!(std::abs(s) < half_width)) return b;
+    const double w = 2.0 * half_width;
+    const double u = (s + half_width) / w;
+    const double u2 = u * u, u3 = u2 * u, u4 = u3 * u;
+    const double ramp = s > 0.0 ? s : 0.0;
+    const double step = s >= 0.0 ? 1.0 : 0.0;  // sampleRaw(t_k) is already the next segment
+    b.value = w * (2.5 * u4 - 3.0 * u4 * u + u4 * u2) - ramp;
+    b.rate = 10.0 * u3 - 15.0 * u4 + 6.0 * u4 * u - step;
+    b.acceleration = (30.0 * u2 - 60.0 * u3 + 30.0 * u4) / w;
+    b.jerk = (60.0 * u - 180.0 * u2 + 120.0 * u3) / (w * w);
+    return b;
+}
+
+}  // namespace
+
 ReferenceSample Trajectory::sample(double t) const noexcept {
+    ReferenceSample out = sampleRaw(t);
+    if (!(corner_blend_ > 0.0)) return out;
+    // Each velocity jump dv at a setpoint's time t_k adds dv times the unit
+    // corner's blend (convolution is linear, so the corners superpose).
+    for (int k = 0; k < count_; ++k) {
+        const double s = t - setpoints_[k].t;
+        const BlendJet b = unitCornerBlend(s, corner_blend_);
+        if (b.value == 0.0 && b.rate == 0.0 && b.acceleration == 0.0) continue;
+        const Setpoint& before_from = k == 0 ? start_ : setpoints_[k - 1];
+        const Setpoint& at = setpoints_[k];
+        Vec3 dv = -segmentVelocity(before_from, at);
+        double dyaw_rate = -segmentYawRate(before_from, at);
+        if (k + 1 < count_) {
+            dv += segmentVelocity(at, setpoints_[k + 1]);
+            dyaw_rate += segmentYawRate(at, setpoints_[k + 1]);
+        }
+        out.position += b.value * dv;
+        out.velocity += b.rate * dv;
+        out.acceleration += b.acceleration * dv;
+        out.jerk += b.jerk * dv;
+        out.yaw += b.value * dyaw_rate;
+        out.yaw_rate += b.rate * dyaw_rate;
+    }
+    return out;
+}
+
+ReferenceSample Trajectory::sampleRaw(double t) const noexcept {
     const Setpoint* from = &start_;
     int k = 0;
     while (k < count_ && t >= setpoints_[k].t) from = &setpoints_[k++];

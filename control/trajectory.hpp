@@ -40,12 +40,28 @@ class Trajectory {
     int size() const noexcept { return count_; }
 
     // The reference at time t (s); holds the last setpoint after the end.
+    // With a corner blend, every velocity corner is rounded (see setCornerBlend).
     ReferenceSample sample(double t) const noexcept;
+    // The setpoints' own reference, never blended: what the user asked for.
+    ReferenceSample sampleRaw(double t) const noexcept;
+
+    // Corner blending with half-width T (s; 0: off, the setpoints exactly).
+    // Each velocity jump dv at a setpoint's time is replaced by a
+    // minimum-jerk change of velocity over [t_k - T, t_k + T], centred on the
+    // corner: the ground station knows its plan, so it can start the turn
+    // before the corner. Away from corners (|t - t_k| >= T) the reference is
+    // the setpoints' exactly; at a corner it passes inside it by at most
+    // (5/32) |dv| T, with acceleration at most (15/16) |dv| / T and a
+    // continuous jerk of at most 1.44 |dv| / T^2 (docs/robustness.md).
+    // Position steps are not blended.
+    void setCornerBlend(double half_width) noexcept { corner_blend_ = half_width; }
+    double cornerBlend() const noexcept { return corner_blend_; }
 
   private:
     Setpoint start_;
     std::array<Setpoint, kMaxSetpoints> setpoints_{};
     int count_ = 0;
+    double corner_blend_ = 0.0;
 };
 
 }  // namespace rigidlift::control

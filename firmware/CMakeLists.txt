@@ -32,6 +32,7 @@ add_library(rigidlift_config STATIC
   config/board_config.cpp
   config/network_config.cpp
   config/mocap_config.cpp
+  config/reference_config.cpp
   config/device_config.cpp
   config/parameters.cpp
   config/param_checks.cpp

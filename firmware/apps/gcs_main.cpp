@@ -34,8 +34,8 @@
 #include <thread>
 
 #include "base/rates.hpp"
-#include "base/time.hpp"
 #include "base/spsc_ring.hpp"
+#include "base/time.hpp"
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/network_config.hpp"
@@ -271,8 +271,8 @@ int run(const GcsOptions& options) {
     std::optional<scenario::ScenarioOperator> scenario_operator;
     GotoPlanner planner(control::Vec3::Zero(), 0.0);
     if (scenario) {
-        scenario_trajectory.emplace(scenario->start_position, scenario->start_yaw);
-        for (const control::Setpoint& s : scenario->setpoints) scenario_trajectory->add(s);
+        scenario_trajectory.emplace(
+            scenario::scenarioTrajectory(*scenario, board.reference.corner_blend));
         scenario_operator.emplace(*scenario);
     }
     const control::Trajectory& trajectory =

@@ -154,6 +154,7 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
     cfg.vehicle_count = static_cast<int>(vehicles.size());
     readNetwork(root, vehicles, cfg);
     readMocap(root, cfg);
+    readReference(root, cfg);
     readDevices(root, cfg);
     readConsole(root, cfg.console);
     for (TomlFields& v : vehicles) v.finish();

@@ -14,6 +14,7 @@
 #include "firmware/config/mocap_config.hpp"
 #include "firmware/config/network_config.hpp"
 #include "firmware/config/parameters.hpp"
+#include "firmware/config/reference_config.hpp"
 #include "firmware/flight_params.hpp"  // Role
 
 namespace rigidlift::firmware {
@@ -43,16 +44,17 @@ struct BoardConfig {
     control::TeamDescription team;  // physics, for control/
     control::AllocationParams allocation;
     AllocatorKind allocator = AllocatorKind::kBounded;
-    ControlGains gains;       // [control], Table 2 and the loops' limits
-    RotorLayout rotors;       // [airframe], the X layout for the mixer
-    Timeouts timeouts;        // [timeouts]
-    LogParams log;            // [log]
-    NetworkConfig network;    // [network] and each vehicle's address
-    RealtimeConfig realtime;  // [realtime]
-    MocapConfig mocap;        // [mocap], how the ground station maps the tracked body
-    DeviceConfig devices;     // [imu] and [esc], the board's devices
-    ConsoleConfig console;    // [console]
-    std::string text;         // the file's bytes, for the team-file hash the links carry
+    ControlGains gains;         // [control], Table 2 and the loops' limits
+    RotorLayout rotors;         // [airframe], the X layout for the mixer
+    Timeouts timeouts;          // [timeouts]
+    LogParams log;              // [log]
+    NetworkConfig network;      // [network] and each vehicle's address
+    RealtimeConfig realtime;    // [realtime]
+    MocapConfig mocap;          // [mocap], how the ground station maps the tracked body
+    ReferenceConfig reference;  // [reference], how the ground station streams the scenario
+    DeviceConfig devices;       // [imu] and [esc], the board's devices
+    ConsoleConfig console;      // [console]
+    std::string text;           // the file's bytes, for the team-file hash the links carry
     std::array<VehicleEntry, control::kMaxVehicles> vehicles{};  // file order
     int vehicle_count = 0;
     int leader_index = 0;  // index into vehicles of the one leader

@@ -29,6 +29,10 @@ control::ReferenceSample GroundStation::reference() const noexcept {
     return trajectory_.sample(base::toSeconds(clock_.now() - start_));
 }
 
+control::ReferenceSample GroundStation::plannedReference() const noexcept {
+    return trajectory_.sampleRaw(base::toSeconds(clock_.now() - start_));
+}
+
 void GroundStation::noteParamChange(const link::ParamChanged& p) noexcept {
     for (std::size_t k = 0; k < seen_count_; ++k)
         if (seen_[k].revision == p.revision && seen_[k].name == p.name) return;  // a repeat

@@ -57,6 +57,9 @@ class GroundStation {
     bool telemetrySeen() const noexcept { return telemetry_seen_; }
     const link::Telemetry& telemetry() const noexcept { return telemetry_; }
     control::ReferenceSample reference() const noexcept;
+    // The setpoints' own reference now, without the corner blend: what the
+    // flight is scored against.
+    control::ReferenceSample plannedReference() const noexcept;
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
     // Datagrams to the leader not sent (the link or the encoder refused).
     std::uint32_t sendFailures() const noexcept { return send_failures_; }

@@ -205,4 +205,11 @@ Scenario loadScenario(const std::string& path, const std::vector<int>& vehicle_i
     return parseScenario(readConfigFile(path), path, vehicle_ids, sim);
 }
 
+control::Trajectory scenarioTrajectory(const Scenario& scenario, double corner_blend) noexcept {
+    control::Trajectory t(scenario.start_position, scenario.start_yaw);
+    for (const control::Setpoint& s : scenario.setpoints) t.add(s);
+    t.setCornerBlend(corner_blend);
+    return t;
+}
+
 }  // namespace rigidlift::firmware::scenario

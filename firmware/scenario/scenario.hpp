@@ -76,6 +76,12 @@ struct Scenario {
 
 const char* eventKindName(EventKind kind) noexcept;
 
+// The ground station's reference for `scenario`: its setpoints from its start
+// pose, with each velocity corner blended over `corner_blend` seconds either
+// side (the team file's [reference] corner_blend; 0: the setpoints exactly).
+// Setpoints beyond control::kMaxSetpoints were refused by the loader.
+control::Trajectory scenarioTrajectory(const Scenario& scenario, double corner_blend) noexcept;
+
 // Reads the file's [sim] table (the world's parameters) and rejects its
 // unknown keys; without one the table is accepted unread, for the world
 // that is simulated elsewhere (the live SIL's rigidlift-sim --serve checks it).

@@ -28,10 +28,9 @@ LockstepSim::LockstepSim(const BoardConfig& board, const Scenario& scenario, std
                          const BoardConfig* follower_board)
     : board_(board),
       scenario_(scenario),
-      trajectory_(scenario.start_position, scenario.start_yaw),
+      trajectory_(scenario::scenarioTrajectory(scenario, board.reference.corner_blend)),
       operator_(scenario),
       score_(scenario) {
-    for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
     const hal::host::SimParams& p = scenario.sim;
     const int n = board.vehicle_count;
     leader_index_ = board.leader_index;
@@ -195,11 +194,12 @@ void LockstepSim::writeHeader(CsvWriter& log, const BoardConfig& board) {
 
 void LockstepSim::writeRow(CsvWriter& log) const noexcept {
     // The leader's record with the world's truth in the state columns, the
-    // ground station's reference, and each vehicle's input as its own mixer
-    // achieved it.
+    // planned reference (the setpoints themselves, not the corner blend the
+    // ground station streams: what the flight is scored against), and each
+    // vehicle's input as its own mixer achieved it.
     const hal::host::World& w = *world_;
     FlightRecord r = leaderFlightRecord(leader(), board_, 0, 0);
-    const control::ReferenceSample ref = ground_->reference();
+    const control::ReferenceSample ref = ground_->plannedReference();
     r.t = time();
     r.position = w.position();
     r.velocity = w.velocity();
@@ -226,8 +226,8 @@ void LockstepSim::accumulate() noexcept {
     for (const auto& v : vehicles_) {
         if (const FollowerCore* f = v->follower()) any = any || f->status().saturated;
     }
-    score_.add(time(), world_->position(), ground_->reference().position, world_->tilt(), any,
-               leader().status().mode);
+    score_.add(time(), world_->position(), ground_->plannedReference().position, world_->tilt(),
+               any, leader().status().mode);
 }
 
 SimSummary LockstepSim::run(CsvWriter* log) {
@@ -256,7 +256,7 @@ SimSummary LockstepSim::run(CsvWriter* log) {
     out.completed = !out.crashed;
     out.sim_time_s = time();
     out.wall_time_s = std::chrono::duration<double>(wall_end - wall_start).count();
-    score_.finish((world_->position() - ground_->reference().position).cwiseAbs(), out);
+    score_.finish((world_->position() - ground_->plannedReference().position).cwiseAbs(), out);
     return out;
 }
 

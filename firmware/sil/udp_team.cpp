@@ -39,9 +39,8 @@ shape = "minjerk"
 
 UdpTeam::UdpTeam(const BoardConfig& board, const Scenario& scenario, std::uint64_t seed)
     : board_(board),
-      trajectory_(scenario.start_position, scenario.start_yaw),
+      trajectory_(scenario::scenarioTrajectory(scenario, board.reference.corner_blend)),
       auto_takeoff_(scenario.auto_takeoff) {
-    for (const control::Setpoint& s : scenario.setpoints) trajectory_.add(s);
     const hal::host::SimParams& p = scenario.sim;
     const int n = board.vehicle_count;
     const int leader_index = board.leader_index;
