@@ -11,6 +11,7 @@ add_library(rigidlift_firmware STATIC
   link_receiver.cpp
   flight_supervisor.cpp
   leader_estimation.cpp
+  standby_lane.cpp
   leader.cpp
   leader_reports.cpp
   follower_machine.cpp

@@ -21,6 +21,7 @@ void FollowerCore::tick() noexcept {
     const hal::Nanoseconds now = io_.clock->now();
     receiveCommands(now);
     checkImu();
+    sendInertial(now);
     actuate(now);
     if (base::inSlowSlot(status_.ticks, 0)) sendHealth(now);
     ++status_.ticks;
@@ -72,16 +73,38 @@ void FollowerCore::takeParams(const link::FollowerParams& p, hal::Nanoseconds no
 void FollowerCore::checkImu() noexcept {
     // A follower flies no loop of its own, but the leader's pre-arm check
     // wants every IMU of the team alive (a dead board is a dead vehicle).
-    hal::ImuSample sample;
-    if (io_.imu != nullptr && io_.imu->read(sample)) {
+    sample_fresh_ = io_.imu != nullptr && io_.imu->read(sample_);
+    if (sample_fresh_) {
         ticks_without_imu_ = 0;
         imu_ever_ = true;
+        ++sample_sequence_;
     } else {
         ++ticks_without_imu_;
     }
     status_.imu_fault = io_.imu != nullptr ? io_.imu->fault() : hal::ImuFault::kNotFound;
     status_.imu_healthy = imu_ever_ && ticks_without_imu_ <= params_.imu_tick_limit &&
                           status_.imu_fault == hal::ImuFault::kNone;
+}
+
+void FollowerCore::sendInertial(hal::Nanoseconds now) noexcept {
+    hal::DatagramLink* link = io_.peers[0];
+    if (link == nullptr || !sample_fresh_) return;
+    // The sample as the driver gave it, in this vehicle's body frame: the
+    // leader knows our mounting R_i from the team file (eq. 21).
+    link::FollowerInertial m;
+    for (int k = 0; k < 3; ++k) {
+        m.gyro[k] = sample_.gyro(k);
+        m.accel[k] = sample_.accel(k);
+    }
+    m.sample_age = std::max<hal::Nanoseconds>(now - sample_.time, 0);
+    m.sample_sequence = sample_sequence_;
+    m.imu_healthy = status_.imu_healthy;
+    // A sample beyond the wire's ranges (an age past kMaxInertialAge, a
+    // reading past full scale) is refused by the encoder and counted.
+    const std::size_t size =
+        link::encode(m, rx_.sign(stamp_.next(link::MessageType::kFollowerInertial, now)), buffer_);
+    if (size == 0 || !link->send(std::span<const std::uint8_t>(buffer_.data(), size)))
+        ++inertial_send_failures_;
 }
 
 void FollowerCore::actuate(hal::Nanoseconds now) noexcept {

@@ -4,6 +4,8 @@
 // Task table (every 1 kHz tick, in order; slow tasks on tick % 10 == offset):
 //   1 kHz            receiveCommands   drain the leader link (FollowerCommand, FollowerParams)
 //   1 kHz            checkImu          the IMU's health (reported to the leader)
+//   1 kHz            sendInertial      FollowerInertial to the leader: the tick's fresh IMU
+//                                      sample, if any (the leader's standby attitude lane)
 //   1 kHz            actuate           mixer -> motors, or the command-loss behaviour
 //   100 Hz, slot 0   sendHealth        FollowerHealth to the leader
 //
@@ -78,6 +80,9 @@ class FollowerCore {
     const link::LinkReceiver& receiver() const noexcept { return rx_; }
     // FollowerHealth datagrams not sent (the link or the encoder refused).
     std::uint32_t sendFailures() const noexcept { return send_failures_; }
+    // FollowerInertial datagrams not sent (the link or the encoder refused,
+    // or the sample was older than link::kMaxInertialAge at send).
+    std::uint32_t inertialSendFailures() const noexcept { return inertial_send_failures_; }
     // The leader's latest command (fresh or not; all zero before the first):
     // the runtime's status file tells from its leader_mode whether the team flies.
     const link::FollowerCommand& lastCommand() const noexcept { return command_; }
@@ -87,6 +92,7 @@ class FollowerCore {
     void takeParams(const link::FollowerParams& p, hal::Nanoseconds now) noexcept;
     bool motorsOff(hal::Nanoseconds now) const noexcept;
     void checkImu() noexcept;
+    void sendInertial(hal::Nanoseconds now) noexcept;
     void actuate(hal::Nanoseconds now) noexcept;
     void sendHealth(hal::Nanoseconds now) noexcept;
 
@@ -97,6 +103,7 @@ class FollowerCore {
     control::Mixer mixer_;
     link::LinkReceiver rx_;
     std::uint32_t send_failures_ = 0;
+    std::uint32_t inertial_send_failures_ = 0;
     FollowerMachine machine_;
 
     link::FollowerCommand command_{};
@@ -105,6 +112,10 @@ class FollowerCore {
     bool command_ever_ = false;
     std::int64_t ticks_without_imu_ = 0;  // see FollowerParams::imu_tick_limit
     bool imu_ever_ = false;
+    // This tick's fresh sample (checkImu), streamed by sendInertial.
+    hal::ImuSample sample_{};
+    bool sample_fresh_ = false;
+    std::uint32_t sample_sequence_ = 0;  // fresh samples since boot
     bool local_stop_ = false;
 
     control::MixerOutput mix_{};

@@ -26,6 +26,15 @@ link::ReceiverConfig receiverFor(const TeamIdentity& team, std::uint16_t peer) {
     return linkConfig(team, static_cast<std::uint16_t>(team.ids[team.leader_index]), peer);
 }
 
+// R_i of the standby lane's vehicle: the first follower in the team file
+// (followers_[0]); the leader's own for a team of one, whose lane then never
+// hears a sample.
+const control::Mat3& standbyMounting(const LeaderParams& p) {
+    for (int i = 0; i < p.team.vehicle_count; ++i)
+        if (i != p.team.leader_index) return p.control.model.rotations[i];
+    return p.estimation.mounting;
+}
+
 // The values a follower runs on, without the revision.
 bool samePushValues(const FollowerTunables& a, const FollowerTunables& b) {
     return a.machine.command_timeout == b.machine.command_timeout &&
@@ -42,6 +51,7 @@ LeaderCore::LeaderCore(const LeaderParams& params, const VehicleIo& io)
       stamp_(static_cast<std::uint16_t>(params.team.ids[params.team.leader_index]),
              params.team.team_hash),
       estimation_(params.estimation),
+      standby_(params.estimation, standbyMounting(params)),
       supervisor_(params.supervisor),
       own_mixer_(params.mixer),
       controller_(params.control, own_mixer_.effectiveness()),
@@ -63,6 +73,7 @@ void LeaderCore::applyTunables() noexcept {
     const LeaderTunables& t = tunables_.current();
     controller_.setGains(t.control);
     estimation_.setGains(t.estimation);
+    standby_.setGains(t.estimation);
     supervisor_.setParams(t.supervisor);
     tunables_tick_ = status_.ticks;
     // A new revision is pushed only when a follower's value changed.
@@ -116,6 +127,7 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
                 ground_ = *g;
                 if (g->mocap_valid) {
                     estimation_.noteMocap();
+                    standby_.noteMocap();
                     mocap_ever_ = true;
                     // Age on our own clock: time since receipt plus the age the
                     // ground station measured on its clock (a duration, so the
@@ -139,6 +151,10 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
             if (const auto* h = d.get<link::FollowerHealth>()) {
                 followers_[k].health = *h;
                 followers_[k].heard = true;
+            } else if (const auto* m = d.get<link::FollowerInertial>()) {
+                // The standby lane steps on every sample, in arrival order
+                // (the link may bunch a few into one tick).
+                if (k == 0) standby_.sample(*m, d.header.timestamp, ground_.mocap_yaw);
             }
         });
     }
@@ -181,7 +197,21 @@ void LeaderCore::estimateAttitude() noexcept {
     status_.imu_fault = io_.imu->fault();
     status_.imu_healthy = estimation_.imuHealthy() && status_.imu_fault == hal::ImuFault::kNone;
     status_.estimator_converged = estimation_.converged();
-    status_.rotation = estimation_.estimate().rotation;
+    standby_.endTick(ground_.mocap_yaw);
+    selectLane();
+    status_.rotation = estimate().rotation;
+}
+
+void LeaderCore::selectLane() noexcept {
+    // The header comment's rule. The mode is last slot's: on the ground no
+    // attitude loop runs, and a new flight starts on the own lane.
+    status_.standby_ready = standby_.ready();
+    if (!airborneMode(status_.mode))
+        status_.lane = AttitudeLane::kOwn;
+    else if (status_.lane == AttitudeLane::kStandby)
+        status_.lane = standby_.usable() ? AttitudeLane::kStandby : AttitudeLane::kOwn;
+    else if (!status_.imu_healthy && status_.standby_ready)
+        status_.lane = AttitudeLane::kStandby;
 }
 
 void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
@@ -189,6 +219,8 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
     // slot's update (what the team was doing while it was measured).
     estimation_.motionCaptureSlot(status_.mocap_fresh, status_.position,
                                   airborneMode(supervisor_.mode()));
+    standby_.motionCaptureSlot(status_.mocap_fresh, status_.position,
+                               airborneMode(supervisor_.mode()));
 
     SupervisorInput in;
     in.now = now;
@@ -205,7 +237,7 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
     status_.failures = supervisor_.failures();
     status_.landed = supervisor_.landed();
     if (supervisor_.tookOff())
-        controller_.resetForTakeoff(status_.position, estimation_.estimate().angular_velocity);
+        controller_.resetForTakeoff(status_.position, estimate().angular_velocity);
 
     if (!airborneMode(status_.mode)) {
         controller_.holdLevel(ground_.mocap_yaw);
@@ -230,7 +262,7 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
 
 void LeaderCore::attitudeAndAllocation() noexcept {
     if (airborneMode(status_.mode)) {
-        const control::AttitudeEstimatorOutput& e = estimation_.estimate();
+        const control::AttitudeEstimatorOutput& e = estimate();
         controller_.attitudeStep(e.rotation, e.angular_velocity);
     } else {
         controller_.groundStep(status_.mode == Mode::kArmed, tunables_.current().idle_input);
@@ -254,7 +286,7 @@ void LeaderCore::actuate(hal::Nanoseconds now) noexcept {
     // disturbance observer (eq. 16 needs the applied tau) and the ESO.
     control::InputVector applied = status_.u;
     applied.segment<4>(4 * own_index_) = own_mix_.achieved;
-    controller_.recordApplied(applied, estimation_.estimate().rotation);
+    controller_.recordApplied(applied, estimate().rotation);
 
     for (int k = 0; k < follower_count_; ++k) {
         if (io_.peers[k] == nullptr) continue;

@@ -13,7 +13,9 @@
 // the ticks with base::inSlowSlot(tick, slot)):
 //   1 kHz            receiveLinks        poll the follower links' batch (if any), drain
 //                                        ground and follower links
-//   1 kHz            estimateAttitude    IMU -> LeaderEstimation
+//   1 kHz            estimateAttitude    IMU -> LeaderEstimation; the first follower's
+//                                        FollowerInertial (drained above) -> StandbyLane;
+//                                        the attitude lane in use
 //   100 Hz, slot 0   superviseAndPosition  FlightSupervisor, then TeamController::positionStep
 //   1 kHz            attitudeAndAllocation  TeamController::attitudeStep (or groundStep)
 //   1 kHz            actuate             own mixer -> motors, FollowerCommand to each follower
@@ -33,6 +35,17 @@
 // needs a push). A follower confirms by reporting that revision in its
 // FollowerHealth; the team arms only when every follower is alive and has
 // confirmed (ModeConditions::followers_configured, kFailParams).
+//
+// Attitude lanes (issue 15): the attitude loop flies on the leader's own lane
+// (its IMU) or on the standby lane (standby_lane.hpp, the first follower's
+// IMU stream). It switches to the standby lane when, airborne, the own IMU is
+// unhealthy (LeaderStatus::imu_healthy false: stuck, missing, faulted) and the
+// standby lane is ready (fresh samples, the follower's IMU healthy, aligned,
+// converged), and stays on it while it is usable until the team is on the
+// ground again: the own estimator, held or fed a stuck sensor meanwhile, is
+// not trusted again in that flight. The IMU fault still latches the failsafe
+// (a failure bit as before); the descent is flown on the follower's IMU. With
+// no usable standby lane the loop flies on the own lane, as before.
 #pragma once
 
 #include <array>
@@ -47,9 +60,16 @@
 #include "firmware/link_protocol.hpp"
 #include "firmware/link_receiver.hpp"
 #include "firmware/modes.hpp"
+#include "firmware/standby_lane.hpp"
 #include "firmware/vehicle_io.hpp"
 
 namespace rigidlift::firmware {
+
+// Which estimate the attitude loop flies on.
+enum class AttitudeLane : std::uint8_t {
+    kOwn = 0,      // the leader's IMU (LeaderEstimation)
+    kStandby = 1,  // the first follower's IMU stream (StandbyLane)
+};
 
 struct FollowerLink {
     int id = 0;
@@ -76,6 +96,8 @@ struct LeaderStatus {
     bool estimator_converged = false;
     bool mocap_fresh = false;
     bool imu_healthy = false;
+    AttitudeLane lane = AttitudeLane::kOwn;  // the estimate the attitude loop flies on
+    bool standby_ready = false;              // StandbyLane::ready() this tick
     bool followers_ok = false;
     bool escs_ok = false;  // no ESC fault on any vehicle
     // Every follower alive and confirmed params_revision; else the id of the
@@ -126,9 +148,15 @@ class LeaderCore {
     const control::AttitudeLoopOutput& attitudeLoop() const noexcept {
         return controller_.attitude();
     }
+    // The estimate in use (status().lane): the own lane's or the standby's.
     const control::AttitudeEstimatorOutput& estimate() const noexcept {
+        return status_.lane == AttitudeLane::kStandby ? standby_.estimate()
+                                                      : estimation_.estimate();
+    }
+    const control::AttitudeEstimatorOutput& ownEstimate() const noexcept {
         return estimation_.estimate();
     }
+    const StandbyLane& standbyLane() const noexcept { return standby_; }
     const control::AttitudeSetpoint& attitudeSetpoint() const noexcept {
         return controller_.setpoint();
     }
@@ -148,6 +176,7 @@ class LeaderCore {
     void applyTunables() noexcept;
     void receiveLinks(hal::Nanoseconds now) noexcept;
     void estimateAttitude() noexcept;
+    void selectLane() noexcept;
     void superviseAndPosition(hal::Nanoseconds now) noexcept;
     void attitudeAndAllocation() noexcept;
     void actuate(hal::Nanoseconds now) noexcept;
@@ -170,6 +199,7 @@ class LeaderCore {
     std::array<link::SenderStamp, control::kMaxVehicles> follower_stamps_{};
 
     LeaderEstimation estimation_;
+    StandbyLane standby_;  // on followers_[0]'s FollowerInertial
     FlightSupervisor supervisor_;
     control::Mixer own_mixer_;  // before controller_, which takes its matrix
     control::TeamController controller_;

@@ -188,6 +188,12 @@ constexpr FieldSpec mode(std::string_view name, std::uint16_t at) noexcept {
 constexpr FieldSpec f32(std::string_view name, std::uint16_t at) noexcept {
     return row(name, at, WireType::kF32, 4);
 }
+constexpr FieldSpec f32(std::string_view name, std::uint16_t at, RealRange r) noexcept {
+    FieldSpec f = row(name, at, WireType::kF32, 4);
+    f.real_ranged = true;
+    f.real = r;
+    return f;
+}
 constexpr FieldSpec f64(std::string_view name, std::uint16_t at) noexcept {
     return row(name, at, WireType::kF64, 8);
 }

@@ -23,7 +23,9 @@ namespace rigidlift::firmware::link {
 // 5: every datagram authenticated: auth fields and a MAC between the payload and
 //    the CRC (flags bit 0, auth_tag_length 40); per-link counters (Telemetry,
 //    FollowerHealth, LinkReport); physical ranges on ages and durations.
-inline constexpr std::uint8_t kProtocolVersion = 5;
+// 6: FollowerInertial (type 8): each follower's IMU samples, 1 kHz, for the
+//    leader's standby attitude lane (issue 15).
+inline constexpr std::uint8_t kProtocolVersion = 6;
 // Vehicle ids are 1..65535 (team file); 0 names the ground station.
 inline constexpr std::uint16_t kGroundStationId = 0;
 inline constexpr int kMaxFollowers = control::kMaxVehicles;
@@ -110,6 +112,31 @@ struct FollowerHealth {
     std::uint32_t link_dropped = 0;
     std::uint32_t link_unauthenticated = 0;
     std::uint32_t send_failures = 0;
+};
+
+// The BMI160's full scales as the drivers configure them (drivers/bmi160.hpp:
+// +-2000 deg/s, +-16 g), rounded up: a sample beyond them is no measurement.
+inline constexpr double kMaxInertialRate = 35.0;    // rad/s (2000 deg/s = 34.9 rad/s)
+inline constexpr double kMaxInertialForce = 157.0;  // m/s^2 (16 g = 156.9 m/s^2)
+// A sample older than this at send is not sent: the leader's standby lane
+// would steer on it (the estimator's dt bound is 0.1 s, its rate loop
+// tolerates some 30 ms; docs/robustness.md cause 5).
+inline constexpr hal::Nanoseconds kMaxInertialAge = 100 * base::kNanosecondsPerMillisecond;
+
+// Follower -> leader, 1 kHz (each follower tick with a fresh IMU sample):
+// the follower's raw IMU sample, in ITS OWN body frame, as float32 (a 24-bit
+// significand: 2e-6 rad/s at 35 rad/s, far below the BMI160's 1 mrad/s LSB
+// at 2000 deg/s, and 1e-5 m/s^2 at 157 m/s^2 against its 4.8e-3 LSB). The
+// leader turns it into system axes with that follower's R_i (eq. 21) and
+// runs its standby attitude lane on it (leader_estimation.hpp).
+struct FollowerInertial {
+    std::array<double, 3> gyro{};   // rad/s, |.| <= kMaxInertialRate
+    std::array<double, 3> accel{};  // m/s^2 specific force, |.| <= kMaxInertialForce
+    // ns from the sample to this send, follower's clock, 0..kMaxInertialAge:
+    // the header timestamp minus this is the sample's time on that clock.
+    hal::Nanoseconds sample_age = 0;
+    std::uint32_t sample_sequence = 0;  // the follower's IMU samples since boot, +1 per sample
+    bool imu_healthy = false;           // as FollowerHealth's, at this tick
 };
 
 inline constexpr std::uint32_t kNeverHeardMs = 0xFFFFFFFFu;

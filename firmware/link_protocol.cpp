@@ -28,7 +28,7 @@ constexpr bool everyTableChecks(layout::TypeList<T...>) {
 }
 static_assert(everyTableChecks(layout::Messages{}));
 static_assert(layout::checkTable<Header>() && layout::checkTable<FollowerLinkStatus>());
-static_assert(std::variant_size_v<Message> == 1 + 7, "one alternative per message type");
+static_assert(std::variant_size_v<Message> == 1 + 8, "one alternative per message type");
 static_assert(layout::kSize<Header> == kHeaderSize);
 static_assert(layout::checkTable<AuthFields>() && layout::kSize<AuthFields> == kAuthFieldsSize);
 static_assert(kAuthTagLength <= 0xFF, "auth_tag_length is one byte");
@@ -215,6 +215,11 @@ std::size_t encode(const FollowerParams& m, const SendHeader& h,
 }
 
 std::size_t encode(const ParamChanged& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept {
+    return encodeMessage(m, h, out);
+}
+
+std::size_t encode(const FollowerInertial& m, const SendHeader& h,
                    std::span<std::uint8_t> out) noexcept {
     return encodeMessage(m, h, out);
 }

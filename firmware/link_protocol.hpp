@@ -54,9 +54,10 @@ enum class MessageType : std::uint8_t {
     kTelemetry = 5,
     kFollowerParams = 6,
     kParamChanged = 7,
+    kFollowerInertial = 8,
 };
 // Type codes index per-type tables directly (slot 0 unused).
-inline constexpr std::size_t kMessageTypeSlots = 8;
+inline constexpr std::size_t kMessageTypeSlots = 9;
 
 // Payload size in bytes of a message type, from its table (PROTOCOL.md; each
 // type has exactly one); 0 for a code that names no message type.
@@ -125,6 +126,8 @@ std::size_t encode(const FollowerParams& m, const SendHeader& h,
                    std::span<std::uint8_t> out) noexcept;
 std::size_t encode(const ParamChanged& m, const SendHeader& h,
                    std::span<std::uint8_t> out) noexcept;
+std::size_t encode(const FollowerInertial& m, const SendHeader& h,
+                   std::span<std::uint8_t> out) noexcept;
 
 // Why a datagram was rejected, in the order decode() checks (PROTOCOL.md,
 // acceptance rules).
@@ -163,8 +166,9 @@ struct Header {
 };
 
 // The alternatives in type-code order, as layout::Messages lists them.
-using Message = std::variant<std::monostate, GroundToLeader, GroundCommand, FollowerCommand,
-                             FollowerHealth, Telemetry, FollowerParams, ParamChanged>;
+using Message =
+    std::variant<std::monostate, GroundToLeader, GroundCommand, FollowerCommand, FollowerHealth,
+                 Telemetry, FollowerParams, ParamChanged, FollowerInertial>;
 
 struct DecodeResult {
     DecodeStatus status = DecodeStatus::kTooShort;

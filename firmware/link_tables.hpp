@@ -205,10 +205,32 @@ struct Layout<ParamChanged> {
     }
 };
 
+// PROTOCOL.md, "FollowerInertial (type 8)": a follower's IMU sample in its own
+// body frame, for the leader's standby attitude lane.
+template <>
+struct Layout<FollowerInertial> {
+    static constexpr std::string_view kName = "FollowerInertial";
+    static constexpr MessageType kType = MessageType::kFollowerInertial;
+    template <class V, class M>
+    static constexpr void fields(V& v, M& m) {
+        constexpr RealRange kRate = realBetween(-kMaxInertialRate, kMaxInertialRate);
+        constexpr RealRange kForce = realBetween(-kMaxInertialForce, kMaxInertialForce);
+        v(f32("gyro_x", 0, kRate), m.gyro[0]);
+        v(f32("gyro_y", 4, kRate), m.gyro[1]);
+        v(f32("gyro_z", 8, kRate), m.gyro[2]);
+        v(f32("accel_x", 12, kForce), m.accel[0]);
+        v(f32("accel_y", 16, kForce), m.accel[1]);
+        v(f32("accel_z", 20, kForce), m.accel[2]);
+        v(i64("sample_age", 24, between(0, kMaxInertialAge)), m.sample_age);
+        v(u32("sample_sequence", 32), m.sample_sequence);
+        v(flag("imu_healthy", 36, 0), m.imu_healthy);
+    }
+};
+
 // The messages in type-code order; Message (link_protocol.hpp) lists the same.
 template <class... T>
 struct TypeList {};
 using Messages = TypeList<GroundToLeader, GroundCommand, FollowerCommand, FollowerHealth, Telemetry,
-                          FollowerParams, ParamChanged>;
+                          FollowerParams, ParamChanged, FollowerInertial>;
 
 }  // namespace rigidlift::firmware::link::layout

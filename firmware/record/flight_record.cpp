@@ -42,6 +42,7 @@ FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& con
     r.integral = leader.positionLoop().integral_term;
     r.attitude_disturbance = leader.attitudeLoop().disturbance_estimate;
     r.gyro_bias = leader.estimate().gyro_bias;
+    r.lane = static_cast<int>(s.lane);
     return r;
 }
 
@@ -56,7 +57,7 @@ std::vector<std::string> flightLogColumns(const BoardConfig& config, bool timing
         for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) columns.push_back(c + k);
     }
     for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix",
-                          "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz"}) {
+                          "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz", "lane"}) {
         columns.emplace_back(c);
     }
     if (timing_columns) {
@@ -93,6 +94,7 @@ void writeFlightRow(CsvWriter& log, const FlightRecord& r, bool timing_columns) 
     vec(log, r.integral);
     vec(log, r.attitude_disturbance);
     vec(log, r.gyro_bias);
+    log.integer(r.lane);
     if (timing_columns) {
         log.integer(r.clock);
         log.number(base::toMicroseconds(r.lateness_max));
@@ -119,6 +121,7 @@ AttitudeRecord leaderAttitudeRecord(const LeaderCore& leader, hal::Nanoseconds n
     r.disturbance = a.disturbance_estimate;
     r.error_angle = a.attitude_error_angle;
     r.saturated = s.any_saturated;
+    r.lane = static_cast<int>(s.lane);
     return r;
 }
 
@@ -126,7 +129,7 @@ void writeAttitudeHeader(CsvWriter& log) {
     for (const char* c :
          {"t",     "clock_ns", "mode", "roll", "pitch", "yaw",   "roll_d", "pitch_d",
           "yaw_d", "wx",       "wy",   "wz",   "ewx",   "ewy",   "ewz",    "tx",
-          "ty",    "tz",       "d2x",  "d2y",  "d2z",   "theta", "sat"}) {
+          "ty",    "tz",       "d2x",  "d2y",  "d2z",   "theta", "sat",    "lane"}) {
         log.text(c);
     }
     log.endRow();
@@ -144,6 +147,7 @@ void writeAttitudeRow(CsvWriter& log, const AttitudeRecord& r) noexcept {
     vec(log, r.disturbance);
     log.number(r.error_angle);
     log.integer(r.saturated ? 1 : 0);
+    log.integer(r.lane);
     log.endRow();
 }
 

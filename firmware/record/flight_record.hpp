@@ -39,7 +39,8 @@ struct FlightRecord {
     control::Vec3 disturbance = control::Vec3::Zero();           // q3-hat (eq. 9)
     control::Vec3 integral = control::Vec3::Zero();              // K_i int(e) (eq. 13)
     control::Vec3 attitude_disturbance = control::Vec3::Zero();  // d2-hat (eq. 16)
-    control::Vec3 gyro_bias = control::Vec3::Zero();
+    control::Vec3 gyro_bias = control::Vec3::Zero();             // of the lane in use
+    int lane = 0;  // the attitude lane in use: 0 the leader's IMU, 1 the standby (follower's)
     // The board runtime's timing since the previous row.
     hal::Nanoseconds lateness_max = 0;  // worst wake-up lateness
     std::uint64_t deadline_misses = 0;  // since boot
@@ -70,6 +71,7 @@ struct AttitudeRecord {
     control::Vec3 disturbance = control::Vec3::Zero();       // d2-hat (eq. 16)
     double error_angle = 0.0;                                // Theta
     bool saturated = false;                                  // any mixer
+    int lane = 0;                                            // as FlightRecord::lane
 };
 
 AttitudeRecord leaderAttitudeRecord(const LeaderCore& leader, hal::Nanoseconds now,
