@@ -32,7 +32,7 @@ inline constexpr std::uint32_t kMagic = 0x4B4E4C52u;
 inline constexpr std::size_t kHeaderSize = 32;
 inline constexpr std::size_t kCrcSize = 4;
 // The auth fields (AuthFields, 24 bytes) and the MAC (16) after the payload:
-// the header's auth_tag_length is their sum in every version-5 datagram.
+// the header's auth_tag_length is their sum in every datagram (since version 5).
 inline constexpr std::size_t kAuthFieldsSize = 24;
 inline constexpr std::size_t kAuthTagLength = kAuthFieldsSize + kMacBytes;
 inline constexpr std::size_t kMinMessageSize = kHeaderSize + kAuthTagLength + kCrcSize;
@@ -41,7 +41,7 @@ inline constexpr std::size_t kMinMessageSize = kHeaderSize + kAuthTagLength + kC
 inline constexpr std::size_t kMaxDatagramSize = 512;
 
 // Header flag bits (byte 6). Bit 0: the auth fields and MAC follow the
-// payload; set in every version-5 datagram (a datagram without it is
+// payload; set in every datagram since version 5 (one without it is
 // unauthenticated and dropped). Bits 1-7 are reserved and must be 0.
 inline constexpr std::uint8_t kFlagAuthTagFollows = 0x01;
 
