@@ -33,6 +33,8 @@ struct FollowerRig {
     std::unique_ptr<FollowerCore> follower;
     link::FollowerHealth health{};
     int healths = 0;
+    link::FollowerInertial inertial{};
+    int inertials = 0;
 
     FollowerRig() {
         VehicleIo io;
@@ -57,6 +59,9 @@ struct FollowerRig {
             if (const auto* h = d.get<link::FollowerHealth>()) {
                 health = *h;
                 ++healths;
+            } else if (const auto* m = d.get<link::FollowerInertial>()) {
+                inertial = *m;
+                ++inertials;
             }
         });
         clock.advance(kMs);
@@ -126,6 +131,35 @@ TEST(FollowerCore, AppliesTheLeadersInputThroughItsMixerAndReportsHealth) {
     // 1 and the hovers ticks 2..101, so the last health left on tick 100
     // (slot 0), after the 100th command.
     LONGS_EQUAL(100, r.health.commands_received);
+}
+
+TEST(FollowerCore, StreamsEachFreshImuSampleToTheLeaderInItsOwnFrame) {
+    FollowerRig r;
+    r.bootOnTheGround();
+    const int before = r.inertials;
+    const std::uint32_t sequence = r.inertial.sample_sequence;
+    for (int k = 0; k < 25; ++k) r.tick(nullptr);
+    // One a tick, each sample counted, as the driver gave it: at rest and
+    // level in its own frame, the specific force is +g along its z.
+    LONGS_EQUAL(25, r.inertials - before);
+    LONGS_EQUAL(sequence + 25, r.inertial.sample_sequence);
+    DOUBLES_EQUAL(0.0, r.inertial.accel[0], 0.0);
+    DOUBLES_EQUAL(9.81, r.inertial.accel[2], 9.81 * std::ldexp(1.0, -24));  // float32 rounding
+    DOUBLES_EQUAL(0.0, r.inertial.gyro[1], 0.0);
+    LONGS_EQUAL(0, r.inertial.sample_age);  // read and sent in the same tick
+    CHECK(r.inertial.imu_healthy);
+    // No fresh sample, nothing sent; the count does not move.
+    r.imu.alive = false;
+    for (int k = 0; k < 3; ++k) r.tick(nullptr);
+    LONGS_EQUAL(25, r.inertials - before);
+    r.imu.alive = true;
+    // The driver's own verdict travels with the sample.
+    r.imu.reported_fault = hal::ImuFault::kSaturated;
+    r.tick(nullptr);
+    LONGS_EQUAL(26, r.inertials - before);
+    LONGS_EQUAL(sequence + 26, r.inertial.sample_sequence);
+    CHECK_FALSE(r.inertial.imu_healthy);
+    LONGS_EQUAL(0, r.follower->inertialSendFailures());
 }
 
 TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {

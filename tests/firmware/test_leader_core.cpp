@@ -41,6 +41,14 @@ struct LeaderRig {
     std::uint32_t command_sequence = 100;
     link::Telemetry last_telemetry{};
     hal::EscFault follower_esc = hal::EscFault::kNone;  // what the follower reports
+    // The follower's IMU stream (FollowerInertial, every tick while set): a
+    // follower at rest on a team whose attitude is `follower_sees`, through
+    // its own mounting R_2. Distinct from the leader's level StillImu, so
+    // which lane the loop flies on shows in the estimate.
+    bool stream_inertial = false;
+    bool follower_imu_healthy = true;
+    control::Mat3 follower_sees = control::rotationFromRollPitchYaw(0.02, 0.0, 0.0);
+    std::uint32_t inertial_sequence = 0;
     // The follower played here: it reports the revision of the last
     // FollowerParams it received (as a disarmed follower takes it), unless
     // told not to confirm; `reported_revision` overrides both when >= 0.
@@ -83,6 +91,17 @@ struct LeaderRig {
                                     ? static_cast<std::uint32_t>(reported_revision)
                                     : (follower_confirms ? follower_revision : 0u);
             sendMessage(follower.b(), follower_stamp, link::MessageType::kFollowerHealth, h,
+                        clock.now());
+        }
+        if (stream_inertial) {
+            const control::Mat3& r2 = params.control.model.rotations[1];
+            const control::Vec3 accel = r2.transpose() * (follower_sees.transpose() *
+                                                          control::Vec3(0, 0, board.team.gravity));
+            link::FollowerInertial m;
+            for (int k = 0; k < 3; ++k) m.accel[k] = accel(k);
+            m.sample_sequence = ++inertial_sequence;
+            m.imu_healthy = follower_imu_healthy;
+            sendMessage(follower.b(), follower_stamp, link::MessageType::kFollowerInertial, m,
                         clock.now());
         }
         const std::uint64_t this_tick = leader->status().ticks;
@@ -194,6 +213,106 @@ TEST(LeaderCore, AnOwnImuDriverFaultIsAnImuFaultAtOnce) {
     r.tick();
     CHECK_FALSE(r.leader->status().imu_healthy);
     CHECK(r.leader->status().imu_fault == hal::ImuFault::kStuck);
+}
+
+// Arms and takes off after `settle` ticks on the ground.
+void takeOff(LeaderRig& r, int settle = 1000) {
+    for (int k = 0; k < settle; ++k) r.tick();
+    r.command(link::Command::kArm);
+    for (int k = 0; k < 20; ++k) r.tick();
+    r.command(link::Command::kTakeoff);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kFlying);
+}
+
+double rollOf(const control::Mat3& r) {
+    return control::rollPitchYawFromRotation(r).x();
+}
+
+TEST(LeaderCore, FliesOnItsOwnImuWhileItIsHealthyWithTheStandbyLaneReady) {
+    LeaderRig r;
+    r.stream_inertial = true;
+    takeOff(r);
+    for (int k = 0; k < 500; ++k) r.tick();
+    CHECK(r.leader->status().standby_ready);
+    CHECK(r.leader->status().lane == AttitudeLane::kOwn);
+    // The standby lane sees the follower's roll 0.02 through R_2; the loop
+    // flies on the leader's level IMU (StillImu). 2 mrad: the estimators'
+    // converged_tilt is 35 mrad, their errors here are round-off.
+    DOUBLES_EQUAL(0.02, rollOf(r.leader->standbyLane().estimate().rotation), 2e-3);
+    DOUBLES_EQUAL(0.0, rollOf(r.leader->estimate().rotation), 2e-3);
+    DOUBLES_EQUAL(0.0, rollOf(r.leader->status().rotation), 2e-3);
+}
+
+TEST(LeaderCore, AnOwnImuFaultInTheAirSwitchesToTheStandbyLaneAndStillFailsSafe) {
+    LeaderRig r;
+    r.stream_inertial = true;
+    takeOff(r);
+    r.imu.reported_fault = hal::ImuFault::kStuck;
+    r.tick();
+    // The same tick: the own IMU is unhealthy, the loop flies on the follower's.
+    CHECK_FALSE(r.leader->status().imu_healthy);
+    CHECK(r.leader->status().lane == AttitudeLane::kStandby);
+    DOUBLES_EQUAL(0.02, rollOf(r.leader->estimate().rotation), 2e-3);
+    DOUBLES_EQUAL(0.02, rollOf(r.leader->status().rotation), 2e-3);
+    // The IMU fault is a failure bit as before: failsafe at the next slot.
+    for (int k = 0; k < 10; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kFailsafe);
+    CHECK((r.leader->status().failures & kFailImu) != 0);
+    CHECK(r.leader->status().lane == AttitudeLane::kStandby);
+    // The own IMU back: the lane stays the follower's for the rest of the flight.
+    r.imu.reported_fault = hal::ImuFault::kNone;
+    for (int k = 0; k < 100; ++k) r.tick();
+    CHECK(r.leader->status().lane == AttitudeLane::kStandby);
+}
+
+TEST(LeaderCore, TheStandbyLaneIsLeftWhenItsStreamStops) {
+    LeaderRig r;
+    r.stream_inertial = true;
+    takeOff(r);
+    r.imu.reported_fault = hal::ImuFault::kStuck;
+    r.tick();
+    CHECK(r.leader->status().lane == AttitudeLane::kStandby);
+    // Both lanes bad: back to the own lane, as without a standby (timeouts.imu
+    // of the pair board without a sample, plus the tick that counts past it).
+    r.stream_inertial = false;
+    const int limit = static_cast<int>(r.params.estimation.imu_tick_limit);
+    for (int k = 0; k < limit; ++k) r.tick();
+    CHECK(r.leader->status().lane == AttitudeLane::kStandby);
+    r.tick();
+    CHECK(r.leader->status().lane == AttitudeLane::kOwn);
+}
+
+TEST(LeaderCore, NoSwitchWithoutAReadyStandbyLane) {
+    {
+        LeaderRig r;  // no stream at all
+        takeOff(r);
+        r.imu.reported_fault = hal::ImuFault::kStuck;
+        r.tick();
+        CHECK_FALSE(r.leader->status().standby_ready);
+        CHECK(r.leader->status().lane == AttitudeLane::kOwn);
+    }
+    {
+        LeaderRig r;  // a stream whose follower calls its own IMU unhealthy
+        r.stream_inertial = true;
+        r.follower_imu_healthy = false;
+        takeOff(r);
+        CHECK_FALSE(r.leader->status().standby_ready);
+        r.imu.reported_fault = hal::ImuFault::kStuck;
+        r.tick();
+        CHECK(r.leader->status().lane == AttitudeLane::kOwn);
+    }
+}
+
+TEST(LeaderCore, OnTheGroundAnOwnImuFaultDoesNotSwitch) {
+    LeaderRig r;
+    r.stream_inertial = true;
+    for (int k = 0; k < 1000; ++k) r.tick();
+    CHECK(r.leader->status().standby_ready);
+    r.imu.reported_fault = hal::ImuFault::kStuck;
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kDisarmed);
+    CHECK(r.leader->status().lane == AttitudeLane::kOwn);
 }
 
 TEST(LeaderCore, AnOwnEscFaultInTheAirFailsSafe) {

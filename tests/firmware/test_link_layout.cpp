@@ -576,20 +576,37 @@ void violations(const DocTable& table, const Bytes& valid, std::size_t base,
                                        std::numeric_limits<double>::infinity(),
                                        -std::numeric_limits<double>::infinity()})
                     number(v, DecodeStatus::kNonFiniteField);
-                if (!range.ranged || width != 8) continue;
-                // The range's ends: in (or, open, out), and the nearest numbers beyond them.
+                if (!range.ranged) continue;
+                // The range's ends: in (or, open, out), and the nearest numbers
+                // of the wire type beyond them (f32 rows: the ends must be
+                // exact in float32, or "the end" on the wire is another number).
                 const double inf = std::numeric_limits<double>::infinity();
+                if (width == 4) {
+                    CHECK_TEXT(static_cast<double>(static_cast<float>(range.lo)) == range.lo,
+                               (what + ": range min exact in f32").c_str());
+                    if (!std::isinf(range.hi))
+                        CHECK_TEXT(static_cast<double>(static_cast<float>(range.hi)) == range.hi,
+                                   (what + ": range max exact in f32").c_str());
+                }
+                const auto beyond = [&](double v, double toward) {
+                    return width == 4 ? static_cast<double>(std::nextafter(
+                                            static_cast<float>(v), static_cast<float>(toward)))
+                                      : std::nextafter(v, toward);
+                };
+                const double largest = width == 4
+                                           ? static_cast<double>(std::numeric_limits<float>::max())
+                                           : std::numeric_limits<double>::max();
                 number(range.lo,
                        range.lo_open ? DecodeStatus::kFieldOutOfRange : DecodeStatus::kOk);
-                number(std::nextafter(range.lo, -inf), DecodeStatus::kFieldOutOfRange);
-                number(-std::numeric_limits<double>::max(), DecodeStatus::kFieldOutOfRange);
-                if (range.lo_open) number(std::nextafter(range.lo, inf), DecodeStatus::kOk);
+                number(beyond(range.lo, -inf), DecodeStatus::kFieldOutOfRange);
+                number(-largest, DecodeStatus::kFieldOutOfRange);
+                if (range.lo_open) number(beyond(range.lo, inf), DecodeStatus::kOk);
                 if (!std::isinf(range.hi)) {
                     number(range.hi, DecodeStatus::kOk);
-                    number(std::nextafter(range.hi, inf), DecodeStatus::kFieldOutOfRange);
-                    number(std::numeric_limits<double>::max(), DecodeStatus::kFieldOutOfRange);
+                    number(beyond(range.hi, inf), DecodeStatus::kFieldOutOfRange);
+                    number(largest, DecodeStatus::kFieldOutOfRange);
                 } else {
-                    number(std::numeric_limits<double>::max(), DecodeStatus::kOk);
+                    number(largest, DecodeStatus::kOk);
                 }
             }
         } else if (r.type == "chars") {
@@ -697,8 +714,9 @@ TEST(LinkLayoutDoc, EveryTableOfProtocolMdIsTheCodesTable) {
     checkAgainstDoc<FollowerLinkStatus>();
     checkMessageAgainstDoc<FollowerParams>();
     checkMessageAgainstDoc<ParamChanged>();
-    // Ten tables in the document, no more: a table the code lacks is drift too.
-    CHECK_EQUAL(10u, doc().size());
+    checkMessageAgainstDoc<FollowerInertial>();
+    // Eleven tables in the document, no more: a table the code lacks is drift too.
+    CHECK_EQUAL(11u, doc().size());
     CHECK_EQUAL(32u, layout::kSize<Header>);
 }
 
@@ -715,6 +733,7 @@ TEST(LinkLayoutDoc, MessagesWrittenFromTheDocumentRoundTrip) {
     roundTripFromDoc<Telemetry>();
     roundTripFromDoc<FollowerParams>();
     roundTripFromDoc<ParamChanged>();
+    roundTripFromDoc<FollowerInertial>();
 }
 
 TEST(LinkLayoutDoc, EveryRangeViolationOfTheDocumentIsRejectedAtItsOffset) {
@@ -725,4 +744,5 @@ TEST(LinkLayoutDoc, EveryRangeViolationOfTheDocumentIsRejectedAtItsOffset) {
     rangeViolationsFromDoc<Telemetry>();
     rangeViolationsFromDoc<FollowerParams>();
     rangeViolationsFromDoc<ParamChanged>();
+    rangeViolationsFromDoc<FollowerInertial>();
 }

@@ -132,6 +132,17 @@ ParamChanged sampleParamChanged() {
     return m;
 }
 
+FollowerInertial sampleFollowerInertial() {
+    FollowerInertial m;
+    // None exact in float32; the ends of the ranges are (35, 157).
+    m.gyro = {0.1, -2.0 / 3.0, 35.0};
+    m.accel = {-0.3, 1.0 / 7.0, -157.0};
+    m.sample_age = 100'000'000;  // kMaxInertialAge, the range's top end
+    m.sample_sequence = 0xFFFFFFFFu;
+    m.imu_healthy = true;
+    return m;
+}
+
 Telemetry sampleTelemetry() {
     Telemetry m;
     m.mode = Mode::kFailsafe;
@@ -322,7 +333,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
     // blake2b(key=team key, salt=subkey id, person="rlnk-mac"); a bitwise CRC-32C).
     const Bytes expected = {
         0x52, 0x4C, 0x4E, 0x4B,                          // 0 magic "RLNK"
-        0x05,                                            // 4 version
+        0x06,                                            // 4 version
         0x03,                                            // 5 type FollowerCommand
         0x01,                                            // 6 flags: auth fields and MAC follow
         0x28,                                            // 7 auth tag length 40
@@ -341,9 +352,9 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
         0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // auth +0 session
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // auth +8 echo session: none yet
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // auth +16 echo timestamp
-        0xF0, 0xB2, 0x8B, 0x0B, 0xA9, 0x0D, 0xC3, 0xCD,  // MAC (keyed BLAKE2b-128)
-        0xB4, 0xC0, 0xE9, 0xC8, 0x9B, 0x73, 0x20, 0x5D,  //
-        0x60, 0xC9, 0xC0, 0x1F,                          // CRC-32C 0x1FC0C960
+        0x5B, 0xC5, 0x64, 0xB9, 0x78, 0x80, 0x86, 0xF2,  // MAC (keyed BLAKE2b-128)
+        0xA0, 0x43, 0x32, 0xE0, 0xFB, 0x5C, 0xD0, 0x43,  //
+        0x9C, 0x25, 0x30, 0xB6,                          // CRC-32C 0xB630259C
     };
     const Bytes actual = encoded(m);
     CHECK_EQUAL(expected.size(), actual.size());
@@ -361,7 +372,7 @@ TEST(LinkLayout, FollowerCommandBytesMatchProtocolMd) {
 
 TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x05, 0x02, 0x01, 0x28,  // magic, version 5, GroundCommand, auth 40
+        0x52, 0x4C, 0x4E, 0x4B, 0x06, 0x02, 0x01, 0x28,  // magic, version 6, GroundCommand, auth 40
         0x00, 0x00, 0x05, 0x00,                          // sender 0 (ground), length 5
         0x07, 0x00, 0x00, 0x00,                          // sequence 7
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
@@ -371,9 +382,9 @@ TEST(LinkLayout, GroundCommandBytesMatchProtocolMd) {
         0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // session
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo session
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo timestamp
-        0x0F, 0x43, 0x9F, 0xA5, 0x34, 0xB8, 0xCE, 0x8E,  // MAC, key of 0 -> 1
-        0xE3, 0x92, 0x2C, 0xC8, 0xC8, 0x5F, 0xC4, 0xC0,  //
-        0x67, 0x6D, 0xD2, 0x73,                          // CRC-32C 0x73D26D67
+        0x4B, 0x2F, 0x71, 0x23, 0xC6, 0x94, 0x10, 0xCD,  // MAC, key of 0 -> 1
+        0xF5, 0x6E, 0x3C, 0xB4, 0x23, 0x80, 0x9E, 0x71,  //
+        0x90, 0x8D, 0x11, 0x49,                          // CRC-32C 0x49118D90
     };
     const Bytes actual = encoded(GroundCommand{42, Command::kKill},
                                  header(SendHeader{kGroundStationId, 7, kHash, 5'000'000'000}));
@@ -390,7 +401,7 @@ TEST(LinkLayout, FollowerParamsBytesMatchProtocolMd) {
     // From the header, FollowerParams and AuthFields tables of PROTOCOL.md
     // (Python's struct.pack('<HIqdd', ...), hashlib.blake2b, a bitwise CRC-32C).
     const Bytes expected = {
-        0x52, 0x4C, 0x4E, 0x4B, 0x05, 0x06, 0x01, 0x28,  // magic, version 5, FollowerParams
+        0x52, 0x4C, 0x4E, 0x4B, 0x06, 0x06, 0x01, 0x28,  // magic, version 6, FollowerParams
         0x01, 0x00, 0x1E, 0x00,                          // sender 1, length 30
         0x04, 0x03, 0x02, 0x01,                          // sequence 0x01020304
         0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
@@ -403,14 +414,57 @@ TEST(LinkLayout, FollowerParamsBytesMatchProtocolMd) {
         0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // session
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo session
         0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo timestamp
-        0x18, 0xFD, 0x98, 0xA0, 0x04, 0xFD, 0x62, 0x84,  // MAC, key of 1 -> 2
-        0x7E, 0xBB, 0xE5, 0x2A, 0xDC, 0xF8, 0x5E, 0xF2,  //
-        0x4B, 0x0E, 0xA8, 0x8F,                          // CRC-32C 0x8FA80E4B
+        0x71, 0x62, 0x17, 0xF3, 0xCC, 0xF1, 0x78, 0xD2,  // MAC, key of 1 -> 2
+        0x17, 0x00, 0xC3, 0xE5, 0x92, 0xD7, 0x97, 0x08,  //
+        0x30, 0x06, 0x78, 0x74,                          // CRC-32C 0x74780630
     };
     CHECK(expected == encoded(m));
     const DecodeResult r = decodeChecked(expected, kHash);
     CHECK(r.ok());
     CHECK_EQUAL(20'000'000, r.get<link::FollowerParams>()->command_timeout);
+}
+
+TEST(LinkLayout, FollowerInertialBytesMatchProtocolMd) {
+    FollowerInertial m;
+    m.gyro = {0.5, -0.25, 0.125};    // rad/s, exact in float32
+    m.accel = {0.75, -1.5, 9.8125};  // m/s^2, exact in float32
+    m.sample_age = 250'000;          // 0.25 ms
+    m.sample_sequence = 0x010203FBu;
+    m.imu_healthy = true;
+    // From the header, FollowerInertial and AuthFields tables of PROTOCOL.md
+    // (Python's struct.pack('<ffffffqIB', ...), hashlib.blake2b keyed with the
+    // subkey of follower 2 -> leader 1, a bitwise CRC-32C).
+    const Bytes expected = {
+        0x52, 0x4C, 0x4E, 0x4B, 0x06, 0x08, 0x01, 0x28,  // magic, version 6, FollowerInertial
+        0x02, 0x00, 0x25, 0x00,                          // sender 2, length 37
+        0x04, 0x03, 0x02, 0x01,                          // sequence 0x01020304
+        0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // team hash
+        0xD2, 0x02, 0x96, 0x49, 0x00, 0x00, 0x00, 0x00,  // timestamp 1234567890 ns
+        0x00, 0x00, 0x00, 0x3F,                          // +0 gyro_x 0.5f
+        0x00, 0x00, 0x80, 0xBE,                          // +4 gyro_y -0.25f
+        0x00, 0x00, 0x00, 0x3E,                          // +8 gyro_z 0.125f
+        0x00, 0x00, 0x40, 0x3F,                          // +12 accel_x 0.75f
+        0x00, 0x00, 0xC0, 0xBF,                          // +16 accel_y -1.5f
+        0x00, 0x00, 0x1D, 0x41,                          // +20 accel_z 9.8125f
+        0x90, 0xD0, 0x03, 0x00, 0x00, 0x00, 0x00, 0x00,  // +24 sample age 250000 ns
+        0xFB, 0x03, 0x02, 0x01,                          // +32 sample sequence
+        0x01,                                            // +36 flags: imu healthy
+        0x01, 0x0A, 0x51, 0xE5, 0xA5, 0x10, 0x55, 0x5E,  // session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo session
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // echo timestamp
+        0x7F, 0xB1, 0xD0, 0xDD, 0x0F, 0xF7, 0xC2, 0xDF,  // MAC, key of 2 -> 1
+        0x42, 0x4E, 0x3D, 0xB4, 0xBE, 0x69, 0x03, 0x94,  //
+        0xF0, 0xD0, 0xB8, 0x6B,                          // CRC-32C 0x6BB8D0F0
+    };
+    const SendHeader h = signedFor(SendHeader{2, 0x01020304u, kHash, 1'234'567'890}, 1);
+    CHECK(expected == encoded(m, h));
+    const DecodeResult r = decode(expected, kHash, testMacKey(2, 1));
+    CHECK(r.ok());
+    const auto* d = r.get<FollowerInertial>();
+    CHECK(d != nullptr);
+    DOUBLES_EQUAL(9.8125, d->accel[2], 0.0);
+    CHECK_EQUAL(0x010203FBu, d->sample_sequence);
+    CHECK(d->imu_healthy);
 }
 
 TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
@@ -422,7 +476,8 @@ TEST(LinkLayout, MessageSizesAreTheTablesTotals) {
     CHECK_EQUAL(448u, messageSize(MessageType::kTelemetry));
     CHECK_EQUAL(106u, messageSize(MessageType::kFollowerParams));
     CHECK_EQUAL(185u, messageSize(MessageType::kParamChanged));
-    CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(8)));
+    CHECK_EQUAL(113u, messageSize(MessageType::kFollowerInertial));
+    CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(9)));
     CHECK_EQUAL(0u, messageSize(static_cast<MessageType>(0)));
 }
 
@@ -518,6 +573,28 @@ TEST(LinkRoundTrip, FollowerHealthIsExact) {
     CHECK_EQUAL(0u, f->params_revision);
     CHECK_FALSE(f->imu_healthy);
     CHECK_FALSE(f->mixer_saturated);
+}
+
+TEST(LinkRoundTrip, FollowerInertialWithinFloat32Rounding) {
+    const FollowerInertial m = sampleFollowerInertial();
+    const DecodeResult r = decodeChecked(encoded(m), kHash);
+    CHECK(r.ok());
+    const auto* d = r.get<FollowerInertial>();
+    CHECK(d != nullptr);
+    for (int k = 0; k < 3; ++k) {
+        checkFloat32(m.gyro[k], d->gyro[k]);
+        checkFloat32(m.accel[k], d->accel[k]);
+    }
+    CHECK(m.gyro[1] != d->gyro[1]);  // the tolerance is not vacuous: -2/3 changes in float32
+    CHECK_EQUAL(m.sample_age, d->sample_age);
+    CHECK_EQUAL(0xFFFFFFFFu, d->sample_sequence);
+    CHECK(d->imu_healthy);
+    FollowerInertial unhealthy = m;
+    unhealthy.imu_healthy = false;
+    unhealthy.sample_age = 0;
+    const DecodeResult ru = decodeChecked(encoded(unhealthy));
+    CHECK_FALSE(ru.get<FollowerInertial>()->imu_healthy);
+    CHECK_EQUAL(0, ru.get<FollowerInertial>()->sample_age);
 }
 
 TEST(LinkRoundTrip, TelemetryIsExact) {
@@ -675,6 +752,25 @@ TEST(LinkEncode, RefusesWhatThePeerWouldReject) {
     pc = sampleParamChanged();
     pc.new_value[3] = std::numeric_limits<double>::quiet_NaN();
     CHECK_EQUAL(0u, encode(pc, header(), out));
+    // FollowerInertial: the BMI160's full scales, the age 0..100 ms, finite.
+    FollowerInertial fi = sampleFollowerInertial();
+    CHECK(encode(fi, header(), out) > 0);
+    fi.gyro[2] = std::nextafter(35.0, 36.0);  // beyond 35 rad/s, even by one double step
+    CHECK_EQUAL(0u, encode(fi, header(), out));
+    fi = sampleFollowerInertial();
+    fi.gyro[0] = -35.5;
+    CHECK_EQUAL(0u, encode(fi, header(), out));
+    fi = sampleFollowerInertial();
+    fi.accel[2] = -157.5;
+    CHECK_EQUAL(0u, encode(fi, header(), out));
+    fi = sampleFollowerInertial();
+    fi.accel[0] = std::numeric_limits<double>::quiet_NaN();
+    CHECK_EQUAL(0u, encode(fi, header(), out));
+    fi = sampleFollowerInertial();
+    fi.sample_age = 100'000'001;
+    CHECK_EQUAL(0u, encode(fi, header(), out));
+    fi.sample_age = -1;
+    CHECK_EQUAL(0u, encode(fi, header(), out));
 }
 
 TEST_GROUP(LinkReject){};
@@ -682,11 +778,11 @@ TEST_GROUP(LinkReject){};
 TEST(LinkReject, EverySingleBitFlipIsRejected) {
     // CRC-32C detects every 1-bit error; a flip in the magic or version byte is
     // caught before the CRC by those checks.
-    const std::array<Bytes, 7> messages = {
+    const std::array<Bytes, 8> messages = {
         encoded(sampleGroundToLeader()),  encoded(GroundCommand{3, Command::kLand}),
         encoded(sampleFollowerCommand()), encoded(sampleFollowerHealth()),
         encoded(sampleTelemetry()),       encoded(sampleFollowerParams()),
-        encoded(sampleParamChanged())};
+        encoded(sampleParamChanged()),    encoded(sampleFollowerInertial())};
     for (const Bytes& original : messages) {
         CHECK(decodeChecked(original).ok());
         for (std::size_t bit = 0; bit < original.size() * 8; ++bit) {
@@ -733,7 +829,9 @@ TEST(LinkReject, BadMagicAndUnsupportedVersion) {
         kProtocolVersion + 1;  // a newer version: its CRC may sit elsewhere, so it is not checked
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
     CHECK_EQUAL(kProtocolVersion + 1, decodeChecked(b).header.version);
-    b[4] = 4;  // the unauthenticated version before (no auth fields, no MAC)
+    b[4] = 5;  // the version before, authenticated but without FollowerInertial
+    expectStatus(DecodeStatus::kUnsupportedVersion, b);
+    b[4] = 4;  // the unauthenticated one before it (no auth fields, no MAC)
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
     b[4] = 3;  // and the older one, with no parameter push (FollowerHealth 4 bytes shorter)
     expectStatus(DecodeStatus::kUnsupportedVersion, b);
@@ -788,7 +886,7 @@ TEST(LinkReject, SessionZeroIsUnauthenticated) {
 }
 
 TEST(LinkReject, UnknownType) {
-    for (const int type : {0, 8, 255}) {
+    for (const int type : {0, 9, 255}) {
         Bytes b = encoded(sampleFollowerCommand());
         b[5] = static_cast<std::uint8_t>(type);
         reseal(b);
@@ -956,6 +1054,30 @@ TEST(LinkReject, ParamChangedOutOfRangeIsMalformed) {
                 withPayloadField(c, 45 + 8, std::numeric_limits<double>::infinity()));
     expectField(DecodeStatus::kNonFiniteField, 77 + 24,
                 withPayloadField(c, 77 + 24, std::numeric_limits<double>::quiet_NaN()));
+}
+
+TEST(LinkReject, FollowerInertialOutOfRangeIsMalformed) {
+    // A reading beyond the BMI160's full scale (+-2000 deg/s = 34.9 rad/s,
+    // +-16 g = 156.9 m/s^2) is no measurement; the leader's standby lane never sees it.
+    const Bytes m = encoded(sampleFollowerInertial());
+    expectField(DecodeStatus::kFieldOutOfRange, 0, withPayloadField(m, 0, 35.5f));
+    expectField(DecodeStatus::kFieldOutOfRange, 4,
+                withPayloadField(m, 4, std::nextafter(-35.0f, -36.0f)));
+    CHECK(decodeChecked(withPayloadField(m, 4, -35.0f)).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 20, withPayloadField(m, 20, 158.0f));
+    expectField(DecodeStatus::kFieldOutOfRange, 12,
+                withPayloadField(m, 12, -std::numeric_limits<float>::max()));
+    CHECK(decodeChecked(withPayloadField(m, 16, 157.0f)).ok());
+    expectField(DecodeStatus::kNonFiniteField, 8,
+                withPayloadField(m, 8, std::numeric_limits<float>::quiet_NaN()));
+    expectField(DecodeStatus::kNonFiniteField, 16,
+                withPayloadField(m, 16, std::numeric_limits<float>::infinity()));
+    // The age: 0..100 ms; the flag byte's other bits are reserved.
+    expectField(DecodeStatus::kFieldOutOfRange, 24, withPayloadField(m, 24, std::int64_t{-1}));
+    expectField(DecodeStatus::kFieldOutOfRange, 24,
+                withPayloadField(m, 24, std::int64_t{kMaxInertialAge + 1}));
+    CHECK(decodeChecked(withPayloadField(m, 24, std::int64_t{0})).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 36, withPayloadField(m, 36, std::uint8_t{0x03}));
 }
 
 TEST(LinkReject, AForgedOrWronglyKeyedMacIsRefusedBeforeAnyField) {

@@ -192,6 +192,22 @@ TEST(LinkReceiver, EachMessageTypeHasItsOwnSequence) {
     CHECK_EQUAL(kNeverAccepted, r.age(MessageType::kTelemetry, 10));
 }
 
+TEST(LinkReceiver, TheImuStreamHasItsOwnWindowBesideTheHealthReports) {
+    // A follower's 1 kHz FollowerInertial and its 100 Hz FollowerHealth: ten
+    // inertial sequence numbers per health one, each judged in its own window.
+    LinkReceiver r(config());
+    CHECK(feed(r, health(7), 0) == Verdict::kAccepted);
+    for (std::uint32_t k = 0; k < 10; ++k)
+        CHECK(feed(r, datagram(FollowerInertial{}, 500 + k, {}), 1 + k) == Verdict::kAccepted);
+    CHECK(feed(r, health(8), 11) == Verdict::kAccepted);  // not "older than 509"
+    CHECK(feed(r, datagram(FollowerInertial{}, 509, {}), 12) == Verdict::kDuplicate);
+    CHECK(feed(r, datagram(FollowerInertial{}, 508, {}), 13) == Verdict::kOutOfOrder);
+    CHECK(feed(r, datagram(FollowerInertial{}, 512, {}), 14) == Verdict::kAccepted);
+    CHECK_EQUAL(2u, r.counters().lost);  // 510 and 511
+    CHECK_EQUAL(6, r.age(MessageType::kFollowerInertial, 20));
+    CHECK_EQUAL(9, r.age(MessageType::kFollowerHealth, 20));
+}
+
 TEST(LinkReceiver, ForeignMessagesAreCountedByCause) {
     LinkReceiver r(config());
     CHECK(feed(r, command(1, {.hash = kHash ^ 0x10}), 0) == Verdict::kForeign);

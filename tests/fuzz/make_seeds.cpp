@@ -125,6 +125,14 @@ void linkSeeds() {
     pc.old_value = {6.9, 5.56, 35.0, 0.0};
     pc.new_value = {7.0, 5.56, 35.0, 0.0};
     put("link_datagram", "param_changed", linkMessage(pc, lp::MessageType::kParamChanged, 1));
+    lp::FollowerInertial fi;
+    fi.gyro = {0.01, -0.02, 0.3};
+    fi.accel = {0.1, -0.2, 9.8};
+    fi.sample_age = 400'000;
+    fi.sample_sequence = 1234;
+    fi.imu_healthy = true;
+    put("link_datagram", "follower_inertial",
+        linkMessage(fi, lp::MessageType::kFollowerInertial, 1));
     // The older layouts (PROTOCOL.md's version history): v3 FollowerHealth
     // without params_revision (20 bytes), v3 Telemetry (220), v1 Telemetry
     // (212), and a v2 FollowerCommand of today's size.
@@ -133,6 +141,7 @@ void linkSeeds() {
     put("link_datagram", "v1_telemetry", asVersion(telemetry, 1, 12));
     put("link_datagram", "v2_follower_command", asVersion(command, 2, 0));
     put("link_datagram", "v4_follower_command", asVersion(command, 4, 0));  // unauthenticated
+    put("link_datagram", "v5_follower_command", asVersion(command, 5, 0));  // no FollowerInertial
 }
 
 template <class F>
