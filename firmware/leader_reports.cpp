@@ -36,6 +36,8 @@ void LeaderCore::sendTelemetry(hal::Nanoseconds now) noexcept {
     t.position_error = toWire(status_.position - status_.reference.position);
     t.follower_count = static_cast<std::uint8_t>(follower_count_);
     t.failures = status_.failures;
+    t.standby_lane = status_.lane == AttitudeLane::kStandby;
+    t.standby_ready = status_.standby_ready;
     const hal::Nanoseconds follower_timeout = tunables_.current().follower_timeout;
     for (int k = 0; k < follower_count_; ++k) {
         link::FollowerLinkStatus& s = t.followers[k];

@@ -24,7 +24,8 @@ namespace rigidlift::firmware::link {
 //    the CRC (flags bit 0, auth_tag_length 40); per-link counters (Telemetry,
 //    FollowerHealth, LinkReport); physical ranges on ages and durations.
 // 6: FollowerInertial (type 8): each follower's IMU samples, 1 kHz, for the
-//    leader's standby attitude lane (issue 15).
+//    leader's standby attitude lane (issue 15); Telemetry's reserved byte 155
+//    became the lane flags.
 inline constexpr std::uint8_t kProtocolVersion = 6;
 // Vehicle ids are 1..65535 (team file); 0 names the ground station.
 inline constexpr std::uint16_t kGroundStationId = 0;
@@ -193,6 +194,10 @@ struct Telemetry {
     Vec3Wire position_error{};        // m, estimate minus reference
     std::uint8_t follower_count = 0;  // used slots of `followers`, 0..8
     std::uint8_t failures = 0;  // the leader's FailureBits (modes.hpp) of its last mode update
+    // The attitude lanes (leader.hpp): the loop flies on the standby lane
+    // (the first follower's IMU), and that lane is fit to take over.
+    bool standby_lane = false;
+    bool standby_ready = false;
     std::array<FollowerLinkStatus, kMaxFollowers> followers{};
     LinkCounterSummary links{};
     LoopTiming timing{};

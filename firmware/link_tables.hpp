@@ -161,7 +161,8 @@ struct Layout<Telemetry> {
         v(mode("mode", 152), m.mode);
         v(u8("follower_count", 153, between(0, kMaxFollowers)), m.follower_count);
         v(u8("failures", 154, between(0, kAllFailureBits)), m.failures);
-        v(zeros("reserved", 155, 1));
+        v(flag("standby_lane", 155, 0), m.standby_lane);
+        v(flag("standby_ready", 155, 1), m.standby_ready);
         v(slots("followers", 156, kMaxFollowers, 24, "follower_count"), m.followers,
           m.follower_count);
         v(u32("param_revision", 348), m.param_revision);

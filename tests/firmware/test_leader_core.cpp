@@ -242,6 +242,8 @@ TEST(LeaderCore, FliesOnItsOwnImuWhileItIsHealthyWithTheStandbyLaneReady) {
     DOUBLES_EQUAL(0.02, rollOf(r.leader->standbyLane().estimate().rotation), 2e-3);
     DOUBLES_EQUAL(0.0, rollOf(r.leader->estimate().rotation), 2e-3);
     DOUBLES_EQUAL(0.0, rollOf(r.leader->status().rotation), 2e-3);
+    CHECK_FALSE(r.last_telemetry.standby_lane);
+    CHECK(r.last_telemetry.standby_ready);
 }
 
 TEST(LeaderCore, AnOwnImuFaultInTheAirSwitchesToTheStandbyLaneAndStillFailsSafe) {
@@ -260,6 +262,10 @@ TEST(LeaderCore, AnOwnImuFaultInTheAirSwitchesToTheStandbyLaneAndStillFailsSafe)
     CHECK(r.leader->status().mode == Mode::kFailsafe);
     CHECK((r.leader->status().failures & kFailImu) != 0);
     CHECK(r.leader->status().lane == AttitudeLane::kStandby);
+    // The ground station is told (Telemetry's lane flags, slot 5 of 10).
+    for (int k = 0; k < 10; ++k) r.tick();
+    CHECK(r.last_telemetry.standby_lane);
+    CHECK(r.last_telemetry.standby_ready);
     // The own IMU back: the lane stays the follower's for the rest of the flight.
     r.imu.reported_fault = hal::ImuFault::kNone;
     for (int k = 0; k < 100; ++k) r.tick();

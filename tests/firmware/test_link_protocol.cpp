@@ -157,6 +157,7 @@ Telemetry sampleTelemetry() {
     m.followers[1].esc_fault = rigidlift::hal::EscFault::kMissing;
     m.followers[2].params_confirmed = true;
     m.failures = kFailImu | kFailEsc | kFailParams;
+    m.standby_lane = true;  // standby_ready clear: the two bits travel apart
     m.param_revision = 0x89ABCDEFu;
     m.links = {1, 2, 3, 4, 5, 6, 7, 8, 9};
     m.timing = {0x0123456789ABCDEFull, 42, 87'000};
@@ -609,6 +610,8 @@ TEST(LinkRoundTrip, TelemetryIsExact) {
     checkVec(m.position_error, d->position_error);
     CHECK_EQUAL(3, d->follower_count);
     CHECK_EQUAL(kFailImu | kFailEsc | kFailParams, d->failures);
+    CHECK(d->standby_lane);
+    CHECK_FALSE(d->standby_ready);
     CHECK_EQUAL(0x89ABCDEFu, d->param_revision);
     for (int k = 0; k < kMaxFollowers; ++k) {
         CHECK_EQUAL(m.followers[k].id, d->followers[k].id);
@@ -1000,7 +1003,9 @@ TEST(LinkReject, FieldsOutOfRange) {
     expectField(DecodeStatus::kFieldOutOfRange, 152, withPayloadField(t, 152, std::uint8_t{5}));
     expectField(DecodeStatus::kFieldOutOfRange, 153, withPayloadField(t, 153, std::uint8_t{9}));
     expectField(DecodeStatus::kFieldOutOfRange, 154, withPayloadField(t, 154, std::uint8_t{64}));
-    expectField(DecodeStatus::kFieldOutOfRange, 155, withPayloadField(t, 155, std::uint8_t{1}));
+    // Byte 155: the lane flags, bits 0 and 1; the other six are reserved.
+    CHECK(decodeChecked(withPayloadField(t, 155, std::uint8_t{0x03})).ok());
+    expectField(DecodeStatus::kFieldOutOfRange, 155, withPayloadField(t, 155, std::uint8_t{0x04}));
     expectField(DecodeStatus::kFieldOutOfRange, 156, withPayloadField(t, 156, std::uint16_t{0}));
     expectField(DecodeStatus::kFieldOutOfRange, 158, withPayloadField(t, 158, std::uint8_t{0x80}));
     // Slot 0's esc_fault: 0..4, 5 is no hal::EscFault.
