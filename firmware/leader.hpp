@@ -153,9 +153,6 @@ class LeaderCore {
         return status_.lane == AttitudeLane::kStandby ? standby_.estimate()
                                                       : estimation_.estimate();
     }
-    const control::AttitudeEstimatorOutput& ownEstimate() const noexcept {
-        return estimation_.estimate();
-    }
     const StandbyLane& standbyLane() const noexcept { return standby_; }
     const control::AttitudeSetpoint& attitudeSetpoint() const noexcept {
         return controller_.setpoint();
