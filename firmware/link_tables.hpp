@@ -161,7 +161,8 @@ struct Layout<Telemetry> {
         v(mode("mode", 152), m.mode);
         v(u8("follower_count", 153, between(0, kMaxFollowers)), m.follower_count);
         v(u8("failures", 154, between(0, kAllFailureBits)), m.failures);
-        v(zeros("reserved", 155, 1));
+        v(flag("standby_lane", 155, 0), m.standby_lane);
+        v(flag("standby_ready", 155, 1), m.standby_ready);
         v(slots("followers", 156, kMaxFollowers, 24, "follower_count"), m.followers,
           m.follower_count);
         v(u32("param_revision", 348), m.param_revision);
@@ -205,10 +206,32 @@ struct Layout<ParamChanged> {
     }
 };
 
+// PROTOCOL.md, "FollowerInertial (type 8)": a follower's IMU sample in its own
+// body frame, for the leader's standby attitude lane.
+template <>
+struct Layout<FollowerInertial> {
+    static constexpr std::string_view kName = "FollowerInertial";
+    static constexpr MessageType kType = MessageType::kFollowerInertial;
+    template <class V, class M>
+    static constexpr void fields(V& v, M& m) {
+        constexpr RealRange kRate = realBetween(-kMaxInertialRate, kMaxInertialRate);
+        constexpr RealRange kForce = realBetween(-kMaxInertialForce, kMaxInertialForce);
+        v(f32("gyro_x", 0, kRate), m.gyro[0]);
+        v(f32("gyro_y", 4, kRate), m.gyro[1]);
+        v(f32("gyro_z", 8, kRate), m.gyro[2]);
+        v(f32("accel_x", 12, kForce), m.accel[0]);
+        v(f32("accel_y", 16, kForce), m.accel[1]);
+        v(f32("accel_z", 20, kForce), m.accel[2]);
+        v(i64("sample_age", 24, between(0, kMaxInertialAge)), m.sample_age);
+        v(u32("sample_sequence", 32), m.sample_sequence);
+        v(flag("imu_healthy", 36, 0), m.imu_healthy);
+    }
+};
+
 // The messages in type-code order; Message (link_protocol.hpp) lists the same.
 template <class... T>
 struct TypeList {};
 using Messages = TypeList<GroundToLeader, GroundCommand, FollowerCommand, FollowerHealth, Telemetry,
-                          FollowerParams, ParamChanged>;
+                          FollowerParams, ParamChanged, FollowerInertial>;
 
 }  // namespace rigidlift::firmware::link::layout
