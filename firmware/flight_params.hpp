@@ -106,6 +106,11 @@ struct FollowerParams {
     int own_id = 0;
     control::MixerParams mixer;
     std::int64_t imu_tick_limit = 0;  // as LeaderEstimationParams::imu_tick_limit
+    // Streams its IMU (FollowerInertial, 1 kHz) for the leader's standby
+    // attitude lane: the first follower in the team file alone, the one whose
+    // stream the lane uses, so that the leader's tick checks one stream's MAC,
+    // not one per follower.
+    bool streams_inertial = false;
     FollowerTunables tunables;
 };
 

@@ -88,7 +88,7 @@ void FollowerCore::checkImu() noexcept {
 
 void FollowerCore::sendInertial(hal::Nanoseconds now) noexcept {
     hal::DatagramLink* link = io_.peers[0];
-    if (link == nullptr || !sample_fresh_) return;
+    if (!params_.streams_inertial || link == nullptr || !sample_fresh_) return;
     // The sample as the driver gave it, in this vehicle's body frame: the
     // leader knows our mounting R_i from the team file (eq. 21).
     link::FollowerInertial m;

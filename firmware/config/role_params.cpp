@@ -134,6 +134,13 @@ FollowerParams makeFollowerParams(const BoardConfig& config, int vehicle_id) {
     p.own_id = vehicle_id;
     p.mixer = makeMixerParams(config);
     p.imu_tick_limit = imuTickLimit(config.timeouts.imu);
+    // The standby lane's vehicle (leader.cpp, standbyMounting): the first
+    // follower in file order.
+    for (int i = 0; i < config.vehicle_count; ++i) {
+        if (i == config.leader_index) continue;
+        p.streams_inertial = config.vehicles[i].id == vehicle_id;
+        break;
+    }
     p.tunables = makeFollowerTunables(config);
     return p;
 }

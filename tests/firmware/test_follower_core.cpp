@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "board_text.hpp"
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/role_params.hpp"
 #include "firmware/follower.hpp"
@@ -160,6 +161,29 @@ TEST(FollowerCore, StreamsEachFreshImuSampleToTheLeaderInItsOwnFrame) {
     LONGS_EQUAL(sequence + 26, r.inertial.sample_sequence);
     CHECK_FALSE(r.inertial.imu_healthy);
     LONGS_EQUAL(0, r.follower->inertialSendFailures());
+}
+
+TEST(FollowerCore, OnlyTheFirstFollowerInTheTeamFileStreamsItsImu) {
+    // A team of three: vehicles 2 and 3 follow; the leader's standby lane
+    // uses the first follower's stream, so vehicle 3 sends none.
+    const BoardConfig trio = parseBoardConfig(
+        std::string(test::kValidBoard) + test::vehicleBlock(3, "follower"), "trio.toml");
+    CHECK(makeFollowerParams(trio, trio.vehicles[1].id).streams_inertial);
+    CHECK_FALSE(makeFollowerParams(trio, trio.vehicles[2].id).streams_inertial);
+    FollowerRig r;
+    CHECK(r.params.streams_inertial);  // the pair's only follower
+    r.params.streams_inertial = false;
+    VehicleIo io;
+    io.clock = &r.clock;
+    io.imu = &r.imu;
+    io.motors = &r.motors;
+    io.peers[0] = &r.link.b();
+    r.follower = std::make_unique<FollowerCore>(r.params, io);
+    r.bootOnTheGround();
+    const int before = r.inertials;
+    for (int k = 0; k < 25; ++k) r.tick(nullptr);
+    LONGS_EQUAL(0, r.inertials - before);
+    CHECK(r.healths > 0);  // it still reports its health
 }
 
 TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {
