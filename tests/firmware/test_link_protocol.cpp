@@ -849,15 +849,15 @@ TEST(LinkReject, WithoutTheAuthFlagOrItsLengthADatagramIsUnauthenticated) {
     b[6] = 0;  // flag clear, length 40
     reseal(b);
     expectStatus(DecodeStatus::kUnauthenticated, b);
-    for (const std::uint8_t length : {0, 16, 39, 41, 255}) {
+    for (const int length : {0, 16, 39, 41, 255}) {
         b = encoded(sampleFollowerCommand());
-        b[7] = length;
+        b[7] = static_cast<std::uint8_t>(length);
         reseal(b);
         expectStatus(DecodeStatus::kUnauthenticated, b);
     }
-    for (const std::uint8_t flags : {0x81, 0x03}) {  // reserved bits, with bit 0 set
+    for (const int flags : {0x81, 0x03}) {  // reserved bits, with bit 0 set
         b = encoded(sampleFollowerCommand());
-        b[6] = flags;
+        b[6] = static_cast<std::uint8_t>(flags);
         reseal(b);
         expectStatus(DecodeStatus::kUnsupportedFlags, b);
     }
