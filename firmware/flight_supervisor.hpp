@@ -6,7 +6,8 @@
 //     100 Hz slots by priority (kill > land > disarm > takeoff > arm), so a
 //     command is never lost to the slot;
 //   - landed detection: the descent reference has reached the ground and the
-//     measured height stayed within 5 cm of it, slowly (< 0.1 m/s), for 1 s.
+//     measured height stayed within 5 cm of it, slowly (< 0.1 m/s, measured
+//     by motion capture: climb_rate.hpp says why not the ESO), for 1 s.
 //     Without motion capture: once the open-loop descent has had time to
 //     reach the ground, plus 3 s;
 //   - the descent reference of landing and failsafe: straight down from where
@@ -31,6 +32,7 @@
 
 #include "control/math.hpp"
 #include "control/trajectory.hpp"
+#include "firmware/climb_rate.hpp"
 #include "firmware/modes.hpp"
 #include "hal/clock.hpp"
 
@@ -45,7 +47,6 @@ struct SupervisorInput {
     // Health this slot; `landed` is ignored (the supervisor decides it).
     ModeConditions health{};
     control::Vec3 position = control::Vec3::Zero();  // latest motion capture of C, m
-    double vertical_velocity = 0.0;                  // the ESO's estimate of C's, m/s
 };
 
 class FlightSupervisor {
@@ -93,6 +94,7 @@ class FlightSupervisor {
     control::Vec3 descent_start_ = control::Vec3::Zero();
     hal::Nanoseconds descent_started_ = 0;
     hal::Nanoseconds low_since_ = -1;
+    ClimbRate climb_rate_;  // of the motion-capture height, for landed detection
 };
 
 }  // namespace rigidlift::firmware

@@ -2,8 +2,10 @@
 // (ground height, descent start, kill latch, take-off), the descent reference
 // and landed detection, each against the rule in flight_supervisor.hpp.
 #include <cmath>
+#include <random>
 
 #include "base/time.hpp"
+#include "firmware/climb_rate.hpp"
 #include "firmware/flight_supervisor.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -44,6 +46,14 @@ struct Rig {
         command(GroundCommandKind::kArm);
         command(GroundCommandKind::kTakeoff);
         in.position.z() = z;
+        step();
+    }
+    // A team bouncing on the ground: 0.2 m/s up and down between 1 and 4 cm
+    // above a ground at 0.05 m (a triangle wave of period 0.3 s). Low, not slow.
+    void bounceStep() {
+        const double phase = std::fmod(base::toSeconds(in.now), 0.3) / 0.3;
+        const double up = phase < 0.5 ? phase : 1.0 - phase;  // 0 .. 0.5
+        in.position.z() = 0.06 + 0.2 * 0.3 * up;
         step();
     }
 };
@@ -114,32 +124,31 @@ TEST(FlightSupervisor, LandedAfterOneSecondLowAndSlowThenDisarmed) {
     Rig r;
     r.flyAt(1.0);
     r.command(GroundCommandKind::kLand);
-    // Let the descent reference reach the ground: 0.95 m at 0.3 m/s.
-    for (int k = 0; k < 320; ++k) r.step();
-    r.in.position.z() = 0.05 + 0.04;  // within 5 cm
-    r.in.vertical_velocity = 0.05;    // below 0.1 m/s
-    // 1 s low counts from the first low slot: disarmed on the slot 1 s later.
-    int slots = 0;
-    while (r.sup.mode() == Mode::kLanding && slots < 200) {
-        r.step();
-        ++slots;
-    }
+    const hal::Nanoseconds start = r.in.now - kSlot;  // the slot that entered landing
+    r.in.position.z() = 0.05 + 0.04;                  // within 5 cm, at rest (arrived early)
+    while (r.sup.mode() == Mode::kLanding && r.in.now - start < 10 * kSecond) r.step();
     CHECK(r.sup.mode() == Mode::kDisarmed);
-    LONGS_EQUAL(101, slots);  // first low slot, then 100 more slots = 1 s
+    // Low from the reference's arrival, 0.95 m / 0.3 m/s = 3.17 s, then the
+    // 1 s hold; the slot that disarms is at most one slot later.
+    DOUBLES_EQUAL(0.95 / kLandSpeed + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
 }
 
-TEST(FlightSupervisor, MovingOrHighIsNotLanded) {
+// Landed is judged on measured heights, so the cameras' noise must not reset
+// the 1 s hold: 0.5 mm per axis (hal/host/world.hpp) gives a 3.5 mm/s rate
+// noise, 1/28 of the threshold. 4x that noise still lands within a slot.
+TEST(FlightSupervisor, CameraNoiseAtRestStillLandsOnTime) {
     Rig r;
     r.flyAt(1.0);
     r.command(GroundCommandKind::kLand);
-    for (int k = 0; k < 320; ++k) r.step();
-    r.in.position.z() = 0.05 + 0.06;  // 6 cm above ground: not low
-    for (int k = 0; k < 300; ++k) r.step();
-    CHECK(r.sup.mode() == Mode::kLanding);
-    r.in.position.z() = 0.06;
-    r.in.vertical_velocity = -0.2;  // low but still sinking fast
-    for (int k = 0; k < 300; ++k) r.step();
-    CHECK(r.sup.mode() == Mode::kLanding);
+    const hal::Nanoseconds start = r.in.now - kSlot;
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.002);
+    while (r.sup.mode() == Mode::kLanding && r.in.now - start < 10 * kSecond) {
+        r.in.position.z() = 0.07 + noise(rng);
+        r.step();
+    }
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    DOUBLES_EQUAL(0.95 / kLandSpeed + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
 }
 
 TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeconds) {
@@ -161,8 +170,7 @@ TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeco
 // before the frames return. The returning fix must not close the loop on the
 // ground (the position loop's state is from before the loss and lifted the
 // team 0.35 m in every seed): the descent stays open loop and the landing is
-// the timer's, 2 s + 3 s + 1 s from the failsafe, whatever the stale velocity
-// estimate says.
+// the timer's, 2 s + 3 s + 1 s from the failsafe.
 TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop) {
     Rig r;
     r.flyAt(0.65);  // ground 0.05: a 0.6 m fall
@@ -174,7 +182,6 @@ TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop
     CHECK(r.sup.openLoopLatched());  // the reference reached the ground at 2 s
     r.in.health.mocap_fresh = true;  // back at 2.9 s: on the ground
     r.in.position.z() = 0.05;
-    r.in.vertical_velocity = 0.5;  // the position loop's 3 s old state, not slow
     while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
         r.step();
         if (r.sup.mode() == Mode::kFailsafe) CHECK(r.sup.openLoopLatched());
@@ -196,8 +203,7 @@ TEST(FlightSupervisor, AFixReturningInTheAirResumesTheClosedLoopDescent) {
     r.in.health.mocap_fresh = true;
     r.step();
     CHECK_FALSE(r.sup.openLoopLatched());
-    r.in.position.z() = 0.06;  // on the ground, slow
-    r.in.vertical_velocity = 0.0;
+    r.in.position.z() = 0.06;  // on the ground, at rest
     while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
         r.step();
         CHECK_FALSE(r.sup.openLoopLatched());
@@ -233,24 +239,23 @@ TEST(FlightSupervisor, AGlitchWithTheReferenceOnTheGroundDoesNotLatchOpenLoop) {
     r.command(GroundCommandKind::kLand);
     const hal::Nanoseconds start = r.in.now;
     CHECK(r.sup.mode() == Mode::kLanding);
-    r.in.position.z() = 0.09;  // 4 cm above the ground, closing in
-    r.in.vertical_velocity = 0.2;
-    while (r.in.now - start < 24 * kSecond / 10) r.step();
+    while (r.in.now - start < 24 * kSecond / 10) r.bounceStep();  // low, not yet at rest
     r.in.health.mocap_fresh = false;
     r.step();
     r.step();
     CHECK(r.sup.mode() == Mode::kFailsafe);
     CHECK_FALSE(r.sup.openLoopLatched());
     r.in.health.mocap_fresh = true;
-    r.in.vertical_velocity = 0.0;
+    r.in.position.z() = 0.07;  // at rest
     const hal::Nanoseconds back = r.in.now;
     while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
         r.step();
         CHECK_FALSE(r.sup.openLoopLatched());
     }
     CHECK(r.sup.mode() == Mode::kDisarmed);
-    // 1 s low and slow from the frames' return.
-    DOUBLES_EQUAL(1.0, base::toSeconds(r.in.now - back), 0.03);
+    // From the frames' return: 0.2 s of fresh heights for a climb rate, then
+    // the 1 s hold.
+    DOUBLES_EQUAL(1.2, base::toSeconds(r.in.now - back), 0.03);
 }
 
 TEST(FlightSupervisor, OpenLoopDescentAcceleratesUntilLandSpeedThenHolds) {
