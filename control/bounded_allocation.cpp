@@ -72,7 +72,16 @@ bool BoundedAllocator::within(double t) const noexcept {
 }
 
 double BoundedAllocator::boundValue(Bound b) const noexcept {
+    if (b == kOut) return 0.0;
     return b == kUpper ? params_.max_rotor_thrust : params_.min_rotor_thrust;
+}
+
+void BoundedAllocator::setRotorsOut(const RotorsOut& out) noexcept {
+    if (out == rotors_out_) return;
+    rotors_out_ = out;
+    any_out_ = false;
+    for (int i = 0; i < n_; ++i) any_out_ = any_out_ || (rotors_out_[i] & 0x0F) != 0;
+    warm_ = false;
 }
 
 int BoundedAllocator::freeMask(int vehicle) const noexcept {
@@ -135,10 +144,10 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
     }
     out_.fault = false;
     const int m = kRotorsPerVehicle * n_;
-    // 1. eq. 27 exactly, when it fits.
+    // 1. eq. 27 exactly, when it fits (never with a rotor out: eq. 27 uses it).
     RotorThrusts t;
     t.noalias() = fast_ * demand;  // rows past 4n are zero
-    bool fits = true;
+    bool fits = !any_out_;
     for (int k = 0; k < m; ++k) fits = fits && within(t(k));
     if (fits) {
         out_.thrust = t;
@@ -155,7 +164,9 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
     // 2. Active set. Start: the previous tick's active set if there is one,
     //    else the bounds T* violates; the free rotors at T* clipped (feasible).
     for (int k = 0; k < m; ++k) {
-        if (!warm_) {
+        if (rotors_out_[k / kRotorsPerVehicle] & (1 << (k % kRotorsPerVehicle))) {
+            bound_[k] = kOut;
+        } else if (!warm_) {
             bound_[k] = t(k) < params_.min_rotor_thrust
                             ? kLower
                             : (t(k) > params_.max_rotor_thrust ? kUpper : kFree);
@@ -224,11 +235,18 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
             changeVehicle(release / kRotorsPerVehicle);
         }
     }
-    for (int k = 0; k < m; ++k)
-        t(k) = std::clamp(t(k), params_.min_rotor_thrust, params_.max_rotor_thrust);
+    for (int k = 0; k < m; ++k) {
+        t(k) = bound_[k] == kOut
+                   ? 0.0
+                   : std::clamp(t(k), params_.min_rotor_thrust, params_.max_rotor_thrust);
+    }
     out_.thrust = t;
     out_.exact = false;
-    out_.saturated = true;
+    // With a rotor out this path runs every tick: saturated only while some
+    // rotor of those left sits on a bound.
+    bool on_bound = false;
+    for (int k = 0; k < m; ++k) on_bound = on_bound || bound_[k] == kLower || bound_[k] == kUpper;
+    out_.saturated = !any_out_ || on_bound;
     out_.converged = converged;
     out_.iterations = iteration;
     warm_ = true;

@@ -33,6 +33,14 @@
 // the attitude loop still tilts the whole team towards f_d (eq. 15). Yaw has the
 // least authority (rotor drag) and the slowest dynamics.
 //
+// Rotors out (setRotorsOut): a rotor whose ESC has gone silent, or no longer
+// follows its command, delivers nothing, so it is held at 0 and never freed;
+// the other rotors make the wrench without it (the fast path is skipped: eq.
+// 27 would spend the wrench on it). Sending it 0 also makes the model true
+// when only the ESC's reports were lost: an ESC that still hears its
+// commands stops the rotor. PX4 treats a failed motor the same way, as a
+// column taken out of its effectiveness matrix.
+//
 // No heap, no exceptions: every matrix is fixed-size and precomputed per
 // vehicle for each of the 16 subsets of its free rotors.
 #pragma once
@@ -57,6 +65,9 @@ inline constexpr int kBoundedAllocationMaxIterations = 12;
 // Lambda relative to G's largest eigenvalue, by wrench axis [fx fy fz tx ty tz].
 inline constexpr double kPriorityHigh = 1e-8;
 inline constexpr double kPriorityLow = 1e-5;
+
+// Per vehicle (allocation order), bit r set: rotor r (the mixer's, 0..3) is out.
+using RotorsOut = std::array<std::uint8_t, kMaxVehicles>;
 
 struct BoundedAllocationParams {
     double min_rotor_thrust = 0.0;  // N, t_min (airborne: the idle command's thrust)
@@ -103,9 +114,14 @@ class BoundedAllocator {
     // New rotor bounds from the next allocate() (nothing is derived from them;
     // the warm start is projected onto them as every solve's first step).
     void setParams(const BoundedAllocationParams& params) noexcept { params_ = params; }
+    // From the next allocate(): these rotors are held at 0 (see the header).
+    // A change forgets the warm start.
+    void setRotorsOut(const RotorsOut& out) noexcept;
+    const RotorsOut& rotorsOut() const noexcept { return rotors_out_; }
 
   private:
-    enum Bound : std::uint8_t { kFree = 0, kLower = 1, kUpper = 2 };
+    // kOut: a rotor out, fixed at 0 for good.
+    enum Bound : std::uint8_t { kFree = 0, kLower = 1, kUpper = 2, kOut = 3 };
     struct Subset {
         Mat4 q_inverse = Mat4::Zero();                        // (Q_FF)^-1, zero outside F
         Eigen::Matrix<double, 4, 6> e = decltype(e)::Zero();  // (Q_FF)^-1 B_F^T
@@ -142,6 +158,8 @@ class BoundedAllocator {
     Mat6 gram_sum_ = Mat6::Zero();
     Wrench bd_sum_ = Wrench::Zero();
     bool warm_ = false;
+    RotorsOut rotors_out_{};
+    bool any_out_ = false;
     BoundedAllocationOutput out_{};
 };
 

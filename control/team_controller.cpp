@@ -44,7 +44,9 @@ void TeamController::setGains(const TeamControllerGains& gains) noexcept {
     if (gains.weights != params_.weights) {
         params_.weights = gains.weights;
         params_.allocation = gains.allocation;
+        const RotorsOut out = bounded_.rotorsOut();
         bounded_ = gains.bounded_allocator;  // a copy: everything was computed off this thread
+        bounded_.setRotorsOut(out);          // the health of the rotors is not a gain
     }
     bounded_.setParams(gains.bounded);
     shaper_.setParams(gains.shaper);

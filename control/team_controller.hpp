@@ -96,6 +96,12 @@ class TeamController {
     // 100 Hz, on the ground: level at `yaw`, no force.
     void holdLevel(double yaw) noexcept;
 
+    // Rotors that deliver nothing, held at 0 by the bounded allocator from the
+    // next attitudeStep() (bounded_allocation.hpp). The paper's allocator
+    // (eq. 27 and the mixers) has no notion of them and ignores this.
+    void setRotorsOut(const RotorsOut& out) noexcept { bounded_.setRotorsOut(out); }
+    const RotorsOut& rotorsOut() const noexcept { return bounded_.rotorsOut(); }
+
     // 1 kHz, airborne: tau (eq. 19), f = R^T f_d, the allocation.
     void attitudeStep(const Mat3& rotation, const Vec3& angular_velocity) noexcept;
     // 1 kHz, on the ground: no wrench; armed, every vehicle at `idle_input`.

@@ -144,6 +144,9 @@ void FollowerCore::sendHealth(hal::Nanoseconds now) noexcept {
     h.imu_healthy = status_.imu_healthy;
     h.mixer_saturated = status_.saturated;
     h.esc_fault = status_.esc.fault;
+    h.esc_rotor = status_.esc.rotor >= 0 && status_.esc.rotor < hal::kRotorsPerVehicle
+                      ? static_cast<std::uint8_t>(status_.esc.rotor + 1)
+                      : 0;
     h.last_command_sequence = command_sequence_;
     h.commands_received = status_.commands_received;
     // Saturated to the wire's range: a follower left waiting for hours still reports.

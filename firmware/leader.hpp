@@ -108,6 +108,9 @@ struct LeaderStatus {
     hal::ImuFault imu_fault = hal::ImuFault::kStarting;  // the own IMU driver's diagnosis
     hal::EscHealth own_esc{};                            // the own ESC driver's diagnosis
     int esc_fault_vehicle = 0;  // id of a vehicle with an ESC fault (the first), 0 for none
+    // Rotors the bounded allocator holds at 0, per vehicle in team-file order
+    // (control::RotorsOut), latched from the fault until disarmed.
+    control::RotorsOut rotors_out{};
     bool landed = false;
     std::uint64_t ticks = 0;
 };
@@ -189,6 +192,7 @@ class LeaderCore {
     // (kParamChangedRounds rounds over LeaderTunables::changes).
     int param_changes_left_ = 0;
     VehicleIo io_;
+    control::RotorsOut rotors_out_{};  // LeaderStatus::rotors_out
     int own_index_;
     link::SenderStamp stamp_;  // the ground link's
     // One per follower link, so that each follower sees its own gapless

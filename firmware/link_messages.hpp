@@ -26,7 +26,9 @@ namespace rigidlift::firmware::link {
 // 6: FollowerInertial (type 8): each follower's IMU samples, 1 kHz, for the
 //    leader's standby attitude lane (issue 15); Telemetry's reserved byte 155
 //    became the lane flags.
-inline constexpr std::uint8_t kProtocolVersion = 6;
+// 7: FollowerHealth esc_rotor (36 -> 37 bytes): the leader allocates around a
+//    follower's dead rotor.
+inline constexpr std::uint8_t kProtocolVersion = 7;
 // Vehicle ids are 1..65535 (team file); 0 names the ground station.
 inline constexpr std::uint16_t kGroundStationId = 0;
 inline constexpr int kMaxFollowers = control::kMaxVehicles;
@@ -113,6 +115,8 @@ struct FollowerHealth {
     std::uint32_t link_dropped = 0;
     std::uint32_t link_unauthenticated = 0;
     std::uint32_t send_failures = 0;
+    // The rotor esc_fault concerns: 1..4 the mixer's rotor 0..3; 0 none or the bus.
+    std::uint8_t esc_rotor = 0;
 };
 
 // The BMI160's full scales as the drivers configure them (drivers/bmi160.hpp:

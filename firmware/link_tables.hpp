@@ -114,6 +114,7 @@ struct Layout<FollowerHealth> {
         v(u32("link_dropped", 24), m.link_dropped);
         v(u32("link_unauthenticated", 28), m.link_unauthenticated);
         v(u32("send_failures", 32), m.send_failures);
+        v(u8("esc_rotor", 36, between(0, 4)), m.esc_rotor);
     }
 };
 

@@ -65,6 +65,8 @@ double kktViolation(const BoundedAllocator& a, int n, const Wrench& v, const Rot
         scale = std::max({scale, (a.costBlock(i) * ti).cwiseAbs().maxCoeff(),
                           (b.block<6, 4>(0, 4 * i).transpose() * weighted).cwiseAbs().maxCoeff()});
         for (int r = 0; r < 4; ++r) {
+            // A rotor out is fixed at 0 by definition: no condition on it.
+            if (a.rotorsOut()[i] & (1 << r)) continue;
             const double tr = ti(r);
             const double lo = a.params().min_rotor_thrust, hi = a.params().max_rotor_thrust;
             double violation = 0.0;
@@ -80,8 +82,12 @@ double kktViolation(const BoundedAllocator& a, int n, const Wrench& v, const Rot
     return worst / std::max(scale, 1e-12);
 }
 
-void checkWithinBounds(const RotorThrusts& t, int n) {
+void checkWithinBounds(const RotorThrusts& t, int n, const RotorsOut& out = RotorsOut{}) {
     for (int k = 0; k < 4 * n; ++k) {
+        if (out[k / 4] & (1 << (k % 4))) {
+            DOUBLES_EQUAL(0.0, t(k), 0.0);  // a rotor out gets exactly nothing
+            continue;
+        }
         CHECK(t(k) >= kRotorMin - 1e-12);
         CHECK(t(k) <= kRotorMax + 1e-12);
     }
@@ -263,4 +269,69 @@ TEST(BoundedAllocation, InvalidBoundsAreRefused) {
                        BoundedAllocationParams{5.0, 4.0, 10});
     CHECK_FALSE(a.valid());
     CHECK(a.allocate(Wrench::Zero()).fault);
+}
+
+// Engine out: follower 2's rotor 4 (mixer index 3) silent, as in
+// tests/faults/esc-silent-flight.toml. Hover with the roll and pitch torques
+// a flight asks for is within reach of the seven rotors left (each at most
+// 6.5 N, the team weighs 26.5 N): roll, pitch and the collective are made as
+// asked, only the low-priority axes may give.
+TEST(BoundedAllocation, ARotorOutGetsNothingAndTheOthersMakeTheWrench) {
+    Setup s(test::qdronePair());
+    RotorsOut out{};
+    out[1] = 1 << 3;
+    s.allocator.setRotorsOut(out);
+    for (int k = 0; k < 50; ++k) {
+        Wrench v = hover(s);
+        v(3) = 0.3 * std::sin(0.7 * k);   // roll torque, N m
+        v(4) = 0.2 * std::cos(1.1 * k);   // pitch
+        v(1) = 0.05 * std::sin(1.9 * k);  // body y
+        const BoundedAllocationOutput& a = s.allocator.allocate(v);
+        CHECK_FALSE(a.exact);  // eq. 27 would spend the wrench on the dead rotor
+        CHECK(a.converged);
+        checkWithinBounds(a.thrust, 2, out);
+        CHECK(kktViolation(s.allocator, 2, v, a.thrust) < 1e-6);
+        // High priority axes: within 1e-8 relative (kPriorityHigh) of the demand.
+        DOUBLES_EQUAL(v(2), a.achieved(2), 1e-5 * v(2));
+        DOUBLES_EQUAL(v(3), a.achieved(3), 1e-4);
+        DOUBLES_EQUAL(v(4), a.achieved(4), 1e-4);
+        // The mixer of that vehicle, sent u_i, reproduces T_i with the dead rotor at 0.
+        const Vec4 t1 = qdroneRotors().inverse() * a.u.segment<4>(4);
+        DOUBLES_EQUAL(0.0, t1(3), 1e-9);
+    }
+}
+
+TEST(BoundedAllocation, WithTheRotorBackItIsEquation27Again) {
+    Setup s(test::qdronePair());
+    RotorsOut out{};
+    out[0] = 1 << 1;
+    s.allocator.setRotorsOut(out);
+    const Wrench v = hover(s);
+    CHECK_FALSE(s.allocator.allocate(v).exact);
+    s.allocator.setRotorsOut(RotorsOut{});
+    const BoundedAllocationOutput& a = s.allocator.allocate(v);
+    CHECK(a.exact);
+    InputVector u;
+    allocate(s.paper, v, u);
+    CHECK((a.u - u).cwiseAbs().maxCoeff() < 1e-12);
+}
+
+TEST(BoundedAllocation, RotorsOutHoldBoundsAndKktFarOutOfReach) {
+    for (int n : {2, 4, 8}) {
+        Setup s(n == 2 ? test::qdronePair() : ring(n), 200);
+        for (int k = 0; k < 200; ++k) {
+            RotorsOut out{};
+            out[k % n] = static_cast<std::uint8_t>(1 << (k % 4));
+            if (k % 3 == 0) out[(k + 1) % n] |= static_cast<std::uint8_t>(1 << ((k / 3) % 4));
+            s.allocator.setRotorsOut(out);
+            Wrench v = hover(s);
+            for (int j = 0; j < 6; ++j)
+                v(j) += std::sin(1.3 * (j + 1) + 2.7 * k) * (j < 3 ? 0.5 * s.weight() : 2.0);
+            const BoundedAllocationOutput& a = s.allocator.allocate(v);
+            CHECK_FALSE(a.fault);
+            CHECK(a.converged);
+            checkWithinBounds(a.thrust, n, out);
+            CHECK(kktViolation(s.allocator, n, v, a.thrust) < 1e-6);
+        }
+    }
 }

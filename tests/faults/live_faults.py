@@ -233,8 +233,11 @@ def spoof_flight(team, args):
         team.at(8.0)
         marks["kill"] = (now_ns(), 8.0)
         sent["kill"] = sniffer.forge_kill(count=3)
-        team.at(14.5)
-        marks["replay"] = (now_ns(), 14.5)
+        # The land command is at 10 s: down from 0.6 m at 0.3 m/s, then the
+        # 1 s of landed detection on measured heights, which waits out the
+        # touch-down's hop (about 5 s in all); 16.5 s leaves margin.
+        team.at(16.5)
+        marks["replay"] = (now_ns(), 16.5)
         sent["replay"] = sniffer.replay_arm(count=3)
         team.stop()
     finally:
@@ -254,14 +257,14 @@ def spoof_flight(team, args):
     kill_modes = {r["mode"] for r in rows(8.0, 9.9)}
     if kill_modes != {"flying"}:
         fails.append(f"forged kill: modes from the kill to the land command {sorted(kill_modes)}")
-    replay_modes = {r["mode"] for r in rows(14.5, 17.0)}
+    replay_modes = {r["mode"] for r in rows(16.5, 19.0)}
     if replay_modes != {"disarmed"}:
         fails.append(f"replayed arm: modes after the replay {sorted(replay_modes)}")
     samples = leader_counters(open(os.path.join(team.out, "gcs.out")).read())
     figures = {"sent": sent, "reference_moved_m": worst, "kill_modes": sorted(kill_modes),
                "replay_modes": sorted(replay_modes), "crashed": crashed, "counted": {}}
     for name, (lo, hi) in {"reference": (5.7, 6.9), "kill": (7.7, 8.9),
-                           "replay": (14.2, 15.4)}.items():
+                           "replay": (16.2, 17.4)}.items():
         c = counted(samples, lo, hi)
         figures["counted"][name] = c
         if c is None or c < sent[name]:

@@ -41,6 +41,7 @@ struct LeaderRig {
     std::uint32_t command_sequence = 100;
     link::Telemetry last_telemetry{};
     hal::EscFault follower_esc = hal::EscFault::kNone;  // what the follower reports
+    std::uint8_t follower_esc_rotor = 0;                // ... and its esc_rotor (1..4, 0 none)
     // The follower's IMU stream (FollowerInertial, every tick while set): a
     // follower at rest on a team whose attitude is `follower_sees`, through
     // its own mounting R_2. Distinct from the leader's level StillImu, so
@@ -87,6 +88,7 @@ struct LeaderRig {
             link::FollowerHealth h;
             h.imu_healthy = true;
             h.esc_fault = follower_esc;
+            h.esc_rotor = follower_esc_rotor;
             h.params_revision = reported_revision >= 0
                                     ? static_cast<std::uint32_t>(reported_revision)
                                     : (follower_confirms ? follower_revision : 0u);
@@ -334,6 +336,75 @@ TEST(LeaderCore, AnOwnEscFaultInTheAirFailsSafe) {
     CHECK(r.leader->status().mode == Mode::kFailsafe);
     CHECK((r.leader->status().failures & kFailEsc) != 0);
     LONGS_EQUAL(r.params.team.ids[0], r.leader->status().esc_fault_vehicle);
+}
+
+namespace {
+
+// The rotor thrusts a vehicle's mixer makes of u_i, whose exact inverse it
+// uses when within bounds (exact_when_feasible, the bounded allocator's boards).
+control::Vec4 rotorThrusts(const LeaderRig& r, const control::Vec4& u) {
+    return control::Mixer(r.params.mixer).effectiveness().inverse() * u;
+}
+
+}  // namespace
+
+// esc-silent-flight: the follower's ESC of rotor 4 went silent. From the
+// report on, the leader allocates around it (control/bounded_allocation.hpp,
+// rotors out): the follower is sent a u_2 whose rotor 4 thrust is 0 and the
+// other three carry it; latched while in the air, even if the ESC answers
+// again, and cleared on disarming.
+TEST(LeaderCore, AFollowersSilentRotorIsAllocatedAroundUntilDisarmed) {
+    LeaderRig r;
+    takeOff(r);
+    CHECK(r.leader->status().rotors_out[1] == 0);
+    CHECK(rotorThrusts(r, control::Vec4(r.last_command.u.data()))(3) > 0.5);  // hover: ~3 N
+    r.follower_esc = hal::EscFault::kMissing;
+    r.follower_esc_rotor = 4;
+    for (int k = 0; k < 20; ++k) r.tick();  // a health report, then a 100 Hz slot
+    CHECK(r.leader->status().mode == Mode::kFailsafe);
+    LONGS_EQUAL(1 << 3, r.leader->status().rotors_out[1]);
+    LONGS_EQUAL(0, r.leader->status().rotors_out[0]);
+    for (int k = 0; k < 10; ++k) r.tick();
+    const control::Vec4 t = rotorThrusts(r, control::Vec4(r.last_command.u.data()));
+    // u travels as float32 (PROTOCOL.md): 6e-8 relative of ~13 N and ~1 N m
+    // through M^-1 is a few 1e-6 N.
+    DOUBLES_EQUAL(0.0, t(3), 1e-5);
+    for (int k = 0; k < 3; ++k) CHECK(t(k) > 0.0);
+    // The ESC answers again: still out for this flight.
+    r.follower_esc = hal::EscFault::kNone;
+    r.follower_esc_rotor = 0;
+    for (int k = 0; k < 20; ++k) r.tick();
+    LONGS_EQUAL(1 << 3, r.leader->status().rotors_out[1]);
+    r.command(link::Command::kKill);
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kDisarmed);
+    LONGS_EQUAL(0, r.leader->status().rotors_out[1]);
+}
+
+// The leader's own rotor 3 (mixer index 2) not following its command: its
+// motor is commanded 0, the others carry the team.
+TEST(LeaderCore, AnOwnDeadRotorIsCommandedNothing) {
+    LeaderRig r;
+    takeOff(r);
+    r.motors.reported_health = {hal::EscFault::kRpmMismatch, 2};
+    for (int k = 0; k < 20; ++k) r.tick();
+    LONGS_EQUAL(1 << 2, r.leader->status().rotors_out[0]);
+    DOUBLES_EQUAL(0.0, r.motors.last[2], 1e-9);
+    for (int k : {0, 1, 3}) CHECK(r.motors.last[k] > 0.0);
+}
+
+// An ESC whose error count rises still turns its rotor; a bus off says
+// nothing about one rotor: neither takes a rotor out.
+TEST(LeaderCore, ErrorCountsAndBusOffTakeNoRotorOut) {
+    LeaderRig r;
+    takeOff(r);
+    r.follower_esc = hal::EscFault::kErrorCount;
+    r.follower_esc_rotor = 2;
+    r.motors.reported_health = {hal::EscFault::kBusOff, -1};
+    for (int k = 0; k < 20; ++k) r.tick();
+    CHECK(r.leader->status().mode == Mode::kFailsafe);
+    LONGS_EQUAL(0, r.leader->status().rotors_out[0]);
+    LONGS_EQUAL(0, r.leader->status().rotors_out[1]);
 }
 
 TEST(LeaderCore, KillIsSentToTheFollowersOnceDisarmed) {

@@ -136,12 +136,13 @@ void linkSeeds() {
     // The older layouts (PROTOCOL.md's version history): v3 FollowerHealth
     // without params_revision (20 bytes), v3 Telemetry (220), v1 Telemetry
     // (212), and a v2 FollowerCommand of today's size.
-    put("link_datagram", "v3_follower_health", asVersion(health, 3, 4));
+    put("link_datagram", "v3_follower_health", asVersion(health, 3, 37 - 20));
     put("link_datagram", "v3_telemetry", asVersion(telemetry, 3, 4));
     put("link_datagram", "v1_telemetry", asVersion(telemetry, 1, 12));
     put("link_datagram", "v2_follower_command", asVersion(command, 2, 0));
     put("link_datagram", "v4_follower_command", asVersion(command, 4, 0));  // unauthenticated
     put("link_datagram", "v5_follower_command", asVersion(command, 5, 0));  // no FollowerInertial
+    put("link_datagram", "v6_follower_health", asVersion(health, 6, 1));    // without esc_rotor
 }
 
 template <class F>
