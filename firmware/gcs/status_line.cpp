@@ -45,6 +45,14 @@ std::string formatStatus(const GcsSnapshot& s) {
         // Alive but not (yet) running the leader's parameters: it keeps the team from arming.
         if (f.alive && !f.params_confirmed) out += "/params unconfirmed";
     }
+    // Which IMU the attitude loop flies on (leader.hpp, AttitudeLane): the
+    // operator should know the leader's own failed and the team is on the
+    // first follower's, or that the standby is not fit to take over.
+    if (m.follower_count > 0) {
+        out += m.standby_lane    ? "  attitude: STANDBY lane"
+               : m.standby_ready ? "  attitude: own lane, standby ready"
+                                 : "  attitude: own lane, standby not ready";
+    }
     if (m.failures != 0) {
         // Why the leader refuses to arm (or failed safe), by FailureBits name.
         out += "  failing:";

@@ -25,7 +25,8 @@ struct GcsSnapshot {
     hal::Nanoseconds gcs_max_lateness = 0;
 };
 
-// "t 12.30 s  flying  err +0.012 -0.003 +0.020 m  followers 2:alive/3ms" and
+// "t 12.30 s  flying  err +0.012 -0.003 +0.020 m  followers 2:alive/3ms
+// attitude: own lane, standby ready" and
 // "leader links: ... | loop: ... | gcs: ..." (no trailing newline).
 std::string formatStatus(const GcsSnapshot& s);
 

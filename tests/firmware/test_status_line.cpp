@@ -99,6 +99,30 @@ TEST(StatusLine, AParameterChangeReadsAsTheIssueShowsIt) {
                  formatParamChanged(p).c_str());
 }
 
+// The attitude lanes (leader.hpp): flying on the first follower's IMU after
+// the leader's own failed, and whether that standby is fit to take over.
+TEST(StatusLine, ShowsWhichAttitudeLaneTheLoopFliesOn) {
+    GcsSnapshot s;
+    s.started = true;
+    s.telemetry_seen = true;
+    link::Telemetry& m = s.telemetry;
+    m.mode = Mode::kFailsafe;
+    m.follower_count = 1;
+    m.followers[0] = {2, true, 3};
+    m.failures = kFailImu;
+    m.standby_lane = true;
+    m.standby_ready = true;
+    const std::string standby = formatStatus(s);
+    CHECK_TEXT(contains(standby, "attitude: STANDBY lane  failing: imu"), standby.c_str());
+    m.standby_lane = false;
+    m.failures = 0;
+    CHECK_TEXT(contains(formatStatus(s), "attitude: own lane, standby ready"), "ready");
+    m.standby_ready = false;
+    CHECK_TEXT(contains(formatStatus(s), "attitude: own lane, standby not ready"), "not ready");
+    m.follower_count = 0;  // a team of one has no standby lane
+    CHECK_FALSE(contains(formatStatus(s), "attitude:"));
+}
+
 TEST(StatusLine, BeforeTheStartAndBeforeTelemetry) {
     GcsSnapshot s;
     CHECK(contains(formatStatus(s), "waiting for the world"));
