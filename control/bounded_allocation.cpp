@@ -242,15 +242,19 @@ const BoundedAllocationOutput& BoundedAllocator::allocate(const Wrench& demand) 
     }
     out_.thrust = t;
     out_.exact = false;
-    // With a rotor out this path runs every tick: saturated only while some
-    // rotor of those left sits on a bound.
-    bool on_bound = false;
-    for (int k = 0; k < m; ++k) on_bound = on_bound || bound_[k] == kLower || bound_[k] == kUpper;
-    out_.saturated = !any_out_ || on_bound;
     out_.converged = converged;
     out_.iterations = iteration;
     warm_ = true;
     finish(demand);
+    // With a rotor out this path runs every tick: saturated only while some
+    // rotor of those left sits on a bound, or the rotors left cannot make
+    // what the full set could (e.g. a vehicle's yaw with one rotor gone).
+    // The tolerance is well above what the priority's damping leaves
+    // (kPriorityLow relative) on a reachable wrench.
+    bool on_bound = false;
+    for (int k = 0; k < m; ++k) on_bound = on_bound || bound_[k] == kLower || bound_[k] == kUpper;
+    const double lost = (out_.unallocated - out_.unreachable).norm();
+    out_.saturated = !any_out_ || on_bound || lost > 1e-3 * std::max(demand.norm(), 1.0);
     return out_;
 }
 

@@ -76,7 +76,7 @@ struct BoundedAllocationParams {
 };
 
 struct BoundedAllocationOutput {
-    RotorThrusts thrust = RotorThrusts::Zero();  // T, each within [t_min, t_max]
+    RotorThrusts thrust = RotorThrusts::Zero();  // T, each within [t_min, t_max]; 0 if out
     InputVector u = InputVector::Zero();         // u_i = M_i T_i, what each mixer is sent
     Wrench achieved = Wrench::Zero();            // B T
     Wrench unallocated = Wrench::Zero();         // demand - achieved

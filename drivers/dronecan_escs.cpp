@@ -234,11 +234,19 @@ void DroneCanEscs::evaluate(const hal::RotorCommands& commands, bool armed,
         health_ = {hal::EscFault::kBusOff, -1};
         return;
     }
-    for (int k = 0; k < 4; ++k)
-        if (faults[k] != hal::EscFault::kNone) {
-            health_ = {faults[k], k};
-            return;
+    // One fault is reported: a rotor that delivers nothing (silent, or off
+    // its command) before one that only counts errors, since the leader
+    // allocates around the first kind (control/bounded_allocation.hpp).
+    for (const bool dead_only : {true, false}) {
+        for (int k = 0; k < 4; ++k) {
+            const bool dead =
+                faults[k] == hal::EscFault::kMissing || faults[k] == hal::EscFault::kRpmMismatch;
+            if (faults[k] != hal::EscFault::kNone && (dead || !dead_only)) {
+                health_ = {faults[k], k};
+                return;
+            }
         }
+    }
 }
 
 EscTelemetry DroneCanEscs::telemetry(int rotor) const noexcept {

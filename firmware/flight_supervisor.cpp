@@ -57,7 +57,7 @@ double FlightSupervisor::openLoopDescentAcceleration(hal::Nanoseconds now) const
 }
 
 void FlightSupervisor::step(const SupervisorInput& in) noexcept {
-    climb_rate_.step(in.now, in.position.z(), in.health.mocap_fresh);
+    climb_rate_.step(in.position_time, in.position.z(), in.health.mocap_fresh);
     bool low = false;
     if (mode_ == Mode::kLanding || mode_ == Mode::kFailsafe) {
         const control::ReferenceSample ref = descentReference(in.now, 0.0);
@@ -83,8 +83,8 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
             blind_in_air_ = false;
         }
         if (in.health.mocap_fresh && !open_loop_latched_) {
-            low = ref.velocity.z() == 0.0 && height < kLandedHeight && climb_rate_.valid() &&
-                  std::abs(climb_rate_.rate()) < kLandedSpeed;
+            low = ref.velocity.z() == 0.0 && height < kLandedHeight &&
+                  climb_rate_.slowerThan(kLandedSpeed);
         } else {
             low = elapsed > fall / params_.land_speed + kOpenLoopMargin;
         }

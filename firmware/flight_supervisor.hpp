@@ -47,6 +47,7 @@ struct SupervisorInput {
     // Health this slot; `landed` is ignored (the supervisor decides it).
     ModeConditions health{};
     control::Vec3 position = control::Vec3::Zero();  // latest motion capture of C, m
+    hal::Nanoseconds position_time = 0;              // when that fix arrived (leader's clock)
 };
 
 class FlightSupervisor {

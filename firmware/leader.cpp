@@ -250,6 +250,7 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
     in.health.escs_ok = status_.escs_ok;
     in.health.followers_configured = status_.params_confirmed;
     in.position = status_.position;
+    in.position_time = mocap_received_;
     supervisor_.step(in);
     status_.mode = supervisor_.mode();
     status_.failures = supervisor_.failures();

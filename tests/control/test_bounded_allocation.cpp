@@ -301,6 +301,30 @@ TEST(BoundedAllocation, ARotorOutGetsNothingAndTheOthersMakeTheWrench) {
     }
 }
 
+// With a rotor out the allocator runs its active set every tick, so
+// saturated must still mean authority lost: a lone quadrotor without rotor 4
+// cannot make thrust with zero roll, pitch and yaw torque (rotor 2 goes to
+// its bound, and yaw is left over), and the position loop must be told. A
+// pair makes its hover wrench on seven rotors.
+TEST(BoundedAllocation, WithARotorOutSaturatedMeansAuthorityLost) {
+    Setup lone(ring(1));
+    RotorsOut out{};
+    out[0] = 1 << 3;
+    lone.allocator.setRotorsOut(out);
+    // 8 N up, no torque: well inside three rotors' 19.5 N, but not without yaw.
+    Wrench up = Wrench::Zero();
+    up(2) = 8.0;
+    const BoundedAllocationOutput& a = lone.allocator.allocate(up);
+    CHECK((a.unallocated - a.unreachable).norm() > 0.05);
+    CHECK(a.saturated);
+    Setup pair(test::qdronePair());
+    out[0] = 0;
+    out[1] = 1 << 3;
+    pair.allocator.setRotorsOut(out);
+    const BoundedAllocationOutput& b = pair.allocator.allocate(hover(pair));
+    CHECK((b.unallocated - b.unreachable).norm() < 1e-3 * b.achieved.norm());
+}
+
 TEST(BoundedAllocation, WithTheRotorBackItIsEquation27Again) {
     Setup s(test::qdronePair());
     RotorsOut out{};

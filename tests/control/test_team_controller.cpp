@@ -227,3 +227,28 @@ TEST(TeamController, NewWeightsSwapInTheirAllocationWholeForBothAllocators) {
         CHECK(swapped.params().weights(1) == 0.1);
     }
 }
+
+// A dead rotor is the airframe's state, not a gain: new weights swap in a new
+// bounded allocator, and the rotor stays out (held at 0) across the swap.
+TEST(TeamController, RotorsOutSurviveNewWeights) {
+    const TeamControllerParams old_params = pairParams(AllocatorKind::kBounded);
+    TeamControllerParams new_params = old_params;
+    new_params.weights(1) = 0.1;
+    new_params.allocation = computeAllocation(new_params.model.effectiveness, new_params.weights, 2,
+                                              AllocationParams{});
+    TeamController c(old_params, rotorMatrix());
+    RotorsOut out{};
+    out[1] = 1 << 2;
+    c.setRotorsOut(out);
+    c.setGains(TeamControllerGains(new_params, rotorMatrix()));
+    CHECK(c.rotorsOut() == out);
+    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(Vec3(0, 0, 0.6), 0.0);
+    in.mocap_fresh = true;
+    in.measured_position = Vec3(0, 0, 0.6);
+    c.positionStep(in);
+    c.attitudeStep(Mat3::Identity(), Vec3::Zero());
+    const Vec4 thrusts = rotorMatrix().inverse() * c.u().segment<4>(4);
+    DOUBLES_EQUAL(0.0, thrusts(2), 1e-9);
+}

@@ -184,6 +184,17 @@ TEST(DroneCanEscs, RisingErrorCount) {
     CHECK_EQUAL(static_cast<int>(hal::EscFault::kNone), static_cast<int>(escs->health().fault));
 }
 
+// One fault is reported: a silent rotor (which the leader allocates around)
+// before a lower-numbered rotor that only counts errors.
+TEST(DroneCanEscs, ASilentRotorIsReportedBeforeAnotherOnesErrors) {
+    tick({}, false, 50);
+    models[0]->setFault(EscModelFault::kErrorCount);
+    models[3]->setFault(EscModelFault::kSilent);
+    tick({}, false, 300);  // past status_timeout, and three error rises on rotor 0
+    CHECK_EQUAL(static_cast<int>(hal::EscFault::kMissing), static_cast<int>(escs->health().fault));
+    CHECK_EQUAL(3, escs->health().rotor);
+}
+
 TEST(DroneCanEscs, StuckRpm) {
     tick({}, false, 50);
     models[3]->setFault(EscModelFault::kStuckRpm);  // stuck at 0 rpm

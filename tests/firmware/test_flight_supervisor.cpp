@@ -34,7 +34,9 @@ struct Rig {
         in.health = healthy();
         in.position = Vec3(0.1, -0.2, 0.05);
     }
+    // Each slot brings a new motion-capture fix, stamped now.
     void step() {
+        in.position_time = in.now;
         sup.step(in);
         in.now += kSlot;
     }
@@ -48,12 +50,14 @@ struct Rig {
         in.position.z() = z;
         step();
     }
-    // A team bouncing on the ground: 0.2 m/s up and down between 1 and 4 cm
-    // above a ground at 0.05 m (a triangle wave of period 0.3 s). Low, not slow.
+    // A team bouncing on the ground: 0.6 m/s up and down between 1 and 4 cm
+    // above a ground at 0.05 m, a triangle wave of period 0.1 s. Low, not
+    // slow; and since two periods fill the 0.2 s window, its end points
+    // alone read it as still.
     void bounceStep() {
-        const double phase = std::fmod(base::toSeconds(in.now), 0.3) / 0.3;
+        const double phase = std::fmod(base::toSeconds(in.now), 0.1) / 0.1;
         const double up = phase < 0.5 ? phase : 1.0 - phase;  // 0 .. 0.5
-        in.position.z() = 0.06 + 0.2 * 0.3 * up;
+        in.position.z() = 0.06 + 0.06 * up;
         step();
     }
 };
@@ -149,6 +153,66 @@ TEST(FlightSupervisor, CameraNoiseAtRestStillLandsOnTime) {
     }
     CHECK(r.sup.mode() == Mode::kDisarmed);
     DOUBLES_EQUAL(0.95 / kLandSpeed + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
+}
+
+TEST(FlightSupervisor, MovingOrHighIsNotLanded) {
+    Rig r;
+    r.flyAt(1.0);
+    r.command(GroundCommandKind::kLand);
+    for (int k = 0; k < 320; ++k) r.step();  // the reference is on the ground
+    r.in.position.z() = 0.05 + 0.06;         // 6 cm above ground: not low
+    for (int k = 0; k < 300; ++k) r.step();
+    CHECK(r.sup.mode() == Mode::kLanding);
+    // Low but bouncing at 0.6 m/s over 3 cm: the window's end points read
+    // it as still, its range (3 cm > 0.1 m/s x 0.2 s) does not.
+    for (int k = 0; k < 300; ++k) r.bounceStep();
+    CHECK(r.sup.mode() == Mode::kLanding);
+    // Low and sinking at 0.15 m/s with frames only every 0.1 s: the slot
+    // repeats the last fix in between, which must not count as "still".
+    r.in.position.z() = 0.099;
+    for (int k = 0; k < 30; ++k) {
+        if (k % 10 == 0) {
+            r.in.position.z() -= 0.015;
+            r.in.position_time = r.in.now;
+        }
+        r.sup.step(r.in);
+        r.in.now += kSlot;
+        CHECK(r.sup.mode() == Mode::kLanding);
+    }
+    // Slow: 0.05 m/s down through the band (5 cm over the hold) is landed.
+    r.in.position.z() = 0.10;
+    int slots = 0;
+    while (r.sup.mode() == Mode::kLanding && slots < 300) {
+        r.in.position.z() -= 0.05 * 0.01;
+        r.step();
+        ++slots;
+    }
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+}
+
+TEST(FlightSupervisor, ClimbRateIsTheSlopeOfNewFreshFrames) {
+    ClimbRate rate;
+    hal::Nanoseconds t = 0;
+    const auto height = [](hal::Nanoseconds at) { return 1.0 - 0.3 * base::toSeconds(at); };
+    for (int k = 0; k < ClimbRate::kSlots; ++k, t += kSlot) {
+        rate.step(t, height(t), true);
+        CHECK_FALSE(rate.valid());  // 20 intervals need 21 frames
+    }
+    rate.step(t, height(t), true);
+    CHECK(rate.valid());
+    DOUBLES_EQUAL(-0.3, rate.rate(), 1e-9);
+    DOUBLES_EQUAL(0.3 * 0.2, rate.range(), 1e-9);
+    CHECK_FALSE(rate.slowerThan(0.1));
+    rate.step(t, 0.0, true);  // the same frame again (same time): ignored
+    DOUBLES_EQUAL(-0.3, rate.rate(), 1e-9);
+    rate.step(t + kSlot, 0.0, false);  // a stale slot empties the window
+    CHECK_FALSE(rate.valid());
+    DOUBLES_EQUAL(0.0, rate.rate(), 0.0);
+    CHECK_FALSE(rate.slowerThan(0.1));  // not valid is not slow
+    // At rest with 1 mm steps: slow.
+    for (int k = 0; k <= ClimbRate::kSlots; ++k)
+        rate.step(t += kSlot, 0.05 + 0.001 * (k % 2), true);
+    CHECK(rate.slowerThan(0.1));
 }
 
 TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeconds) {

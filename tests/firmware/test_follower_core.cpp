@@ -192,11 +192,13 @@ TEST(FollowerCore, ReportsItsDriversFaultsToTheLeader) {
     const link::FollowerCommand c = hoverCommand(static_cast<std::uint16_t>(r.params.own_id));
     for (int k = 0; k < 100; ++k) r.tick(&c);
     CHECK(r.health.esc_fault == hal::EscFault::kNone);
+    LONGS_EQUAL(0, r.health.esc_rotor);
     CHECK(r.health.imu_healthy);
     r.motors.reported_health = {hal::EscFault::kErrorCount, 1};
     r.imu.reported_fault = hal::ImuFault::kErrorRegister;
     for (int k = 0; k < 10; ++k) r.tick(&c);  // one health report
     CHECK(r.health.esc_fault == hal::EscFault::kErrorCount);
+    LONGS_EQUAL(2, r.health.esc_rotor);  // the mixer's rotor 1 is 2 on the wire (1..4)
     CHECK_FALSE(r.health.imu_healthy);
     CHECK(r.follower->status().imu_fault == hal::ImuFault::kErrorRegister);
 }
