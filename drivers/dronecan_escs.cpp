@@ -239,9 +239,8 @@ void DroneCanEscs::evaluate(const hal::RotorCommands& commands, bool armed,
     // allocates around the first kind (control/bounded_allocation.hpp).
     for (const bool dead_only : {true, false}) {
         for (int k = 0; k < 4; ++k) {
-            const bool dead =
-                faults[k] == hal::EscFault::kMissing || faults[k] == hal::EscFault::kRpmMismatch;
-            if (faults[k] != hal::EscFault::kNone && (dead || !dead_only)) {
+            if (faults[k] != hal::EscFault::kNone &&
+                (hal::escFaultStopsRotor(faults[k]) || !dead_only)) {
                 health_ = {faults[k], k};
                 return;
             }

@@ -41,12 +41,9 @@ bool samePushValues(const FollowerTunables& a, const FollowerTunables& b) {
            a.machine.command_hold == b.machine.command_hold && a.idle_command == b.idle_command;
 }
 
-// A rotor an ESC fault says delivers nothing: its ESC silent (kMissing) or
-// not following its command (kRpmMismatch). An error count rising is an
-// ESC still running; a bus off says nothing about one rotor.
+// The rotor an ESC fault says delivers nothing (hal::escFaultStopsRotor).
 void markRotorOut(control::RotorsOut& out, int vehicle, hal::EscFault fault, int rotor) noexcept {
-    const bool dead = fault == hal::EscFault::kMissing || fault == hal::EscFault::kRpmMismatch;
-    if (dead && rotor >= 0 && rotor < hal::kRotorsPerVehicle)
+    if (hal::escFaultStopsRotor(fault) && rotor >= 0 && rotor < hal::kRotorsPerVehicle)
         out[vehicle] = static_cast<std::uint8_t>(out[vehicle] | (1u << rotor));
 }
 
@@ -179,8 +176,9 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
     // Rotors out, latched until disarmed: a rotor whose ESC dropped out once
     // is not trusted again in this flight (a flapping ESC would otherwise
     // flap the allocation).
-    if (status_.mode == Mode::kDisarmed) rotors_out_ = control::RotorsOut{};
-    markRotorOut(rotors_out_, own_index_, status_.own_esc.fault, status_.own_esc.rotor);
+    control::RotorsOut rotors_out =
+        status_.mode == Mode::kDisarmed ? control::RotorsOut{} : controller_.rotorsOut();
+    markRotorOut(rotors_out, own_index_, status_.own_esc.fault, status_.own_esc.rotor);
     for (int k = 0; k < follower_count_; ++k) {
         FollowerLink& f = followers_[k];
         const bool alive = f.heard && !follower_rx_[k].stale(link::MessageType::kFollowerHealth,
@@ -196,11 +194,11 @@ void LeaderCore::receiveLinks(hal::Nanoseconds now) noexcept {
         if (alive && f.health.esc_fault != hal::EscFault::kNone && status_.esc_fault_vehicle == 0)
             status_.esc_fault_vehicle = f.id;
         if (alive)
-            markRotorOut(rotors_out_, f.team_index, f.health.esc_fault,
+            markRotorOut(rotors_out, f.team_index, f.health.esc_fault,
                          static_cast<int>(f.health.esc_rotor) - 1);
     }
-    controller_.setRotorsOut(rotors_out_);
-    status_.rotors_out = rotors_out_;
+    controller_.setRotorsOut(rotors_out);
+    status_.rotors_out = rotors_out;
     status_.followers_ok = ok;
     status_.params_confirmed = status_.unconfirmed_follower == 0;
     status_.escs_ok = status_.esc_fault_vehicle == 0;

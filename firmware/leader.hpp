@@ -192,7 +192,6 @@ class LeaderCore {
     // (kParamChangedRounds rounds over LeaderTunables::changes).
     int param_changes_left_ = 0;
     VehicleIo io_;
-    control::RotorsOut rotors_out_{};  // LeaderStatus::rotors_out
     int own_index_;
     link::SenderStamp stamp_;  // the ground link's
     // One per follower link, so that each follower sees its own gapless

@@ -24,6 +24,13 @@ enum class EscFault : std::uint8_t {
 inline constexpr EscFault kLastEscFault = EscFault::kBusOff;
 const char* escFaultName(EscFault fault) noexcept;
 
+// The fault says its rotor delivers nothing: the ESC is silent or does not
+// follow its command (the leader allocates around such a rotor). A rising
+// error count is an ESC still running; a bus off concerns no one rotor.
+constexpr bool escFaultStopsRotor(EscFault fault) noexcept {
+    return fault == EscFault::kMissing || fault == EscFault::kRpmMismatch;
+}
+
 struct EscHealth {
     EscFault fault = EscFault::kNone;
     int rotor = -1;  // the mixer's rotor (0..3) it concerns, -1 for the bus
