@@ -31,6 +31,16 @@ constexpr double kLandedSpeed = 0.1;                     // m/s
 constexpr hal::Nanoseconds kLandedHold = 1'000'000'000;  // 1 s
 constexpr double kOpenLoopAcceleration = 0.5;            // m/s^2 down
 constexpr double kOpenLoopMargin = 3.0;                  // s past the time to fall
+// How far below the ground height the descent reference goes on at land_speed
+// (PX4's land mode descends until it detects the ground, for the same reason).
+// A reference that stopped at the ground stepped its velocity from -land_speed
+// to 0 there: eq. 13's K_d (q2 - v_d) then pushed up by K_d land_speed
+// (23.3 x 0.3 = 7 N on the pair, a quarter of its weight) just as the team
+// touched down, and the tuned pair hopped about 10 cm. Going on through the
+// ground, the touch-down only lowers f_d (the position error and the ESO's
+// contact push both grow down). 0.5 m is more than the 1.2 s landed detection
+// needs at 0.3 m/s (0.36 m), and bounds the push: K_p 0.5 m = 17.5 N < m g.
+constexpr double kGroundPress = 0.5;  // m
 
 }  // namespace
 
@@ -44,9 +54,9 @@ control::ReferenceSample FlightSupervisor::descentReference(hal::Nanoseconds now
     const double elapsed = base::toSeconds(now - descent_started_);
     const double speed = params_.land_speed;
     const double z = descent_start_.z() - speed * elapsed;
-    ref.position =
-        control::Vec3(descent_start_.x(), descent_start_.y(), std::max(z, ground_height_));
-    if (z > ground_height_) ref.velocity.z() = -speed;
+    const double floor = ground_height_ - kGroundPress;
+    ref.position = control::Vec3(descent_start_.x(), descent_start_.y(), std::max(z, floor));
+    if (z > floor) ref.velocity.z() = -speed;
     ref.yaw = yaw;
     return ref;
 }
@@ -60,7 +70,6 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
     climb_rate_.step(in.position_time, in.position.z(), in.health.mocap_fresh);
     bool low = false;
     if (mode_ == Mode::kLanding || mode_ == Mode::kFailsafe) {
-        const control::ReferenceSample ref = descentReference(in.now, 0.0);
         const double height = in.position.z() - ground_height_;
         const double elapsed = base::toSeconds(in.now - descent_started_);
         const double fall = descent_start_.z() - ground_height_;
@@ -83,7 +92,7 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
             blind_in_air_ = false;
         }
         if (in.health.mocap_fresh && !open_loop_latched_) {
-            low = ref.velocity.z() == 0.0 && height < kLandedHeight &&
+            low = reference_down && height < kLandedHeight &&
                   climb_rate_.slowerThan(kLandedSpeed);
         } else {
             low = elapsed > fall / params_.land_speed + kOpenLoopMargin;

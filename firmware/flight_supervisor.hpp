@@ -5,14 +5,15 @@
 //   - commands: the ground station's and the runtime's, merged between the
 //     100 Hz slots by priority (kill > land > disarm > takeoff > arm), so a
 //     command is never lost to the slot;
-//   - landed detection: the descent reference has reached the ground and the
+//   - landed detection: the descent reference has passed the ground and the
 //     measured height stayed within 5 cm of it, slowly (< 0.1 m/s, measured
 //     by motion capture: climb_rate.hpp says why not the ESO), for 1 s.
 //     Without motion capture: once the open-loop descent has had time to
 //     reach the ground, plus 3 s;
 //   - the descent reference of landing and failsafe: straight down from where
-//     the descent began, at land_speed, to the ground height measured at
-//     arming, yaw held;
+//     the descent began, at land_speed, through the ground height measured at
+//     arming to 0.5 m below it (no velocity step at touch-down: see
+//     kGroundPress), yaw held;
 //   - the open-loop descent without motion capture: accelerate down at
 //     0.5 m/s^2 until land_speed is reached, then hover thrust. It stays open
 //     loop until landed (the timer above) once the team may be on the ground

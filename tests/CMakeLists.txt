@@ -188,6 +188,9 @@ set_tests_properties(fault_live_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
 # socket connected to the ground station takes for the ground station's.
 add_test(NAME fault_injector_tests
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/test_spoof.py)
+# The suite's own checks on logs built row by row (tests/faults/test_fault_checks.py).
+add_test(NAME fault_check_tests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/test_fault_checks.py)
 # The board's packages (issue 14): scripts/test builds the aero ones with
 # scripts/package before ctest; RIGIDLIFT_PACKAGE_DIR names other ones.
 set(RIGIDLIFT_PACKAGE_DIR "${PROJECT_SOURCE_DIR}/build/aero" CACHE PATH

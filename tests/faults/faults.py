@@ -227,6 +227,36 @@ def check_ends_disarmed_on_ground(run, args):
             f"z {log['z'][-1] if log['z'] else float('nan'):.3f} m")
 
 
+CONTACT = 0.001  # m: within this of the ground height, the team touches it
+
+
+def touchdown_rebound(log):
+    """Highest point above the ground after the first touch-down of a landing
+    or failsafe descent (m), or None when it never touched down."""
+    if not log["t"]:
+        return None
+    ground = log["z"][0]
+    touched = False
+    high = 0.0
+    for z, mode in zip(log["z"], log["mode"]):
+        if not touched and mode in ("landing", "failsafe") and z - ground < CONTACT:
+            touched = True
+        if touched:
+            high = max(high, z - ground)
+    return high if touched else None
+
+
+def check_rebound_below(run, args):
+    # A touch-down that lifts the team again (issue 15 session 13: the tuned
+    # pair hopped 10 cm when the descent reference stopped at the ground).
+    r = touchdown_rebound(run["log"])
+    if r is None:
+        return (False, "never touched down in a landing or failsafe descent")
+    run["figures"]["rebound_m"] = r
+    limit = float(args["value"])
+    return (r <= limit, f"rose {100 * r:.2f} cm after touch-down, at most {100 * limit:.1f} cm")
+
+
 def check_never_armed(run, args):
     modes = set(run["log"]["mode"])
     return (modes == {"disarmed"}, f"modes seen: {sorted(modes)}")
@@ -289,6 +319,7 @@ CHECKS = {
     "measured_after": check_measured_after,
     "no_crash_up_to": check_no_crash_up_to,
     "no_crash_before": check_no_crash_before,
+    "rebound_below": check_rebound_below,
 }
 # Checks that only record: an entry needs at least one other.
 RECORDING = {"landing_measured", "measured_after"}
@@ -334,6 +365,9 @@ def summarise(runs):
     if delays:
         out["failsafe_delay_s"] = (f"{percentile(delays, 50):.3f}/{max(delays):.3f} "
                                    f"(min {min(delays):.3f})")
+    rebounds = [r["figures"]["rebound_m"] for r in runs if "rebound_m" in r["figures"]]
+    if rebounds:
+        out["rebound_cm"] = cm(rebounds)
     landed = [r["figures"]["landed"] for r in runs if "landed" in r["figures"]]
     if landed:
         out["landed"] = f"{sum(landed)} of {len(landed)}"
@@ -416,6 +450,8 @@ def outcome_text(result):
             text += f"; failsafe in {s['failsafe_runs']}"
         if "landed" in s:
             text += f"; landed and disarmed in {s['landed']}"
+        if "rebound_cm" in s:
+            text += f"; rise after touch-down p50/p95/max {s['rebound_cm']} cm"
         # A landing entry's error is the descent against the hover's
         # reference: no figure of tracking.
         if s["runs"] > s["crashed"] and s["failed"] < s["runs"] and not lands:

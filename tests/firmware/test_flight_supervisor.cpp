@@ -103,7 +103,10 @@ TEST(FlightSupervisor, PreArmFailuresRefuseArmingAndNameTheCause) {
     LONGS_EQUAL(kFailEstimator, r.sup.failures());
 }
 
-TEST(FlightSupervisor, DescentReferenceGoesDownAtLandSpeedToTheGroundHeight) {
+// The reference goes on through the ground (flight_supervisor.cpp,
+// kGroundPress): a velocity step from -land_speed to 0 at touch-down is what
+// made the tuned pair hop.
+TEST(FlightSupervisor, DescentReferenceGoesDownAtLandSpeedThroughTheGroundHeight) {
     Rig r;
     r.flyAt(1.0);
     r.in.position = Vec3(0.4, 0.5, 1.0);
@@ -118,9 +121,13 @@ TEST(FlightSupervisor, DescentReferenceGoesDownAtLandSpeedToTheGroundHeight) {
     DOUBLES_EQUAL(0.7, at0.yaw, 0.0);
     const control::ReferenceSample at2 = r.sup.descentReference(start + 2 * kSecond, 0.7);
     DOUBLES_EQUAL(1.0 - 2 * kLandSpeed, at2.position.z(), 1e-9);
-    // After (1.0 - 0.05) / 0.3 = 3.17 s it rests at the ground height, still.
+    // It passes the ground height (0.05 m) after (1.0 - 0.05) / 0.3 = 3.17 s
+    // still at land_speed, and rests 0.5 m below it from 4.83 s.
+    const control::ReferenceSample at4 = r.sup.descentReference(start + 4 * kSecond, 0.7);
+    DOUBLES_EQUAL(1.0 - 4 * kLandSpeed, at4.position.z(), 1e-9);
+    DOUBLES_EQUAL(-kLandSpeed, at4.velocity.z(), 0.0);
     const control::ReferenceSample at5 = r.sup.descentReference(start + 5 * kSecond, 0.7);
-    DOUBLES_EQUAL(0.05, at5.position.z(), 0.0);
+    DOUBLES_EQUAL(0.05 - 0.5, at5.position.z(), 1e-12);
     DOUBLES_EQUAL(0.0, at5.velocity.z(), 0.0);
 }
 
