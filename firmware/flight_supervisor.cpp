@@ -92,8 +92,7 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
             blind_in_air_ = false;
         }
         if (in.health.mocap_fresh && !open_loop_latched_) {
-            low = reference_down && height < kLandedHeight &&
-                  climb_rate_.slowerThan(kLandedSpeed);
+            low = reference_down && height < kLandedHeight && climb_rate_.slowerThan(kLandedSpeed);
         } else {
             low = elapsed > fall / params_.land_speed + kOpenLoopMargin;
         }
