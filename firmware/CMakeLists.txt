@@ -39,6 +39,7 @@ add_library(rigidlift_config STATIC
   config/param_checks.cpp
   config/param_overlay.cpp
   config/team_report.cpp
+  config/hover_check.cpp
   config/role_params.cpp
   config/service_env.cpp
   config/team_key.cpp

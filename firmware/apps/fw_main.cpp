@@ -45,6 +45,7 @@
 #include "base/time.hpp"
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
+#include "firmware/config/hover_check.hpp"
 #include "firmware/config/network_config.hpp"
 #include "firmware/config/param_overlay.hpp"
 #include "firmware/config/role_params.hpp"
@@ -200,6 +201,7 @@ int main(int argc, char** argv) {
         const OverlayResult overlay = applyOverlay(overlayPathFor(board_path), board);
         if (overlay.status != OverlayResult::Status::kAbsent)
             std::cerr << "rigidlift-fw: " << overlay.message << "\n";
+        requireHover(board);  // with the saved parameters: the limits it flies with
         if (id_option->count() == 0) vehicle_id = readVehicleIdFile(vehicle_file);
         const VehicleEntry* me = board.findVehicle(vehicle_id);
         if (me == nullptr) {

@@ -29,6 +29,7 @@
 
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
+#include "firmware/config/hover_check.hpp"
 #include "firmware/config/network_config.hpp"
 #include "firmware/sil/lockstep_sim.hpp"
 #include "firmware/sil/log_merge.hpp"
@@ -206,6 +207,7 @@ int main(int argc, char** argv) {
         for (const std::string& setting : settings) sil::applySimSetting(setting, scenario.sim);
         const std::uint64_t used_seed =
             seed >= 0 ? static_cast<std::uint64_t>(seed) : scenario.seed;
+        if (!merge_mode) requireHover(board);  // a team that cannot hover is not flown
         if (check_only) return 0;
         if (serve_mode) return serve(board, scenario, used_seed, port, out_dir);
         if (merge_mode) return merge(board, scenario, used_seed, world_log, flight_log, out_dir);

@@ -7,6 +7,7 @@
 #include "control/attitude_loop.hpp"
 #include "control/stability.hpp"
 #include "control/team_model.hpp"
+#include "firmware/config/hover_check.hpp"
 
 namespace rigidlift::firmware {
 namespace {
@@ -43,6 +44,7 @@ constexpr ReportSource kReportSources[] = {
     {"allocation", "control.delta, control.epsilon, vehicleK.weight"},
     {"hover_u", "control.delta, control.epsilon, vehicleK.weight"},
     {"lift_margin", "airframe.max_thrust"},
+    {"hover_unallocated", "vehicle positions and attitudes, airframe.max_thrust, vehicleK.weight"},
     {"position_poles", "control.kp, control.ki, control.kd"},
     {"position_time_constant_s", "control.kp, control.ki, control.kd"},
     {"eso_time_constant_s", "control.w0"},
@@ -114,6 +116,11 @@ nlohmann::json teamReport(const BoardConfig& config) {
     j["allocation"] = rows(alloc.matrix.topRows(m));
     j["hover_u"] = flat(u.head(m));
     j["lift_margin"] = liftMargin(config.team, model);
+    // Section 2's lift check is not enough for tilted vehicles (hover_check.hpp).
+    const HoverCheck hover_check = checkHover(config);
+    j["hover_feasible"] = hover_check.feasible;
+    j["hover_unallocated"] = flat(hover_check.unallocated);
+    if (!hover_check.feasible) j["hover_problem"] = hoverProblem(hover_check);
     j["direct_force_axes"] = axes;
 
     // Theorem 4: the position error is bounded when eq. 14's poles are all in

@@ -90,6 +90,8 @@ TEST(InspectTool, QdronePairStabilityReport) {
     DOUBLES_EQUAL(0.0, j["position_poles"][0][2][1].get<double>(), 1e-12);
     DOUBLES_EQUAL(-6.518313, j["position_poles"][2][0][0].get<double>(), 1e-6);
     CHECK(j["position_stable"].get<bool>());
+    CHECK(j["hover_feasible"].get<bool>());
+    CHECK_FALSE(j.contains("hover_problem"));
     DOUBLES_EQUAL(1.0 / 0.074521, j["position_time_constant_s"].get<double>(), 1e-3);
     DOUBLES_EQUAL(1.0 / 1.5, j["eso_time_constant_s"].get<double>(), 1e-12);
     DOUBLES_EQUAL(2000.0, j["disturbance_observer_time_constant_s"].get<double>(), 1e-9);
@@ -112,6 +114,10 @@ TEST(InspectTool, PaperFourReport) {
     DOUBLES_EQUAL(0.0374148, j["gram_det"].get<double>(), 1e-6);  // see test_allocation.cpp
     CHECK(j["direct_force_axes"] == nlohmann::json::array({"x", "y", "z"}));
     CHECK_EQUAL(16u, j["hover_u"].size());
+    // Full rank is not enough: the example cannot hover level (a pinwheel;
+    // hover_check.hpp), which the report says and the flight tools refuse.
+    CHECK_FALSE(j["hover_feasible"].get<bool>());
+    CHECK(j["hover_problem"].get<std::string>().find("yaw torque") != std::string::npos);
 }
 
 TEST(InspectTool, BadBoardExitsTwoWithTheKeyNamed) {

@@ -1,0 +1,79 @@
+// The hover check (firmware/config/hover_check.hpp): a team that cannot hover
+// level within its rotor limits is named before it is flown. The figures are
+// bounds from the geometry, not the allocator's own numbers.
+#include <cmath>
+#include <string>
+
+#include "board_text.hpp"
+#include "control/team_model.hpp"
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/config_error.hpp"
+#include "firmware/config/hover_check.hpp"
+#include "test_data.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace rigidlift;
+using namespace rigidlift::firmware;
+
+TEST_GROUP(HoverCheck){};
+
+TEST(HoverCheck, TheShippedFlyingBoardsHover) {
+    for (const char* name : {"board/qdrone-pair.toml", "board/qdrone-pair-tuned.toml",
+                             "board/triangle-3.toml", "board/quad-4.toml"}) {
+        const BoardConfig c = loadBoardConfig(test::testDataPath(name));
+        const HoverCheck h = checkHover(c);
+        CHECK_TEXT(h.feasible, name);
+        STRCMP_EQUAL("", hoverProblem(h).c_str());
+        requireHover(c);  // does not throw
+    }
+}
+
+// Section 3.3's four-vehicle example is a pinwheel: every tilt's horizontal
+// thrust sits on a 1 m lever the same way round, so hovering level takes a yaw
+// torque of -sum_i l_i sin(tilt_i) T_i with sin(tilt_i) >= sin(0.05) on each,
+// at least sin(0.05) m g (sum T_i cos(tilt_i) = m g, cos <= 1). Rotor drag
+// gives each vehicle at most k (2 t_max - 2 t_min) of yaw. What is left cannot
+// be allocated, and the bounded allocator's priority leaves it on yaw: roll,
+// pitch and the collective thrust are kept.
+TEST(HoverCheck, SectionThreeThreesFourVehicleExampleCannotHover) {
+    const BoardConfig c = loadBoardConfig(test::testDataPath("board/paper-x4.toml"));
+    const HoverCheck h = checkHover(c);
+    CHECK_FALSE(h.feasible);
+    const double weight = h.weight;
+    const double drag =
+        4 * c.rotors.yaw_moment_per_thrust * (2 * h.max_rotor_thrust - 2 * h.min_rotor_thrust);
+    const double yaw_needed_low = std::sin(0.05) * weight;
+    CHECK(std::abs(h.unallocated(5)) >= yaw_needed_low - drag);
+    CHECK(std::abs(h.unallocated(5)) <= std::sin(0.1) * weight / std::cos(0.1));
+    CHECK(std::abs(h.unallocated(2)) <= 1e-3 * weight);  // collective kept
+    CHECK(std::abs(h.unallocated(3)) <= 1e-3);           // roll and pitch kept
+    CHECK(std::abs(h.unallocated(4)) <= 1e-3);
+    const std::string problem = hoverProblem(h);
+    CHECK(problem.find("cannot hover level") != std::string::npos);
+    CHECK(problem.find("yaw torque") != std::string::npos);
+    CHECK(problem.find("[0.232, 6.5] N") != std::string::npos);
+    CHECK(problem.find("roll torque") == std::string::npos);
+    try {
+        requireHover(c);
+        FAIL("paper-x4 was accepted for flight");
+    } catch (const ConfigError& e) {
+        STRCMP_EQUAL("team", e.key().c_str());
+        CHECK(e.file().find("paper-x4.toml") != std::string::npos);
+    }
+}
+
+// Too little thrust: with max_thrust 12 N the pair lifts at most
+// sum_i cos(roll_i) 12 N (Section 2's take-off check) below its weight; the
+// collective force short is exactly the difference (every rotor at t_max).
+TEST(HoverCheck, ATeamThatCannotLiftItselfIsShortOnTheCollectiveThrust) {
+    const BoardConfig c =
+        parseBoardConfig(test::boardWith("max_thrust = 26.0", "max_thrust = 12.0"), "unit.toml");
+    const HoverCheck h = checkHover(c);
+    CHECK_FALSE(h.feasible);
+    const control::TeamModel model = control::buildTeamModel(c.team);
+    const double lift = 12.0 * (std::cos(0.102) + std::cos(0.107));
+    DOUBLES_EQUAL(model.mass * 9.81 - lift, h.unallocated(2), 1e-3 * model.mass * 9.81);
+    CHECK(control::liftMargin(c.team, model) < 1.0);
+    CHECK(hoverProblem(h).find("body-z force") != std::string::npos);
+}
