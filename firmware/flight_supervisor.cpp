@@ -29,18 +29,46 @@ int priority(GroundCommandKind k) noexcept {
 constexpr double kLandedHeight = 0.05;                   // m above the ground height
 constexpr double kLandedSpeed = 0.1;                     // m/s
 constexpr hal::Nanoseconds kLandedHold = 1'000'000'000;  // 1 s
-constexpr double kOpenLoopAcceleration = 0.5;            // m/s^2 down
-constexpr double kOpenLoopMargin = 3.0;                  // s past the time to fall
-// How far below the ground height the descent reference goes on at land_speed
-// (PX4's land mode descends until it detects the ground, for the same reason).
-// A reference that stopped at the ground stepped its velocity from -land_speed
-// to 0 there: eq. 13's K_d (q2 - v_d) then pushed up by K_d land_speed
-// (23.3 x 0.3 = 7 N on the pair, a quarter of its weight) just as the team
-// touched down, and the tuned pair hopped about 10 cm. Going on through the
-// ground, the touch-down only lowers f_d (the position error and the ESO's
-// contact push both grow down). 0.5 m is more than the 1.2 s landed detection
-// needs at 0.3 m/s (0.36 m), and bounds the push: K_p 0.5 m = 17.5 N < m g.
-constexpr double kGroundPress = 0.5;  // m
+// The descents start by accelerating down at this rate until land_speed,
+// closed loop (the reference) and open loop alike. A reference whose velocity
+// stepped from 0 to -land_speed took K_d land_speed off f_d at once: 23 N of
+// the pair's 26 N at 1 m/s, and the tuned pair rolled to 0.7 rad and fell.
+constexpr double kOpenLoopAcceleration = 0.5;  // m/s^2 down
+constexpr double kOpenLoopMargin = 3.0;        // s past the time to fall
+// The descent reference never stops: it goes on down at land_speed, through
+// the ground height, until landed (PX4's land mode descends until it detects
+// the ground, for the same reason). A reference that stopped at the ground
+// stepped its velocity from -land_speed to 0 there. Eq. 13's K_d (q2 - v_d)
+// then pushed up by K_d land_speed (23.3 x 0.3 = 7 N on the pair, a quarter
+// of its weight) just as the team touched down, and the tuned pair hopped
+// about 10 cm. A floor further down only moves the step: at 1 m/s the team
+// reached a 0.5 m floor as it touched down and rose 6 cm.
+// So the reference is leashed to the team instead: never more than kLeash
+// below the measured height, its velocity -land_speed once up to speed. Stopped by
+// the ground, the position error settles at kLeash and the velocity error at
+// land_speed, both pushing down: K_p kLeash + K_d land_speed = 10.5 + 7 N on
+// the pair at 0.3 m/s, before eq. 13's integral and the ESO, which the
+// ground's push also winds down. In free descent the team lags the reference
+// by far less (about 1 cm at 0.3 m/s), so the leash is slack.
+constexpr double kLeash = 0.3;  // m
+
+// Distance and velocity of the descent `t` seconds in: up to speed at
+// kOpenLoopAcceleration, then at speed.
+struct DescentProfile {
+    double fallen = 0.0, velocity = 0.0, acceleration = 0.0;
+};
+DescentProfile descentProfile(double t, double speed) noexcept {
+    const double a = kOpenLoopAcceleration, ramp = speed / a;
+    if (t < ramp) return {0.5 * a * t * t, -a * t, -a};
+    return {speed * t - 0.5 * speed * ramp, -speed, 0.0};
+}
+
+// When the descent has fallen `fall` metres (the inverse of descentProfile).
+double timeToFall(double fall, double speed) noexcept {
+    const double a = kOpenLoopAcceleration, ramp_fall = 0.5 * speed * speed / a;
+    if (fall <= ramp_fall) return std::sqrt(2.0 * std::max(fall, 0.0) / a);
+    return fall / speed + 0.5 * speed / a;
+}
 
 }  // namespace
 
@@ -48,15 +76,16 @@ void FlightSupervisor::request(GroundCommandKind command) noexcept {
     if (priority(command) >= priority(pending_)) pending_ = command;
 }
 
-control::ReferenceSample FlightSupervisor::descentReference(hal::Nanoseconds now,
-                                                            double yaw) const noexcept {
+control::ReferenceSample FlightSupervisor::descentReference(hal::Nanoseconds now, double yaw,
+                                                            double measured_z) const noexcept {
     control::ReferenceSample ref;
     const double elapsed = base::toSeconds(now - descent_started_);
-    const double speed = params_.land_speed;
-    const double z = descent_start_.z() - speed * elapsed;
-    const double floor = ground_height_ - kGroundPress;
-    ref.position = control::Vec3(descent_start_.x(), descent_start_.y(), std::max(z, floor));
-    if (z > floor) ref.velocity.z() = -speed;
+    const DescentProfile d = descentProfile(std::max(elapsed, 0.0), params_.land_speed);
+    double z = descent_start_.z() - d.fallen;
+    if (std::isfinite(measured_z)) z = std::max(z, measured_z - kLeash);
+    ref.position = control::Vec3(descent_start_.x(), descent_start_.y(), z);
+    ref.velocity.z() = d.velocity;
+    ref.acceleration.z() = d.acceleration;
     ref.yaw = yaw;
     return ref;
 }
@@ -73,7 +102,8 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
         const double height = in.position.z() - ground_height_;
         const double elapsed = base::toSeconds(in.now - descent_started_);
         const double fall = descent_start_.z() - ground_height_;
-        const bool reference_down = elapsed >= fall / params_.land_speed;
+        const double to_ground = timeToFall(fall, params_.land_speed);
+        const bool reference_down = elapsed >= to_ground;
         if (!in.health.mocap_fresh) {
             // A stretch without frames that began in the air, while the
             // reference still descended, has flown blind; one that began with
@@ -94,7 +124,7 @@ void FlightSupervisor::step(const SupervisorInput& in) noexcept {
         if (in.health.mocap_fresh && !open_loop_latched_) {
             low = reference_down && height < kLandedHeight && climb_rate_.slowerThan(kLandedSpeed);
         } else {
-            low = elapsed > fall / params_.land_speed + kOpenLoopMargin;
+            low = elapsed > to_ground + kOpenLoopMargin;
         }
     }
     if (low && low_since_ < 0) low_since_ = in.now;

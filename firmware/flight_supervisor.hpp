@@ -12,8 +12,9 @@
 //     reach the ground, plus 3 s;
 //   - the descent reference of landing and failsafe: straight down from where
 //     the descent began, at land_speed, through the ground height measured at
-//     arming to 0.5 m below it (no velocity step at touch-down: see
-//     kGroundPress), yaw held;
+//     arming until landed, never more than 0.3 m below the measured height
+//     (no velocity step at touch-down, at any land_speed: see kLeash), yaw
+//     held;
 //   - the open-loop descent without motion capture: accelerate down at
 //     0.5 m/s^2 until land_speed is reached, then hover thrust. It stays open
 //     loop until landed (the timer above) once the team may be on the ground
@@ -75,7 +76,9 @@ class FlightSupervisor {
     double groundHeight() const noexcept { return ground_height_; }
 
     // Landing and failsafe: the reference at `now`, holding `yaw`.
-    control::ReferenceSample descentReference(hal::Nanoseconds now, double yaw) const noexcept;
+    // `measured_z`: the team's height from motion capture (the leash; NaN: none).
+    control::ReferenceSample descentReference(hal::Nanoseconds now, double yaw,
+                                              double measured_z) const noexcept;
     // Failsafe without motion capture: the downward acceleration at `now`, m/s^2.
     double openLoopDescentAcceleration(hal::Nanoseconds now) const noexcept;
 

@@ -262,9 +262,10 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
         return;
     }
     // Errors are logged against what was asked (the controller may shape it).
-    status_.reference = status_.mode == Mode::kFlying
-                            ? referenceFromWire(ground_)
-                            : supervisor_.descentReference(now, status_.reference.yaw);
+    status_.reference =
+        status_.mode == Mode::kFlying
+            ? referenceFromWire(ground_)
+            : supervisor_.descentReference(now, status_.reference.yaw, status_.position.z());
     control::TeamPositionInput p;
     p.reference = status_.reference;
     // A descent that may have touched down open loop stays open loop (flight_supervisor.hpp).

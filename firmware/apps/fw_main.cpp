@@ -193,6 +193,10 @@ int main(int argc, char** argv) {
 
     try {
         const BoardConfig team_file = loadBoardConfig(board_path);
+        // A team that cannot hover is not flown. The saved parameters are
+        // checked for it too (checkParameterSet): a set that fails is ignored
+        // with a message, and the vehicle boots on its team file.
+        requireHover(team_file);
         // The team key and this boot's session, before anything else.
         const link::Credentials credentials =
             loadCredentials(key_file.empty() ? team_file.network.key_file : key_file);
@@ -201,7 +205,6 @@ int main(int argc, char** argv) {
         const OverlayResult overlay = applyOverlay(overlayPathFor(board_path), board);
         if (overlay.status != OverlayResult::Status::kAbsent)
             std::cerr << "rigidlift-fw: " << overlay.message << "\n";
-        requireHover(board);  // with the saved parameters: the limits it flies with
         if (id_option->count() == 0) vehicle_id = readVehicleIdFile(vehicle_file);
         const VehicleEntry* me = board.findVehicle(vehicle_id);
         if (me == nullptr) {

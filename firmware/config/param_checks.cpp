@@ -7,6 +7,7 @@
 #include "control/stability.hpp"
 #include "control/team_model.hpp"
 #include "firmware/config/board_config.hpp"
+#include "firmware/config/hover_check.hpp"
 
 namespace rigidlift::firmware {
 namespace {
@@ -118,6 +119,12 @@ std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
                     "is beyond the loop's rate)"};
         }
     }
+    // Last, as the dearest check (an allocator built on the heap): a saved or
+    // tuned set whose rotor limits leave the team unable to hover level (on
+    // the pair, t_min from about 2.8 N leaves more than the weight even at
+    // t_min, and the team can no longer descend).
+    if (const std::string hover = hoverProblem(checkHover(config)); !hover.empty())
+        return ParamProblem{"control.min_rotor_thrust", hover};
     return std::nullopt;
 }
 

@@ -30,7 +30,9 @@ std::optional<ParamProblem> checkParamValue(const ParamSpec& spec, std::span<con
 //    first pole with Re >= 0 is named, with the Routh-Hurwitz condition it breaks;
 //  - eq. 14 sampled as the 100 Hz loop runs it is stable (|z| < 1;
 //    control::sampledPositionPoles): Theorem 4 is continuous-time;
-//  - the linearised attitude loop (Theorem 8, eq. C.2) is stable.
+//  - the linearised attitude loop (Theorem 8, eq. C.2) is stable;
+//  - the team can hover level within its rotor limits (hover_check.hpp;
+//    named as control.min_rotor_thrust, the limit a set can move).
 std::optional<ParamProblem> checkParameterSet(const BoardConfig& config);
 
 }  // namespace rigidlift::firmware

@@ -232,7 +232,8 @@ CONTACT = 0.001  # m: within this of the ground height, the team touches it
 
 def touchdown_rebound(log):
     """Highest point above the ground after the first touch-down of a landing
-    or failsafe descent (m), or None when it never touched down."""
+    or failsafe descent, up to the disarm that ends it (m), or None when it
+    never touched down. A later flight of the same run is not a rebound."""
     if not log["t"]:
         return None
     ground = log["z"][0]
@@ -242,6 +243,8 @@ def touchdown_rebound(log):
         if not touched and mode in ("landing", "failsafe") and z - ground < CONTACT:
             touched = True
         if touched:
+            if mode == "disarmed":
+                break
             high = max(high, z - ground)
     return high if touched else None
 

@@ -233,9 +233,9 @@ def spoof_flight(team, args):
         team.at(8.0)
         marks["kill"] = (now_ns(), 8.0)
         sent["kill"] = sniffer.forge_kill(count=3)
-        # The land command is at 10 s: down from 0.6 m at 0.3 m/s, then the
-        # 1 s of landed detection on measured heights, which waits out the
-        # touch-down's hop (about 5 s in all); 16.5 s leaves margin.
+        # The land command is at 10 s: down from 0.6 m (a 0.6 s ramp to
+        # 0.3 m/s, 2.3 s in all), then 1.2 s of landed detection on measured
+        # heights: disarmed by about 13.5 s; 16.5 s leaves margin.
         team.at(16.5)
         marks["replay"] = (now_ns(), 16.5)
         sent["replay"] = sniffer.replay_arm(count=3)

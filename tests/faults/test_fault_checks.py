@@ -55,6 +55,17 @@ class ReboundCheck(unittest.TestCase):
         self.assertFalse(ok)
         self.assertIn("never touched down", note)
 
+    def test_a_flight_after_the_disarm_is_not_a_rebound(self):
+        lg = descent(0.0, 0.0005)
+        for t, z, mode in ((20.0, 0.0, "armed"), (21.0, 0.6, "flying")):
+            lg["t"].append(t)
+            lg["z"].append(z)
+            lg["mode"].append(mode)
+            lg["failures"].append(0)
+        (ok, _), figures = self.check(lg)
+        self.assertTrue(ok)
+        self.assertAlmostEqual(figures["rebound_m"], 0.0005, places=9)
+
     def test_a_failsafe_descent_counts(self):
         lg = descent(0.0, 0.02)
         lg["mode"] = ["failsafe" if m == "landing" else m for m in lg["mode"]]

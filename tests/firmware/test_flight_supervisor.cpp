@@ -19,6 +19,18 @@ namespace {
 constexpr hal::Nanoseconds kSlot = 10'000'000;  // 100 Hz
 constexpr hal::Nanoseconds kSecond = 1'000'000'000;
 constexpr double kLandSpeed = 0.3;
+// The descents accelerate at 0.5 m/s^2 to land_speed (flight_supervisor.cpp):
+// 0.6 s and 0.09 m to get up to speed, so the fall after t >= 0.6 s is
+// 0.3 t - 0.09 m, and a fall of d takes d / 0.3 + 0.3 s.
+constexpr double kDescentAcceleration = 0.5;
+constexpr double kRampFall = 0.5 * kLandSpeed * kLandSpeed / kDescentAcceleration;  // 0.09 m
+double fallenAfter(double t) {
+    return t < kLandSpeed / kDescentAcceleration ? 0.5 * kDescentAcceleration * t * t
+                                                 : kLandSpeed * t - kRampFall;
+}
+double timeToFall(double d) {
+    return d / kLandSpeed + 0.5 * kLandSpeed / kDescentAcceleration;
+}
 
 ModeConditions healthy() {
     ModeConditions c;
@@ -103,9 +115,9 @@ TEST(FlightSupervisor, PreArmFailuresRefuseArmingAndNameTheCause) {
     LONGS_EQUAL(kFailEstimator, r.sup.failures());
 }
 
-// The reference goes on through the ground (flight_supervisor.cpp,
-// kGroundPress): a velocity step from -land_speed to 0 at touch-down is what
-// made the tuned pair hop.
+// The reference goes on down through the ground at land_speed, its velocity
+// never stepped (flight_supervisor.cpp, kLeash): a step from -land_speed to 0
+// at touch-down is what made the tuned pair hop.
 TEST(FlightSupervisor, DescentReferenceGoesDownAtLandSpeedThroughTheGroundHeight) {
     Rig r;
     r.flyAt(1.0);
@@ -113,22 +125,48 @@ TEST(FlightSupervisor, DescentReferenceGoesDownAtLandSpeedThroughTheGroundHeight
     const hal::Nanoseconds start = r.in.now;
     r.command(GroundCommandKind::kLand);
     CHECK(r.sup.mode() == Mode::kLanding);
-    const control::ReferenceSample at0 = r.sup.descentReference(start, 0.7);
+    const double nan = std::nan("");
+    // It starts at rest and accelerates (no velocity step at the start either).
+    const control::ReferenceSample at0 = r.sup.descentReference(start, 0.7, 1.0);
     DOUBLES_EQUAL(0.4, at0.position.x(), 0.0);
     DOUBLES_EQUAL(0.5, at0.position.y(), 0.0);
     DOUBLES_EQUAL(1.0, at0.position.z(), 1e-12);
-    DOUBLES_EQUAL(-kLandSpeed, at0.velocity.z(), 0.0);
+    DOUBLES_EQUAL(0.0, at0.velocity.z(), 0.0);
+    DOUBLES_EQUAL(-kDescentAcceleration, at0.acceleration.z(), 0.0);
     DOUBLES_EQUAL(0.7, at0.yaw, 0.0);
-    const control::ReferenceSample at2 = r.sup.descentReference(start + 2 * kSecond, 0.7);
-    DOUBLES_EQUAL(1.0 - 2 * kLandSpeed, at2.position.z(), 1e-9);
-    // It passes the ground height (0.05 m) after (1.0 - 0.05) / 0.3 = 3.17 s
-    // still at land_speed, and rests 0.5 m below it from 4.83 s.
-    const control::ReferenceSample at4 = r.sup.descentReference(start + 4 * kSecond, 0.7);
-    DOUBLES_EQUAL(1.0 - 4 * kLandSpeed, at4.position.z(), 1e-9);
-    DOUBLES_EQUAL(-kLandSpeed, at4.velocity.z(), 0.0);
-    const control::ReferenceSample at5 = r.sup.descentReference(start + 5 * kSecond, 0.7);
-    DOUBLES_EQUAL(0.05 - 0.5, at5.position.z(), 1e-12);
-    DOUBLES_EQUAL(0.0, at5.velocity.z(), 0.0);
+    const control::ReferenceSample ramp = r.sup.descentReference(start + kSecond / 5, 0.7, nan);
+    DOUBLES_EQUAL(1.0 - 0.5 * kDescentAcceleration * 0.04, ramp.position.z(), 1e-9);
+    DOUBLES_EQUAL(-kDescentAcceleration * 0.2, ramp.velocity.z(), 1e-12);
+    const control::ReferenceSample at2 = r.sup.descentReference(start + 2 * kSecond, 0.7, nan);
+    DOUBLES_EQUAL(1.0 - (2 * kLandSpeed - kRampFall), at2.position.z(), 1e-9);
+    DOUBLES_EQUAL(0.0, at2.acceleration.z(), 0.0);
+    // It passes the ground height (0.05 m) after 0.95 / 0.3 + 0.3 = 3.47 s
+    // and goes on at land_speed (no fix: no leash).
+    for (const int seconds : {4, 5, 10}) {
+        const control::ReferenceSample at =
+            r.sup.descentReference(start + seconds * kSecond, 0.7, nan);
+        DOUBLES_EQUAL(1.0 - (seconds * kLandSpeed - kRampFall), at.position.z(), 1e-9);
+        DOUBLES_EQUAL(-kLandSpeed, at.velocity.z(), 0.0);
+    }
+}
+
+// The leash: a team held up (by the ground, or slower than the reference) has
+// it at most 0.3 m below its measured height, still at -land_speed; a team
+// that keeps up leaves it on the ramp.
+TEST(FlightSupervisor, DescentReferenceIsLeashedToTheMeasuredHeight) {
+    Rig r;
+    r.flyAt(1.0);
+    r.in.position = Vec3(0.0, 0.0, 1.0);
+    const hal::Nanoseconds start = r.in.now;
+    r.command(GroundCommandKind::kLand);
+    // On the ground (0.05 m) 5 s in: the ramp is at -0.41 m, the leash holds it at -0.25 m.
+    const control::ReferenceSample held = r.sup.descentReference(start + 5 * kSecond, 0.0, 0.05);
+    DOUBLES_EQUAL(0.05 - 0.3, held.position.z(), 1e-12);
+    DOUBLES_EQUAL(-kLandSpeed, held.velocity.z(), 0.0);
+    // Keeping up, 1 cm behind the ramp at 2 s: the ramp.
+    const control::ReferenceSample free =
+        r.sup.descentReference(start + 2 * kSecond, 0.0, 1.0 - fallenAfter(2.0) + 0.01);
+    DOUBLES_EQUAL(1.0 - fallenAfter(2.0), free.position.z(), 1e-9);
 }
 
 TEST(FlightSupervisor, LandedAfterOneSecondLowAndSlowThenDisarmed) {
@@ -139,9 +177,9 @@ TEST(FlightSupervisor, LandedAfterOneSecondLowAndSlowThenDisarmed) {
     r.in.position.z() = 0.05 + 0.04;                  // within 5 cm, at rest (arrived early)
     while (r.sup.mode() == Mode::kLanding && r.in.now - start < 10 * kSecond) r.step();
     CHECK(r.sup.mode() == Mode::kDisarmed);
-    // Low from the reference's arrival, 0.95 m / 0.3 m/s = 3.17 s, then the
-    // 1 s hold; the slot that disarms is at most one slot later.
-    DOUBLES_EQUAL(0.95 / kLandSpeed + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
+    // Low from the reference's arrival, 0.95 m / 0.3 m/s + 0.3 s = 3.47 s,
+    // then the 1 s hold; the slot that disarms is at most one slot later.
+    DOUBLES_EQUAL(timeToFall(0.95) + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
 }
 
 // Landed is judged on measured heights, so the cameras' noise must not reset
@@ -159,14 +197,14 @@ TEST(FlightSupervisor, CameraNoiseAtRestStillLandsOnTime) {
         r.step();
     }
     CHECK(r.sup.mode() == Mode::kDisarmed);
-    DOUBLES_EQUAL(0.95 / kLandSpeed + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
+    DOUBLES_EQUAL(timeToFall(0.95) + 1.0, base::toSeconds(r.in.now - kSlot - start), 0.015);
 }
 
 TEST(FlightSupervisor, MovingOrHighIsNotLanded) {
     Rig r;
     r.flyAt(1.0);
     r.command(GroundCommandKind::kLand);
-    for (int k = 0; k < 320; ++k) r.step();  // the reference is on the ground
+    for (int k = 0; k < 350; ++k) r.step();  // the reference is on the ground (3.47 s)
     r.in.position.z() = 0.05 + 0.06;         // 6 cm above ground: not low
     for (int k = 0; k < 300; ++k) r.step();
     CHECK(r.sup.mode() == Mode::kLanding);
@@ -229,11 +267,12 @@ TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeco
     const hal::Nanoseconds start = r.in.now;
     r.step();
     CHECK(r.sup.mode() == Mode::kFailsafe);
-    // fall 0.6 m at 0.3 m/s = 2 s, plus 3 s, then 1 s "low": 6 s from the start.
+    // fall 0.6 m at 0.3 m/s after the 0.6 s ramp = 2.3 s, plus 3 s, then 1 s
+    // "low": 6.3 s from the start.
     while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) r.step();
     CHECK(r.sup.mode() == Mode::kDisarmed);
     const double t = base::toSeconds(r.in.now - start);
-    DOUBLES_EQUAL(6.0, t, 0.03);
+    DOUBLES_EQUAL(timeToFall(0.6) + 3.0 + 1.0, t, 0.03);
 }
 
 // mocap-loss-3s (issue 15): 3 s without motion capture from the hover; the
@@ -241,7 +280,7 @@ TEST(FlightSupervisor, WithoutMotionCaptureLandedOnceTheFallHadTimePlusThreeSeco
 // before the frames return. The returning fix must not close the loop on the
 // ground (the position loop's state is from before the loss and lifted the
 // team 0.35 m in every seed): the descent stays open loop and the landing is
-// the timer's, 2 s + 3 s + 1 s from the failsafe.
+// the timer's, 2.3 s + 3 s + 1 s from the failsafe.
 TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop) {
     Rig r;
     r.flyAt(0.65);  // ground 0.05: a 0.6 m fall
@@ -250,7 +289,7 @@ TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop
     r.step();
     CHECK(r.sup.mode() == Mode::kFailsafe);
     while (r.in.now - start < 29 * kSecond / 10) r.step();
-    CHECK(r.sup.openLoopLatched());  // the reference reached the ground at 2 s
+    CHECK(r.sup.openLoopLatched());  // the reference reached the ground at 2.3 s
     r.in.health.mocap_fresh = true;  // back at 2.9 s: on the ground
     r.in.position.z() = 0.05;
     while (r.sup.mode() == Mode::kFailsafe && r.in.now - start < 10 * kSecond) {
@@ -258,12 +297,12 @@ TEST(FlightSupervisor, AFixReturningAfterAnOpenLoopTouchDownDoesNotResumeTheLoop
         if (r.sup.mode() == Mode::kFailsafe) CHECK(r.sup.openLoopLatched());
     }
     CHECK(r.sup.mode() == Mode::kDisarmed);
-    DOUBLES_EQUAL(6.0, base::toSeconds(r.in.now - start), 0.03);
+    DOUBLES_EQUAL(timeToFall(0.6) + 3.0 + 1.0, base::toSeconds(r.in.now - start), 0.03);
 }
 
 // mocap-loss-0.3s: frames back in the air (0.2 s into the descent, still at
 // the hover's height): the descent closes the loop again and lands on the
-// measured test (reference on the ground at 2 s, then 1 s low and slow).
+// measured test (reference on the ground at 2.3 s, then 1 s low and slow).
 TEST(FlightSupervisor, AFixReturningInTheAirResumesTheClosedLoopDescent) {
     Rig r;
     r.flyAt(0.65);
@@ -280,7 +319,7 @@ TEST(FlightSupervisor, AFixReturningInTheAirResumesTheClosedLoopDescent) {
         CHECK_FALSE(r.sup.openLoopLatched());
     }
     CHECK(r.sup.mode() == Mode::kDisarmed);
-    DOUBLES_EQUAL(3.0, base::toSeconds(r.in.now - start), 0.03);
+    DOUBLES_EQUAL(timeToFall(0.6) + 1.0, base::toSeconds(r.in.now - start), 0.03);
 }
 
 // A fix returning early but within 5 cm of the ground (a faster fall than
@@ -393,6 +432,7 @@ TEST(FlightSupervisor, ALandingThatFailsKeepsItsDescentStart) {
     r.in.health.imu_healthy = false;
     r.step();
     CHECK(r.sup.mode() == Mode::kFailsafe);
-    const control::ReferenceSample ref = r.sup.descentReference(start + 2 * kSecond, 0.0);
-    DOUBLES_EQUAL(1.0 - 2 * kLandSpeed, ref.position.z(), 1e-9);
+    const control::ReferenceSample ref =
+        r.sup.descentReference(start + 2 * kSecond, 0.0, std::nan(""));
+    DOUBLES_EQUAL(1.0 - fallenAfter(2.0), ref.position.z(), 1e-9);
 }

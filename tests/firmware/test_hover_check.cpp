@@ -9,6 +9,7 @@
 #include "firmware/config/board_config.hpp"
 #include "firmware/config/config_error.hpp"
 #include "firmware/config/hover_check.hpp"
+#include "firmware/config/param_checks.hpp"
 #include "test_data.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -58,7 +59,7 @@ TEST(HoverCheck, SectionThreeThreesFourVehicleExampleCannotHover) {
         requireHover(c);
         FAIL("paper-x4 was accepted for flight");
     } catch (const ConfigError& e) {
-        STRCMP_EQUAL("team", e.key().c_str());
+        STRCMP_EQUAL("hover", e.key().c_str());
         CHECK(e.file().find("paper-x4.toml") != std::string::npos);
     }
 }
@@ -76,4 +77,35 @@ TEST(HoverCheck, ATeamThatCannotLiftItselfIsShortOnTheCollectiveThrust) {
     DOUBLES_EQUAL(model.mass * 9.81 - lift, h.unallocated(2), 1e-3 * model.mass * 9.81);
     CHECK(control::liftMargin(c.team, model) < 1.0);
     CHECK(hoverProblem(h).find("body-z force") != std::string::npos);
+}
+
+// A saved or tuned set is checked too (checkParameterSet, off the real-time
+// thread). With t_min = 4 N the pair's eight rotors at their least give
+// 4 x 4 (cos 0.102 + cos 0.107) = 31.8 N up against its 26.4 N weight: it
+// could not descend, so the set is refused, named by the limit it moved.
+TEST(HoverCheck, AParameterSetWhoseLeastThrustLiftsTheTeamIsRefused) {
+    BoardConfig c = parseBoardConfig(test::kValidBoard, "unit.toml");
+    CHECK_FALSE(checkParameterSet(c).has_value());
+    c.gains.min_rotor_thrust = 4.0;  // below max_thrust / 4 = 6.5 N: in range alone
+    const HoverCheck h = checkHover(c);
+    const double weight = h.weight;
+    const double least = 4 * 4.0 * (std::cos(0.102) + std::cos(0.107));
+    DOUBLES_EQUAL(weight - least, h.unallocated(2), 1e-3 * weight);
+    const auto problem = checkParameterSet(c);
+    CHECK(problem.has_value());
+    STRCMP_EQUAL("control.min_rotor_thrust", problem->key.c_str());
+    CHECK(problem->reason.find("body-z force") != std::string::npos);
+}
+
+// All four rotors on one azimuth: the mixer has rank 1 and no allocator can
+// be built. That is not "feasible" (the allocator answers nothing at all),
+// and the message says the check could not tell.
+TEST(HoverCheck, ASetUpTheAllocatorCannotSolveIsNotCalledFeasible) {
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("thrust_model_factor = 0.3",
+                        "thrust_model_factor = 0.3\nrotor_azimuth = [0.5, 0.5, 0.5, 0.5]"),
+        "unit.toml");
+    const HoverCheck h = checkHover(c);
+    CHECK_FALSE(h.feasible);
+    CHECK(hoverProblem(h).find("cannot tell whether the team can hover") != std::string::npos);
 }
