@@ -139,6 +139,13 @@ void PositionLoop::setGains(const PositionLoopGains& gains) noexcept {
     eso_.setGains(gains.eso_gain);
 }
 
+void PositionLoop::resync(const Vec3& position, const Vec3& velocity) noexcept {
+    eso_.reset(position, velocity, eso_.disturbance());
+    last_.position_estimate = position;
+    last_.velocity_estimate = velocity;
+    pending_ticks_ = 0;
+}
+
 void PositionLoop::reset(const Vec3& position) noexcept {
     eso_.reset(position);
     integral_.setZero();

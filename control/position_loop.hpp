@@ -194,6 +194,15 @@ class PositionLoop {
     // Observer at `position` with zero velocity and disturbance, zero
     // integral, output at hover (f_d = m g z_I).
     void reset(const Vec3& position) noexcept;
+    // Motion capture back after a stretch without it, in the air: the
+    // observer at the returning fix with `velocity` (the caller's estimate of
+    // how the team moved meanwhile), its disturbance estimate and the
+    // integral kept. Without it the first step would predict one period from
+    // the state before the loss (up to seconds old) and fold the whole drift
+    // in as one innovation: on a failsafe descent whose frames came back 7 cm
+    // above the ground that kick put f_d 4.6 N over the weight at touch-down,
+    // and the team rose 10 cm.
+    void resync(const Vec3& position, const Vec3& velocity) noexcept;
     PositionLoopOutput step(const PositionLoopInput& input) noexcept;
 
     const PositionLoopParams& params() const noexcept { return params_; }

@@ -54,6 +54,7 @@ void TeamController::setGains(const TeamControllerGains& gains) noexcept {
 
 void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept {
     position_loop_.reset(position);
+    blind_ = false;
     attitude_loop_.reset(angular_velocity);
     bounded_.reset();
     shaper_reset_ = true;
@@ -72,6 +73,8 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
     applied_force_count_ = 0;
 
     if (input.mocap_fresh) {
+        if (blind_) position_loop_.resync(input.measured_position, blind_velocity_);
+        blind_ = false;
         PositionLoopInput in;
         in.measured_position = input.measured_position;
         in.reference = positionReference(ref);
@@ -86,6 +89,9 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
         }
         position_ = position_loop_.step(in);
     } else {
+        if (!blind_) blind_velocity_ = position_.velocity_estimate;
+        blind_ = true;
+        blind_velocity_.z() -= input.open_loop_descent_acceleration * params_.position.dt;
         // f_d = m (g - a) z_I - m q3-hat with the last q3-hat: level, and
         // only the vertical part (no position to correct sideways).
         const double m = params_.model.mass, g = params_.position.gravity;

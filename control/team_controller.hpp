@@ -87,6 +87,11 @@ class TeamController {
     // allocator's warm start. The same period and model as at construction.
     void setGains(const TeamControllerGains& gains) noexcept;
 
+    // Motion capture back after positionStep ran without it: the ESO is
+    // resynchronised at the returning fix (PositionLoop::resync) with the
+    // velocity the open-loop descent gave: the ESO's velocity when the fixes
+    // stopped, its vertical part changed by the descent's acceleration.
+    //
     // Take-off: observers at the team's state, integrals cleared, the shaper
     // restarted on the next reference, the allocator's warm start forgotten.
     void resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept;
@@ -141,6 +146,11 @@ class TeamController {
     // when params.position.predict_with_applied_force.
     Vec3 applied_force_sum_ = Vec3::Zero();
     int applied_force_count_ = 0;
+    // Without motion capture (the open-loop branch of positionStep): how the
+    // team is taken to move, from the ESO's last velocity and the open-loop
+    // descent's acceleration, for PositionLoop::resync when the fixes return.
+    bool blind_ = false;
+    Vec3 blind_velocity_ = Vec3::Zero();
 };
 
 }  // namespace rigidlift::control

@@ -11,10 +11,10 @@
 //     Without motion capture: once the open-loop descent has had time to
 //     reach the ground, plus 3 s;
 //   - the descent reference of landing and failsafe: straight down from where
-//     the descent began, at land_speed, through the ground height measured at
-//     arming until landed, never more than 0.3 m below the measured height
-//     (no velocity step at touch-down, at any land_speed: see kLeash), yaw
-//     held;
+//     the descent began, accelerating at 0.5 m/s^2 to land_speed, through the
+//     ground height measured at arming until landed, never more than 0.3 m
+//     below the measured height (no velocity step at its start or at
+//     touch-down, at any land_speed: see kLeash), yaw held;
 //   - the open-loop descent without motion capture: accelerate down at
 //     0.5 m/s^2 until land_speed is reached, then hover thrust. It stays open
 //     loop until landed (the timer above) once the team may be on the ground

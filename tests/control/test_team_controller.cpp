@@ -252,3 +252,38 @@ TEST(TeamController, RotorsOutSurviveNewWeights) {
     const Vec4 thrusts = rotorMatrix().inverse() * c.u().segment<4>(4);
     DOUBLES_EQUAL(0.0, thrusts(2), 1e-9);
 }
+
+// Motion capture back after a blind stretch (the open-loop descent): the ESO
+// starts again at the returning fix, with the velocity the descent gave (the
+// last estimate, less 0.5 m/s^2 for 0.6 s = 0.3 m/s down), its disturbance
+// estimate kept. Without the resync its first step predicted 10 ms from the
+// state of a second before and folded the whole 0.3 m drift in at once.
+TEST(TeamController, ReturningFixesResyncTheObserverToTheFixAndTheDescent) {
+    const TeamControllerParams p = pairParams(AllocatorKind::kBounded);
+    TeamController c(p, rotorMatrix());
+    const Vec3 r(0.1, -0.2, 0.6);
+    c.resetForTakeoff(r, Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(r, 0.0);
+    in.mocap_fresh = true;
+    for (int k = 0; k < 200; ++k) {  // a slow drift in x, so the velocity estimate is not 0
+        in.measured_position = r + Vec3(0.0005 * k, 0.0, 0.0);
+        c.positionStep(in);
+    }
+    const Vec3 v_lost = c.position().velocity_estimate;
+    const Vec3 q3_lost = c.position().disturbance_estimate;
+    CHECK(std::abs(v_lost.x()) > 0.01);
+    in.mocap_fresh = false;
+    for (int k = 0; k < 100; ++k) {  // 1 s blind: 0.6 s at 0.5 m/s^2 down, then steady
+        in.open_loop_descent_acceleration = k < 60 ? 0.5 : 0.0;
+        c.positionStep(in);
+    }
+    in.mocap_fresh = true;
+    in.open_loop_descent_acceleration = 0.0;
+    in.measured_position = Vec3(0.3, -0.25, 0.33);
+    c.positionStep(in);
+    CHECK((c.position().position_estimate - in.measured_position).norm() < 1e-12);
+    const Vec3 v_expected = v_lost - Vec3(0.0, 0.0, 0.5 * 0.6);
+    CHECK((c.position().velocity_estimate - v_expected).norm() < 1e-9);
+    CHECK((c.position().disturbance_estimate - q3_lost).norm() < 1e-12);
+}
