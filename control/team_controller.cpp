@@ -91,7 +91,12 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
     } else {
         if (!blind_) blind_velocity_ = position_.velocity_estimate;
         blind_ = true;
-        blind_velocity_.z() -= input.open_loop_descent_acceleration * params_.position.dt;
+        // The ESO's own model (eq. 9) through the open loop: level with no
+        // horizontal force, so the disturbance estimate accelerates the team
+        // sideways; vertically the descent's acceleration.
+        const Vec3& q3 = position_.disturbance_estimate;
+        blind_velocity_ +=
+            params_.position.dt * Vec3(q3.x(), q3.y(), -input.open_loop_descent_acceleration);
         // f_d = m (g - a) z_I - m q3-hat with the last q3-hat: level, and
         // only the vertical part (no position to correct sideways).
         const double m = params_.model.mass, g = params_.position.gravity;

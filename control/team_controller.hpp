@@ -90,7 +90,9 @@ class TeamController {
     // Motion capture back after positionStep ran without it: the ESO is
     // resynchronised at the returning fix (PositionLoop::resync) with the
     // velocity the open-loop descent gave: the ESO's velocity when the fixes
-    // stopped, its vertical part changed by the descent's acceleration.
+    // stopped, integrated through the stretch with the ESO's model (eq. 9):
+    // the descent's acceleration vertically, the held disturbance estimate
+    // sideways (the open loop holds level with no horizontal force).
     //
     // Take-off: observers at the team's state, integrals cleared, the shaper
     // restarted on the next reference, the allocator's warm start forgotten.
@@ -147,8 +149,9 @@ class TeamController {
     Vec3 applied_force_sum_ = Vec3::Zero();
     int applied_force_count_ = 0;
     // Without motion capture (the open-loop branch of positionStep): how the
-    // team is taken to move, from the ESO's last velocity and the open-loop
-    // descent's acceleration, for PositionLoop::resync when the fixes return.
+    // team is taken to move, from the ESO's last velocity, its disturbance
+    // estimate and the open-loop descent's acceleration, for
+    // PositionLoop::resync when the fixes return.
     bool blind_ = false;
     Vec3 blind_velocity_ = Vec3::Zero();
 };

@@ -44,12 +44,22 @@ constexpr double kOpenLoopMargin = 3.0;        // s past the time to fall
 // about 10 cm. A floor further down only moves the step: at 1 m/s the team
 // reached a 0.5 m floor as it touched down and rose 6 cm.
 // So the reference is leashed to the team instead: never more than kLeash
-// below the measured height, its velocity -land_speed once up to speed. Stopped by
-// the ground, the position error settles at kLeash and the velocity error at
-// land_speed, both pushing down: K_p kLeash + K_d land_speed = 10.5 + 7 N on
-// the pair at 0.3 m/s, before eq. 13's integral and the ESO, which the
-// ground's push also winds down. In free descent the team lags the reference
-// by far less (about 1 cm at 0.3 m/s), so the leash is slack.
+// below the measured height, its velocity -land_speed once up to speed.
+// Stopped by the ground, the position error settles at kLeash and the
+// velocity error at land_speed, both pushing down: K_p kLeash + K_d land_speed
+// = 10.5 + 7 N on the pair at 0.3 m/s, before eq. 13's integral and the ESO,
+// which the ground's push winds down as well. In free descent the team lags
+// the reference by far less (about 1 cm at 0.3 m/s), so the leash is slack.
+// The held reference keeps its velocity on purpose: one brought to rest on
+// the leash stepped its velocity to 0 while the ESO's velocity still lagged
+// the stop, and the tuned pair rose 12 cm at 1 m/s. The leader's reference
+// shaper (Table 2's board, w = 1 1/s) follows a held position moving at
+// -land_speed on down to 3 land_speed / w past the leash (0.9 m at 0.3 m/s;
+// 0.14 m 1.4 s after it engages, by the review's model of the shaper): a
+// push of at most K_p (0.3 + 0.9) = 42 N down, which only presses a team
+// that has touched down harder onto the ground (the landed detection
+// disarms it 1.2 s after contact). The leash follows a team that rises,
+// which meets at most that pull down plus the damping.
 constexpr double kLeash = 0.3;  // m
 
 // Distance and velocity of the descent `t` seconds in: up to speed at
@@ -81,11 +91,12 @@ control::ReferenceSample FlightSupervisor::descentReference(hal::Nanoseconds now
     control::ReferenceSample ref;
     const double elapsed = base::toSeconds(now - descent_started_);
     const DescentProfile d = descentProfile(std::max(elapsed, 0.0), params_.land_speed);
-    double z = descent_start_.z() - d.fallen;
-    if (std::isfinite(measured_z)) z = std::max(z, measured_z - kLeash);
+    const double z = descent_start_.z() - d.fallen;
     ref.position = control::Vec3(descent_start_.x(), descent_start_.y(), z);
     ref.velocity.z() = d.velocity;
     ref.acceleration.z() = d.acceleration;
+    // Held on the leash the velocity stays -land_speed (see kLeash).
+    if (std::isfinite(measured_z)) ref.position.z() = std::max(z, measured_z - kLeash);
     ref.yaw = yaw;
     return ref;
 }

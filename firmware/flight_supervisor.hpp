@@ -20,7 +20,7 @@
 //     loop until landed (the timer above) once the team may be on the ground
 //     after descending blind: motion capture, lost while the descent
 //     reference still descended, is still lost when it reaches the ground
-//     (fall / land_speed), or its returning fix is within 5 cm of the ground.
+//     (the descent's time to fall), or its returning fix is within 5 cm of the ground.
 //     (Frames lost with the reference already on the ground, a glitch at the
 //     end of a landing, leave the loop's state fresh: the loop closes again.) A
 //     fix returning after such a touch-down must not fly the team again: the

@@ -1,6 +1,7 @@
 #include "firmware/leader.hpp"
 
 #include <algorithm>
+#include <limits>
 
 #include "base/rates.hpp"
 #include "firmware/leader_wire.hpp"
@@ -262,10 +263,12 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
         return;
     }
     // Errors are logged against what was asked (the controller may shape it).
-    status_.reference =
-        status_.mode == Mode::kFlying
-            ? referenceFromWire(ground_)
-            : supervisor_.descentReference(now, status_.reference.yaw, status_.position.z());
+    status_.reference = status_.mode == Mode::kFlying
+                            ? referenceFromWire(ground_)
+                            : supervisor_.descentReference(
+                                  now, status_.reference.yaw,
+                                  status_.mocap_fresh ? status_.position.z()
+                                                      : std::numeric_limits<double>::quiet_NaN());
     control::TeamPositionInput p;
     p.reference = status_.reference;
     // A descent that may have touched down open loop stays open loop (flight_supervisor.hpp).

@@ -44,6 +44,9 @@ HoverCheck checkHover(const BoardConfig& config) {
     check.min_rotor_thrust = p.bounded.min_rotor_thrust;
     check.max_rotor_thrust = p.bounded.max_rotor_thrust;
     check.weight = p.model.mass * config.team.gravity;
+    // At least one airframe's arm: a team at its CoM (one vehicle) still has
+    // its rotors' lever for a torque scale.
+    check.span = config.rotors.arm_length;
     for (int i = 0; i < config.vehicle_count; ++i)
         check.span = std::max(
             check.span, (config.team.vehicles[i].position_design - p.model.com_design).norm());

@@ -32,7 +32,7 @@ struct HoverCheck {
     double min_rotor_thrust = 0.0;                          // N, the bounds used
     double max_rotor_thrust = 0.0;
     double weight = 0.0;  // m g, N
-    double span = 0.0;    // m, the farthest vehicle from the CoM (the torque scale)
+    double span = 0.0;  // m, the farthest vehicle from the CoM, at least arm_length (torque scale)
 };
 
 // Tolerances of `feasible`: 0.1 % of the team's weight on the force part, and

@@ -194,8 +194,8 @@ const ParamSpec kParams[] = {
     {"timeouts", "land_speed", ParamShape::kScalar, "m/s", Range{0.05, 2.0, true, true}, false, 0.3,
      nullptr, ParamApply::kPositionStep, "descent speed of a landing (commanded or failsafe)",
      RL_FIELD(&c.timeouts.land_speed), ParamGuard::kDisarmed,
-     "a descent's reference is its start minus speed x elapsed time: a new speed during a landing "
-     "steps it"},
+     "a descent's reference is its start minus the distance its speed profile (0.5 m/s^2 up to "
+     "this speed) has covered: a new speed during a landing steps it"},
     {"timeouts", "shutdown_landing", ParamShape::kScalar, "s", Range{0.001, 600.0, true, true},
      false, 10.0, nullptr, ParamApply::kBoot,
      "after SIGTERM in flight: longest wait for touch-down before exiting; at most 600 s (30 m "

@@ -255,9 +255,10 @@ TEST(TeamController, RotorsOutSurviveNewWeights) {
 
 // Motion capture back after a blind stretch (the open-loop descent): the ESO
 // starts again at the returning fix, with the velocity the descent gave (the
-// last estimate, less 0.5 m/s^2 for 0.6 s = 0.3 m/s down), its disturbance
-// estimate kept. Without the resync its first step predicted 10 ms from the
-// state of a second before and folded the whole 0.3 m drift in at once.
+// last estimate, plus its disturbance estimate sideways for 1 s, less
+// 0.5 m/s^2 for 0.6 s = 0.3 m/s down), its disturbance estimate kept. Without the resync its first
+// step predicted 10 ms from the state of a second before and folded the whole 0.3 m drift in at
+// once.
 TEST(TeamController, ReturningFixesResyncTheObserverToTheFixAndTheDescent) {
     const TeamControllerParams p = pairParams(AllocatorKind::kBounded);
     TeamController c(p, rotorMatrix());
@@ -273,6 +274,7 @@ TEST(TeamController, ReturningFixesResyncTheObserverToTheFixAndTheDescent) {
     const Vec3 v_lost = c.position().velocity_estimate;
     const Vec3 q3_lost = c.position().disturbance_estimate;
     CHECK(std::abs(v_lost.x()) > 0.01);
+    CHECK(std::abs(q3_lost.x()) > 0.01);  // m/s^2: the sideways part is exercised too
     in.mocap_fresh = false;
     for (int k = 0; k < 100; ++k) {  // 1 s blind: 0.6 s at 0.5 m/s^2 down, then steady
         in.open_loop_descent_acceleration = k < 60 ? 0.5 : 0.0;
@@ -283,7 +285,9 @@ TEST(TeamController, ReturningFixesResyncTheObserverToTheFixAndTheDescent) {
     in.measured_position = Vec3(0.3, -0.25, 0.33);
     c.positionStep(in);
     CHECK((c.position().position_estimate - in.measured_position).norm() < 1e-12);
-    const Vec3 v_expected = v_lost - Vec3(0.0, 0.0, 0.5 * 0.6);
+    // eq. 9's model through 1 s of open loop: level, no horizontal force, so
+    // q3-hat's horizontal part acts for 1 s; vertically -0.5 m/s^2 for 0.6 s.
+    const Vec3 v_expected = v_lost + Vec3(q3_lost.x(), q3_lost.y(), -0.5 * 0.6);
     CHECK((c.position().velocity_estimate - v_expected).norm() < 1e-9);
     CHECK((c.position().disturbance_estimate - q3_lost).norm() < 1e-12);
 }

@@ -160,6 +160,8 @@ TEST(FlightSupervisor, DescentReferenceIsLeashedToTheMeasuredHeight) {
     const hal::Nanoseconds start = r.in.now;
     r.command(GroundCommandKind::kLand);
     // On the ground (0.05 m) 5 s in: the ramp is at -0.41 m, the leash holds it at -0.25 m.
+    // Held, its velocity is still -land_speed (bringing it to rest there
+    // stepped the velocity while the ESO still lagged: flight_supervisor.cpp).
     const control::ReferenceSample held = r.sup.descentReference(start + 5 * kSecond, 0.0, 0.05);
     DOUBLES_EQUAL(0.05 - 0.3, held.position.z(), 1e-12);
     DOUBLES_EQUAL(-kLandSpeed, held.velocity.z(), 0.0);
@@ -167,6 +169,21 @@ TEST(FlightSupervisor, DescentReferenceIsLeashedToTheMeasuredHeight) {
     const control::ReferenceSample free =
         r.sup.descentReference(start + 2 * kSecond, 0.0, 1.0 - fallenAfter(2.0) + 0.01);
     DOUBLES_EQUAL(1.0 - fallenAfter(2.0), free.position.z(), 1e-9);
+}
+
+// A fall shorter than the ramp's 0.09 m (armed 5 cm up, landing from 8 cm
+// above the ground height): the reference is down after sqrt(2 d / a) =
+// sqrt(2 x 0.03 / 0.5) = 0.35 s, still accelerating, then the 1 s hold.
+TEST(FlightSupervisor, AShortFallIsDownWithinTheRamp) {
+    Rig r;
+    r.flyAt(0.08);  // ground 0.05: a 0.03 m fall
+    r.command(GroundCommandKind::kLand);
+    const hal::Nanoseconds start = r.in.now - kSlot;
+    r.in.position.z() = 0.06;  // at rest, within 5 cm
+    while (r.sup.mode() == Mode::kLanding && r.in.now - start < 10 * kSecond) r.step();
+    CHECK(r.sup.mode() == Mode::kDisarmed);
+    DOUBLES_EQUAL(std::sqrt(2 * 0.03 / kDescentAcceleration) + 1.0,
+                  base::toSeconds(r.in.now - kSlot - start), 0.015);
 }
 
 TEST(FlightSupervisor, LandedAfterOneSecondLowAndSlowThenDisarmed) {

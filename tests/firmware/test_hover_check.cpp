@@ -109,3 +109,18 @@ TEST(HoverCheck, ASetUpTheAllocatorCannotSolveIsNotCalledFeasible) {
     CHECK_FALSE(h.feasible);
     CHECK(hoverProblem(h).find("cannot tell whether the team can hover") != std::string::npos);
 }
+
+// One vehicle at the team's CoM: no lever but its own arms. The torque
+// tolerance still has a scale (arm_length), so round-off is not a shortfall.
+TEST(HoverCheck, OneVehicleAtTheCentreHovers) {
+    std::string text = test::kValidBoard;
+    text = text.substr(0, text.rfind("[[vehicle]]"));
+    const auto at = text.find("position = [0.022, 0.56, -0.001]");
+    text.replace(at, 32, "position = [0.0, 0.0, 0.0]");
+    const auto att = text.find("attitude = [-0.102, 0.0, 0.0]");
+    text.replace(att, 29, "attitude = [0.0, 0.0, 0.0]");
+    const BoardConfig c = parseBoardConfig(text, "single.toml");
+    CHECK_EQUAL(1, c.vehicle_count);
+    const HoverCheck h = checkHover(c);
+    CHECK_TEXT(h.feasible, hoverProblem(h).c_str());
+}
