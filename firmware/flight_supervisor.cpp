@@ -33,8 +33,8 @@ constexpr hal::Nanoseconds kLandedHold = 1'000'000'000;  // 1 s
 // closed loop (the reference) and open loop alike. A reference whose velocity
 // stepped from 0 to -land_speed took K_d land_speed off f_d at once: 23 N of
 // the pair's 26 N at 1 m/s, and the tuned pair rolled to 0.7 rad and fell.
-constexpr double kOpenLoopAcceleration = 0.5;  // m/s^2 down
-constexpr double kOpenLoopMargin = 3.0;        // s past the time to fall
+constexpr double kDescentAcceleration = 0.5;  // m/s^2 down
+constexpr double kOpenLoopMargin = 3.0;       // s past the time to fall
 // The descent reference never stops: it goes on down at land_speed, through
 // the ground height, until landed (PX4's land mode descends until it detects
 // the ground, for the same reason). A reference that stopped at the ground
@@ -63,19 +63,19 @@ constexpr double kOpenLoopMargin = 3.0;        // s past the time to fall
 constexpr double kLeash = 0.3;  // m
 
 // Distance and velocity of the descent `t` seconds in: up to speed at
-// kOpenLoopAcceleration, then at speed.
+// kDescentAcceleration, then at speed.
 struct DescentProfile {
     double fallen = 0.0, velocity = 0.0, acceleration = 0.0;
 };
 DescentProfile descentProfile(double t, double speed) noexcept {
-    const double a = kOpenLoopAcceleration, ramp = speed / a;
+    const double a = kDescentAcceleration, ramp = speed / a;
     if (t < ramp) return {0.5 * a * t * t, -a * t, -a};
     return {speed * t - 0.5 * speed * ramp, -speed, 0.0};
 }
 
 // When the descent has fallen `fall` metres (the inverse of descentProfile).
 double timeToFall(double fall, double speed) noexcept {
-    const double a = kOpenLoopAcceleration, ramp_fall = 0.5 * speed * speed / a;
+    const double a = kDescentAcceleration, ramp_fall = 0.5 * speed * speed / a;
     if (fall <= ramp_fall) return std::sqrt(2.0 * std::max(fall, 0.0) / a);
     return fall / speed + 0.5 * speed / a;
 }
@@ -102,8 +102,10 @@ control::ReferenceSample FlightSupervisor::descentReference(hal::Nanoseconds now
 }
 
 double FlightSupervisor::openLoopDescentAcceleration(hal::Nanoseconds now) const noexcept {
+    // The same ramp as the closed-loop reference's (descentProfile), as a
+    // downward acceleration.
     const double elapsed = base::toSeconds(now - descent_started_);
-    return elapsed < params_.land_speed / kOpenLoopAcceleration ? kOpenLoopAcceleration : 0.0;
+    return -descentProfile(std::max(elapsed, 0.0), params_.land_speed).acceleration;
 }
 
 void FlightSupervisor::step(const SupervisorInput& in) noexcept {
