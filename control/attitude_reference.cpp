@@ -75,7 +75,8 @@ AttitudeSetpoint level(double yaw, double yaw_rate, double yaw_acceleration) {
 
 bool attitudeReferenceParamsValid(const AttitudeReferenceParams& p) noexcept {
     return std::isfinite(p.max_tilt) && p.max_tilt > 0.0 && p.max_tilt < 0.5 * M_PI &&
-           std::isfinite(p.min_force) && p.min_force > 0.0;
+           std::isfinite(p.min_force) && p.min_force > 0.0 && p.tilt_trim_rate >= 0.0 &&
+           p.tilt_trim_rate <= kMaxTiltTrimRate;
 }
 
 AttitudeSetpoint attitudeSetpoint(const AttitudeReferenceParams& p,

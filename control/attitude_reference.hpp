@@ -45,9 +45,18 @@
 
 namespace rigidlift::control {
 
+// Fastest tilt trim, 1/s: an integral around the attitude loop, kept below
+// the slowest attitude root of the boards (Table 2's pitch, -6.6 1/s).
+inline constexpr double kMaxTiltTrimRate = 5.0;
+
 struct AttitudeReferenceParams {
     double max_tilt = 0.0;   // rad, in (0, pi/2): bound on the angle between R_d z and world z
     double min_force = 0.0;  // N, > 0: below this f_d has no usable direction
+    // Tilt trim (not in the paper; TeamController, docs/robustness.md cause
+    // 7): the rate, 1/s, in [0, 5], at which the body-lateral force the team
+    // could not make is turned into a tilt of R_d. 0: no trim grows (the
+    // paper's R_d from take-off on; set in flight, the trim there is held).
+    double tilt_trim_rate = 0.0;
 };
 
 bool attitudeReferenceParamsValid(const AttitudeReferenceParams& params) noexcept;

@@ -19,7 +19,12 @@ TeamController::TeamController(const TeamControllerParams& params, const Mat4& r
       position_loop_(params.position),
       attitude_loop_(params.attitude),
       bounded_(params.model.effectiveness, params.weights, params.allocation, rotor_effectiveness,
-               params.bounded) {}
+               params.bounded),
+      trim_axes_(tiltTrimAxes(params.allocation)) {}
+
+unsigned tiltTrimAxes(const Allocation& allocation) noexcept {
+    return ~directForceAxes(allocation) & 0b011u;
+}
 
 TeamControllerGains::TeamControllerGains(const TeamControllerParams& params,
                                          const Mat4& rotor_effectiveness)
@@ -31,7 +36,8 @@ TeamControllerGains::TeamControllerGains(const TeamControllerParams& params,
       weights(params.weights),
       allocation(params.allocation),
       bounded_allocator(params.model.effectiveness, params.weights, params.allocation,
-                        rotor_effectiveness, params.bounded) {}
+                        rotor_effectiveness, params.bounded),
+      trim_axes(tiltTrimAxes(params.allocation)) {}
 
 void TeamController::setGains(const TeamControllerGains& gains) noexcept {
     params_.position = gains.position.params;
@@ -47,6 +53,7 @@ void TeamController::setGains(const TeamControllerGains& gains) noexcept {
         const RotorsOut out = bounded_.rotorsOut();
         bounded_ = gains.bounded_allocator;  // a copy: everything was computed off this thread
         bounded_.setRotorsOut(out);          // the health of the rotors is not a gain
+        trim_axes_ = gains.trim_axes;
     }
     bounded_.setParams(gains.bounded);
     shaper_.setParams(gains.shaper);
@@ -60,6 +67,38 @@ void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_v
     shaper_reset_ = true;
     applied_force_sum_.setZero();
     applied_force_count_ = 0;
+    deficit_sum_.setZero();
+    deficit_count_ = 0;
+    trim_.setZero();
+    trim_rotation_.setIdentity();
+}
+
+void TeamController::updateTrim() noexcept {
+    Vec3 deficit = deficit_count_ > 0 ? Vec3(deficit_sum_ / deficit_count_) : Vec3::Zero();
+    // Only the body-lateral axes no pure force reaches (body x on the paper's
+    // pair): where there is a force channel the deficit is a saturation, and
+    // trimming it adds lag to the tilt path the channel's loop falls back on
+    // (docs/robustness.md, cause 6).
+    for (int axis = 0; axis < 2; ++axis) {
+        if (!(trim_axes_ & (1u << axis))) deficit(axis) = 0.0;
+    }
+    deficit_sum_.setZero();
+    deficit_count_ = 0;
+    const double rate = params_.reference.tilt_trim_rate;
+    const double f = position_.force.norm();
+    if (!(rate > 0.0) || !(f > params_.reference.min_force) || !deficit.allFinite()) return;
+    // At the tilt limit (or with no usable f_d) R_d cannot lie along f_d by
+    // design, and the deficit that leaves is not a held attitude error: the
+    // trim holds, so that it never takes R_d past max_tilt's intent.
+    if (setpoint_.tilt_limited || setpoint_.degenerate || setpoint_.fault) return;
+    // A body-x force F is a tilt of the thrust axis about body y by F / |f|;
+    // a body-y force one about body x by -F / |f| (R_y(a) e3 = (sin a, 0, cos a)).
+    const Vec3 rho(-deficit.y() / f, deficit.x() / f, 0.0);
+    trim_ += params_.position.dt * rate * rho;
+    const double n = trim_.norm();
+    if (n > kMaxTiltTrim) trim_ *= kMaxTiltTrim / n;
+    const double a = trim_.norm();
+    trim_rotation_ = a > 0.0 ? Mat3(Eigen::AngleAxisd(a, trim_ / a)) : Mat3::Identity();
 }
 
 void TeamController::positionStep(const TeamPositionInput& input) noexcept {
@@ -73,7 +112,11 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
     applied_force_count_ = 0;
 
     if (input.mocap_fresh) {
-        if (blind_) position_loop_.resync(input.measured_position, blind_velocity_);
+        if (blind_) {
+            position_loop_.resync(input.measured_position, blind_velocity_);
+            deficit_sum_.setZero();  // recorded before the fixes came back
+            deficit_count_ = 0;
+        }
         blind_ = false;
         PositionLoopInput in;
         in.measured_position = input.measured_position;
@@ -88,7 +131,10 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
             in.applied_force_valid = true;
         }
         position_ = position_loop_.step(in);
+        updateTrim();
     } else {
+        deficit_sum_.setZero();  // held: nothing to learn from an open loop
+        deficit_count_ = 0;
         if (!blind_) blind_velocity_ = position_.velocity_estimate;
         blind_ = true;
         // The ESO's own model (eq. 9) through the open loop: level with no
@@ -120,6 +166,8 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
 void TeamController::holdLevel(double yaw) noexcept {
     applied_force_sum_.setZero();  // on the ground: nothing for the ESO to predict with
     applied_force_count_ = 0;
+    deficit_sum_.setZero();
+    deficit_count_ = 0;
     setpoint_ = AttitudeSetpoint{};
     setpoint_.rotation = rotationFromRollPitchYaw(0, 0, yaw);
 }
@@ -128,14 +176,16 @@ void TeamController::attitudeStep(const Mat3& rotation, const Vec3& angular_velo
     AttitudeLoopInput in;
     in.rotation = rotation;
     in.angular_velocity = angular_velocity;
-    in.rotation_desired = setpoint_.rotation;
-    in.angular_velocity_desired = setpoint_.angular_velocity;
-    in.angular_acceleration_desired = setpoint_.angular_acceleration;
+    // R_d trimmed in its own frame; Omega_d and its rate in the trimmed frame.
+    in.rotation_desired = setpoint_.rotation * trim_rotation_;
+    in.angular_velocity_desired = trim_rotation_.transpose() * setpoint_.angular_velocity;
+    in.angular_acceleration_desired = trim_rotation_.transpose() * setpoint_.angular_acceleration;
     in.applied_torque = applied_torque_;
     attitude_ = attitude_loop_.step(in);  // eq. 19
     // Section 3.2: f = R^T f_d; eq. 27: u = K [f; tau].
     wrench_.head<3>() = bodyForce(rotation, position_.force);
     wrench_.tail<3>() = attitude_.torque;
+    demanded_body_force_ = wrench_.head<3>();
     if (params_.allocator == AllocatorKind::kBounded) {
         const BoundedAllocationOutput& a = bounded_.allocate(wrench_);
         u_ = a.u;
@@ -157,6 +207,8 @@ void TeamController::groundStep(bool armed, const Vec4& idle_input) noexcept {
 void TeamController::recordApplied(const InputVector& applied, const Mat3& rotation) noexcept {
     const Wrench produced = params_.model.effectiveness * applied;
     applied_torque_ = produced.tail<3>();
+    deficit_sum_ += demanded_body_force_ - produced.head<3>();
+    ++deficit_count_;
     applied_force_world_ = rotation * produced.head<3>();
     applied_force_sum_ += applied_force_world_;
     ++applied_force_count_;

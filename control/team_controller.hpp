@@ -30,6 +30,11 @@ namespace rigidlift::control {
 // system-level allocator that knows the rotor bounds (bounded_allocation.hpp).
 enum class AllocatorKind : std::uint8_t { kPaper, kBounded };
 
+// Largest tilt trim (AttitudeReferenceParams::tilt_trim_rate), rad: a CoM
+// 3 cm off on the paper's pair (3.4 mrad per mm held by Table 2's k_R);
+// beyond it the board file's CoM is wrong, and no trim should hide that.
+inline constexpr double kMaxTiltTrim = 0.1;
+
 struct TeamControllerParams {
     TeamModel model;
     Allocation allocation;                      // eq. 27's K
@@ -57,6 +62,7 @@ struct TeamControllerGains {
     InputVector weights = InputVector::Ones();
     Allocation allocation;
     BoundedAllocator bounded_allocator;
+    unsigned trim_axes = 0;  // tiltTrimAxes(allocation)
 
     TeamControllerGains() = default;
     // `rotor_effectiveness`: one airframe's mixer matrix, as for TeamController.
@@ -72,6 +78,11 @@ struct TeamPositionInput {
     // last disturbance estimate frozen, at this downward acceleration, m/s^2.
     double open_loop_descent_acceleration = 0.0;
 };
+
+// The body axes the tilt trim acts on (bit 0 x, bit 1 y): the lateral ones no
+// pure force reaches (directForceAxes). A rotor out changes what the bounded
+// allocator reaches, not this: its deficit is then a saturation, left alone.
+unsigned tiltTrimAxes(const Allocation& allocation) noexcept;
 
 // PositionReference (eq. 13's r_d and its derivatives) from a reference sample.
 PositionReference positionReference(const ReferenceSample& sample) noexcept;
@@ -119,7 +130,13 @@ class TeamController {
     void recordApplied(const InputVector& applied, const Mat3& rotation) noexcept;
 
     const PositionLoopOutput& position() const noexcept { return position_; }
+    // eq. 15's R_d and rates, before the tilt trim.
     const AttitudeSetpoint& setpoint() const noexcept { return setpoint_; }
+    // The tilt trim, a rotation vector in R_d's frame (z = 0), rad; the
+    // attitude loop tracks R_d exp(trim^x).
+    const Vec3& tiltTrim() const noexcept { return trim_; }
+    // The attitude the loop tracks: R_d exp(trim^x).
+    Mat3 trackedRotation() const noexcept { return setpoint_.rotation * trim_rotation_; }
     const AttitudeLoopOutput& attitude() const noexcept { return attitude_; }
     const Wrench& wrench() const noexcept { return wrench_; }
     const InputVector& u() const noexcept { return u_; }
@@ -154,6 +171,18 @@ class TeamController {
     // PositionLoop::resync when the fixes return.
     bool blind_ = false;
     Vec3 blind_velocity_ = Vec3::Zero();
+    // Tilt trim (AttitudeReferenceParams::tilt_trim_rate): a rotation of R_d
+    // about its own x and y axes, integrated from the body-lateral force the
+    // allocation could not deliver (demand f = R^T f_d minus what the team
+    // produced), so that a steady attitude error (a CoM offset held by e_R)
+    // is flown as tilt instead of as lateral force the team does not have.
+    Vec3 demanded_body_force_ = Vec3::Zero();
+    Vec3 deficit_sum_ = Vec3::Zero();
+    int deficit_count_ = 0;
+    unsigned trim_axes_ = 0;  // bit k: body axis k (x, y) is trimmed
+    Vec3 trim_ = Vec3::Zero();
+    Mat3 trim_rotation_ = Mat3::Identity();
+    void updateTrim() noexcept;
 };
 
 }  // namespace rigidlift::control

@@ -160,6 +160,9 @@ class LeaderCore {
     const control::AttitudeSetpoint& attitudeSetpoint() const noexcept {
         return controller_.setpoint();
     }
+    // R_d as the attitude loop tracks it: eq. 15's with the tilt trim.
+    control::Mat3 trackedAttitude() const noexcept { return controller_.trackedRotation(); }
+    const control::Vec3& tiltTrim() const noexcept { return controller_.tiltTrim(); }
     // The latest motion capture and reference from the ground station.
     const link::GroundToLeader& groundData() const noexcept { return ground_; }
     const link::LinkReceiver& groundReceiver() const noexcept { return ground_rx_; }

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "control/attitude_reference.hpp"
 #include "firmware/config/board_config.hpp"
 
 namespace rigidlift::firmware {
@@ -136,6 +137,16 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.gains.reference_bandwidth), ParamGuard::kDisarmed,
      "the shaper holds the reference transient at the old rate: a new one in flight steps the "
      "reference"},
+    {"control", "tilt_trim_rate", ParamShape::kScalar, "1/s",
+     Range{0.0, control::kMaxTiltTrimRate, true, true}, false, 0.0, nullptr,
+     ParamApply::kPositionStep,
+     "tilt trim: the body-lateral force the allocation could not deliver (f = R^T f_d minus what "
+     "the team made) is integrated at this rate into a tilt of R_d (at most 0.1 rad), so a "
+     "steady attitude error, such as a CoM offset held by e_R, is flown as tilt; only body axes "
+     "no pure force reaches (body x on the paper's pair); 0 = off, the paper's R_d (eq. 15); set "
+     "to 0 in flight it holds the trim it has until the next take-off. At most 5: an integral "
+     "around the attitude loop, below Table 2's slowest pitch root (6.6 1/s)",
+     RL_FIELD(&c.gains.tilt_trim_rate), ParamGuard::kAnytime, nullptr},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr,
      ParamApply::kBoot, "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length),

@@ -44,6 +44,7 @@ control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config
     s.position.predict_with_applied_force = g.eso_applied_force > 0.5;
 
     s.reference.max_tilt = g.max_tilt;
+    s.reference.tilt_trim_rate = g.tilt_trim_rate;
     // Below 5 % of the team's weight f_d has no usable direction (eq. 15 divides by it).
     s.reference.min_force = 0.05 * s.model.mass * config.team.gravity;
 

@@ -43,6 +43,7 @@ FlightRecord leaderFlightRecord(const LeaderCore& leader, const BoardConfig& con
     r.attitude_disturbance = leader.attitudeLoop().disturbance_estimate;
     r.gyro_bias = leader.estimate().gyro_bias;
     r.lane = static_cast<int>(s.lane);
+    r.tilt_trim = leader.tiltTrim();
     return r;
 }
 
@@ -56,8 +57,9 @@ std::vector<std::string> flightLogColumns(const BoardConfig& config, bool timing
         const std::string k = std::to_string(config.vehicles[i].id);
         for (const char* c : {"f_", "tx_", "ty_", "tz_", "sat_"}) columns.push_back(c + k);
     }
-    for (const char* c : {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix",
-                          "iy", "iz", "d2x", "d2y", "d2z", "biasx", "biasy", "biasz", "lane"}) {
+    for (const char* c :
+         {"est_roll", "est_pitch", "est_yaw", "failures", "q3x", "q3y", "q3z", "ix", "iy", "iz",
+          "d2x", "d2y", "d2z", "biasx", "biasy", "biasz", "lane", "trimx", "trimy"}) {
         columns.emplace_back(c);
     }
     if (timing_columns) {
@@ -95,6 +97,9 @@ void writeFlightRow(CsvWriter& log, const FlightRecord& r, bool timing_columns) 
     vec(log, r.attitude_disturbance);
     vec(log, r.gyro_bias);
     log.integer(r.lane);
+    // The tilt trim about R_d's x and y (docs/robustness.md cause 7).
+    log.number(r.tilt_trim.x());
+    log.number(r.tilt_trim.y());
     if (timing_columns) {
         log.integer(r.clock);
         log.number(base::toMicroseconds(r.lateness_max));
@@ -107,14 +112,15 @@ void writeFlightRow(CsvWriter& log, const FlightRecord& r, bool timing_columns) 
 AttitudeRecord leaderAttitudeRecord(const LeaderCore& leader, hal::Nanoseconds now,
                                     hal::Nanoseconds boot) noexcept {
     const LeaderStatus& s = leader.status();
-    const control::AttitudeSetpoint& sp = leader.attitudeSetpoint();
     const control::AttitudeLoopOutput& a = leader.attitudeLoop();
     AttitudeRecord r;
     r.clock = now;
     r.t = hal::toSeconds(now - boot);
     r.mode = s.mode;
     r.attitude = control::rollPitchYawFromRotation(s.rotation);
-    r.desired = control::Vec3(sp.roll, sp.pitch, sp.yaw);
+    // What the loop tracks (eq. 15's R_d with the tilt trim), so that theta
+    // is the angle between these and the attitude.
+    r.desired = control::rollPitchYawFromRotation(leader.trackedAttitude());
     r.angular_velocity = leader.estimate().angular_velocity;
     r.rate_error = a.rate_error;
     r.torque = s.wrench.tail<3>();

@@ -41,6 +41,7 @@ struct FlightRecord {
     control::Vec3 attitude_disturbance = control::Vec3::Zero();  // d2-hat (eq. 16)
     control::Vec3 gyro_bias = control::Vec3::Zero();             // of the lane in use
     int lane = 0;  // the attitude lane in use: 0 the leader's IMU, 1 the standby (follower's)
+    control::Vec3 tilt_trim = control::Vec3::Zero();  // TeamController::tiltTrim(), rad
     // The board runtime's timing since the previous row.
     hal::Nanoseconds lateness_max = 0;  // worst wake-up lateness
     std::uint64_t deadline_misses = 0;  // since boot
@@ -63,8 +64,8 @@ struct AttitudeRecord {
     hal::Nanoseconds clock = 0;
     double t = 0.0;
     Mode mode = Mode::kDisarmed;
-    control::Vec3 attitude = control::Vec3::Zero();          // estimated roll pitch yaw
-    control::Vec3 desired = control::Vec3::Zero();           // phi_d theta_d psi_d (eq. 15)
+    control::Vec3 attitude = control::Vec3::Zero();  // estimated roll pitch yaw
+    control::Vec3 desired = control::Vec3::Zero();   // tracked R_d (eq. 15 with the tilt trim)
     control::Vec3 angular_velocity = control::Vec3::Zero();  // Omega
     control::Vec3 rate_error = control::Vec3::Zero();        // E_Omega
     control::Vec3 torque = control::Vec3::Zero();            // tau (eq. 19)

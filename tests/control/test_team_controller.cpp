@@ -291,3 +291,156 @@ TEST(TeamController, ReturningFixesResyncTheObserverToTheFixAndTheDescent) {
     CHECK((c.position().velocity_estimate - v_expected).norm() < 1e-9);
     CHECK((c.position().disturbance_estimate - q3_lost).norm() < 1e-12);
 }
+
+namespace {
+
+// Hovers on its reference (yaw `yaw`) for `seconds` with the attitude set by
+// `attitude(c)` each tick (as a torque the loop holds by attitude error would
+// hold it), the team producing what the allocation asked for; returns the trim.
+template <typename Attitude>
+Vec3 trimWhileHolding(TeamController& c, double yaw, double seconds, Attitude attitude) {
+    const Vec3 r(0, 0, 0.6);
+    c.resetForTakeoff(r, Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(r, yaw);
+    in.mocap_fresh = true;
+    in.measured_position = r;
+    const int steps = static_cast<int>(std::lround(seconds / 0.01));
+    for (int k = 0; k < steps; ++k) {
+        c.positionStep(in);
+        for (int j = 0; j < 10; ++j) {
+            const Mat3 R = attitude(c);
+            c.attitudeStep(R, Vec3::Zero());
+            c.recordApplied(c.u(), R);
+        }
+    }
+    return c.tiltTrim();
+}
+
+Vec3 trimAfterHoldingAttitude(TeamController& c, const Mat3& R, double seconds) {
+    return trimWhileHolding(c, 0.0, seconds, [&](const TeamController&) { return R; });
+}
+
+TeamControllerParams trimmedPair(double rate) {
+    TeamControllerParams p = pairParams(AllocatorKind::kBounded);
+    p.reference.tilt_trim_rate = rate;
+    return p;
+}
+
+}  // namespace
+
+TEST(TeamController, TiltTrimTurnsTheUnreachableBodyXForceIntoPitch) {
+    // The pair cannot push along body x (Section 4). Pitched by alpha with
+    // f_d = m g z_I (no error, no disturbance), f = R^T f_d asks for
+    // -|f_d| sin(alpha) along body x and gets none, so each 100 Hz step adds
+    // k dt rho_y with rho_y = deficit_x / |f_d| = -sin(alpha); the first step
+    // after take-off has no deficit recorded yet. After T seconds the trim is
+    // -k (T - dt) sin(alpha) about y, to round-off: it tilts R_d the way that
+    // brings the thrust axis back along f_d.
+    TeamController c(trimmedPair(1.0), rotorMatrix());
+    const double alpha = 0.01, T = 1.0, dt = 0.01;
+    const Vec3 trim = trimAfterHoldingAttitude(c, rotationFromRollPitchYaw(0, alpha, 0), T);
+    const double want = -1.0 * (T - dt) * std::sin(alpha);
+    DOUBLES_EQUAL(want, trim.y(), 1e-9 * std::abs(want));
+    DOUBLES_EQUAL(0.0, trim.x(), 0.0);
+    DOUBLES_EQUAL(0.0, trim.z(), 0.0);
+    // The attitude loop tracks the trimmed R_d: at R = R_d exp(trim^x) its
+    // e_R (eq. 19) is zero.
+    const Mat3 tracked = c.setpoint().rotation * Mat3(Eigen::AngleAxisd(trim.y(), Vec3::UnitY()));
+    CHECK((c.trackedRotation() - tracked).norm() < 1e-12);
+    c.attitudeStep(tracked, Vec3::Zero());
+    CHECK(c.attitude().rotation_error.norm() < 1e-12);
+}
+
+TEST(TeamController, TiltTrimSettlesWhereTheThrustAxisLiesAlongTheForce) {
+    // The closed loop: the attitude loop holds the body theta_e off what it
+    // tracks (a CoM torque against k_R), R = R_d exp(trim^x) R_y(theta_e), so
+    // the deficit is -|f_d| sin(trim_y + theta_e) and the trim follows
+    // trim <- trim - k dt sin(trim + theta_e): it settles at -theta_e, where
+    // R's thrust axis is f_d's and nothing is asked of body x.
+    const double k = 1.0, dt = 0.01, theta_e = 0.018, T = 6.0;
+    TeamController c(trimmedPair(k), rotorMatrix());
+    const Vec3 trim = trimWhileHolding(c, 0.0, T, [&](const TeamController& tc) {
+        return Mat3(tc.trackedRotation() * rotationFromRollPitchYaw(0, theta_e, 0));
+    });
+    double want = 0.0;
+    for (int n = 1; n < static_cast<int>(std::lround(T / dt)); ++n) {
+        want -= k * dt * std::sin(want + theta_e);
+    }
+    DOUBLES_EQUAL(want, trim.y(), 1e-9);
+    // Six time constants: within e^-6 of the equilibrium, 0.25 % of theta_e.
+    DOUBLES_EQUAL(-theta_e, trim.y(), 0.0025 * theta_e);
+}
+
+TEST(TeamController, TiltTrimIsInTheDesiredFrameSoItTurnsWithYaw) {
+    // A CoM offset is fixed in the body: at yaw 1 rad the same body pitch
+    // gives the same trim about R_d's own y, and the tracked attitude is
+    // Rz(1) Ry(trim), not Ry(trim) Rz(1).
+    TeamController c(trimmedPair(1.0), rotorMatrix());
+    const double alpha = 0.01, yaw = 1.0;
+    const Mat3 R = rotationFromRollPitchYaw(0, alpha, yaw);
+    const Vec3 trim = trimWhileHolding(c, yaw, 1.0, [&](const TeamController&) { return R; });
+    const double want = -0.99 * std::sin(alpha);
+    DOUBLES_EQUAL(want, trim.y(), 1e-6 * std::abs(want));
+    CHECK(std::abs(trim.x()) < 1e-9);
+    const Mat3 tracked =
+        rotationFromRollPitchYaw(0, 0, yaw) * Mat3(Eigen::AngleAxisd(trim.y(), Vec3::UnitY()));
+    CHECK((c.trackedRotation() - tracked).norm() < 1e-9);
+}
+
+TEST(TeamController, TiltTrimLeavesTheReachableBodyYToItsForceChannel) {
+    // The pair's body-y force is reachable (the rolled vehicles): a roll is
+    // the force channel's to fill, and its saturation is left to the
+    // allocator's priority (docs/robustness.md, cause 6), so no roll trim.
+    // 0.02 rad of roll asks 0.53 N of body y, beyond the pair's 0.27 N, so
+    // the deficit is there (the allocation is saturated) and is not trimmed.
+    TeamController c(trimmedPair(1.0), rotorMatrix());
+    const Vec3 trim = trimAfterHoldingAttitude(c, rotationFromRollPitchYaw(0.02, 0, 0), 1.0);
+    CHECK(c.allocationSaturated());
+    CHECK(std::abs(c.wrench()(1) - (c.params().model.effectiveness * c.u())(1)) > 0.1);
+    CHECK(trim == Vec3::Zero());
+    CHECK_EQUAL(0b01u, tiltTrimAxes(c.params().allocation));
+}
+
+TEST(TeamController, TiltTrimHoldsAtTheTiltLimit) {
+    // f_d beyond max_tilt: R_d is clamped and cannot lie along f_d, so the
+    // deficit it leaves is by design and the trim does not grow (it would
+    // take R_d past max_tilt).
+    TeamControllerParams p = trimmedPair(1.0);
+    p.reference.max_tilt = 0.05;
+    TeamController c(p, rotorMatrix());
+    const Vec3 r(0, 0, 0.6);
+    c.resetForTakeoff(r, Vec3::Zero());
+    TeamPositionInput in;
+    in.reference = hoverAt(Vec3(2.0, 0, 0.6), 0.0);  // 2 m off: f_dx = 13.8 N, 0.5 rad
+    in.mocap_fresh = true;
+    in.measured_position = r;
+    for (int k = 0; k < 50; ++k) {
+        c.positionStep(in);
+        CHECK(c.setpoint().tilt_limited);
+        for (int j = 0; j < 10; ++j) {
+            const Mat3 R = c.trackedRotation();
+            c.attitudeStep(R, Vec3::Zero());
+            c.recordApplied(c.u(), R);
+        }
+    }
+    CHECK(c.tiltTrim() == Vec3::Zero());
+}
+
+TEST(TeamController, TiltTrimIsBoundedClearedAtTakeoffAndOffByDefault) {
+    TeamController c(trimmedPair(1.0), rotorMatrix());
+    // 0.2 rad for 1 s would integrate to 0.2 rad: held at the bound.
+    const Vec3 trim = trimAfterHoldingAttitude(c, rotationFromRollPitchYaw(0, 0.2, 0), 1.0);
+    DOUBLES_EQUAL(kMaxTiltTrim, trim.norm(), 1e-12);
+    // Take-off clears the trim and the rotation it was flown with: at R = R_d
+    // e_R is zero again.
+    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+    CHECK(c.tiltTrim() == Vec3::Zero());
+    CHECK((c.trackedRotation() - c.setpoint().rotation).norm() == 0.0);
+    c.attitudeStep(c.setpoint().rotation, Vec3::Zero());
+    CHECK(c.attitude().rotation_error.norm() < 1e-12);
+    // Rate 0 (the paper's R_d): nothing integrates.
+    TeamController paper(pairParams(AllocatorKind::kBounded), rotorMatrix());
+    CHECK(trimAfterHoldingAttitude(paper, rotationFromRollPitchYaw(0, 0.05, 0), 1.0) ==
+          Vec3::Zero());
+}

@@ -272,9 +272,9 @@ TEST(ConsoleCommands, ListGetHelpStatusSaveLog) {
     const std::string l = console.execute("list control.k");
     CHECK_TEXT(startsWith(l, "OK 5 parameters"), l.c_str());  // kp ki kd k_r k_omega
     CHECK(contains(l, "control.k_r = 3.9 N m/rad  (in (0, 1e+300]; next tick)"));
-    // 34 team-wide rows (control.attitude_axis_scale is the 34th) and the weights of the pair's 2
+    // 35 team-wide rows (control.tilt_trim_rate made it 35) and the weights of the pair's 2
     // vehicles.
-    CHECK(startsWith(console.execute("list"), "OK 36 parameters"));
+    CHECK(startsWith(console.execute("list"), "OK 37 parameters"));
     CHECK(startsWith(console.execute("help"), "OK commands"));
     CHECK(startsWith(console.execute("status"), "OK status\nmode disarmed"));
     CHECK(startsWith(console.execute("set control.kp 8 5.56 35"), "OK"));
