@@ -42,14 +42,21 @@ bool symmetricPositiveDefinite(const Mat3& j) {
 }  // namespace
 
 AttitudeLoopGains::AttitudeLoopGains(const AttitudeLoopParams& p) : params(p) {
-    const double g = params.gamma, h = params.dt;
+    const double h = params.dt;
+    const auto rate = [](double g) { return std::isfinite(g) && g >= 0.0; };
     valid = symmetricPositiveDefinite(params.inertia) && std::isfinite(params.k_r) &&
             params.k_r >= 0.0 && std::isfinite(params.k_omega) && params.k_omega >= 0.0 &&
             params.axis_scale.allFinite() && (params.axis_scale.array() > 0.0).all() &&
-            std::isfinite(g) && g >= 0.0 && std::isfinite(h) && h > 0.0;
+            rate(params.gamma) && rate(params.takeoff_gamma) && rate(params.takeoff_time) &&
+            params.takeoff_time <= kMaxTakeoffObserverTime && std::isfinite(h) && h > 0.0;
     if (!valid) return;
     inertia_inverse = params.inertia.inverse();
+    observer = observerDiscretisation(params.gamma, h);
+    takeoff_observer = observerDiscretisation(params.takeoff_gamma, h);
+    takeoff_ticks = params.takeoff_gamma > 0.0 ? std::lround(params.takeoff_time / h) : 0;
+}
 
+ObserverDiscretisation observerDiscretisation(double g, double h) noexcept {
     // Discretisation of eq. 16. Per axis (Gamma is a scalar, so the axes
     // decouple once the model term is a known input), with x = [Omega-hat; d2-hat]:
     //   x-dot = F x + [2 Gamma; Gamma^2] Omega + [1; 0] a,
@@ -66,15 +73,17 @@ AttitudeLoopGains::AttitudeLoopGains(const AttitudeLoopParams& p) : params(p) {
     // the period biases Omega-hat by half a step of motion but leaves d2-hat
     // unbiased for a constant disturbance (the steady-state of the error
     // equation under a ramp is [s dt / 2; 0]), and uses no stale data.
+    ObserverDiscretisation d;
     const double u = g * h, e = std::exp(-u);
-    phi[0][0] = e * (1.0 - u);
-    phi[0][1] = e * h;
-    phi[1][0] = -e * g * u;
-    phi[1][1] = e * (1.0 + u);
-    psi_omega[0] = -std::expm1(-u) + u * e;  // 1 - Phi_00, without cancellation
-    psi_omega[1] = e * g * u;                // -Phi_10
-    psi_a[0] = h * (phi1(u) - u * phi2(u));
-    psi_a[1] = -u * u * phi2(u);
+    d.phi[0][0] = e * (1.0 - u);
+    d.phi[0][1] = e * h;
+    d.phi[1][0] = -e * g * u;
+    d.phi[1][1] = e * (1.0 + u);
+    d.psi_omega[0] = -std::expm1(-u) + u * e;  // 1 - Phi_00, without cancellation
+    d.psi_omega[1] = e * g * u;                // -Phi_10
+    d.psi_a[0] = h * (phi1(u) - u * phi2(u));
+    d.psi_a[1] = -u * u * phi2(u);
+    return d;
 }
 
 AttitudeLoop::AttitudeLoop(const AttitudeLoopParams& params) : gains_(params) {}
@@ -82,6 +91,7 @@ AttitudeLoop::AttitudeLoop(const AttitudeLoopParams& params) : gains_(params) {}
 void AttitudeLoop::reset(const Vec3& angular_velocity) noexcept {
     omega_hat_ = angular_velocity.allFinite() ? angular_velocity : Vec3::Zero();
     d2_hat_.setZero();
+    takeoff_ticks_left_ = gains_.takeoff_ticks;
     last_ = AttitudeLoopOutput{};
 }
 
@@ -99,12 +109,16 @@ AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
     // its update law: a misprint, eq. 17 is its error dynamics). Updated first,
     // so that the controller uses d2-hat at t_k.
     Vec3 omega_hat = omega_hat_, d2_hat = d2_hat_;
+    // The take-off observer for its window after reset(), then eq. 16's Gamma
+    // from the state it left (the two discretisations share the state).
+    const bool takeoff = takeoff_ticks_left_ > 0;
     if (gains_.params.observer_enabled) {
+        const ObserverDiscretisation& o = takeoff ? gains_.takeoff_observer : gains_.observer;
         const Vec3 a = gains_.inertia_inverse * (in.applied_torque - omega.cross(j_omega));
-        omega_hat = gains_.phi[0][0] * omega_hat_ + gains_.phi[0][1] * d2_hat_ +
-                    gains_.psi_omega[0] * omega + gains_.psi_a[0] * a;
-        d2_hat = gains_.phi[1][0] * omega_hat_ + gains_.phi[1][1] * d2_hat_ +
-                 gains_.psi_omega[1] * omega + gains_.psi_a[1] * a;
+        omega_hat = o.phi[0][0] * omega_hat_ + o.phi[0][1] * d2_hat_ + o.psi_omega[0] * omega +
+                    o.psi_a[0] * a;
+        d2_hat = o.phi[1][0] * omega_hat_ + o.phi[1][1] * d2_hat_ + o.psi_omega[1] * omega +
+                 o.psi_a[1] * a;
     }
 
     // Errors. q = R^T R_d. e_R exactly as the paper defines it, without Lee et
@@ -149,6 +163,7 @@ AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
     }
     omega_hat_ = omega_hat;
     d2_hat_ = d2_hat;
+    if (takeoff) --takeoff_ticks_left_;
     last_ = out;
     return out;
 }

@@ -7,6 +7,11 @@
 
 namespace rigidlift::control {
 
+// Longest take-off observer window (AttitudeLoopParams::takeoff_time), s: a
+// take-off (the scenarios' take as 4-5 s) with room to spare; a window that
+// runs into the flight is a second Gamma, not a take-off observer.
+inline constexpr double kMaxTakeoffObserverTime = 30.0;
+
 struct AttitudeLoopParams {
     Mat3 inertia = Mat3::Identity();  // J about C, system body axes (eq. A.3), kg m^2
     double k_r = 3.9;                 // k_R of eq. 19 (Table 2), N m per unit of e_R
@@ -20,7 +25,19 @@ struct AttitudeLoopParams {
     // (docs/robustness.md, cause 5). Scaling k_R and k_Omega together keeps
     // that axis's slow pole 2 k_R / k_Omega, the "actuator" of the x loop.
     Vec3 axis_scale = Vec3::Ones();
-    double gamma = 0.0005;         // Gamma of eq. 16 (Table 2), 1/s; error poles at -gamma (double)
+    double gamma = 0.0005;  // Gamma of eq. 16 (Table 2), 1/s; error poles at -gamma (double)
+    // Take-off observer (not in the paper; control.takeoff_gamma and
+    // takeoff_gamma_time): for takeoff_time seconds after reset() eq. 16 runs
+    // with takeoff_gamma, then with gamma from the estimate it has learned.
+    // A CoM offset's torque appears as a step when the team leaves the
+    // ground; Table 2's Gamma (a 4292 s rise) never learns it, so e_R holds it
+    // for the whole flight and, through f = R^T f_d, so does the body-lateral
+    // force channel (docs/robustness.md, cause 8). Table 2's Gamma then holds
+    // the learned torque: its poles at -0.0005 1/s move it by 5e-5 of a new
+    // step in 20 s. takeoff_gamma = 0 (or takeoff_time = 0): eq. 16 with gamma
+    // throughout, the paper.
+    double takeoff_gamma = 0.0;    // 1/s
+    double takeoff_time = 0.0;     // s
     double dt = 0.001;             // s, the loop period (1 kHz)
     bool observer_enabled = true;  // false: d2-hat stays zero (plain eq. 19 without the observer)
 };
@@ -49,17 +66,25 @@ struct AttitudeLoopOutput {
     bool fault = false;                        // non-finite input or invalid params: output held
 };
 
+// The exact zero-order-hold discretisation of eq. 16 for one Gamma (see .cpp):
+// [Omega-hat; d2-hat]_k = phi [Omega-hat; d2-hat]_{k-1} + psi_omega Omega_k + psi_a a_k.
+struct ObserverDiscretisation {
+    double phi[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
+    double psi_omega[2] = {0.0, 0.0};
+    double psi_a[2] = {0.0, 0.0};
+};
+ObserverDiscretisation observerDiscretisation(double gamma, double dt) noexcept;
+
 // The loop's parameters with what is derived from them (J^-1 and the exact
 // discretisation of eq. 16), built off the real-time thread and handed to
 // AttitudeLoop::setGains() whole.
 struct AttitudeLoopGains {
     AttitudeLoopParams params;
     Mat3 inertia_inverse = Mat3::Identity();
-    bool valid = false;  // see AttitudeLoop::paramsValid()
-    // [Omega-hat; d2-hat]_k = phi [Omega-hat; d2-hat]_{k-1} + psi_omega Omega_k + psi_a a_k.
-    double phi[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
-    double psi_omega[2] = {0.0, 0.0};
-    double psi_a[2] = {0.0, 0.0};
+    bool valid = false;                       // see AttitudeLoop::paramsValid()
+    ObserverDiscretisation observer;          // at params.gamma
+    ObserverDiscretisation takeoff_observer;  // at params.takeoff_gamma
+    long takeoff_ticks = 0;                   // takeoff_time in ticks (0: no take-off observer)
 
     AttitudeLoopGains() = default;
     explicit AttitudeLoopGains(const AttitudeLoopParams& params);
@@ -72,8 +97,11 @@ class AttitudeLoop {
     // New gains from the next step(); the observer's state is kept.
     void setGains(const AttitudeLoopGains& gains) noexcept { gains_ = gains; }
 
-    // Observer state: Omega-hat = angular_velocity, d2-hat = 0; output cleared.
+    // Observer state: Omega-hat = angular_velocity, d2-hat = 0; output
+    // cleared; the take-off observer's window started (params.takeoff_time).
     void reset(const Vec3& angular_velocity) noexcept;
+    // True while eq. 16 runs with params.takeoff_gamma.
+    bool takeoffObserverActive() const noexcept { return takeoff_ticks_left_ > 0; }
 
     AttitudeLoopOutput step(const AttitudeLoopInput& in) noexcept;
 
@@ -86,6 +114,7 @@ class AttitudeLoop {
     AttitudeLoopGains gains_;  // exact zero-order-hold discretisation of eq. 16 (see .cpp)
     Vec3 omega_hat_ = Vec3::Zero();
     Vec3 d2_hat_ = Vec3::Zero();
+    long takeoff_ticks_left_ = 0;  // steps left with the take-off observer
     AttitudeLoopOutput last_{};
 };
 

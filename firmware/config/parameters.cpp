@@ -4,6 +4,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "control/attitude_loop.hpp"
 #include "control/attitude_reference.hpp"
 #include "firmware/config/board_config.hpp"
 
@@ -59,6 +60,19 @@ const ParamSpec kParams[] = {
      "Gamma of the disturbance observer (eq. 16); Table 2: 0.0005. Range: 1/Gamma is its time "
      "constant (eqs. 17-18), finite from 1e-9; it runs at 1 kHz, so Gamma T stays <= 1 up to 1000",
      RL_FIELD(&c.gains.gamma), ParamGuard::kAnytime, nullptr},
+    {"control", "takeoff_gamma", ParamShape::kScalar, "1/s", Range{0.0, 1000.0, true, true}, false,
+     0.0, nullptr, ParamApply::kTick,
+     "take-off observer (not in the paper): eq. 16 runs with this Gamma for takeoff_gamma_time "
+     "after each take-off, then with gamma from the torque it learned, so a CoM offset's torque, "
+     "a step at lift-off, is held by the observer instead of by attitude error "
+     "(docs/robustness.md, cause 8); 0 = off, gamma throughout (the paper). At most 1000 as gamma",
+     RL_FIELD(&c.gains.takeoff_gamma), ParamGuard::kAnytime, nullptr},
+    {"control", "takeoff_gamma_time", ParamShape::kScalar, "s",
+     Range{0.0, control::kMaxTakeoffObserverTime, true, true}, false, 0.0, nullptr,
+     ParamApply::kTick,
+     "how long after take-off eq. 16 runs with takeoff_gamma; a change applies from the next "
+     "take-off. At most 30: a take-off, not a second Gamma for the flight",
+     RL_FIELD(&c.gains.takeoff_gamma_time), ParamGuard::kAnytime, nullptr},
     {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr,
      ParamApply::kTick, "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r), ParamGuard::kAnytime,
      nullptr},

@@ -21,9 +21,11 @@ struct ControlGains {
     control::Vec3 kp = control::Vec3::Zero();  // eq. 13
     control::Vec3 ki = control::Vec3::Zero();
     control::Vec3 kd = control::Vec3::Zero();
-    double gamma = 0.0;                                         // Gamma, eq. 16
-    double k_r = 0.0;                                           // eq. 19
-    double k_omega = 0.0;                                       // eq. 19
+    double gamma = 0.0;               // Gamma, eq. 16
+    double takeoff_gamma = 0.0;       // 1/s: eq. 16's Gamma for a window after take-off (0: off)
+    double takeoff_gamma_time = 0.0;  // s: that window
+    double k_r = 0.0;                 // eq. 19
+    double k_omega = 0.0;             // eq. 19
     control::Vec3 attitude_axis_scale = control::Vec3::Ones();  // eq. 19's feedback per body axis
     double max_tilt = 0.0;           // rad, limit on R_d's tilt from the world z axis
     double integral_limit = 0.0;     // N, clamp on K_i * integral in eq. 13 (anti-windup)

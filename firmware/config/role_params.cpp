@@ -53,6 +53,8 @@ control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config
     s.attitude.k_omega = g.k_omega;
     s.attitude.axis_scale = g.attitude_axis_scale;
     s.attitude.gamma = g.gamma;
+    s.attitude.takeoff_gamma = g.takeoff_gamma;
+    s.attitude.takeoff_time = g.takeoff_gamma_time;
     s.attitude.dt = 1.0 / base::kFastRateHz;
 
     s.bounded.min_rotor_thrust = g.min_rotor_thrust;

@@ -295,6 +295,88 @@ TEST(AttitudeLoop, TableTwoGammaIsVerySlow) {
     CHECK(r.worst_dev < 1e-12);
 }
 
+namespace {
+
+// The observer-only rig of observerStep: the body at rest, applied torque -D
+// against a disturbance D. Returns J d2-hat / D on axis 0 after `steps` steps.
+double heldFraction(AttitudeLoop& loop, const Vec3& applied, double d, long steps) {
+    AttitudeLoopInput in;
+    in.applied_torque = applied;
+    AttitudeLoopOutput out;
+    for (long k = 0; k < steps; ++k) out = loop.step(in);
+    return out.disturbance_torque(0) / d;
+}
+
+AttitudeLoopParams withTakeoffObserver(double gamma, double time) {
+    AttitudeLoopParams p = tableTwo();
+    p.takeoff_gamma = gamma;
+    p.takeoff_time = time;
+    return p;
+}
+
+}  // namespace
+
+TEST(AttitudeLoop, TakeoffObserverLearnsAtItsGammaThenHoldsAtTableTwos) {
+    // A disturbance step D at reset (the CoM's torque at lift-off). For the
+    // 1 s window eq. 16 runs at Gamma_t = 20: J d2-hat / D = 1 - e^{-x}(1 + x),
+    // x = Gamma_t t (the double pole of eqs. 17-18), 1 - 21 e^-20 = 1 - 4.3e-8
+    // at its end. Then Table 2's Gamma from that state: the error left,
+    // e = [e_Omega; e_d2] ~ 4e-8 of D, decays at 0.0005 1/s, so over 10 s the
+    // estimate stays within 1e-7 of D. A new step D2 after the window is
+    // learned as Table 2 learns it: 4.9668e-5 of D2 in 20 s (TableTwoGammaIsVerySlow).
+    const double gamma_t = 20.0;
+    AttitudeLoop loop(withTakeoffObserver(gamma_t, 1.0));
+    loop.reset(Vec3::Zero());
+    CHECK(loop.takeoffObserverActive());
+    const Vec3 d(0.2, -0.1, 0.05);
+    AttitudeLoopInput in;
+    in.applied_torque = -d;
+    for (long k = 1; k <= 1000; ++k) {
+        const AttitudeLoopOutput out = loop.step(in);
+        const double x = gamma_t * static_cast<double>(k) * 0.001;
+        const double theory = -std::expm1(-x) - x * std::exp(-x);
+        for (int a = 0; a < 3; ++a) DOUBLES_EQUAL(theory, out.disturbance_torque(a) / d(a), 1e-12);
+    }
+    CHECK_FALSE(loop.takeoffObserverActive());
+    DOUBLES_EQUAL(1.0, heldFraction(loop, -d, d(0), 10'000), 1e-7);
+    // D2 = D on top: the observer now sees 2 D; what it adds, as a fraction of D2.
+    const double learned = heldFraction(loop, -2.0 * d, d(0), 20'000) - 1.0;
+    DOUBLES_EQUAL(4.9668e-5, learned, 1e-7);
+}
+
+TEST(AttitudeLoop, TakeoffObserverRestartsAtEveryResetAndIsOffByDefault) {
+    AttitudeLoop loop(withTakeoffObserver(10.0, 0.5));
+    CHECK_FALSE(loop.takeoffObserverActive());  // on the ground until the first reset
+    loop.reset(Vec3::Zero());
+    const Vec3 d(0.1, 0.1, 0.1);
+    heldFraction(loop, -d, d(0), 499);
+    CHECK(loop.takeoffObserverActive());  // 500 ticks in all
+    heldFraction(loop, -d, d(0), 1);
+    CHECK_FALSE(loop.takeoffObserverActive());
+    // New gains in flight keep the window's count; a reset restarts it whole.
+    loop.reset(Vec3::Zero());
+    heldFraction(loop, -d, d(0), 200);
+    loop.setGains(AttitudeLoopGains(withTakeoffObserver(10.0, 0.5)));
+    heldFraction(loop, -d, d(0), 299);
+    CHECK(loop.takeoffObserverActive());
+    heldFraction(loop, -d, d(0), 1);
+    CHECK_FALSE(loop.takeoffObserverActive());
+    // takeoff_gamma = 0 is eq. 16 with Table 2's Gamma, bit for bit.
+    AttitudeLoop paper(tableTwo()), off(withTakeoffObserver(0.0, 3.0));
+    paper.reset(Vec3::Zero());
+    off.reset(Vec3::Zero());
+    CHECK_FALSE(off.takeoffObserverActive());
+    DOUBLES_EQUAL(heldFraction(paper, -d, d(0), 100), heldFraction(off, -d, d(0), 100), 0.0);
+}
+
+TEST(AttitudeLoop, TakeoffObserverParametersAreChecked) {
+    CHECK(AttitudeLoopGains(withTakeoffObserver(10.0, kMaxTakeoffObserverTime)).valid);
+    CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(-1.0, 1.0)).valid);
+    CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(10.0, -1.0)).valid);
+    CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(10.0, kMaxTakeoffObserverTime + 1)).valid);
+    CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(NAN, 1.0)).valid);
+}
+
 TEST(AttitudeLoop, ObserverInClosedLoopHasThePredictedRiseTime) {
     // Same double pole while the body moves: eqs. 17-18 do not depend on the
     // controller. A torque step d2 = [0.05, -0.02, 0.01] N m on the plant at

@@ -336,6 +336,26 @@ TEST(BoardConfig, AttitudeAxisScaleDefaultsToEquationNineteenAndReachesTheLoop) 
                    "control.attitude_axis_scale", "expected an array of 3 numbers, got a number");
 }
 
+TEST(BoardConfig, TakeoffObserverIsOffByDefaultAndReachesTheAttitudeLoop) {
+    const BoardConfig plain =
+        parseBoardConfig(test::boardWith("delta = 1e-9", "delta = 1e-9"), "unit.toml");
+    // Absent: eq. 16 with gamma throughout (no window after take-off).
+    const control::AttitudeLoopGains off(makeLeaderParams(plain).control.attitude);
+    CHECK(off.valid);
+    LONGS_EQUAL(0, off.takeoff_ticks);
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\ntakeoff_gamma = 10\ntakeoff_gamma_time = 3"),
+        "unit.toml");
+    const control::AttitudeLoopParams a = makeLeaderParams(c).control.attitude;
+    DOUBLES_EQUAL(10.0, a.takeoff_gamma, 0.0);
+    DOUBLES_EQUAL(3.0, a.takeoff_time, 0.0);
+    LONGS_EQUAL(3000, control::AttitudeLoopGains(a).takeoff_ticks);  // 3 s at 1 kHz
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\ntakeoff_gamma_time = 31"),
+                   "control.takeoff_gamma_time", "must be in [0, 30] (got 31)");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\ntakeoff_gamma = -1"),
+                   "control.takeoff_gamma", "must be in [0, 1000] (got -1)");
+}
+
 namespace {
 // kValidBoard with `tables` inserted before the first [[vehicle]].
 std::string boardWithDevices(const std::string& tables) {

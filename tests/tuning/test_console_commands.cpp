@@ -100,7 +100,8 @@ TEST(ConsoleCommands, DerivedValuesAreRecomputedForTheNewGains) {
     // u = Gamma dt; the ESO's M_0 = 1 - p^3, p = exp(-w0 T) (position_loop.hpp).
     CHECK(startsWith(console.execute("set control.gamma 2 control.w0 3"), "OK"));
     const double u = 2.0 * 0.001;
-    DOUBLES_EQUAL(std::exp(-u) * (1 - u), target.applied_.control.attitude.phi[0][0], 1e-15);
+    DOUBLES_EQUAL(std::exp(-u) * (1 - u), target.applied_.control.attitude.observer.phi[0][0],
+                  1e-15);
     const double p = std::exp(-3.0 * 0.01);
     DOUBLES_EQUAL(1 - p * p * p, target.applied_.control.position.eso_gain(0), 1e-15);
     CHECK(target.applied_.requires_disarmed);  // w0 is refused while armed
@@ -272,9 +273,9 @@ TEST(ConsoleCommands, ListGetHelpStatusSaveLog) {
     const std::string l = console.execute("list control.k");
     CHECK_TEXT(startsWith(l, "OK 5 parameters"), l.c_str());  // kp ki kd k_r k_omega
     CHECK(contains(l, "control.k_r = 3.9 N m/rad  (in (0, 1e+300]; next tick)"));
-    // 35 team-wide rows (control.tilt_trim_rate made it 35) and the weights of the pair's 2
-    // vehicles.
-    CHECK(startsWith(console.execute("list"), "OK 37 parameters"));
+    // 37 team-wide rows (control.takeoff_gamma and takeoff_gamma_time made it 37) and the
+    // weights of the pair's 2 vehicles.
+    CHECK(startsWith(console.execute("list"), "OK 39 parameters"));
     CHECK(startsWith(console.execute("help"), "OK commands"));
     CHECK(startsWith(console.execute("status"), "OK status\nmode disarmed"));
     CHECK(startsWith(console.execute("set control.kp 8 5.56 35"), "OK"));
