@@ -53,7 +53,11 @@ AttitudeLoopGains::AttitudeLoopGains(const AttitudeLoopParams& p) : params(p) {
     inertia_inverse = params.inertia.inverse();
     observer = observerDiscretisation(params.gamma, h);
     takeoff_observer = observerDiscretisation(params.takeoff_gamma, h);
-    takeoff_ticks = params.takeoff_gamma > 0.0 ? std::lround(params.takeoff_time / h) : 0;
+    // takeoff_time <= kMaxTakeoffObserverTime, so for any dt >= 1e-12 s the
+    // tick count is below 3e13 and fits a long.
+    const bool takeoff_on = params.takeoff_gamma > 0.0 && h >= 1e-12;
+    takeoff_ticks = takeoff_on ? std::lround(params.takeoff_time / h) : 0;
+    takeoff_ground_ticks = takeoff_ticks > 0 ? std::lround(kMaxTakeoffObserverTime / h) : 0;
 }
 
 ObserverDiscretisation observerDiscretisation(double g, double h) noexcept {
@@ -91,7 +95,7 @@ AttitudeLoop::AttitudeLoop(const AttitudeLoopParams& params) : gains_(params) {}
 void AttitudeLoop::reset(const Vec3& angular_velocity) noexcept {
     omega_hat_ = angular_velocity.allFinite() ? angular_velocity : Vec3::Zero();
     d2_hat_.setZero();
-    takeoff_ticks_left_ = gains_.takeoff_ticks;
+    takeoff_ticks_left_ = gains_.takeoff_ground_ticks;
     last_ = AttitudeLoopOutput{};
 }
 
@@ -109,9 +113,10 @@ AttitudeLoopOutput AttitudeLoop::step(const AttitudeLoopInput& in) noexcept {
     // its update law: a misprint, eq. 17 is its error dynamics). Updated first,
     // so that the controller uses d2-hat at t_k.
     Vec3 omega_hat = omega_hat_, d2_hat = d2_hat_;
-    // The take-off observer for its window after reset(), then eq. 16's Gamma
-    // from the state it left (the two discretisations share the state).
-    const bool takeoff = takeoff_ticks_left_ > 0;
+    // The take-off observer for its window, then eq. 16's Gamma from the
+    // state it left (the two discretisations share the state). Turned off
+    // (takeoff_ticks 0), the window ends at once.
+    const bool takeoff = takeoffObserverActive();
     if (gains_.params.observer_enabled) {
         const ObserverDiscretisation& o = takeoff ? gains_.takeoff_observer : gains_.observer;
         const Vec3 a = gains_.inertia_inverse * (in.applied_torque - omega.cross(j_omega));

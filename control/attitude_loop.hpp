@@ -27,8 +27,14 @@ struct AttitudeLoopParams {
     Vec3 axis_scale = Vec3::Ones();
     double gamma = 0.0005;  // Gamma of eq. 16 (Table 2), 1/s; error poles at -gamma (double)
     // Take-off observer (not in the paper; control.takeoff_gamma and
-    // takeoff_gamma_time): for takeoff_time seconds after reset() eq. 16 runs
+    // takeoff_gamma_time): from reset() (the take-off command) until
+    // takeoff_time seconds after liftedOff() (TeamController) eq. 16 runs
     // with takeoff_gamma, then with gamma from the estimate it has learned.
+    // On the ground it learns the feedback torque the ground holds (an IMU's
+    // mounting error; on a slope, the slope): the window's end is counted
+    // from lift-off so that at least takeoff_time of flight at takeoff_gamma
+    // unlearns it. Without a lift-off the window closes
+    // kMaxTakeoffObserverTime after reset().
     // A CoM offset's torque appears as a step when the team leaves the
     // ground; Table 2's Gamma (a 4292 s rise) never learns it, so e_R holds it
     // for the whole flight and, through f = R^T f_d, so does the body-lateral
@@ -85,6 +91,7 @@ struct AttitudeLoopGains {
     ObserverDiscretisation observer;          // at params.gamma
     ObserverDiscretisation takeoff_observer;  // at params.takeoff_gamma
     long takeoff_ticks = 0;                   // takeoff_time in ticks (0: no take-off observer)
+    long takeoff_ground_ticks = 0;            // kMaxTakeoffObserverTime in ticks (0: off)
 
     AttitudeLoopGains() = default;
     explicit AttitudeLoopGains(const AttitudeLoopParams& params);
@@ -98,10 +105,16 @@ class AttitudeLoop {
     void setGains(const AttitudeLoopGains& gains) noexcept { gains_ = gains; }
 
     // Observer state: Omega-hat = angular_velocity, d2-hat = 0; output
-    // cleared; the take-off observer's window started (params.takeoff_time).
+    // cleared; the take-off observer's window opened (until lift-off, at
+    // most kMaxTakeoffObserverTime).
     void reset(const Vec3& angular_velocity) noexcept;
+    // The team left the ground: the take-off observer's window now ends
+    // params.takeoff_time from the next step (it reopens if it had closed).
+    void liftedOff() noexcept { takeoff_ticks_left_ = gains_.takeoff_ticks; }
     // True while eq. 16 runs with params.takeoff_gamma.
-    bool takeoffObserverActive() const noexcept { return takeoff_ticks_left_ > 0; }
+    bool takeoffObserverActive() const noexcept {
+        return takeoff_ticks_left_ > 0 && gains_.takeoff_ticks > 0;
+    }
 
     AttitudeLoopOutput step(const AttitudeLoopInput& in) noexcept;
 

@@ -71,6 +71,8 @@ void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_v
     deficit_count_ = 0;
     trim_.setZero();
     trim_rotation_.setIdentity();
+    takeoff_height_ = position.z();
+    lifted_off_ = false;
 }
 
 void TeamController::updateTrim() noexcept {
@@ -132,6 +134,10 @@ void TeamController::positionStep(const TeamPositionInput& input) noexcept {
         }
         position_ = position_loop_.step(in);
         updateTrim();
+        if (!lifted_off_ && input.measured_position.z() > takeoff_height_ + kLiftoffHeight) {
+            lifted_off_ = true;
+            attitude_loop_.liftedOff();
+        }
     } else {
         deficit_sum_.setZero();  // held: nothing to learn from an open loop
         deficit_count_ = 0;

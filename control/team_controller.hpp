@@ -30,6 +30,12 @@ namespace rigidlift::control {
 // system-level allocator that knows the rotor bounds (bounded_allocation.hpp).
 enum class AllocatorKind : std::uint8_t { kPaper, kBounded };
 
+// Lift-off, for the take-off observer (AttitudeLoopParams::takeoff_gamma):
+// the team's CoM this far above where it rested at take-off, m. Well above
+// motion capture's noise (about a millimetre); the scenarios' 4-5 s min-jerk
+// climbs reach it about 0.6-0.75 s after the take-off command.
+inline constexpr double kLiftoffHeight = 0.02;
+
 // Largest tilt trim (AttitudeReferenceParams::tilt_trim_rate), rad: a CoM
 // 3 cm off on the paper's pair (3.4 mrad per mm held by Table 2's k_R);
 // beyond it the board file's CoM is wrong, and no trim should hide that.
@@ -107,6 +113,8 @@ class TeamController {
     //
     // Take-off: observers at the team's state, integrals cleared, the shaper
     // restarted on the next reference, the allocator's warm start forgotten.
+    // Lift-off (for the take-off observer's window): the first fresh fix
+    // kLiftoffHeight above `position`.
     void resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept;
 
     // 100 Hz, airborne.
@@ -138,6 +146,10 @@ class TeamController {
     // The attitude the loop tracks: R_d exp(trim^x).
     Mat3 trackedRotation() const noexcept { return setpoint_.rotation * trim_rotation_; }
     const AttitudeLoopOutput& attitude() const noexcept { return attitude_; }
+    // The team has lifted off since the last take-off (kLiftoffHeight).
+    bool liftedOff() const noexcept { return lifted_off_; }
+    // eq. 16 runs with the take-off observer's Gamma (AttitudeLoop).
+    bool takeoffObserverActive() const noexcept { return attitude_loop_.takeoffObserverActive(); }
     const Wrench& wrench() const noexcept { return wrench_; }
     const InputVector& u() const noexcept { return u_; }
     // Bounded allocator: the rotor bounds changed the answer this tick.
@@ -171,6 +183,8 @@ class TeamController {
     // PositionLoop::resync when the fixes return.
     bool blind_ = false;
     Vec3 blind_velocity_ = Vec3::Zero();
+    double takeoff_height_ = 0.0;  // z of the team at take-off, m
+    bool lifted_off_ = false;
     // Tilt trim (AttitudeReferenceParams::tilt_trim_rate): a rotation of R_d
     // about its own x and y axes, integrated from the body-lateral force the
     // allocation could not deliver (demand f = R^T f_d minus what the team

@@ -62,17 +62,21 @@ const ParamSpec kParams[] = {
      RL_FIELD(&c.gains.gamma), ParamGuard::kAnytime, nullptr},
     {"control", "takeoff_gamma", ParamShape::kScalar, "1/s", Range{0.0, 1000.0, true, true}, false,
      0.0, nullptr, ParamApply::kTick,
-     "take-off observer (not in the paper): eq. 16 runs with this Gamma for takeoff_gamma_time "
-     "after each take-off, then with gamma from the torque it learned, so a CoM offset's torque, "
+     "take-off observer (not in the paper): eq. 16 runs with this Gamma from each take-off "
+     "command until takeoff_gamma_time after lift-off (the team 2 cm above where it rested), "
+     "then with gamma from the torque it learned, so a CoM offset's torque, "
      "a step at lift-off, is held by the observer instead of by attitude error "
      "(docs/robustness.md, cause 8); 0 = off, gamma throughout (the paper). At most 1000 as gamma",
-     RL_FIELD(&c.gains.takeoff_gamma), ParamGuard::kAnytime, nullptr},
+     RL_FIELD(&c.gains.takeoff_gamma), ParamGuard::kDisarmed,
+     "it acts only in the seconds after lift-off: set on the ground, for the next take-off"},
     {"control", "takeoff_gamma_time", ParamShape::kScalar, "s",
      Range{0.0, control::kMaxTakeoffObserverTime, true, true}, false, 0.0, nullptr,
      ParamApply::kTick,
-     "how long after take-off eq. 16 runs with takeoff_gamma; a change applies from the next "
-     "take-off. At most 30: a take-off, not a second Gamma for the flight",
-     RL_FIELD(&c.gains.takeoff_gamma_time), ParamGuard::kAnytime, nullptr},
+     "how long after lift-off eq. 16 still runs with takeoff_gamma (it unlearns what it learned "
+     "against the ground); without a lift-off the window closes 30 s after the take-off "
+     "command. At most 30: a take-off, not a second Gamma for the flight",
+     RL_FIELD(&c.gains.takeoff_gamma_time), ParamGuard::kDisarmed,
+     "it acts only in the seconds after lift-off: set on the ground, for the next take-off"},
     {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr,
      ParamApply::kTick, "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r), ParamGuard::kAnytime,
      nullptr},

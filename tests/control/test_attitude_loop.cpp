@@ -297,14 +297,14 @@ TEST(AttitudeLoop, TableTwoGammaIsVerySlow) {
 
 namespace {
 
-// The observer-only rig of observerStep: the body at rest, applied torque -D
-// against a disturbance D. Returns J d2-hat / D on axis 0 after `steps` steps.
-double heldFraction(AttitudeLoop& loop, const Vec3& applied, double d, long steps) {
+// The observer-only rig of observerStep: the body at rest, applied torque
+// `applied` against the disturbance. Returns J d2-hat after `steps` steps.
+Vec3 heldTorque(AttitudeLoop& loop, const Vec3& applied, long steps) {
     AttitudeLoopInput in;
     in.applied_torque = applied;
     AttitudeLoopOutput out;
     for (long k = 0; k < steps; ++k) out = loop.step(in);
-    return out.disturbance_torque(0) / d;
+    return out.disturbance_torque;
 }
 
 AttitudeLoopParams withTakeoffObserver(double gamma, double time) {
@@ -317,8 +317,8 @@ AttitudeLoopParams withTakeoffObserver(double gamma, double time) {
 }  // namespace
 
 TEST(AttitudeLoop, TakeoffObserverLearnsAtItsGammaThenHoldsAtTableTwos) {
-    // A disturbance step D at reset (the CoM's torque at lift-off). For the
-    // 1 s window eq. 16 runs at Gamma_t = 20: J d2-hat / D = 1 - e^{-x}(1 + x),
+    // A disturbance step D at lift-off (the CoM's torque). For the 1 s
+    // window eq. 16 runs at Gamma_t = 20: J d2-hat / D = 1 - e^{-x}(1 + x),
     // x = Gamma_t t (the double pole of eqs. 17-18), 1 - 21 e^-20 = 1 - 4.3e-8
     // at its end. Then Table 2's Gamma from that state: the error left,
     // e = [e_Omega; e_d2] ~ 4e-8 of D, decays at 0.0005 1/s, so over 10 s the
@@ -327,6 +327,8 @@ TEST(AttitudeLoop, TakeoffObserverLearnsAtItsGammaThenHoldsAtTableTwos) {
     const double gamma_t = 20.0;
     AttitudeLoop loop(withTakeoffObserver(gamma_t, 1.0));
     loop.reset(Vec3::Zero());
+    CHECK(loop.takeoffObserverActive());  // from the take-off command
+    loop.liftedOff();                     // at t = 0: the window ends 1 s from here
     CHECK(loop.takeoffObserverActive());
     const Vec3 d(0.2, -0.1, 0.05);
     AttitudeLoopInput in;
@@ -338,39 +340,72 @@ TEST(AttitudeLoop, TakeoffObserverLearnsAtItsGammaThenHoldsAtTableTwos) {
         for (int a = 0; a < 3; ++a) DOUBLES_EQUAL(theory, out.disturbance_torque(a) / d(a), 1e-12);
     }
     CHECK_FALSE(loop.takeoffObserverActive());
-    DOUBLES_EQUAL(1.0, heldFraction(loop, -d, d(0), 10'000), 1e-7);
+    const Vec3 held = heldTorque(loop, -d, 10'000);
+    for (int a = 0; a < 3; ++a) DOUBLES_EQUAL(1.0, held(a) / d(a), 1e-7);
     // D2 = D on top: the observer now sees 2 D; what it adds, as a fraction of D2.
-    const double learned = heldFraction(loop, -2.0 * d, d(0), 20'000) - 1.0;
-    DOUBLES_EQUAL(4.9668e-5, learned, 1e-7);
+    const Vec3 after = heldTorque(loop, -2.0 * d, 20'000);
+    for (int a = 0; a < 3; ++a) DOUBLES_EQUAL(4.9668e-5, after(a) / d(a) - 1.0, 1e-7);
 }
 
-TEST(AttitudeLoop, TakeoffObserverRestartsAtEveryResetAndIsOffByDefault) {
+TEST(AttitudeLoop, TakeoffObserverWindowRunsFromTheCommandToItsTimeAfterLiftoff) {
     AttitudeLoop loop(withTakeoffObserver(10.0, 0.5));
-    CHECK_FALSE(loop.takeoffObserverActive());  // on the ground until the first reset
-    loop.reset(Vec3::Zero());
+    CHECK_FALSE(loop.takeoffObserverActive());  // not before the first take-off
     const Vec3 d(0.1, 0.1, 0.1);
-    heldFraction(loop, -d, d(0), 499);
-    CHECK(loop.takeoffObserverActive());  // 500 ticks in all
-    heldFraction(loop, -d, d(0), 1);
-    CHECK_FALSE(loop.takeoffObserverActive());
-    // New gains in flight keep the window's count; a reset restarts it whole.
     loop.reset(Vec3::Zero());
-    heldFraction(loop, -d, d(0), 200);
-    loop.setGains(AttitudeLoopGains(withTakeoffObserver(10.0, 0.5)));
-    heldFraction(loop, -d, d(0), 299);
+    heldTorque(loop, -d, 2000);  // 2 s on the ground: still open
     CHECK(loop.takeoffObserverActive());
-    heldFraction(loop, -d, d(0), 1);
+    loop.liftedOff();
+    heldTorque(loop, -d, 499);
+    CHECK(loop.takeoffObserverActive());  // 500 ticks after lift-off in all
+    // A faulted step (non-finite input) is not a step of the window.
+    AttitudeLoopInput bad;
+    bad.angular_velocity = Vec3(NAN, 0, 0);
+    CHECK(loop.step(bad).fault);
+    CHECK(loop.takeoffObserverActive());
+    heldTorque(loop, -d, 1);
     CHECK_FALSE(loop.takeoffObserverActive());
-    // takeoff_gamma = 0 is eq. 16 with Table 2's Gamma, bit for bit.
+    // Without a lift-off the window closes 30 s (kMaxTakeoffObserverTime)
+    // after the command; a late lift-off reopens it for its 0.5 s.
+    loop.reset(Vec3::Zero());
+    heldTorque(loop, -d, 29'999);
+    CHECK(loop.takeoffObserverActive());
+    heldTorque(loop, -d, 1);
+    CHECK_FALSE(loop.takeoffObserverActive());
+    loop.liftedOff();
+    CHECK(loop.takeoffObserverActive());
+    // New gains keep the count.
+    loop.setGains(AttitudeLoopGains(withTakeoffObserver(10.0, 0.5)));
+    heldTorque(loop, -d, 499);
+    CHECK(loop.takeoffObserverActive());
+    heldTorque(loop, -d, 1);
+    CHECK_FALSE(loop.takeoffObserverActive());
+    // Turned off mid-window: eq. 16 with Table 2's Gamma from the next step,
+    // never the degenerate Gamma = 0 step (which would freeze d2-hat).
+    AttitudeLoop paper(tableTwo());
+    paper.reset(Vec3::Zero());
+    loop.reset(Vec3::Zero());
+    loop.setGains(AttitudeLoopGains(withTakeoffObserver(0.0, 0.5)));
+    CHECK_FALSE(loop.takeoffObserverActive());
+    const Vec3 a = heldTorque(paper, -d, 100), b = heldTorque(loop, -d, 100);
+    CHECK(a == b);
+    CHECK(a(0) > 0.0);
+}
+
+TEST(AttitudeLoop, TakeoffObserverOffIsEquationSixteenBitForBit) {
     AttitudeLoop paper(tableTwo()), off(withTakeoffObserver(0.0, 3.0));
     paper.reset(Vec3::Zero());
     off.reset(Vec3::Zero());
+    off.liftedOff();
     CHECK_FALSE(off.takeoffObserverActive());
-    DOUBLES_EQUAL(heldFraction(paper, -d, d(0), 100), heldFraction(off, -d, d(0), 100), 0.0);
+    const Vec3 d(0.1, -0.2, 0.3);
+    CHECK(heldTorque(paper, -d, 100) == heldTorque(off, -d, 100));
 }
 
 TEST(AttitudeLoop, TakeoffObserverParametersAreChecked) {
     CHECK(AttitudeLoopGains(withTakeoffObserver(10.0, kMaxTakeoffObserverTime)).valid);
+    LONGS_EQUAL(3000, AttitudeLoopGains(withTakeoffObserver(10.0, 3.0)).takeoff_ticks);
+    // Rounded to the nearest tick, not truncated: 0.0026 s / 1 ms = 2.6 -> 3.
+    LONGS_EQUAL(3, AttitudeLoopGains(withTakeoffObserver(10.0, 0.0026)).takeoff_ticks);
     CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(-1.0, 1.0)).valid);
     CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(10.0, -1.0)).valid);
     CHECK_FALSE(AttitudeLoopGains(withTakeoffObserver(10.0, kMaxTakeoffObserverTime + 1)).valid);

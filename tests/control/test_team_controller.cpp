@@ -444,3 +444,45 @@ TEST(TeamController, TiltTrimIsBoundedClearedAtTakeoffAndOffByDefault) {
     CHECK(trimAfterHoldingAttitude(paper, rotationFromRollPitchYaw(0, 0.05, 0), 1.0) ==
           Vec3::Zero());
 }
+
+TEST(TeamController, TakeoffObserverWindowEndsItsTimeAfterLiftoff) {
+    // The window opens at the take-off command (resetForTakeoff) and ends
+    // takeoff_time (0.5 s = 500 ticks at 1 kHz) after lift-off: the first
+    // fresh fix kLiftoffHeight (2 cm) above where the team rested. Once per
+    // take-off.
+    TeamControllerParams p = pairParams(AllocatorKind::kBounded);
+    p.attitude.takeoff_gamma = 10.0;
+    p.attitude.takeoff_time = 0.5;
+    TeamController c(p, rotorMatrix());
+    const Vec3 rest(0.3, -0.2, 0.1);
+    c.resetForTakeoff(rest, Vec3::Zero());
+    TeamPositionInput in;
+    in.mocap_fresh = true;
+    in.reference = hoverAt(rest + Vec3(0, 0, 0.6), 0.0);
+    const auto stepAt = [&](double z) {
+        in.measured_position = Vec3(rest.x(), rest.y(), z);
+        c.positionStep(in);
+        for (int k = 0; k < 10; ++k) c.attitudeStep(Mat3::Identity(), Vec3::Zero());
+    };
+    for (int slot = 0; slot < 100; ++slot) stepAt(rest.z() + 0.019);  // 1 s on the ground
+    CHECK_FALSE(c.liftedOff());
+    CHECK(c.takeoffObserverActive());
+    in.mocap_fresh = false;  // a stale fix says nothing about lift-off
+    stepAt(rest.z() + 0.1);
+    CHECK_FALSE(c.liftedOff());
+    in.mocap_fresh = true;
+    stepAt(rest.z() + 0.021);
+    CHECK(c.liftedOff());  // and its slot's 10 ticks ran in the window
+    for (int slot = 0; slot < 48; ++slot) stepAt(rest.z() + 0.1);  // 490 ticks
+    CHECK(c.takeoffObserverActive());
+    stepAt(rest.z() + 0.1);  // 500
+    CHECK_FALSE(c.takeoffObserverActive());
+    // Going below and back above the line in flight does not reopen it.
+    stepAt(rest.z());
+    stepAt(rest.z() + 0.1);
+    CHECK_FALSE(c.takeoffObserverActive());
+    // The next take-off does.
+    c.resetForTakeoff(rest, Vec3::Zero());
+    CHECK_FALSE(c.liftedOff());
+    CHECK(c.takeoffObserverActive());
+}

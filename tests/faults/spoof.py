@@ -104,12 +104,14 @@ def ipv4_udp(src, sport, dst, dport, payload):
 class Sniffer:
     """The ground station's datagrams to the leader, as they cross lo."""
 
-    def __init__(self, port_range=None):
+    def __init__(self, port_range=None, only_ports=None):
         # [lo, hi): the ports of this team's links (rigidlift-fw --world moves
         # every port into blocks above the world's port). Other teams on the
         # same loopback (another live test on this machine) are not captured:
         # their ground station's ports would send the forgeries to their leader.
+        # only_ports: exactly these ports at both ends (a test's own sockets).
         self.port_range = port_range
+        self.only_ports = set(only_ports) if only_ports else None
         self.sock = socket.socket(socket.AF_PACKET, socket.SOCK_DGRAM, socket.htons(ETH_P_IP))
         self.sock.bind(("lo", ETH_P_IP))
         self.sock.settimeout(0.1)
@@ -142,6 +144,8 @@ class Sniffer:
             sport, dport = struct.unpack_from("!HH", pkt, ihl)
             if self.port_range and not all(self.port_range[0] <= p < self.port_range[1]
                                            for p in (sport, dport)):
+                continue
+            if self.only_ports and not (sport in self.only_ports and dport in self.only_ports):
                 continue
             d = pkt[ihl + 8:]
             if d[:4] != MAGIC or struct.unpack_from("<H", d, 8)[0] != 0 or d in self.own:

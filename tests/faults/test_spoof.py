@@ -35,7 +35,9 @@ def main():
     # connect() makes the kernel drop everything else.
     leader.connect(gcs.getsockname())
     leader.settimeout(2.0)
-    sniffer = spoof.Sniffer()
+    # Only this test's two sockets: live tests running beside it on the same
+    # loopback send genuine ground datagrams too (ctest -j).
+    sniffer = spoof.Sniffer(only_ports={gcs.getsockname()[1], leader.getsockname()[1]})
     try:
         arm = genuine(spoof.TYPE_GROUND_COMMAND, 7, struct.pack("<IB", 41, spoof.COMMAND_ARM))
         ground = genuine(spoof.TYPE_GROUND_TO_LEADER, 9, bytes(153))

@@ -121,7 +121,7 @@ TEST(ConsoleProcess, SetSaveRestartGarbageFloodAndATornOverlay) {
     {  // The saved value after a restart.
         Firmware fw = boot(board, std::string(dir) + "/log2", out);
         CHECK_TEXT(
-            fw.process.output().find("applied 30 parameters from " + overlay) != std::string::npos,
+            fw.process.output().find("applied 32 parameters from " + overlay) != std::string::npos,
             fw.process.output().c_str());
         Terminal term(fw.pty);
         CHECK(term.sync());
