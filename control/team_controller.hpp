@@ -32,8 +32,9 @@ enum class AllocatorKind : std::uint8_t { kPaper, kBounded };
 
 // Lift-off, for the take-off observer (AttitudeLoopParams::takeoff_gamma):
 // the team's CoM this far above where it rested at take-off, m. Well above
-// motion capture's noise (about a millimetre); the scenarios' 4-5 s min-jerk
-// climbs reach it about 0.6-0.75 s after the take-off command.
+// motion capture's noise (about a millimetre); the scenarios' 0.6 m min-jerk
+// references reach it 0.65 s (4 s climb) and 0.81 s (5 s climb) after the
+// take-off command.
 inline constexpr double kLiftoffHeight = 0.02;
 
 // Largest tilt trim (AttitudeReferenceParams::tilt_trim_rate), rad: a CoM

@@ -68,15 +68,18 @@ const ParamSpec kParams[] = {
      "a step at lift-off, is held by the observer instead of by attitude error "
      "(docs/robustness.md, cause 8); 0 = off, gamma throughout (the paper). At most 1000 as gamma",
      RL_FIELD(&c.gains.takeoff_gamma), ParamGuard::kDisarmed,
-     "it acts only in the seconds after lift-off: set on the ground, for the next take-off"},
+     "it acts only around a take-off (from the command to seconds after lift-off): set on the "
+     "ground, for the next take-off"},
     {"control", "takeoff_gamma_time", ParamShape::kScalar, "s",
      Range{0.0, control::kMaxTakeoffObserverTime, true, true}, false, 0.0, nullptr,
      ParamApply::kTick,
      "how long after lift-off eq. 16 still runs with takeoff_gamma (it unlearns what it learned "
      "against the ground); without a lift-off the window closes 30 s after the take-off "
-     "command. At most 30: a take-off, not a second Gamma for the flight",
+     "command; 0 (or under half a tick) turns the whole window off. At most 30: a take-off, not "
+     "a second Gamma for the flight",
      RL_FIELD(&c.gains.takeoff_gamma_time), ParamGuard::kDisarmed,
-     "it acts only in the seconds after lift-off: set on the ground, for the next take-off"},
+     "it acts only around a take-off (from the command to seconds after lift-off): set on the "
+     "ground, for the next take-off"},
     {"control", "k_r", ParamShape::kScalar, "N m/rad", kPositive, true, 0, nullptr,
      ParamApply::kTick, "k_R of eq. 19; Table 2: 3.9", RL_FIELD(&c.gains.k_r), ParamGuard::kAnytime,
      nullptr},

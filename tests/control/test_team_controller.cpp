@@ -481,8 +481,14 @@ TEST(TeamController, TakeoffObserverWindowEndsItsTimeAfterLiftoff) {
     stepAt(rest.z());
     stepAt(rest.z() + 0.1);
     CHECK_FALSE(c.takeoffObserverActive());
-    // The next take-off does.
-    c.resetForTakeoff(rest, Vec3::Zero());
+    // The next take-off does, measured from where that one starts: 0.5 m
+    // higher, 0.51 m is not a lift-off and 0.53 m is.
+    const Vec3 shelf = rest + Vec3(0, 0, 0.5);
+    c.resetForTakeoff(shelf, Vec3::Zero());
     CHECK_FALSE(c.liftedOff());
     CHECK(c.takeoffObserverActive());
+    stepAt(shelf.z() + 0.01);
+    CHECK_FALSE(c.liftedOff());
+    stepAt(shelf.z() + 0.03);
+    CHECK(c.liftedOff());
 }

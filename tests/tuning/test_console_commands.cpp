@@ -107,6 +107,17 @@ TEST(ConsoleCommands, DerivedValuesAreRecomputedForTheNewGains) {
     CHECK(target.applied_.requires_disarmed);  // w0 is refused while armed
 }
 
+TEST(ConsoleCommands, TheTakeoffObserverKeysAreRefusedWhileArmed) {
+    // They act around a take-off only (the window opens at the command), so
+    // a change is for the next take-off: the set needs the team disarmed.
+    for (const char* line : {"set control.takeoff_gamma 5", "set control.takeoff_gamma_time 2"}) {
+        CHECK_TEXT(startsWith(console.execute(line), "OK"), line);
+        CHECK_TEXT(target.applied_.requires_disarmed, line);
+    }
+    CHECK(startsWith(console.execute("set control.gamma 0.001"), "OK"));
+    CHECK_FALSE(target.applied_.requires_disarmed);  // Gamma itself may change in flight
+}
+
 TEST(ConsoleCommands, AnUnstablePositionLoopIsRefusedWithItsPole) {
     // x: Kd (Kp + Ki) = 0.15 x 7.392 = 1.11 < m Ki = 2.695 x 0.492 = 1.33.
     CHECK(0.15 * (6.9 + 0.492) < kTeamMass * 0.492);
