@@ -67,18 +67,13 @@ void LeaderEstimation::imuTick(const hal::ImuSample* fresh, double mocap_yaw) no
         control::AttitudeEstimatorInput in;
         in.gyro = sample.gyro;
         in.specific_force = sample.accel;
-        if (params_.accel_match) {
+        if (anyAxisMatched()) {
             // The accelerometer in the world frame, by the estimate before
             // this step, summed over the slot for the matched filter.
             accel_world_sum_ += estimate_.leader_rotation * sample.accel;
             ++accel_world_count_;
         }
-        if (matched_valid_) {
-            // Delay-matched: the accelerometer through the same filter as the
-            // motion-capture acceleration it is compared with, turned back
-            // into the leader frame by the current estimate.
-            in.specific_force = estimate_.leader_rotation.transpose() * matched_force_world_;
-        }
+        if (matched_valid_) in.specific_force = comparedSpecificForce(sample.accel);
         in.dt = dt;
         in.mocap_valid = new_mocap_;
         in.mocap_yaw = mocap_yaw;
@@ -106,7 +101,25 @@ void LeaderEstimation::motionCaptureSlot(bool mocap_fresh, const Vec3& position,
     }
     kinematic_.correct(position);
     inertial_acceleration_ = airborne ? kinematic_.disturbance() : Vec3::Zero();
-    if (params_.accel_match) updateMatchedForce(started, airborne);
+    if (anyAxisMatched()) updateMatchedForce(started, airborne);
+}
+
+Vec3 LeaderEstimation::comparedSpecificForce(const Vec3& raw) const noexcept {
+    // Delay-matched: the accelerometer through the same filter as the
+    // motion-capture acceleration it is compared with, turned back into the
+    // leader frame by the current estimate.
+    const Vec3 matched = estimate_.leader_rotation.transpose() * matched_force_world_;
+    if ((params_.accel_match.array() != 0.0).all()) return matched;
+    // Per axis of the system body frame (the leader is mounted at R_1): the
+    // mounting turns both into it, the selection mixes them, and R_1^T turns
+    // the mix back into the leader frame the estimator reads.
+    const control::Mat3& mounting = params_.mounting;
+    const Vec3 matched_system = mounting * matched;
+    const Vec3 raw_system = mounting * raw;
+    Vec3 mixed;
+    for (int k = 0; k < 3; ++k)
+        mixed[k] = params_.accel_match[k] != 0.0 ? matched_system[k] : raw_system[k];
+    return mounting.transpose() * mixed;
 }
 
 void LeaderEstimation::updateMatchedForce(bool started, bool airborne) noexcept {

@@ -8,8 +8,9 @@
 //     100 Hz positions (its q3 is the acceleration), which tells the
 //     estimator what part of the specific force is acceleration rather than
 //     gravity (accel_filter_w0 > 0);
-//   - optionally (accel_match) the accelerometer through the same lag, so
-//     the two are compared delay-matched (docs/robustness.md);
+//   - optionally (accel_match, per system body axis) the accelerometer
+//     through the same lag, so the two are compared delay-matched on that
+//     axis (docs/robustness.md, causes 2 and 9);
 //   - IMU health: counted in the vehicle's own ticks (see imu_tick_limit).
 #pragma once
 
@@ -27,7 +28,12 @@ struct LeaderEstimationParams {
     control::Mat3 mounting = control::Mat3::Identity();  // R_i of the leader (eq. 21)
     double gravity = 9.81;                               // m/s^2
     double accel_filter_w0 = 0.0;                        // 1/s; 0: no motion-capture acceleration
-    bool accel_match = false;
+    // Per system body axis x y z, 0 or 1: which axes of the accelerometer are
+    // compared delay-matched. The body-y axis's error turns the estimate in
+    // roll, x's in pitch, so [0, 1, 1] removes the roll leak of cause 2 and
+    // keeps the lagged pitch comparison, which damps the paper's pitch-only x
+    // axis (cause 4).
+    control::Vec3 accel_match = control::Vec3::Zero();
     // An IMU is unhealthy after this many consecutive 1 kHz ticks without a
     // sample. Ticks, not clock time: a stall of the whole board (its
     // real-time thread woken late) is not a dead IMU, since a tick that did
@@ -73,6 +79,10 @@ class LeaderEstimation {
   private:
     void align(const hal::ImuSample& sample, double mocap_yaw) noexcept;
     void updateMatchedForce(bool started, bool airborne) noexcept;
+    bool anyAxisMatched() const noexcept { return (params_.accel_match.array() != 0.0).any(); }
+    // The specific force the estimator compares, leader frame: the raw
+    // sample on the unmatched axes, the delay-matched one on the others.
+    control::Vec3 comparedSpecificForce(const control::Vec3& raw) const noexcept;
 
     static constexpr int kInitialAccelSamples = 100;  // 0.1 s at 1 kHz
 

@@ -162,9 +162,14 @@ BoardConfig parseBoardConfig(std::string_view text, const std::string& source_na
 
     team.vehicle_count = cfg.vehicle_count;
     if (cfg.gains.max_force < 0) cfg.gains.max_force = 0.9 * cfg.vehicle_count * team.max_thrust;
-    if (cfg.gains.accel_match != 0.0 && cfg.gains.accel_match != 1.0) {
-        control_table.fail("accel_match",
-                           "must be 0 or 1 (got " + std::to_string(cfg.gains.accel_match) + ")");
+    for (int k = 0; k < 3; ++k) {
+        const double axis = cfg.gains.accel_match[k];
+        if (axis != 0.0 && axis != 1.0) {
+            std::ostringstream got;
+            got << "must be 0 or 1 on each axis (got " << axis << " on "
+                << "xyz"[k] << ")";
+            control_table.fail("accel_match", got.str());
+        }
     }
     if (cfg.gains.eso_applied_force != 0.0 && cfg.gains.eso_applied_force != 1.0) {
         control_table.fail(

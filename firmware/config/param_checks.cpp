@@ -51,9 +51,12 @@ std::optional<ParamProblem> checkParamValue(const ParamSpec& spec, std::span<con
 
 std::optional<ParamProblem> checkParameterSet(const BoardConfig& config) {
     const ControlGains& g = config.gains;
-    if (g.accel_match != 0.0 && g.accel_match != 1.0)
-        return ParamProblem{"control.accel_match",
-                            "must be 0 or 1 (got " + formatNumber(g.accel_match) + ")"};
+    for (int k = 0; k < 3; ++k) {
+        if (g.accel_match[k] != 0.0 && g.accel_match[k] != 1.0)
+            return ParamProblem{"control.accel_match", "must be 0 or 1 on each axis (got " +
+                                                           formatNumber(g.accel_match[k]) + " on " +
+                                                           "xyz"[k] + ")"};
+    }
     if (g.eso_applied_force != 0.0 && g.eso_applied_force != 1.0)
         return ParamProblem{"control.eso_applied_force",
                             "must be 0 or 1 (got " + formatNumber(g.eso_applied_force) + ")"};

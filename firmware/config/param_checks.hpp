@@ -24,7 +24,7 @@ struct ParamProblem {
 std::optional<ParamProblem> checkParamValue(const ParamSpec& spec, std::span<const double> value);
 
 // A whole set, each value already in range:
-//  - control.accel_match and control.eso_applied_force are 0 or 1;
+//  - control.accel_match (on each axis) and control.eso_applied_force are 0 or 1;
 //  - control.min_rotor_thrust is below airframe.max_thrust / 4;
 //  - eq. 14 is stable on every axis (Theorem 4 needs a Hurwitz matrix): the
 //    first pole with Re >= 0 is named, with the Routh-Hurwitz condition it breaks;

@@ -135,13 +135,14 @@ const ParamSpec kParams[] = {
      "bounded allocator: least rotor thrust while airborne (an ESC restarts a stopped rotor "
      "slowly); below max_thrust / 4; default the thrust of airframe.idle_command",
      RL_FIELD(&c.gains.min_rotor_thrust), ParamGuard::kAnytime, nullptr},
-    {"control", "accel_match", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, false, 0.0,
+    {"control", "accel_match", ParamShape::kVec3, "-", Range{0.0, 1.0, true, true}, false, 0.0,
      nullptr, ParamApply::kTick,
-     "attitude estimator: 1 passes the accelerometer through the same filter as the "
-     "motion-capture acceleration it is compared with (no lag between them; docs/robustness.md), "
-     "0 compares the raw sample; 0 or 1. Default 0: with no lag the pitch-only x axis of the "
-     "paper's pair rings unless control.eso_applied_force = 1",
-     RL_FIELD(&c.gains.accel_match), ParamGuard::kDisarmed,
+     "attitude estimator, per body axis x y z, each 0 or 1: 1 passes that axis of the "
+     "accelerometer through the same filter as the motion-capture acceleration it is compared "
+     "with (no lag between them: the body-y axis corrects roll, x pitch; docs/robustness.md), 0 "
+     "compares the raw sample. Default 0 0 0: with no lag the pitch-only x axis of the paper's "
+     "pair loses its only damping (cause 4)",
+     RL_FIELD(c.gains.accel_match.data()), ParamGuard::kDisarmed,
      "switches the accelerometer path of the attitude estimator: in flight it steps the attitude "
      "estimate"},
     {"control", "eso_applied_force", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, false,

@@ -33,11 +33,13 @@ struct ControlGains {
     double disturbance_limit = 0.0;  // N, clamp on each axis of m q3-hat (the ESO's disturbance)
     double estimator_kp = 0.0;  // attitude estimator: accelerometer correction gain, rad/s per rad
     double estimator_ki = 0.0;  // attitude estimator: gyro-bias integral gain
-    double accel_rejection = 0.0;    // m/s^2: accelerometer ignored when | |a| - g | exceeds this
-    double accel_filter_w0 = 0.0;    // 1/s: bandwidth of the mocap acceleration estimate (0: none,
-                                     // the paper's IMU attitude)
-    double min_rotor_thrust = 0.0;   // N: the bounded allocator's t_min while airborne
-    double accel_match = 0.0;        // 1: accelerometer delay-matched to the mocap acceleration
+    double accel_rejection = 0.0;   // m/s^2: accelerometer ignored when | |a| - g | exceeds this
+    double accel_filter_w0 = 0.0;   // 1/s: bandwidth of the mocap acceleration estimate (0: none,
+                                    // the paper's IMU attitude)
+    double min_rotor_thrust = 0.0;  // N: the bounded allocator's t_min while airborne
+    // Per system body axis x y z, 0 or 1: 1 compares that axis of the accelerometer
+    // delay-matched to the mocap acceleration (0 0 0: the raw sample on every axis).
+    control::Vec3 accel_match = control::Vec3::Zero();
     double eso_applied_force = 0.0;  // 1: the ESO predicts with the applied force, not f_d (eq. 9)
     double reference_bandwidth = 0.0;  // 1/s: reference shaper (0: off, the paper's reference)
     double tilt_trim_rate = 0.0;  // 1/s: undeliverable body-lateral force into R_d's tilt (0: off)

@@ -98,7 +98,7 @@ LeaderParams makeLeaderParams(const BoardConfig& config) {
     e.estimator.yaw_timeout = config.timeouts.mocap;
     e.gravity = config.team.gravity;
     e.accel_filter_w0 = g.accel_filter_w0;
-    e.accel_match = g.accel_match > 0.5;
+    e.accel_match = g.accel_match;
     e.imu_tick_limit = imuTickLimit(config.timeouts.imu);
 
     p.supervisor.land_speed = config.timeouts.land_speed;

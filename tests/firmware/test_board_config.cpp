@@ -295,12 +295,19 @@ TEST(BoardConfig, AllocatorKeysOfIssue10) {
                    "control.min_rotor_thrust", "must be in [0, 1e+300]");
 }
 
-TEST(BoardConfig, AccelMatchIsZeroOrOne) {
+TEST(BoardConfig, AccelMatchIsZeroOrOneOnEachAxisAndReachesTheEstimation) {
+    const BoardConfig off =
+        parseBoardConfig(test::boardWith("delta = 1e-9", "delta = 1e-9"), "unit.toml");
+    CHECK(off.gains.accel_match == control::Vec3::Zero());
     const BoardConfig c = parseBoardConfig(
-        test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 1"), "unit.toml");
-    DOUBLES_EQUAL(1.0, c.gains.accel_match, 0.0);
-    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 0.5"),
-                   "control.accel_match", "must be 0 or 1");
+        test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = [0, 1, 1]"), "unit.toml");
+    CHECK(c.gains.accel_match == control::Vec3(0, 1, 1));
+    CHECK(makeLeaderParams(c).estimation.accel_match == control::Vec3(0, 1, 1));
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = [0, 0.5, 1]"),
+                   "control.accel_match", "must be 0 or 1 on each axis (got 0.5 on y)");
+    // The old scalar form is refused, not read as one axis.
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 1"),
+                   "control.accel_match", "3");
 }
 
 TEST(BoardConfig, EsoAppliedForceIsZeroOrOneAndReachesThePositionLoop) {

@@ -2,7 +2,9 @@
 // accelerometer and the mocap yaw, IMU health counted in ticks, and the
 // motion-capture acceleration of C (the input-free ESO's q3) against a
 // trajectory whose acceleration is known.
+#include <algorithm>
 #include <cmath>
+#include <complex>
 
 #include "control/math.hpp"
 #include "firmware/leader_estimation.hpp"
@@ -114,4 +116,85 @@ TEST(LeaderEstimation, WithoutTheFilterNoAccelerationIsEverClaimed) {
     LeaderEstimation e(params(Mat3::Identity(), 0.0));
     for (int k = 0; k < 100; ++k) e.motionCaptureSlot(true, Vec3(0.001 * k * k, 0, 0), true);
     CHECK(e.inertialAcceleration() == Vec3::Zero());
+}
+
+namespace {
+
+// The largest |roll| and |pitch| of the system estimate over the last 10 s of
+// a 30 s flight held exactly level while C accelerates with
+// a(t) = A sin(w (t - 1)) on world x and y (from t = 1 s, after alignment). A
+// level team's IMU reads R_1^T (a + g z) and its gyro reads zero, so every
+// radian the estimate tilts is error.
+struct TiltLeak {
+    double roll = 0.0;
+    double pitch = 0.0;
+};
+
+TiltLeak leakUnderLateralAcceleration(const Vec3& accel_match, double amplitude, double omega) {
+    // The paper's leader is rolled -0.102 rad; turning it 0.6 rad in yaw as
+    // well makes its own x and y axes differ from the system's, so a mix made
+    // in the leader's axes instead of the system's fails below.
+    const Mat3 mounting = control::rotationFromRollPitchYaw(-0.102, 0.0, 0.6);
+    LeaderEstimationParams p = params(mounting, 12.0);
+    p.accel_match = accel_match;
+    LeaderEstimation e(p);
+    TiltLeak leak;
+    for (int k = 0; k <= 30'000; ++k) {
+        const double t = 0.001 * k;
+        const double tau = std::max(0.0, t - 1.0);
+        const double a = t > 1.0 ? amplitude * std::sin(omega * tau) : 0.0;
+        // r'' = a with r(1) = r'(1) = 0.
+        const double r =
+            amplitude / omega * tau - amplitude / (omega * omega) * std::sin(omega * tau);
+        if (k % 10 == 0) {
+            e.noteMocap();
+            e.motionCaptureSlot(true, Vec3(r, r, 0.6), t > 1.0);
+        }
+        hal::ImuSample s;
+        s.time = k * kMs;
+        s.accel = mounting.transpose() * Vec3(a, a, kG);
+        e.imuTick(&s, 0.0);
+        if (t >= 20.0) {
+            const Mat3& R = e.estimate().rotation;
+            leak.roll = std::max(leak.roll, std::abs(std::atan2(R(2, 1), R(2, 2))));
+            leak.pitch = std::max(leak.pitch, std::abs(std::asin(-R(2, 0))));
+        }
+    }
+    return leak;
+}
+
+}  // namespace
+
+TEST(LeaderEstimation, DelayMatchingRemovesTheTiltLeakOnTheMatchedBodyAxesOnly) {
+    // docs/robustness.md, cause 2: the motion-capture acceleration reaches
+    // the estimator as H a, H = w^3 / (s + w)^3, while the accelerometer reads
+    // a at once. Compared raw, the Mahony filter (C = k_acc + k_acc_bias / s)
+    // tilts by e = C (1 - H) / (s + C) a / g. Matched on an axis, both sides
+    // carry H and that axis's tilt error vanishes. Body y turns roll, body x
+    // pitch; the leader is mounted rolled, so the mix must happen in the
+    // system's axes, not the leader's.
+    const double amplitude = 0.5, omega = 3.0, w = 12.0;
+    const std::complex<double> s(0.0, omega);
+    const std::complex<double> c = 1.0 + 0.25 / s;  // params(): k_acc 1, k_acc_bias 0.25
+    const std::complex<double> h = std::pow(w / (s + w), 3);
+    const double raw_leak = std::abs(c * (1.0 - h) / (s + c)) * amplitude / kG;  // 0.0115 rad
+    // The discrete 100 Hz observer and the held mocap sample shift H's phase by
+    // about omega * 5 ms = 0.015 rad: |1 - H| (0.69 here) moves by about 2 %.
+    const double tolerance = 0.05 * raw_leak;
+    // Matched, what is left is second order (the world-frame filter turned by a
+    // slowly moving estimate): under 2 % of the raw leak.
+    const double matched_floor = 0.02 * raw_leak;
+
+    const TiltLeak none = leakUnderLateralAcceleration(Vec3(0, 0, 0), amplitude, omega);
+    DOUBLES_EQUAL(raw_leak, none.roll, tolerance);
+    DOUBLES_EQUAL(raw_leak, none.pitch, tolerance);
+
+    const TiltLeak all = leakUnderLateralAcceleration(Vec3(1, 1, 1), amplitude, omega);
+    CHECK(all.roll < matched_floor);
+    CHECK(all.pitch < matched_floor);
+
+    // Table 2's board: roll matched, pitch keeps its lagged comparison.
+    const TiltLeak roll_only = leakUnderLateralAcceleration(Vec3(0, 1, 1), amplitude, omega);
+    CHECK(roll_only.roll < matched_floor);
+    DOUBLES_EQUAL(raw_leak, roll_only.pitch, tolerance);
 }

@@ -178,7 +178,8 @@ TEST(ConsoleCommands, BadValuesAreRefusedAndNothingChanges) {
         "get control.nothing",
         "list nothing.",
         "log",
-        "set control.accel_match 0.5",
+        "set control.accel_match 0 0.5 1",
+        "set control.accel_match 1",
         "set control.eso_applied_force 0.5",
         "set control.min_rotor_thrust 6.5",
     };
