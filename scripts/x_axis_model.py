@@ -10,8 +10,8 @@ unreachable, gram rank 5), so the x loop is
 with the leader's attitude estimate in between: a Mahony filter (estimator_kp,
 estimator_ki) whose accelerometer reference R^T (a + g z) uses the motion-
 capture acceleration of an input-free third-order observer at accel_filter_w0
-(H(s) = w^3 / (s + w)^3), or, with accel_match = 1, no lag at all (theta_hat =
-theta in this linear model).
+(H(s) = w^3 / (s + w)^3), or, with body x matched (accel_match = [1, y, z]),
+no lag at all (theta_hat = theta in this linear model).
 
 Prints the three right-most closed-loop poles for each board and option. The
 ESO's input is f_d (eq. 9, "demand") or the force applied by the estimate

@@ -204,6 +204,10 @@ std::vector<double> readValue(const std::string& file, const ParamSpec& spec,
             fail(file, name, "expected a number, got " + typeName(node), node.source());
         values.push_back(numberOf(node));
         sources.push_back(&node);
+    } else if (spec.scalar_on_every_element && node.is_number()) {
+        // Saved while the key was a scalar: that value on every element.
+        values.assign(static_cast<std::size_t>(width), numberOf(node));
+        sources.assign(static_cast<std::size_t>(width), &node);
     } else {
         const toml::array* array = node.as_array();
         if (array == nullptr) {

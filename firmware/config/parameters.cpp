@@ -144,7 +144,8 @@ const ParamSpec kParams[] = {
      "pair loses its only damping (cause 4)",
      RL_FIELD(c.gains.accel_match.data()), ParamGuard::kDisarmed,
      "switches the accelerometer path of the attitude estimator: in flight it steps the attitude "
-     "estimate"},
+     "estimate",
+     0, true},  // a scalar before 2026-12-25 (docs/robustness.md, cause 9): 1 meant 1 1 1
     {"control", "eso_applied_force", ParamShape::kScalar, "-", Range{0.0, 1.0, true, true}, false,
      0.0, nullptr, ParamApply::kPositionStep,
      "position loop: 1 makes the ESO predict with the force the team applied (by the attitude "
@@ -311,6 +312,10 @@ void readParameters(TomlFields& fields, const char* table_name, BoardConfig& con
         }
         if (p.shape == ParamShape::kScalar) {
             target[0] = fields.number(p.key, p.range);
+        } else if (p.shape == ParamShape::kVec3 && p.scalar_on_every_element &&
+                   fields.hasNumber(p.key)) {
+            const double v = fields.number(p.key, p.range);
+            for (int k = 0; k < 3; ++k) target[k] = v;
         } else if (p.shape == ParamShape::kVec3) {
             const control::Vec3 v = fields.vector<3>(p.key, p.range);
             for (int k = 0; k < 3; ++k) target[k] = v(k);

@@ -120,6 +120,10 @@ struct ParamSpec {
     // 0: the team's. k >= 1: the k-th [[vehicle]] of the file (its entry holds
     // the key; the vehicle loader reads it, and a team of fewer vehicles has none).
     int vehicle = 0;
+    // A vector key that was once a scalar: a team file or a saved overlay
+    // written then holds one number, read as that value on every element, so
+    // an upgrade keeps its meaning (and an overlay is not thrown away).
+    bool scalar_on_every_element = false;
 
     bool tunable() const noexcept { return apply != ParamApply::kBoot; }
     const double* value(const BoardConfig& config) const noexcept {

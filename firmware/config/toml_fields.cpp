@@ -126,6 +126,11 @@ bool TomlFields::has(const std::string& key) const {
     return table_->get(key) != nullptr;
 }
 
+bool TomlFields::hasNumber(const std::string& key) const {
+    const toml::node* node = table_->get(key);
+    return node != nullptr && node->is_number();
+}
+
 const toml::node& TomlFields::require(const std::string& key) {
     const toml::node* node = table_->get(key);
     if (node == nullptr) {

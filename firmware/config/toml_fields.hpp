@@ -44,6 +44,8 @@ class TomlFields {
     TomlFields(const toml::table& table, std::string file, std::string path);
 
     bool has(const std::string& key) const;
+    // The key is present and its value a number (not an array, string, ...).
+    bool hasNumber(const std::string& key) const;
 
     double number(const std::string& key, Range range = {});
     double number(const std::string& key, double fallback, Range range);

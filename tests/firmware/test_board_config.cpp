@@ -305,9 +305,14 @@ TEST(BoardConfig, AccelMatchIsZeroOrOneOnEachAxisAndReachesTheEstimation) {
     CHECK(makeLeaderParams(c).estimation.accel_match == control::Vec3(0, 1, 1));
     expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = [0, 0.5, 1]"),
                    "control.accel_match", "must be 0 or 1 on each axis (got 0.5 on y)");
-    // The old scalar form is refused, not read as one axis.
-    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 1"),
-                   "control.accel_match", "3");
+    // A team file written while the key was one scalar keeps its meaning.
+    const BoardConfig scalar = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 1"), "unit.toml");
+    CHECK(scalar.gains.accel_match == control::Vec3(1, 1, 1));
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = 0.5"),
+                   "control.accel_match", "must be 0 or 1 on each axis (got 0.5 on x)");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\naccel_match = [0, 1]"),
+                   "control.accel_match", "expected an array of 3 numbers, got 2 elements");
 }
 
 TEST(BoardConfig, EsoAppliedForceIsZeroOrOneAndReachesThePositionLoop) {

@@ -121,20 +121,22 @@ TEST(LeaderEstimation, WithoutTheFilterNoAccelerationIsEverClaimed) {
 namespace {
 
 // The largest |roll| and |pitch| of the system estimate over the last 10 s of
-// a 30 s flight held exactly level while C accelerates with
-// a(t) = A sin(w (t - 1)) on world x and y (from t = 1 s, after alignment). A
-// level team's IMU reads R_1^T (a + g z) and its gyro reads zero, so every
-// radian the estimate tilts is error.
+// a 30 s flight held exactly level at `yaw` while C accelerates with
+// a(t) = amplitude sin(w (t - 1)) (world frame, from t = 1 s, after
+// alignment). A level team's IMU reads R_1^T R^T (a + g z) and its gyro reads
+// zero, so every radian the estimate tilts is error.
 struct TiltLeak {
     double roll = 0.0;
     double pitch = 0.0;
 };
 
-TiltLeak leakUnderLateralAcceleration(const Vec3& accel_match, double amplitude, double omega) {
+TiltLeak leakUnderLateralAcceleration(const Vec3& accel_match, const Vec3& amplitude, double omega,
+                                      double yaw) {
     // The paper's leader is rolled -0.102 rad; turning it 0.6 rad in yaw as
     // well makes its own x and y axes differ from the system's, so a mix made
     // in the leader's axes instead of the system's fails below.
     const Mat3 mounting = control::rotationFromRollPitchYaw(-0.102, 0.0, 0.6);
+    const Mat3 system = control::rotationFromRollPitchYaw(0.0, 0.0, yaw);
     LeaderEstimationParams p = params(mounting, 12.0);
     p.accel_match = accel_match;
     LeaderEstimation e(p);
@@ -142,18 +144,17 @@ TiltLeak leakUnderLateralAcceleration(const Vec3& accel_match, double amplitude,
     for (int k = 0; k <= 30'000; ++k) {
         const double t = 0.001 * k;
         const double tau = std::max(0.0, t - 1.0);
-        const double a = t > 1.0 ? amplitude * std::sin(omega * tau) : 0.0;
+        const Vec3 a = t > 1.0 ? Vec3(amplitude * std::sin(omega * tau)) : Vec3::Zero();
         // r'' = a with r(1) = r'(1) = 0.
-        const double r =
-            amplitude / omega * tau - amplitude / (omega * omega) * std::sin(omega * tau);
+        const Vec3 r = amplitude * (tau / omega - std::sin(omega * tau) / (omega * omega));
         if (k % 10 == 0) {
             e.noteMocap();
-            e.motionCaptureSlot(true, Vec3(r, r, 0.6), t > 1.0);
+            e.motionCaptureSlot(true, r + Vec3(0, 0, 0.6), t > 1.0);
         }
         hal::ImuSample s;
         s.time = k * kMs;
-        s.accel = mounting.transpose() * Vec3(a, a, kG);
-        e.imuTick(&s, 0.0);
+        s.accel = mounting.transpose() * (system.transpose() * (a + Vec3(0, 0, kG)));
+        e.imuTick(&s, yaw);
         if (t >= 20.0) {
             const Mat3& R = e.estimate().rotation;
             leak.roll = std::max(leak.roll, std::abs(std::atan2(R(2, 1), R(2, 2))));
@@ -169,32 +170,48 @@ TEST(LeaderEstimation, DelayMatchingRemovesTheTiltLeakOnTheMatchedBodyAxesOnly) 
     // docs/robustness.md, cause 2: the motion-capture acceleration reaches
     // the estimator as H a, H = w^3 / (s + w)^3, while the accelerometer reads
     // a at once. Compared raw, the Mahony filter (C = k_acc + k_acc_bias / s)
-    // tilts by e = C (1 - H) / (s + C) a / g. Matched on an axis, both sides
-    // carry H and that axis's tilt error vanishes. Body y turns roll, body x
-    // pitch; the leader is mounted rolled, so the mix must happen in the
-    // system's axes, not the leader's.
-    const double amplitude = 0.5, omega = 3.0, w = 12.0;
+    // tilts by e = C (1 - H) / (s + C) a_b / g, a_b the acceleration along the
+    // body axis: body y turns roll, body x pitch. Matched on an axis, both
+    // sides carry H and that axis's tilt error vanishes. The selection is in
+    // the system's body axes: not the leader's (mounted rolled and turned),
+    // nor the world's (the team flies turned in yaw in the last case). Body z
+    // is not checked: along the estimate's own vertical a mismatch only
+    // scales the specific force and turns nothing.
+    const double omega = 3.0, w = 12.0;
     const std::complex<double> s(0.0, omega);
     const std::complex<double> c = 1.0 + 0.25 / s;  // params(): k_acc 1, k_acc_bias 0.25
     const std::complex<double> h = std::pow(w / (s + w), 3);
-    const double raw_leak = std::abs(c * (1.0 - h) / (s + c)) * amplitude / kG;  // 0.0115 rad
+    const double leak_per_g = std::abs(c * (1.0 - h) / (s + c)) / kG;  // rad per m/s^2
     // The discrete 100 Hz observer and the held mocap sample shift H's phase by
-    // about omega * 5 ms = 0.015 rad: |1 - H| (0.69 here) moves by about 2 %.
-    const double tolerance = 0.05 * raw_leak;
-    // Matched, what is left is second order (the world-frame filter turned by a
-    // slowly moving estimate): under 2 % of the raw leak.
-    const double matched_floor = 0.02 * raw_leak;
+    // about omega * 5 ms = 0.015 rad: |1 - H| (0.69 here) moves by about 2 %,
+    // so each raw leak is checked to 5 %. Matched, what is left is second
+    // order (the world-frame filter turned by a slowly moving estimate): under
+    // 2 % of the raw leak.
+    const auto expectRaw = [&](double measured, double body_amplitude) {
+        DOUBLES_EQUAL(leak_per_g * body_amplitude, measured, 0.05 * leak_per_g * body_amplitude);
+    };
+    const auto expectMatched = [&](double measured, double reference_amplitude) {
+        CHECK(measured < 0.02 * leak_per_g * reference_amplitude);
+    };
 
-    const TiltLeak none = leakUnderLateralAcceleration(Vec3(0, 0, 0), amplitude, omega);
-    DOUBLES_EQUAL(raw_leak, none.roll, tolerance);
-    DOUBLES_EQUAL(raw_leak, none.pitch, tolerance);
-
-    const TiltLeak all = leakUnderLateralAcceleration(Vec3(1, 1, 1), amplitude, omega);
-    CHECK(all.roll < matched_floor);
-    CHECK(all.pitch < matched_floor);
-
+    // Level at yaw 0, 0.5 m/s^2 on world x and y (= body x and y): 0.0115 rad.
+    const Vec3 both(0.5, 0.5, 0.0);
+    const TiltLeak none = leakUnderLateralAcceleration(Vec3(0, 0, 0), both, omega, 0.0);
+    expectRaw(none.roll, 0.5);
+    expectRaw(none.pitch, 0.5);
+    const TiltLeak all = leakUnderLateralAcceleration(Vec3(1, 1, 1), both, omega, 0.0);
+    expectMatched(all.roll, 0.5);
+    expectMatched(all.pitch, 0.5);
     // Table 2's board: roll matched, pitch keeps its lagged comparison.
-    const TiltLeak roll_only = leakUnderLateralAcceleration(Vec3(0, 1, 1), amplitude, omega);
-    CHECK(roll_only.roll < matched_floor);
-    DOUBLES_EQUAL(raw_leak, roll_only.pitch, tolerance);
+    const TiltLeak roll_only = leakUnderLateralAcceleration(Vec3(0, 1, 1), both, omega, 0.0);
+    expectMatched(roll_only.roll, 0.5);
+    expectRaw(roll_only.pitch, 0.5);
+
+    // Turned 1 rad in yaw, 0.5 m/s^2 on world x only: body x gets 0.5 cos 1,
+    // body y 0.5 sin 1. A mix in the world's axes would leave roll its leak.
+    const double yaw = 1.0;
+    const TiltLeak turned =
+        leakUnderLateralAcceleration(Vec3(0, 1, 1), Vec3(0.5, 0, 0), omega, yaw);
+    expectMatched(turned.roll, 0.5 * std::sin(yaw));
+    expectRaw(turned.pitch, 0.5 * std::cos(yaw));
 }

@@ -435,3 +435,23 @@ TEST(ParamOverlay, ReadersNeverSeeATornOverlayWhileSaving) {
     for (const auto& entry : fs::directory_iterator(dir)) files += entry.is_regular_file() ? 1 : 0;
     CHECK_EQUAL(2, files);
 }
+
+TEST(ParamOverlay, AnAccelMatchSavedAsAScalarIsReadOnEveryAxis) {
+    // control.accel_match was one 0/1 for all axes until it became per axis
+    // (docs/robustness.md, cause 9). An overlay saved then holds
+    // "accel_match = 1": it keeps its meaning, 1 1 1, and is not thrown away
+    // with every other tuned value.
+    const std::string text = savedText();
+    writeText(overlay, withLine(text, "accel_match = ", "accel_match = 1"));
+    BoardConfig config = loadBoardConfig(team);
+    const OverlayResult r = applyOverlay(overlay, config);
+    CHECK_TEXT(r.status == OverlayResult::Status::kApplied, r.message.c_str());
+    CHECK(config.gains.accel_match == control::Vec3(1, 1, 1));
+    // The scalar is checked as every axis is.
+    expectIgnored(withLine(text, "accel_match = ", "accel_match = 0.5"), "control.accel_match",
+                  "must be 0 or 1 on each axis (got 0.5 on x)",
+                  lineStarting(text, "accel_match = "));
+    // Other vectors still take arrays only.
+    expectIgnored(withLine(text, "kp = ", "kp = 6.9"), "control.kp",
+                  "expected an array of 3 numbers, got a number", lineStarting(text, "kp = "));
+}
