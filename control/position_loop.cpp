@@ -126,7 +126,8 @@ Mat3 positionErrorMatrix(const PositionLoopParams& params, int axis) noexcept {
 bool positionLoopParamsValid(const PositionLoopParams& p) noexcept {
     return positive(p.mass) && std::isfinite(p.gravity) && p.gravity >= 0.0 && positive(p.dt) &&
            positive(p.w0) && positive(p.kp) && positive(p.ki) && positive(p.kd) &&
-           positive(p.integral_limit) && positive(p.disturbance_limit) && positive(p.max_force);
+           positive(p.integral_limit) && positive(p.disturbance_limit) && positive(p.max_force) &&
+           p.ground_tilt_limit >= 0.0 && p.ground_tilt_limit <= kMaxGroundTilt;
 }
 
 PositionLoop::PositionLoop(const PositionLoopParams& params) noexcept
@@ -146,11 +147,25 @@ void PositionLoop::resync(const Vec3& position, const Vec3& velocity) noexcept {
     pending_ticks_ = 0;
 }
 
-void PositionLoop::reset(const Vec3& position) noexcept {
-    eso_.reset(position);
+Vec3 groundTiltDisturbance(const Mat3& ground_attitude, double gravity,
+                           double tilt_limit) noexcept {
+    const Vec3 axis = ground_attitude.col(2);  // R e3: where the thrust points
+    if (!(tilt_limit > 0.0) || !axis.allFinite() || !(axis.z() > 0.0)) return Vec3::Zero();
+    Vec3 lean(axis.x() / axis.z(), axis.y() / axis.z(), 0.0);  // tan(tilt) along its heading
+    const double tan_limit = std::tan(tilt_limit);
+    const double tan_tilt = lean.norm();
+    if (tan_tilt > tan_limit) lean *= tan_limit / tan_tilt;
+    return -gravity * lean;
+}
+
+void PositionLoop::reset(const Vec3& position, const Mat3& ground_attitude) noexcept {
+    const Vec3 disturbance =
+        groundTiltDisturbance(ground_attitude, params_.gravity, params_.ground_tilt_limit);
+    eso_.reset(position, Vec3::Zero(), disturbance);
     integral_.setZero();
     last_ = PositionLoopOutput{};
-    last_.force = Vec3(0.0, 0.0, params_.mass * params_.gravity);
+    last_.force = params_.mass * (Vec3(0.0, 0.0, params_.gravity) - disturbance);
+    last_.disturbance_estimate = disturbance;
     last_.position_estimate = position;
     pending_ticks_ = 0;
 }

@@ -93,7 +93,26 @@ struct PositionLoopParams {
     // disturbance d1 and -m q3-hat feeds it back at w0, which undamps a
     // 0.8 rad/s x mode under Table 2 (docs/robustness.md, "The x axis").
     bool predict_with_applied_force = false;
+    // Not in the paper (control.ground_tilt_limit, docs/robustness.md cause
+    // 10): at take-off the ESO's horizontal disturbance starts where f_d
+    // points along the tilt the attitude estimate reads on the ground, up to
+    // this angle, rad, in [0, kMaxGroundTilt]. On level ground that tilt is the
+    // estimate's own offset (the leader IMU's mounting error, a gyro bias not
+    // yet learned), so R_d starts at the attitude the team already sits at and
+    // nothing turns the offset into body-lateral force at lift-off. 0: q3-hat
+    // starts at zero (the paper).
+    double ground_tilt_limit = 0.0;
 };
+
+// Largest ground_tilt_limit, rad (5.7 deg): beyond it the reading is a slope
+// or a wrong mounting in the team file, not an offset to fly with.
+inline constexpr double kMaxGroundTilt = 0.1;
+
+// q3-hat at take-off for the ground attitude estimate R (body -> inertial):
+// horizontally -g (r13, r23) / r33, so that f_d = m (g z_I - q3-hat) lies
+// along R e3, its tilt scaled down to tilt_limit; vertically 0. Zero when
+// tilt_limit is 0 or R's z axis does not point up.
+Vec3 groundTiltDisturbance(const Mat3& ground_attitude, double gravity, double tilt_limit) noexcept;
 
 // True when every field is finite and in range (positive mass, dt, w0, gains,
 // limits; gravity >= 0). The constructor assumes this; the board loader checks it.
@@ -191,9 +210,10 @@ class PositionLoop {
     // integral are kept (the period must be the same).
     void setGains(const PositionLoopGains& gains) noexcept;
 
-    // Observer at `position` with zero velocity and disturbance, zero
-    // integral, output at hover (f_d = m g z_I).
-    void reset(const Vec3& position) noexcept;
+    // Observer at `position` with zero velocity, zero integral and the
+    // disturbance groundTiltDisturbance(ground_attitude, g, ground_tilt_limit)
+    // (zero for a level ground attitude); output at hover, f_d = m (g z_I - q3-hat).
+    void reset(const Vec3& position, const Mat3& ground_attitude = Mat3::Identity()) noexcept;
     // Motion capture back after a stretch without it, in the air: the
     // observer at the returning fix with `velocity` (the caller's estimate of
     // how the team moved meanwhile), its disturbance estimate and the

@@ -59,8 +59,9 @@ void TeamController::setGains(const TeamControllerGains& gains) noexcept {
     shaper_.setParams(gains.shaper);
 }
 
-void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept {
-    position_loop_.reset(position);
+void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity,
+                                     const Mat3& ground_attitude) noexcept {
+    position_loop_.reset(position, ground_attitude);
     blind_ = false;
     attitude_loop_.reset(angular_velocity);
     bounded_.reset();

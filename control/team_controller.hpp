@@ -114,9 +114,12 @@ class TeamController {
     //
     // Take-off: observers at the team's state, integrals cleared, the shaper
     // restarted on the next reference, the allocator's warm start forgotten.
+    // The ESO's disturbance starts at the tilt of `ground_attitude`, the
+    // attitude estimate on the ground (PositionLoop::reset, ground_tilt_limit).
     // Lift-off (for the take-off observer's window): the first fresh fix
     // kLiftoffHeight above `position`.
-    void resetForTakeoff(const Vec3& position, const Vec3& angular_velocity) noexcept;
+    void resetForTakeoff(const Vec3& position, const Vec3& angular_velocity,
+                         const Mat3& ground_attitude = Mat3::Identity()) noexcept;
 
     // 100 Hz, airborne.
     void positionStep(const TeamPositionInput& input) noexcept;

@@ -255,7 +255,8 @@ void LeaderCore::superviseAndPosition(hal::Nanoseconds now) noexcept {
     status_.failures = supervisor_.failures();
     status_.landed = supervisor_.landed();
     if (supervisor_.tookOff())
-        controller_.resetForTakeoff(status_.position, estimate().angular_velocity);
+        controller_.resetForTakeoff(status_.position, estimate().angular_velocity,
+                                    estimate().rotation);
 
     if (!airborneMode(status_.mode)) {
         controller_.holdLevel(ground_.mocap_yaw);

@@ -6,6 +6,7 @@
 
 #include "control/attitude_loop.hpp"
 #include "control/attitude_reference.hpp"
+#include "control/position_loop.hpp"
 #include "firmware/config/board_config.hpp"
 
 namespace rigidlift::firmware {
@@ -170,6 +171,18 @@ const ParamSpec kParams[] = {
      "to 0 in flight it holds the trim it has until the next take-off. At most 5: an integral "
      "around the attitude loop, below Table 2's slowest pitch root (6.6 1/s)",
      RL_FIELD(&c.gains.tilt_trim_rate), ParamGuard::kAnytime, nullptr},
+    {"control", "ground_tilt_limit", ParamShape::kScalar, "rad",
+     Range{0.0, control::kMaxGroundTilt, true, true}, false, 0.0, nullptr,
+     ParamApply::kPositionStep,
+     "level take-off (not in the paper): at each take-off the ESO's horizontal disturbance starts "
+     "where f_d points along the tilt the attitude estimate reads on the ground, up to this angle, "
+     "so R_d starts at the attitude the team sits at; on level ground that tilt is the estimate's "
+     "own offset (the leader IMU's mounting error), which otherwise becomes body-lateral force at "
+     "lift-off (docs/robustness.md, cause 10). Assumes level ground: a slope up to this angle is "
+     "flown off as a disturbance at w0. 0 = off, q3-hat starts at 0 (the paper). At most 0.1 "
+     "(5.7 deg): beyond it the reading is a slope or a wrong mounting in the team file",
+     RL_FIELD(&c.gains.ground_tilt_limit), ParamGuard::kDisarmed,
+     "it acts only at a take-off command: set on the ground, for the next take-off"},
     // The X airframe.
     {"airframe", "arm_length", ParamShape::kScalar, "m", kPositive, true, 0, nullptr,
      ParamApply::kBoot, "vehicle centre to each rotor axis", RL_FIELD(&c.rotors.arm_length),

@@ -43,6 +43,7 @@ struct ControlGains {
     double eso_applied_force = 0.0;  // 1: the ESO predicts with the applied force, not f_d (eq. 9)
     double reference_bandwidth = 0.0;  // 1/s: reference shaper (0: off, the paper's reference)
     double tilt_trim_rate = 0.0;  // 1/s: undeliverable body-lateral force into R_d's tilt (0: off)
+    double ground_tilt_limit = 0.0;  // rad: the ESO starts at the ground estimate's tilt (0: off)
 };
 
 // The X airframe of each (identical) quadrotor, for its mixer.

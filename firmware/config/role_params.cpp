@@ -42,6 +42,7 @@ control::TeamControllerParams makeTeamControllerParams(const BoardConfig& config
     s.position.disturbance_limit = g.disturbance_limit;
     s.position.max_force = g.max_force;
     s.position.predict_with_applied_force = g.eso_applied_force > 0.5;
+    s.position.ground_tilt_limit = g.ground_tilt_limit;
 
     s.reference.max_tilt = g.max_tilt;
     s.reference.tilt_trim_rate = g.tilt_trim_rate;

@@ -564,3 +564,71 @@ TEST(PositionLoop, AppliedForceIgnoredInThePapersModeUnlessSaturated) {
         CHECK(oa.disturbance_estimate == ob.disturbance_estimate);
     }
 }
+
+// Level take-off (ground_tilt_limit, not in the paper): the first f_d after
+// reset() points along the ground attitude's z axis, so eq. 15's R_d is the
+// attitude the team already sits at. An exact statement: with zero error and
+// zero integral eq. 13 is f_d = m (g z_I - q3-hat), and q3-hat is the start.
+namespace {
+double angleBetween(const Vec3& a, const Vec3& b) {
+    return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+PositionLoopOutput firstStepAfterReset(const PositionLoopParams& p, const Mat3& ground) {
+    PositionLoop loop(p);
+    const Vec3 r(0.3, -0.2, 0.0);
+    loop.reset(r, ground);
+    PositionLoopInput in;
+    in.measured_position = r;
+    in.reference.position = r;
+    return loop.step(in);
+}
+}  // namespace
+
+TEST(PositionLoop, TakeOffStartsTheForceAlongTheGroundAttitudeWithinTheLimit) {
+    PositionLoopParams p = table2();
+    p.ground_tilt_limit = 0.05;
+    // A leader IMU 12 mrad off in roll and -8 in pitch, the team yawed 0.7 rad:
+    // the tilt (14 mrad) is inside the limit.
+    const Mat3 ground = rotationFromRollPitchYaw(0.012, -0.008, 0.7);
+    const PositionLoopOutput out = firstStepAfterReset(p, ground);
+    CHECK(angleBetween(out.force, ground.col(2)) < 1e-12);
+    DOUBLES_EQUAL(kMass * kG, out.force.z(), 1e-9);  // the weight, held vertically
+    // The start is the ESO's disturbance estimate, horizontal only.
+    DOUBLES_EQUAL(0.0, out.disturbance_estimate.z(), 0.0);
+    DOUBLES_EQUAL(-kG * ground(0, 2) / ground(2, 2), out.disturbance_estimate.x(), 1e-12);
+}
+
+TEST(PositionLoop, TakeOffTiltBeyondTheLimitIsCutToTheLimitAlongItsHeading) {
+    PositionLoopParams p = table2();
+    p.ground_tilt_limit = 0.05;
+    const Mat3 ground = rotationFromRollPitchYaw(0.06, 0.05, 0.0);  // a slope, ~78 mrad
+    const PositionLoopOutput out = firstStepAfterReset(p, ground);
+    DOUBLES_EQUAL(0.05, angleBetween(out.force, Vec3::UnitZ()), 1e-12);
+    // Same heading: the horizontal parts are parallel.
+    const Vec3 h_force(out.force.x(), out.force.y(), 0.0), h_axis(ground(0, 2), ground(1, 2), 0.0);
+    CHECK(angleBetween(h_force, h_axis) < 1e-12);
+}
+
+TEST(PositionLoop, TakeOffWithTheLimitAtZeroStartsLevelAsThePaper) {
+    const PositionLoopParams p = table2();  // ground_tilt_limit = 0
+    const PositionLoopOutput out =
+        firstStepAfterReset(p, rotationFromRollPitchYaw(0.012, -0.008, 0.7));
+    CHECK(out.disturbance_estimate == Vec3::Zero());
+    CHECK((out.force - Vec3(0, 0, kMass * kG)).norm() < 1e-12);
+    // Upside down or non-finite: no direction to start along.
+    CHECK(groundTiltDisturbance(rotationFromRollPitchYaw(3.0, 0, 0), kG, 0.05) == Vec3::Zero());
+    Mat3 bad = Mat3::Identity();
+    bad(0, 2) = NAN;
+    CHECK(groundTiltDisturbance(bad, kG, 0.05) == Vec3::Zero());
+}
+
+TEST(PositionLoop, GroundTiltLimitOutsideItsRangeIsInvalid) {
+    PositionLoopParams p = table2();
+    CHECK(positionLoopParamsValid(p));
+    p.ground_tilt_limit = kMaxGroundTilt;
+    CHECK(positionLoopParamsValid(p));
+    for (double bad : {-1e-3, kMaxGroundTilt * 1.01, double(NAN)}) {
+        p.ground_tilt_limit = bad;
+        CHECK_FALSE(positionLoopParamsValid(p));
+    }
+}

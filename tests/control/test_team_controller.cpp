@@ -97,6 +97,38 @@ TEST(TeamController, AtRestOnItsReferenceItAsksForTheWeightLevelAtTheReferenceYa
     CHECK((c.wrench().head<3>() - Vec3(0, 0, weight)).norm() < 1e-9 * weight);
 }
 
+// Level take-off (ground_tilt_limit): a team on level ground whose estimate
+// reads a tilt (here 10 mrad of roll, the doubled world's leader mounting
+// error) asks at the take-off command for no attitude change and no
+// body-lateral force. With the paper's start (limit 0) R_d is level, so
+// f = R^T f_d asks for m g sin(0.01) = 0.26 N of body-y force, the pair's
+// whole body-y reach (docs/robustness.md, "The pair in numbers").
+TEST(TeamController, LevelTakeOffAsksNoBodyLateralForceForTheGroundTiltItReads) {
+    const Mat3 ground = rotationFromRollPitchYaw(0.01, 0.0, 0.3);
+    const Vec3 r(0.2, -0.1, 0.0);
+    for (double limit : {0.0, 0.05}) {
+        TeamControllerParams p = pairParams(AllocatorKind::kBounded);
+        p.position.ground_tilt_limit = limit;
+        TeamController c(p, rotorMatrix());
+        c.resetForTakeoff(r, Vec3::Zero(), ground);
+        TeamPositionInput in;
+        in.reference = hoverAt(r, 0.3);
+        in.mocap_fresh = true;
+        in.measured_position = r;
+        c.positionStep(in);
+        c.attitudeStep(ground, Vec3::Zero());
+        const double weight = p.model.mass * 9.81;
+        const Vec3 body = c.wrench().head<3>();
+        if (limit > 0.0) {
+            CHECK((c.setpoint().rotation.col(2) - ground.col(2)).norm() < 1e-12);
+            CHECK(std::hypot(body.x(), body.y()) < 1e-9 * weight);
+            CHECK(c.attitude().torque.norm() < 1e-9);
+        } else {
+            DOUBLES_EQUAL(weight * std::sin(0.01), body.y(), 1e-6 * weight);
+        }
+    }
+}
+
 TEST(TeamController, PaperAllocatorIsEquation27) {
     TeamController c(pairParams(AllocatorKind::kPaper), rotorMatrix());
     c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());

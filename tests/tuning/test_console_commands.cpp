@@ -118,6 +118,16 @@ TEST(ConsoleCommands, TheTakeoffObserverKeysAreRefusedWhileArmed) {
     CHECK_FALSE(target.applied_.requires_disarmed);  // Gamma itself may change in flight
 }
 
+TEST(ConsoleCommands, TheGroundTiltLimitReachesThePositionLoopForTheNextTakeoff) {
+    const std::string a = console.execute("set control.ground_tilt_limit 0.05");
+    CHECK_TEXT(startsWith(a, "OK"), a.c_str());
+    DOUBLES_EQUAL(0.05, target.applied_.control.position.params.ground_tilt_limit, 0.0);
+    CHECK(target.applied_.requires_disarmed);  // it acts at the take-off command
+    const std::string b = console.execute("set control.ground_tilt_limit 0.2");
+    CHECK_TEXT(startsWith(b, "ERR control.ground_tilt_limit: must be in [0, 0.1] (got 0.2)"),
+               b.c_str());
+}
+
 TEST(ConsoleCommands, AnUnstablePositionLoopIsRefusedWithItsPole) {
     // x: Kd (Kp + Ki) = 0.15 x 7.392 = 1.11 < m Ki = 2.695 x 0.492 = 1.33.
     CHECK(0.15 * (6.9 + 0.492) < kTeamMass * 0.492);
@@ -285,9 +295,9 @@ TEST(ConsoleCommands, ListGetHelpStatusSaveLog) {
     const std::string l = console.execute("list control.k");
     CHECK_TEXT(startsWith(l, "OK 5 parameters"), l.c_str());  // kp ki kd k_r k_omega
     CHECK(contains(l, "control.k_r = 3.9 N m/rad  (in (0, 1e+300]; next tick)"));
-    // 37 team-wide rows (control.takeoff_gamma and takeoff_gamma_time made it 37) and the
-    // weights of the pair's 2 vehicles.
-    CHECK(startsWith(console.execute("list"), "OK 39 parameters"));
+    // 38 team-wide rows (control.ground_tilt_limit made it 38) and the weights of the
+    // pair's 2 vehicles.
+    CHECK(startsWith(console.execute("list"), "OK 40 parameters"));
     CHECK(startsWith(console.execute("help"), "OK commands"));
     CHECK(startsWith(console.execute("status"), "OK status\nmode disarmed"));
     CHECK(startsWith(console.execute("set control.kp 8 5.56 35"), "OK"));
