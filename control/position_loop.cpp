@@ -132,7 +132,7 @@ bool positionLoopParamsValid(const PositionLoopParams& p) noexcept {
 
 PositionLoop::PositionLoop(const PositionLoopParams& params) noexcept
     : params_(params), eso_(params.w0, params.dt) {
-    reset(Vec3::Zero());
+    reset(Vec3::Zero(), Mat3::Identity());
 }
 
 void PositionLoop::setGains(const PositionLoopGains& gains) noexcept {
@@ -151,16 +151,22 @@ Vec3 groundTiltDisturbance(const Mat3& ground_attitude, double gravity,
                            double tilt_limit) noexcept {
     const Vec3 axis = ground_attitude.col(2);  // R e3: where the thrust points
     if (!(tilt_limit > 0.0) || !axis.allFinite() || !(axis.z() > 0.0)) return Vec3::Zero();
-    Vec3 lean(axis.x() / axis.z(), axis.y() / axis.z(), 0.0);  // tan(tilt) along its heading
+    // lean = (r13, r23) / r33 = tan(tilt) along the heading, cut to tan(limit).
+    // Compared without dividing, so a nearly horizontal axis cannot overflow.
     const double tan_limit = std::tan(tilt_limit);
-    const double tan_tilt = lean.norm();
-    if (tan_tilt > tan_limit) lean *= tan_limit / tan_tilt;
-    return -gravity * lean;
+    const double horizontal = std::hypot(axis.x(), axis.y());
+    const double scale =
+        horizontal > axis.z() * tan_limit ? tan_limit / horizontal : 1.0 / axis.z();
+    return -gravity * Vec3(axis.x() * scale, axis.y() * scale, 0.0);
 }
 
 void PositionLoop::reset(const Vec3& position, const Mat3& ground_attitude) noexcept {
-    const Vec3 disturbance =
+    Vec3 disturbance =
         groundTiltDisturbance(ground_attitude, params_.gravity, params_.ground_tilt_limit);
+    // Inside disturbance_limit, scaled along its heading (the step's per-axis
+    // clamp would turn it off R e3).
+    const double largest = params_.mass * disturbance.cwiseAbs().maxCoeff();
+    if (largest > params_.disturbance_limit) disturbance *= params_.disturbance_limit / largest;
     eso_.reset(position, Vec3::Zero(), disturbance);
     integral_.setZero();
     last_ = PositionLoopOutput{};

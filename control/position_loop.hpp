@@ -212,8 +212,9 @@ class PositionLoop {
 
     // Observer at `position` with zero velocity, zero integral and the
     // disturbance groundTiltDisturbance(ground_attitude, g, ground_tilt_limit)
-    // (zero for a level ground attitude); output at hover, f_d = m (g z_I - q3-hat).
-    void reset(const Vec3& position, const Mat3& ground_attitude = Mat3::Identity()) noexcept;
+    // (zero for a level ground attitude), scaled along its heading to fit
+    // disturbance_limit; output at hover, f_d = m (g z_I - q3-hat).
+    void reset(const Vec3& position, const Mat3& ground_attitude) noexcept;
     // Motion capture back after a stretch without it, in the air: the
     // observer at the returning fix with `velocity` (the caller's estimate of
     // how the team moved meanwhile), its disturbance estimate and the

@@ -59,9 +59,17 @@ void TeamController::setGains(const TeamControllerGains& gains) noexcept {
     shaper_.setParams(gains.shaper);
 }
 
+Mat3 levelTakeoffAttitude(const Mat3& ground_attitude, unsigned channel_axes) noexcept {
+    const Vec3 rpy = rollPitchYawFromRotation(ground_attitude);
+    // Roll tilts the thrust axis along body y, pitch along body x.
+    const double roll = (channel_axes & 0b010u) ? rpy.x() : 0.0;
+    const double pitch = (channel_axes & 0b001u) ? rpy.y() : 0.0;
+    return rotationFromRollPitchYaw(roll, pitch, rpy.z());
+}
+
 void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity,
                                      const Mat3& ground_attitude) noexcept {
-    position_loop_.reset(position, ground_attitude);
+    position_loop_.reset(position, levelTakeoffAttitude(ground_attitude, ~trim_axes_ & 0b011u));
     blind_ = false;
     attitude_loop_.reset(angular_velocity);
     bounded_.reset();

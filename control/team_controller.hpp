@@ -91,6 +91,16 @@ struct TeamPositionInput {
 // allocator reaches, not this: its deficit is then a saturation, left alone.
 unsigned tiltTrimAxes(const Allocation& allocation) noexcept;
 
+// The ground attitude estimate the level take-off starts the ESO from
+// (PositionLoop::reset, ground_tilt_limit): its tilt kept on the body axes with
+// a body-lateral force channel (bits of `channel_axes`: 0 x, 1 y; the paper's
+// pair has y), level on the others. Only on a channel does the offset become
+// a demand at lift-off (f = R^T f_d); elsewhere that part is dropped by the
+// allocation, and a start there would only be a guess at the disturbance, so
+// the paper's zero start is kept (it measured better on x, docs/robustness.md
+// cause 10).
+Mat3 levelTakeoffAttitude(const Mat3& ground_attitude, unsigned channel_axes) noexcept;
+
 // PositionReference (eq. 13's r_d and its derivatives) from a reference sample.
 PositionReference positionReference(const ReferenceSample& sample) noexcept;
 
@@ -115,11 +125,12 @@ class TeamController {
     // Take-off: observers at the team's state, integrals cleared, the shaper
     // restarted on the next reference, the allocator's warm start forgotten.
     // The ESO's disturbance starts at the tilt of `ground_attitude`, the
-    // attitude estimate on the ground (PositionLoop::reset, ground_tilt_limit).
+    // attitude estimate on the ground, on the body-lateral force channels'
+    // axes (levelTakeoffAttitude; PositionLoop::reset, ground_tilt_limit).
     // Lift-off (for the take-off observer's window): the first fresh fix
     // kLiftoffHeight above `position`.
     void resetForTakeoff(const Vec3& position, const Vec3& angular_velocity,
-                         const Mat3& ground_attitude = Mat3::Identity()) noexcept;
+                         const Mat3& ground_attitude) noexcept;
 
     // 100 Hz, airborne.
     void positionStep(const TeamPositionInput& input) noexcept;

@@ -159,9 +159,16 @@ World::World(const control::TeamDescription& true_team, const SimParams& params,
     }
     position_ = start_position;
     ground_height_ = start_position.z();
-    attitude_ = Eigen::Quaterniond(Eigen::AngleAxisd(start_yaw, Vec3::UnitZ()));
-    rotation_ = attitude_.toRotationMatrix();
+    ground_tilt_ = Eigen::Quaterniond(Eigen::AngleAxisd(params.ground_pitch, Vec3::UnitY()) *
+                                      Eigen::AngleAxisd(params.ground_roll, Vec3::UnitX()));
+    restOnGround(start_yaw);
     updateDerivatives();
+}
+
+void World::restOnGround(double yaw) noexcept {
+    attitude_ =
+        (ground_tilt_ * Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vec3::UnitZ()))).normalized();
+    rotation_ = attitude_.toRotationMatrix();
 }
 
 void World::precomputeRotor(int i) noexcept {
@@ -230,8 +237,7 @@ void World::setState(const Vec3& position, const Vec3& velocity, const Mat3& rot
         position_.z() = ground_height_;
         velocity_.setZero();
         omega_.setZero();
-        attitude_ = Eigen::Quaterniond(Eigen::AngleAxisd(yawOf(rotation_), Vec3::UnitZ()));
-        rotation_ = attitude_.toRotationMatrix();
+        restOnGround(yawOf(rotation_));
         on_ground_ = true;
     } else {
         velocity_ = velocity;
@@ -341,7 +347,7 @@ void World::substep(double h) noexcept {
 
     if (position_.z() < ground_height_) {
         // Touch-down: the landing gear (folded into the CoM height) stops the
-        // fall; the team settles level on it with its yaw kept.
+        // fall; the team settles on the ground with its yaw kept.
         last_touchdown_.time = static_cast<double>(steps_) * params_.physics_step;
         last_touchdown_.vertical_speed = std::max(0.0, -velocity_.z());
         last_touchdown_.tilt = tilt();
@@ -355,8 +361,7 @@ void World::substep(double h) noexcept {
         position_.z() = ground_height_;
         velocity_.setZero();
         omega_.setZero();
-        attitude_ = Eigen::Quaterniond(Eigen::AngleAxisd(yawOf(rotation_), Vec3::UnitZ()));
-        rotation_ = attitude_.toRotationMatrix();
+        restOnGround(yawOf(rotation_));
         on_ground_ = true;
     }
 }

@@ -44,6 +44,11 @@ struct SimParams {
     // Ground and crash detection.
     double crash_touchdown_speed = 3.0;  // m/s, touching down faster is a crash
     double crash_tilt = 0.8;             // rad, touching down more tilted is a crash
+    // The ground under the team, tilted in the world: Ry(ground_pitch) Rx(ground_roll).
+    // The team rests on it at the start and after each touch-down (its yaw
+    // kept); level (0, 0) by default, as a motion-capture floor is to a few mrad.
+    double ground_roll = 0.0;   // rad
+    double ground_pitch = 0.0;  // rad
 
     // True parameters apart from the board file's nominal ones (trueTeam()).
     double mass_error = 0.02;       // relative: every mass and inertia 2 % above nominal
@@ -153,8 +158,9 @@ const char* crashReasonName(CrashReason reason) noexcept;
 class World {
   public:
     // The team starts resting on the ground, its CoM at `start_position` (which
-    // also fixes the ground height: the CoM never goes below start z) and level
-    // with yaw `start_yaw`. Every vehicle gets the quad-X geometry of `params`.
+    // also fixes the ground height: the CoM never goes below start z), with yaw
+    // `start_yaw`, level or on the ground's tilt (ground_roll, ground_pitch). Every vehicle gets
+    // the quad-X geometry of `params`.
     World(const control::TeamDescription& true_team, const SimParams& params,
           const Vec3& start_position, double start_yaw);
 
@@ -182,7 +188,7 @@ class World {
     void setDisturbance(const Vec3& force_world, const Vec3& torque_body) noexcept;
 
     // Scenario and test hooks. setState puts the team in the air with this
-    // state, or resting level on the ground (yaw kept) when position.z is at
+    // state, or resting on the ground (yaw kept) when position.z is at
     // or below the ground height. settleMotors ends every motor lag at once.
     void setState(const Vec3& position, const Vec3& velocity, const Mat3& rotation,
                   const Vec3& omega) noexcept;
@@ -225,6 +231,8 @@ class World {
 
   private:
     void precomputeRotor(int vehicle) noexcept;
+    // Resting on the ground: its tilt with `yaw` about the world z axis.
+    void restOnGround(double yaw) noexcept;
     void substep(double h) noexcept;
     void updateDerivatives() noexcept;
     void checkState() noexcept;
@@ -261,6 +269,7 @@ class World {
 
     bool on_ground_ = true;
     double ground_height_ = 0.0;
+    Eigen::Quaterniond ground_tilt_ = Eigen::Quaterniond::Identity();  // world-fixed
     CrashReason crash_ = CrashReason::kNone;
     int touchdowns_ = 0;
     Touchdown last_touchdown_{};

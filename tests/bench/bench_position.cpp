@@ -22,7 +22,7 @@ void BM_PositionStep(benchmark::State& state) {
     p.disturbance_limit = 5.0;
     p.max_force = 52.0;
     PositionLoop loop(p);
-    loop.reset(Vec3::Zero());
+    loop.reset(Vec3::Zero(), Mat3::Identity());
     AttitudeReferenceParams ap;
     ap.max_tilt = 0.5;
     ap.min_force = 0.5;

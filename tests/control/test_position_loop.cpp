@@ -253,7 +253,7 @@ struct TakeOff {
 
 Run takeOff(const PositionLoopParams& p, const TakeOff& s) {
     PositionLoop loop(p);
-    loop.reset(Vec3::Zero());
+    loop.reset(Vec3::Zero(), Mat3::Identity());
     Plant plant;
     Run run;
     PositionLoopInput in;
@@ -307,7 +307,7 @@ TEST(PositionLoop, ZeroSteadyStateErrorUnderConstantDisturbance) {
     // accumulated over 45000 ticks).
     const PositionLoopParams p = table2();
     PositionLoop loop(p);
-    loop.reset(Vec3::Zero());
+    loop.reset(Vec3::Zero(), Mat3::Identity());
     Plant plant;
     const Vec3 d1(0.8, -0.6, 1.5);  // N
     PositionLoopInput in;
@@ -396,7 +396,7 @@ TEST(PositionLoop, ForceRateMatchesTheDerivativeOfTheForceAlongATrajectory) {
             p.max_force = max_force;
             p.dt = dt;
             PositionLoop loop(p);
-            loop.reset(Vec3::Zero());
+            loop.reset(Vec3::Zero(), Mat3::Identity());
             Plant plant;
             const Vec3 d1(0.5, -0.3, 0.8);
             const double w = 1.5;
@@ -454,7 +454,7 @@ TEST(PositionLoop, ForceRateMatchesTheDerivativeOfTheForceAlongATrajectory) {
 
 TEST(PositionLoop, NonFiniteInputHoldsTheLastOutputAndFlagsAFault) {
     PositionLoop loop(table2());
-    loop.reset(Vec3::Zero());
+    loop.reset(Vec3::Zero(), Mat3::Identity());
     PositionLoopInput in;
     in.reference.position = Vec3(0.1, 0.0, 0.2);
     const PositionLoopOutput good = loop.step(in);
@@ -500,7 +500,7 @@ LagRun lagStep(bool applied_mode) {
     PositionLoopParams p = table2();
     p.predict_with_applied_force = applied_mode;
     PositionLoop loop(p);
-    loop.reset(Vec3::Zero());
+    loop.reset(Vec3::Zero(), Mat3::Identity());
     Plant plant;
     const double alpha = 1.0 - std::exp(-6.6 * kT);
     Vec3 actuated(0.0, 0.0, kMass * kG);  // the force the body got over the last tick
@@ -550,8 +550,8 @@ TEST(PositionLoop, AppliedForceIgnoredInThePapersModeUnlessSaturated) {
     // predict_with_applied_force = false is eq. 9: an applied force marked
     // valid must change nothing while the output is not saturated.
     PositionLoop a(table2()), b(table2());
-    a.reset(Vec3::Zero());
-    b.reset(Vec3::Zero());
+    a.reset(Vec3::Zero(), Mat3::Identity());
+    b.reset(Vec3::Zero(), Mat3::Identity());
     for (int k = 0; k < 200; ++k) {
         PositionLoopInput in;
         in.measured_position = Vec3(0.01 * std::sin(0.1 * k), 0.0, 0.002 * k);
@@ -607,6 +607,22 @@ TEST(PositionLoop, TakeOffTiltBeyondTheLimitIsCutToTheLimitAlongItsHeading) {
     // Same heading: the horizontal parts are parallel.
     const Vec3 h_force(out.force.x(), out.force.y(), 0.0), h_axis(ground(0, 2), ground(1, 2), 0.0);
     CHECK(angleBetween(h_force, h_axis) < 1e-12);
+}
+
+TEST(PositionLoop, TakeOffStartIsScaledAlongItsHeadingToFitTheDisturbanceLimit) {
+    PositionLoopParams p = table2();
+    p.ground_tilt_limit = 0.05;
+    p.disturbance_limit = 0.5;  // N, below m g tan(0.04) = 1.06 N
+    const Mat3 ground = rotationFromRollPitchYaw(0.04, 0.0, 0.7);
+    const PositionLoopOutput out = firstStepAfterReset(p, ground);
+    DOUBLES_EQUAL(0.5, kMass * out.disturbance_estimate.cwiseAbs().maxCoeff(), 1e-9);
+    // The step's per-axis clamp has nothing left to cut: the heading is R e3's.
+    const Vec3 h_force(out.force.x(), out.force.y(), 0.0), h_axis(ground(0, 2), ground(1, 2), 0.0);
+    CHECK(angleBetween(h_force, h_axis) < 1e-9);
+    // A nearly horizontal axis (r33 tiny) gives the limit, not a NaN.
+    Mat3 sideways = Mat3::Zero();
+    sideways.col(2) = Vec3(1.0, 0.0, 1e-310);
+    DOUBLES_EQUAL(-kG * std::tan(0.05), groundTiltDisturbance(sideways, kG, 0.05).x(), 1e-12);
 }
 
 TEST(PositionLoop, TakeOffWithTheLimitAtZeroStartsLevelAsThePaper) {

@@ -80,7 +80,7 @@ TEST(TeamController, AtRestOnItsReferenceItAsksForTheWeightLevelAtTheReferenceYa
     const TeamControllerParams p = pairParams(AllocatorKind::kPaper);
     TeamController c(p, rotorMatrix());
     const Vec3 r(0.2, -0.1, 0.6);
-    c.resetForTakeoff(r, Vec3::Zero());
+    c.resetForTakeoff(r, Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(r, 0.4);
     in.mocap_fresh = true;
@@ -129,9 +129,35 @@ TEST(TeamController, LevelTakeOffAsksNoBodyLateralForceForTheGroundTiltItReads) 
     }
 }
 
+// On the pair only body y has a body-lateral force channel: a ground pitch
+// reading (body x, dropped by the allocation) is not started from, the
+// paper's zero start is kept there.
+TEST(TeamController, LevelTakeOffStartsOnlyFromTheTiltOnAChannelsAxis) {
+    TeamControllerParams p = pairParams(AllocatorKind::kBounded);
+    p.position.ground_tilt_limit = 0.05;
+    CHECK_EQUAL(0b010u, directForceAxes(p.allocation) & 0b011u);
+    TeamController c(p, rotorMatrix());
+    const Vec3 r(0.0, 0.0, 0.0);
+    c.resetForTakeoff(r, Vec3::Zero(), rotationFromRollPitchYaw(0.01, 0.012, 0.3));
+    TeamPositionInput in;
+    in.reference = hoverAt(r, 0.3);
+    in.mocap_fresh = true;
+    in.measured_position = r;
+    c.positionStep(in);
+    DOUBLES_EQUAL(0.01, c.setpoint().roll, 1e-9);
+    DOUBLES_EQUAL(0.0, c.setpoint().pitch, 1e-12);
+    // levelTakeoffAttitude keeps each angle on its channel's axis only.
+    const Vec3 both = rollPitchYawFromRotation(
+        levelTakeoffAttitude(rotationFromRollPitchYaw(0.01, 0.012, 0.3), 0b011u));
+    CHECK((both - Vec3(0.01, 0.012, 0.3)).norm() < 1e-12);
+    const Vec3 none = rollPitchYawFromRotation(
+        levelTakeoffAttitude(rotationFromRollPitchYaw(0.01, 0.012, 0.3), 0u));
+    CHECK((none - Vec3(0.0, 0.0, 0.3)).norm() < 1e-12);
+}
+
 TEST(TeamController, PaperAllocatorIsEquation27) {
     TeamController c(pairParams(AllocatorKind::kPaper), rotorMatrix());
-    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(Vec3(0.1, 0.05, 0.7), 0.0);  // an error, so f_d tilts
     in.mocap_fresh = true;
@@ -148,7 +174,7 @@ TEST(TeamController, BoundedAllocatorGivesEquation27InsideTheRotorBounds) {
     TeamController paper(pairParams(AllocatorKind::kPaper), rotorMatrix());
     TeamController bounded(pairParams(AllocatorKind::kBounded), rotorMatrix());
     for (TeamController* c : {&paper, &bounded}) {
-        c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+        c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero(), Mat3::Identity());
         TeamPositionInput in;
         in.reference = hoverAt(Vec3(0, 0, 0.6), 0.0);
         in.mocap_fresh = true;
@@ -165,7 +191,7 @@ TEST(TeamController, WithoutMotionCaptureTheDescentIsOpenLoopWithTheFrozenDistur
     const TeamControllerParams p = pairParams(AllocatorKind::kBounded);
     TeamController c(p, rotorMatrix());
     const Vec3 r(0, 0, 0.6);
-    c.resetForTakeoff(r, Vec3::Zero());
+    c.resetForTakeoff(r, Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(r, 0.0);
     in.mocap_fresh = true;
@@ -213,7 +239,7 @@ TEST(TeamController, TheAppliedWrenchFeedsTheDisturbanceObserver) {
     w(3) = 0.3;  // N m about system x
     const InputVector u_roll = p.allocation.matrix * w;
     for (TeamController* c : {&none, &roll}) {
-        c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+        c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero(), Mat3::Identity());
         c->holdLevel(0.0);
     }
     for (int k = 0; k < 2000; ++k) {
@@ -244,7 +270,7 @@ TEST(TeamController, NewWeightsSwapInTheirAllocationWholeForBothAllocators) {
         swapped.setGains(TeamControllerGains(new_params, rotorMatrix()));
         TeamController fresh(new_params, rotorMatrix());
         for (TeamController* c : {&swapped, &fresh}) {
-            c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+            c->resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero(), Mat3::Identity());
             TeamPositionInput in;
             in.reference = hoverAt(Vec3(0.1, 0.05, 0.7), 0.0);
             in.mocap_fresh = true;
@@ -274,7 +300,7 @@ TEST(TeamController, RotorsOutSurviveNewWeights) {
     c.setRotorsOut(out);
     c.setGains(TeamControllerGains(new_params, rotorMatrix()));
     CHECK(c.rotorsOut() == out);
-    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(Vec3(0, 0, 0.6), 0.0);
     in.mocap_fresh = true;
@@ -295,7 +321,7 @@ TEST(TeamController, ReturningFixesResyncTheObserverToTheFixAndTheDescent) {
     const TeamControllerParams p = pairParams(AllocatorKind::kBounded);
     TeamController c(p, rotorMatrix());
     const Vec3 r(0.1, -0.2, 0.6);
-    c.resetForTakeoff(r, Vec3::Zero());
+    c.resetForTakeoff(r, Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(r, 0.0);
     in.mocap_fresh = true;
@@ -332,7 +358,7 @@ namespace {
 template <typename Attitude>
 Vec3 trimWhileHolding(TeamController& c, double yaw, double seconds, Attitude attitude) {
     const Vec3 r(0, 0, 0.6);
-    c.resetForTakeoff(r, Vec3::Zero());
+    c.resetForTakeoff(r, Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(r, yaw);
     in.mocap_fresh = true;
@@ -442,7 +468,7 @@ TEST(TeamController, TiltTrimHoldsAtTheTiltLimit) {
     p.reference.max_tilt = 0.05;
     TeamController c(p, rotorMatrix());
     const Vec3 r(0, 0, 0.6);
-    c.resetForTakeoff(r, Vec3::Zero());
+    c.resetForTakeoff(r, Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.reference = hoverAt(Vec3(2.0, 0, 0.6), 0.0);  // 2 m off: f_dx = 13.8 N, 0.5 rad
     in.mocap_fresh = true;
@@ -466,7 +492,7 @@ TEST(TeamController, TiltTrimIsBoundedClearedAtTakeoffAndOffByDefault) {
     DOUBLES_EQUAL(kMaxTiltTrim, trim.norm(), 1e-12);
     // Take-off clears the trim and the rotation it was flown with: at R = R_d
     // e_R is zero again.
-    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero());
+    c.resetForTakeoff(Vec3(0, 0, 0.6), Vec3::Zero(), Mat3::Identity());
     CHECK(c.tiltTrim() == Vec3::Zero());
     CHECK((c.trackedRotation() - c.setpoint().rotation).norm() == 0.0);
     c.attitudeStep(c.setpoint().rotation, Vec3::Zero());
@@ -487,7 +513,7 @@ TEST(TeamController, TakeoffObserverWindowEndsItsTimeAfterLiftoff) {
     p.attitude.takeoff_time = 0.5;
     TeamController c(p, rotorMatrix());
     const Vec3 rest(0.3, -0.2, 0.1);
-    c.resetForTakeoff(rest, Vec3::Zero());
+    c.resetForTakeoff(rest, Vec3::Zero(), Mat3::Identity());
     TeamPositionInput in;
     in.mocap_fresh = true;
     in.reference = hoverAt(rest + Vec3(0, 0, 0.6), 0.0);
@@ -516,7 +542,7 @@ TEST(TeamController, TakeoffObserverWindowEndsItsTimeAfterLiftoff) {
     // The next take-off does, measured from where that one starts: 0.5 m
     // higher, 0.51 m is not a lift-off and 0.53 m is.
     const Vec3 shelf = rest + Vec3(0, 0, 0.5);
-    c.resetForTakeoff(shelf, Vec3::Zero());
+    c.resetForTakeoff(shelf, Vec3::Zero(), Mat3::Identity());
     CHECK_FALSE(c.liftedOff());
     CHECK(c.takeoffObserverActive());
     stepAt(shelf.z() + 0.01);

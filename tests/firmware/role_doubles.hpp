@@ -43,6 +43,10 @@ class StillImu final : public hal::Imu {
         return true;
     }
     hal::ImuFault fault() const noexcept override { return reported_fault; }
+    // The IMU truly mounted at `mounting` (a mounting error: not the board file's).
+    void mount(const control::Mat3& mounting) {
+        accel_ = mounting.transpose() * control::Vec3(0, 0, 9.81);
+    }
     bool alive = true;
     hal::ImuFault reported_fault = hal::ImuFault::kNone;
 

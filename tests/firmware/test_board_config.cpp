@@ -315,6 +315,19 @@ TEST(BoardConfig, AccelMatchIsZeroOrOneOnEachAxisAndReachesTheEstimation) {
                    "control.accel_match", "expected an array of 3 numbers, got 2 elements");
 }
 
+TEST(BoardConfig, GroundTiltLimitIsInRangeAndReachesThePositionLoop) {
+    const BoardConfig off =
+        parseBoardConfig(test::boardWith("delta = 1e-9", "delta = 1e-9"), "unit.toml");
+    DOUBLES_EQUAL(0.0, makeLeaderParams(off).control.position.ground_tilt_limit, 0.0);
+    const BoardConfig c = parseBoardConfig(
+        test::boardWith("delta = 1e-9", "delta = 1e-9\nground_tilt_limit = 0.05"), "unit.toml");
+    DOUBLES_EQUAL(0.05, makeLeaderParams(c).control.position.ground_tilt_limit, 0.0);
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nground_tilt_limit = 0.2"),
+                   "control.ground_tilt_limit", "must be in [0, 0.1] (got 0.2)");
+    expectRejected(test::boardWith("delta = 1e-9", "delta = 1e-9\nground_tilt_limit = -0.01"),
+                   "control.ground_tilt_limit", "must be in [0, 0.1] (got -0.01)");
+}
+
 TEST(BoardConfig, EsoAppliedForceIsZeroOrOneAndReachesThePositionLoop) {
     const BoardConfig c = parseBoardConfig(
         test::boardWith("delta = 1e-9", "delta = 1e-9\neso_applied_force = 1"), "unit.toml");

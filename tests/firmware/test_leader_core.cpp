@@ -1,6 +1,7 @@
 // The leader's shell on its own (no world): what comes in on the links
 // reaches the parts, what they decide goes out on the links and the motors,
 // in the task table's slots, and tunables change only at a tick boundary.
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -229,6 +230,33 @@ void takeOff(LeaderRig& r, int settle = 1000) {
 
 double rollOf(const control::Mat3& r) {
     return control::rollPitchYawFromRotation(r).x();
+}
+
+// Level take-off (control.ground_tilt_limit, 0.05 rad on qdrone-pair.toml):
+// the leader's IMU sits 10 mrad off its board-file mounting in roll, so on
+// level ground the estimate reads a 10 mrad tilt, and the take-off starts the
+// ESO with it: |q3-hat| = g tan(0.01) = 0.098 m/s^2 horizontally. With the
+// key at 0 (the paper) it starts at 0.
+TEST(LeaderCore, TheTakeOffStartsTheEsoAtTheTiltTheGroundEstimateReads) {
+    for (double limit : {0.05, 0.0}) {
+        LeaderRig r;
+        CHECK(r.board.gains.ground_tilt_limit == 0.05);  // the board's
+        r.board.gains.ground_tilt_limit = limit;
+        r.params = test::withTestCredentials(makeLeaderParams(r.board), 0x1EAD0001);
+        r.build();
+        r.imu.mount(r.params.estimation.mounting * control::rotationFromRollPitchYaw(0.01, 0, 0));
+        takeOff(r);
+        const control::Vec3 q3 = r.leader->positionLoop().disturbance_estimate;
+        const double expected = limit > 0.0 ? 9.81 * std::tan(0.01) : 0.0;
+        // 2 %: the estimator's residual after 1 s on the ground and two ESO
+        // steps since the command (their innovation is the mocap noise-free 0).
+        DOUBLES_EQUAL(expected, std::hypot(q3.x(), q3.y()), 0.02 * 9.81 * 0.01);
+        // The pair's body-lateral channel is body y (bit 1): the roll offset is its.
+        const control::Vec3 start = control::groundTiltDisturbance(
+            control::levelTakeoffAttitude(r.leader->estimate().rotation, 0b010u), 9.81,
+            r.params.control.position.ground_tilt_limit);
+        CHECK((q3 - start).norm() < 0.02 * 9.81 * 0.01);
+    }
 }
 
 TEST(LeaderCore, FliesOnItsOwnImuWhileItIsHealthyWithTheStandbyLaneReady) {

@@ -306,6 +306,35 @@ TEST(World, GentleLandingIsRecordedAndHardOneIsACrash) {
     CHECK(tilted.crashReason() == CrashReason::kTiltedLanding);
 }
 
+TEST(World, ASlopedGroundHoldsTheTeamOnItsTiltAtTheStartAndAfterATouchDown) {
+    SimParams p;
+    p.ground_roll = 0.05;
+    p.ground_pitch = -0.03;
+    World w(pairTeam(), p, Vec3::Zero(), 0.7);
+    const Mat3 ground = control::rotationFromRollPitchYaw(0.0, -0.03, 0.0) *
+                        control::rotationFromRollPitchYaw(0.05, 0.0, 0.0);
+    const Mat3 rest = ground * control::rotationFromRollPitchYaw(0.0, 0.0, 0.7);
+    CHECK((w.rotation() - rest).norm() < 1e-12);
+    // The normal force, seen from the body: R^T g z_I (vehicle 1 of the fixture is mounted level).
+    allRotors(w, 0.5 * 3.0 * kG / 8.0);  // half the weight: still resting
+    for (int k = 0; k < 500; ++k) w.step();
+    CHECK(w.onGround());
+    CHECK((w.rotation() - rest).norm() < 1e-12);
+    const Vec3 expected = rest.transpose() * Vec3(0, 0, kG);
+    const ImuTruth imu = w.imuTruth(1);
+    CHECK((w.mounting(1) * imu.accel - expected).norm() < 1e-9);
+    // Dropped from 0.2 m level: it lands back on the slope, its yaw kept to
+    // second order in the tilt (0.05 x 0.03 rad).
+    allRotors(w, 0.0);
+    w.setState(Vec3(0, 0, 0.2), Vec3::Zero(), control::rotationFromRollPitchYaw(0, 0, 0.7),
+               Vec3::Zero());
+    for (int k = 0; k < 1000; ++k) w.step();
+    CHECK(w.onGround());
+    CHECK(!w.crashed());
+    DOUBLES_EQUAL(std::acos(std::cos(0.05) * std::cos(0.03)), w.tilt(), 1e-9);
+    DOUBLES_EQUAL(0.7, w.yaw(), 2e-3);
+}
+
 TEST(World, FlippingInTheAirIsACrash) {
     // Rolled 80 deg, rolling on at 3 rad/s: past 90 deg after ~0.06 s.
     World w(pairTeam(), SimParams{}, Vec3::Zero(), 0.0);

@@ -71,6 +71,7 @@ TEST(SimSetting, SetOverridesOneWorldParameter) {
 TEST(SimSetting, BadSettingsNameTheOptionAndTheReason) {
     expectRejected("sim.mass_error=2", "sim.mass_error: must be in [-0.5, 0.5] (got 2)");
     expectRejected("sim.follower_latency=-1", "sim.follower_latency: must be in [0, 10] (got -1)");
+    expectRejected("sim.ground_roll=0.3", "sim.ground_roll: must be in [-0.2, 0.2] (got 0.3)");
     expectRejected("sim.mas_error=0.1", "sim.mas_error: unknown key (the keys: ");
     expectRejected("sim.mas_error=0.1", "mounting_error");
     expectRejected("mass_error=0.1", "expected sim.KEY=VALUE");
@@ -97,9 +98,9 @@ TEST(SimSetting, TheToolAppliesSetsAfterTheScenarioTable) {
     };
     const auto bad = run(" --set sim.mass_error=0.1 --set sim.crash_tilt=0", "bad");
     CHECK_EQUAL(2, bad.status);
-    CHECK_TEXT(
-        bad.err.find("--set sim.crash_tilt=0: sim.crash_tilt: must be in (0, 3.14159]") != std::string::npos,
-        bad.err.c_str());
+    CHECK_TEXT(bad.err.find("--set sim.crash_tilt=0: sim.crash_tilt: must be in (0, 3.14159]") !=
+                   std::string::npos,
+               bad.err.c_str());
 
     // --check loads and checks only: no --out, nothing flown.
     const std::string scenario = " --scenario " + file;
