@@ -95,8 +95,9 @@ struct PositionLoopParams {
     bool predict_with_applied_force = false;
     // Not in the paper (control.ground_tilt_limit, docs/robustness.md cause
     // 10): at take-off the ESO's horizontal disturbance starts where f_d
-    // points along the tilt the attitude estimate reads on the ground, up to
-    // this angle, rad, in [0, kMaxGroundTilt]. On level ground that tilt is the
+    // points along the tilt the attitude estimate reads on the ground (the
+    // caller keeps the tilt on its force channels' axes, levelTakeoffAttitude),
+    // up to this angle, rad, in [0, kMaxGroundTilt]. On level ground that tilt is the
     // estimate's own offset (the leader IMU's mounting error, a gyro bias not
     // yet learned), so R_d starts at the attitude the team already sits at and
     // nothing turns the offset into body-lateral force at lift-off. 0: q3-hat

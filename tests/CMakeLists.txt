@@ -163,15 +163,17 @@ add_test(NAME campaign_tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # Every core: alone.
 set_tests_properties(campaign_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
-# Issue 10's doubled errors on hover-long, where both pair boards meet the
-# target (0 of 200, README "Current figures"): seeds 9001-9030 (60 flights of
-# 125 s, about a minute on 2 cores); fails on any crash. It guards cause 9's
-# per-axis accelerometer match on Table 2 (22 of 200 crashed without it).
-# paper-y is left out: Table 2 still crashes 17 of 200 there (not met).
+# Issue 10's doubled errors on hover-long and paper-y, where both pair boards
+# meet the target (0 of 200 each, README "Current figures"): seeds 9001-9030
+# (120 flights, about a minute and a half on 2 cores); fails on any crash. It
+# guards Table 2's per-axis accelerometer match (cause 9: hover-long 22 of
+# 200 crashed without it) and its level take-off (cause 10: paper-y 9 of 200
+# without it, and 3 of these 30 seeds).
 add_test(NAME campaign_doubled_tests
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/campaign --sim ${campaign_sim}
                  --board board/qdrone-pair.toml,board/qdrone-pair-tuned.toml
-                 --scenario board/scenarios/hover-long.toml --seeds 9001-9030
+                 --scenario board/scenarios/hover-long.toml,board/scenarios/paper-y.toml
+                 --seeds 9001-9030
                  --set sim.mass_error=0.04 --set sim.com_error=0.006
                  --set sim.mounting_error=0.01 --set sim.gyro_bias=0.0035
                  --out ${CMAKE_CURRENT_BINARY_DIR}/campaign-doubled

@@ -175,12 +175,13 @@ const ParamSpec kParams[] = {
      Range{0.0, control::kMaxGroundTilt, true, true}, false, 0.0, nullptr,
      ParamApply::kPositionStep,
      "level take-off (not in the paper): at each take-off the ESO's horizontal disturbance starts "
-     "where f_d points along the tilt the attitude estimate reads on the ground, up to this angle, "
-     "so R_d starts at the attitude the team sits at; on level ground that tilt is the estimate's "
-     "own offset (the leader IMU's mounting error), which otherwise becomes body-lateral force at "
-     "lift-off (docs/robustness.md, cause 10). Assumes level ground: a slope up to this angle is "
-     "flown off as a disturbance at w0. 0 = off, q3-hat starts at 0 (the paper). At most 0.1 "
-     "(5.7 deg): beyond it the reading is a slope or a wrong mounting in the team file",
+     "where f_d points along the tilt the attitude estimate reads on the ground, on the body axes "
+     "with a body-lateral force channel (the paper's pair: y), up to this angle, so R_d starts at "
+     "the attitude the team sits at; on level ground that tilt is the estimate's own offset (the "
+     "leader IMU's mounting error), which otherwise becomes body-lateral force at lift-off "
+     "(docs/robustness.md, cause 10). Assumes level ground: a slope is flown off as a "
+     "disturbance at w0. 0 = off, q3-hat starts at 0 (the paper). At most 0.1 (5.7 deg): beyond "
+     "it the reading is a slope or a wrong mounting in the team file",
      RL_FIELD(&c.gains.ground_tilt_limit), ParamGuard::kDisarmed,
      "it acts only at a take-off command: set on the ground, for the next take-off"},
     // The X airframe.
