@@ -12,6 +12,8 @@
 #include <random>
 #include <string>
 
+#include "firmware/config/board_config.hpp"
+#include "firmware/config/parameters.hpp"
 #include "live_team.hpp"
 #include "pty_terminal.hpp"
 
@@ -120,9 +122,15 @@ TEST(ConsoleProcess, SetSaveRestartGarbageFloodAndATornOverlay) {
 
     {  // The saved value after a restart.
         Firmware fw = boot(board, std::string(dir) + "/log2", out);
-        CHECK_TEXT(
-            fw.process.output().find("applied 32 parameters from " + overlay) != std::string::npos,
-            fw.process.output().c_str());
+        // Every run-time parameter of the team is in the overlay and comes back.
+        const firmware::BoardConfig config = firmware::loadBoardConfig(board);
+        int tunable = 0;
+        for (const firmware::ParamSpec& p : firmware::parameterTable())
+            tunable += p.tunable() && firmware::paramApplies(p, config) ? 1 : 0;
+        CHECK(tunable >= 33);  // 33 on 2026-12-25 (control.ground_tilt_limit the last added)
+        const std::string applied = "applied " + std::to_string(tunable) + " parameters from ";
+        CHECK_TEXT(fw.process.output().find(applied + overlay) != std::string::npos,
+                   fw.process.output().c_str());
         Terminal term(fw.pty);
         CHECK(term.sync());
         STRCMP_EQUAL("OK control.kp = 7.5 5.56 35", term.ask("get control.kp").c_str());
