@@ -123,6 +123,14 @@ def parse_check(path, text):
         args[k] = v
     if words[0] not in CHECKS:
         raise BadInput(f"{path}: check {words[0]!r}: unknown (known: {', '.join(sorted(CHECKS))})")
+    if words[0] in LIMIT_CHECKS:
+        try:
+            limit = float(args["value"])
+        except (KeyError, ValueError):
+            limit = float("nan")
+        if not (math.isfinite(limit) and limit > 0):
+            raise BadInput(f"{path}: check {text!r}: value= must be a finite number > 0 "
+                           f"(got {args.get('value')!r})")
     return (words[0], args)
 
 
@@ -309,6 +317,35 @@ def check_no_crash_up_to(run, args):
     return (True, "")
 
 
+def finite_number(v):
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def check_final_error_below(run, args):
+    # The flight's last |e| per axis (summary final_error_m: the world's true
+    # CoM against the ground station's setpoint): back on the reference, not
+    # merely still in the air. A crashed run's last error is taken at the
+    # crash, so it never passes; a diverged one (NaN, written as null) neither.
+    limit = float(args["value"])
+    s = run["summary"]
+    if s["crashed"]:
+        return (False, f"crashed at {s['sim_time_s']:.2f} s: no final error to judge")
+    e = s["final_error_m"]
+    if len(e) != 3 or not all(finite_number(v) for v in e):
+        return (False, f"final |e| not finite: {e}")
+    e = [abs(v) for v in e]
+    worst = max(range(3), key=lambda k: e[k])
+    return (all(v <= limit for v in e),
+            f"final |e| {'xyz'[worst]} {100 * e[worst]:.1f} cm, at most {100 * limit:.1f} cm")
+
+
+def check_max_tilt_below(run, args):
+    limit = float(args["value"])
+    tilt = run["summary"]["max_tilt_rad"]
+    if not finite_number(tilt):
+        return (False, f"max tilt not finite: {tilt}")
+    return (tilt <= limit, f"max tilt {tilt:.3f} rad, at most {limit:.3f} rad")
+
 CHECKS = {
     "no_crash": check_no_crash,
     "completed": check_completed,
@@ -323,7 +360,11 @@ CHECKS = {
     "no_crash_up_to": check_no_crash_up_to,
     "no_crash_before": check_no_crash_before,
     "rebound_below": check_rebound_below,
+    "final_error_below": check_final_error_below,
+    "max_tilt_below": check_max_tilt_below,
 }
+# Checks whose value= is a limit: a finite number > 0, checked when the header is read.
+LIMIT_CHECKS = {"final_error_below", "max_tilt_below"}
 # Checks that only record: an entry needs at least one other.
 RECORDING = {"landing_measured", "measured_after"}
 

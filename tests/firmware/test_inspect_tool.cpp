@@ -95,12 +95,35 @@ TEST(InspectTool, QdronePairStabilityReport) {
     DOUBLES_EQUAL(1.0 / 0.074521, j["position_time_constant_s"].get<double>(), 1e-3);
     DOUBLES_EQUAL(1.0 / 1.5, j["eso_time_constant_s"].get<double>(), 1e-12);
     DOUBLES_EQUAL(2000.0, j["disturbance_observer_time_constant_s"].get<double>(), 1e-9);
+    // The shipped board scales eq. 19 by 2.5 on roll (docs/robustness.md, cause
+    // 11): Theorem 8 is proved for scalar gains, so no mu range is claimed.
+    CHECK(j["attitude_mu_range"].is_null());
+    // Slowest attitude mode: lambda_max s^2 + k_O s + 2 k_R, Re = -k_O / (2 lambda_max), with
+    // lambda_max = 0.789735 the yaw moment, which the roll scale leaves alone (roll's moment
+    // becomes 0.78019 / 2.5 in J' = S^-1/2 J S^-1/2: poles -2.08 +- 4.54j, faster).
+    DOUBLES_EQUAL(2 * 0.789735 / 1.3, j["attitude_time_constant_s"].get<double>(), 1e-4);
+}
+
+TEST(InspectTool, TableTwoAttitudeGainsKeepTheoremEightsRange) {
+    // The shipped board with eq. 19 exactly (its roll scale removed): Table 2's gains.
+    const std::string shipped = slurp(rigidlift::test::testDataPath("board/qdrone-pair.toml"));
+    const std::string scale = "attitude_axis_scale = [2.5, 1.0, 1.0]";
+    const auto at = shipped.find(scale);
+    CHECK(at != std::string::npos);
+    const std::string path = "/tmp/rigidlift-table2-board-" + std::to_string(::getpid()) + ".toml";
+    {
+        std::ofstream f(path);
+        f << std::string(shipped).replace(at, scale.size(), "");
+    }
+    const Run r = inspect(path);
+    std::remove(path.c_str());
+    CHECK_EQUAL(0, r.status);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
     // Theorem 8 for k_R = 3.9, k_Omega = 1.3 and the pair's J (lambda 0.016689, 0.789735):
     // det(eq. 20) > 0 gives mu < 4 k_R k_O / lmax / (8 k_R / lmax + k_O^2 / lmin^2) = 0.0042045,
     // below sqrt(k_R lmin / 2) = 0.1804 (tests/control/test_attitude_loop.cpp derives both).
     DOUBLES_EQUAL(0.0, j["attitude_mu_range"][0].get<double>(), 0.0);
     DOUBLES_EQUAL(0.0042045, j["attitude_mu_range"][1].get<double>(), 2e-7);
-    // Slowest attitude mode: lambda_max s^2 + k_O s + 2 k_R, Re = -k_O / (2 lambda_max).
     DOUBLES_EQUAL(2 * 0.789735 / 1.3, j["attitude_time_constant_s"].get<double>(), 1e-4);
 }
 
