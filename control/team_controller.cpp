@@ -69,7 +69,7 @@ Mat3 levelTakeoffAttitude(const Mat3& ground_attitude, unsigned channel_axes) no
 
 void TeamController::resetForTakeoff(const Vec3& position, const Vec3& angular_velocity,
                                      const Mat3& ground_attitude) noexcept {
-    position_loop_.reset(position, levelTakeoffAttitude(ground_attitude, ~trim_axes_ & 0b011u));
+    position_loop_.reset(position, levelTakeoffAttitude(ground_attitude, lateralChannelAxes()));
     blind_ = false;
     attitude_loop_.reset(angular_velocity);
     bounded_.reset();

@@ -212,6 +212,9 @@ class TeamController {
     Vec3 trim_ = Vec3::Zero();
     Mat3 trim_rotation_ = Mat3::Identity();
     void updateTrim() noexcept;
+    // Bit k: a pure force reaches body axis k (x, y), the complement of the
+    // trimmed axes (the paper's pair: y only).
+    unsigned lateralChannelAxes() const noexcept { return ~trim_axes_ & 0b011u; }
 };
 
 }  // namespace rigidlift::control

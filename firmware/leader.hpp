@@ -157,9 +157,6 @@ class LeaderCore {
                                                       : estimation_.estimate();
     }
     const StandbyLane& standbyLane() const noexcept { return standby_; }
-    const control::AttitudeSetpoint& attitudeSetpoint() const noexcept {
-        return controller_.setpoint();
-    }
     // R_d as the attitude loop tracks it: eq. 15's with the tilt trim.
     control::Mat3 trackedAttitude() const noexcept { return controller_.trackedRotation(); }
     const control::Vec3& tiltTrim() const noexcept { return controller_.tiltTrim(); }
