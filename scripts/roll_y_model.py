@@ -73,8 +73,6 @@ def main():
                                ("exact", True)):
             cells.append(roll_y_mode(system(s, derivative, ff)))
         print(f"| {s:g} | {omega:.2f} rad/s, {zeta:.2f} | " + " | ".join(cells) + " |")
-
-
     # As the firmware forms them the characteristic polynomial factors into
     # eq. 14's cubic and J m^2 s^2 + m (s k_Omega m - J K_d) s + ...: the
     # roll/y mode is stable exactly when s k_Omega / J_xx > K_d / m.

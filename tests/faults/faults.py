@@ -346,6 +346,7 @@ def check_max_tilt_below(run, args):
         return (False, f"max tilt not finite: {tilt}")
     return (tilt <= limit, f"max tilt {tilt:.3f} rad, at most {limit:.3f} rad")
 
+
 CHECKS = {
     "no_crash": check_no_crash,
     "completed": check_completed,
